@@ -1,0 +1,3 @@
+from refrender.cli import main
+
+raise SystemExit(main())

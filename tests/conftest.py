@@ -1,0 +1,16 @@
+"""Shared pytest setup.
+
+REFRENDER_REQUIRE_LLVMPIPE=1 (set by .ci/run) turns the llvmpipe cross-check's
+skip into a failure, so CI cannot pass without having compared against real OpenGL.
+"""
+
+import os
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+# tools/ holds the moderngl twin used by the cross-check tests.
+if str(ROOT / "tools") not in sys.path:
+    sys.path.insert(0, str(ROOT / "tools"))
+
+REQUIRE_LLVMPIPE = os.environ.get("REFRENDER_REQUIRE_LLVMPIPE") == "1"
