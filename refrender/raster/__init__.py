@@ -1,0 +1,7 @@
+"""refrender.raster: a CPU emulation of the OpenGL 4.3 core rendering pipeline.
+
+One module per stage, after the dEQP reference renderer's split. See
+docs/raster.md for a walk-through and docs/semantics.md for the rules emulated.
+"""
+
+from refrender.raster.constants import *  # noqa: F401,F403

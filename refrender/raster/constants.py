@@ -1,0 +1,82 @@
+"""GL enums used by the emulated pipeline, with OpenGL's own names and values.
+
+Values are those of the GL 4.3 core headers (glcorearb.h), so a GL twin of a
+test can pass the same numbers to real OpenGL.
+"""
+
+# Primitive modes (§10.1)
+POINTS = 0x0000
+TRIANGLES = 0x0004
+TRIANGLE_STRIP = 0x0005
+TRIANGLE_FAN = 0x0006
+
+# Depth functions (§17.3.6)
+NEVER = 0x0200
+LESS = 0x0201
+EQUAL = 0x0202
+LEQUAL = 0x0203
+GREATER = 0x0204
+NOTEQUAL = 0x0205
+GEQUAL = 0x0206
+ALWAYS = 0x0207
+
+# Blend factors (table 17.2) and equations (table 17.1)
+ZERO = 0
+ONE = 1
+SRC_COLOR = 0x0300
+ONE_MINUS_SRC_COLOR = 0x0301
+SRC_ALPHA = 0x0302
+ONE_MINUS_SRC_ALPHA = 0x0303
+DST_ALPHA = 0x0304
+ONE_MINUS_DST_ALPHA = 0x0305
+DST_COLOR = 0x0306
+ONE_MINUS_DST_COLOR = 0x0307
+FUNC_ADD = 0x8006
+FUNC_SUBTRACT = 0x800A
+FUNC_REVERSE_SUBTRACT = 0x800B
+MIN = 0x8007
+MAX = 0x8008
+
+# Faces and winding (§14.6.1)
+FRONT = 0x0404
+BACK = 0x0405
+FRONT_AND_BACK = 0x0408
+CW = 0x0900
+CCW = 0x0901
+
+# Provoking vertex (§13.4)
+FIRST_VERTEX_CONVENTION = 0x8E4D
+LAST_VERTEX_CONVENTION = 0x8E4E
+
+# Interpolation qualifiers (GLSL 4.30 §4.5); not GL enums, refrender's own
+SMOOTH = 0
+FLAT = 1
+NOPERSPECTIVE = 2
+
+# Internal formats (table 8.12, 8.13)
+RGBA8 = 0x8058
+RGBA32F = 0x8814
+R8 = 0x8229
+R32F = 0x822E
+DEPTH_COMPONENT24 = 0x81A6
+DEPTH_COMPONENT32F = 0x8CAC
+
+# Texture targets (§8.1)
+TEXTURE_2D = 0x0DE1
+TEXTURE_3D = 0x806F
+TEXTURE_CUBE_MAP = 0x8513
+
+# Texture filters (§8.14, §8.15) and wrap modes (table 8.19)
+NEAREST = 0x2600
+LINEAR = 0x2601
+NEAREST_MIPMAP_NEAREST = 0x2700
+LINEAR_MIPMAP_NEAREST = 0x2701
+NEAREST_MIPMAP_LINEAR = 0x2702
+LINEAR_MIPMAP_LINEAR = 0x2703
+REPEAT = 0x2901
+CLAMP_TO_EDGE = 0x812F
+CLAMP_TO_BORDER = 0x812D
+MIRRORED_REPEAT = 0x8370
+
+# Cube-map faces, in GL's order (table 9.3): layer i of a cube texture is face i
+CUBE_FACES = ("POSITIVE_X", "NEGATIVE_X", "POSITIVE_Y", "NEGATIVE_Y", "POSITIVE_Z", "NEGATIVE_Z")
