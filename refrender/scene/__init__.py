@@ -1,0 +1,1 @@
+"""refrender.scene: the animated underwater skybox (SCENE.md) drawn with refrender.raster."""

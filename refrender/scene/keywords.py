@@ -1,0 +1,82 @@
+"""Every config keyword: type, default, limits and meaning (SCENE.md section 2).
+
+This table is data; refrender.scene.config parses files against it and the docs
+are generated from it. The original's keywords keep their spellings (and the
+sample file's variant ``sHeigh`` as an alias); refrender's own keywords follow.
+
+Types: ``uint`` (decimal integer >= 0), ``float`` (finite decimal),
+``vec3`` (three finite floats separated by commas, e.g. ``0.3,1,0.2``).
+``lo``/``hi`` are inclusive limits checked after parsing; ``hi`` on sizes keeps a
+render within one machine's memory and time (the reason is in ``why``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Keyword:
+    name: str
+    type: str  # "uint" | "float" | "vec3"
+    default: object
+    doc: str
+    lo: float | None = None
+    hi: float | None = None
+    why: str = ""  # why the limits are what they are
+    aliases: tuple[str, ...] = ()
+    own: bool = False  # True: refrender's keyword, not the original's
+
+
+_MEM = "larger renders exceed one machine's memory and time"
+
+KEYWORDS: tuple[Keyword, ...] = (
+    # --- the original's keywords (SCENE.md section 2, Appendix B sample values) ---
+    Keyword("winSize", "uint", 800, "window (and cube-face) size in pixels, square", 1, 4096, _MEM),
+    Keyword("textureWHD", "uint", 32, "edge of the 3D caustics texture (w = h = d)", 2, 256, _MEM),
+    Keyword("pointsNum", "uint", 70, "Voronoi generators in the caustics texture", 1, 100000,
+            "more generators than this make cells smaller than a texel"),
+    Keyword("stretch", "float", 0.1, "scale of world position into caustics texture space", 0.0, None),
+    Keyword("raysNum", "uint", 500, "sun-ray particles", 0, 100000, _MEM),
+    Keyword("bGenNum", "uint", 25, "bubble generators on the bottom", 0, 10000, _MEM),
+    Keyword("bDepth", "float", 20.0, "depth of the bubble generators (positive = below the viewer)"),
+    Keyword("rocksNum", "uint", 30, "rock instances", 0, 10000, _MEM),
+    Keyword("rpOctaves", "uint", 4, "Perlin octaves of the rock mesh", 1, 16, "beyond 16 octaves the frequencies leave float32 range"),
+    Keyword("rpPersist", "float", 2.0, "Perlin persistence of the rock mesh (eq. 1, 2)", 0.0, None),
+    Keyword("rpFreq", "float", 1.0, "Perlin start frequency of the rock mesh", 0.0, None),
+    Keyword("rpAmpl", "float", 0.7, "Perlin start amplitude of the rock mesh", 0.0, None),
+    Keyword("rpHeighConst", "float", 10.0, "height multiplier of the rock mesh", 0.0, None),
+    Keyword("rDepth", "float", 42.0, "depth of the rocks"),
+    Keyword("sClustersNum", "uint", 20, "seaweed clusters", 0, 10000, _MEM),
+    Keyword("swNum", "uint", 18, "seaweed objects (crossed-quad bundles) per cluster", 0, 10000, _MEM),
+    Keyword("swObj", "uint", 12, "strands per seaweed texture", 0, 10000, _MEM),
+    Keyword("sWidth", "float", 8.0, "strand width in the seaweed texture, texels", 0.0, 1024.0),
+    Keyword("sHeight", "float", 120.0, "maximum strand height in the seaweed texture, texels", 0.0, 4096.0,
+            aliases=("sHeigh",)),
+    Keyword("swDepth", "float", 25.0, "depth at which seaweed is planted"),
+    Keyword("swFogPos", "float", 140.0, "fog distance for seaweed", 0.0, None),
+    Keyword("spOctaves", "uint", 4, "Perlin octaves of the sand", 1, 16, "beyond 16 octaves the frequencies leave float32 range"),
+    Keyword("spPersist", "float", 2.9, "Perlin persistence of the sand (eq. 1, 2)", 0.0, None),
+    Keyword("spFreq", "float", 1.8, "Perlin start frequency of the sand", 0.0, None),
+    Keyword("spAmpl", "float", 0.8, "Perlin start amplitude of the sand", 0.0, None),
+    Keyword("spHeighConst", "float", 1.5, "height multiplier of the sand", 0.0, None),
+    Keyword("sDepth", "float", 20.0, "depth of the sand"),
+    Keyword("srFog", "float", 85.0, "fog distance for sand and rocks", 0.0, None),
+    Keyword("wLvlHeight", "float", 100.0, "height of the water surface above the viewer"),
+    # --- refrender's own keywords ---
+    Keyword("seed", "uint", 1, "seed of every random choice (numpy Generator)", 0, 2**63 - 1, own=True),
+    Keyword("timeStep", "float", 0.04, "simulated seconds per animation frame (frame-indexed time)", 0.0, 10.0, own=True),
+    Keyword("texSize", "uint", 256, "edge of the 2D sand, green-patch and rock textures, texels", 4, 4096, _MEM, own=True),
+    Keyword("sandGrid", "uint", 128, "sand grid resolution: quads per side", 1, 2048, _MEM, own=True),
+    Keyword("sandExtent", "float", 200.0, "half-width of the square sand terrain, world units", 0.0, None, own=True),
+    Keyword("sandTexRepeat", "float", 16.0, "how many times the sand texture repeats across the terrain", 0.0, None, own=True),
+    Keyword("rockGrid", "uint", 24, "rock template mesh resolution: quads per side", 2, 512, _MEM, own=True),
+    Keyword("rockSize", "float", 6.0, "horizontal radius of the rock template mesh, world units", 0.0, None, own=True),
+    Keyword("lightDir", "vec3", (0.3, 1.0, 0.2), "direction toward the sun (normalised on use)", own=True),
+    Keyword("seaColor", "vec3", (0.0, 0.22, 0.32), "sea (background and fog) colour, RGB in [0, 1]", 0.0, 1.0, own=True),
+    Keyword("lightColor", "vec3", (1.0, 0.97, 0.9), "light colour, RGB in [0, 1]", 0.0, 1.0, own=True),
+    Keyword("ambient", "float", 0.35, "ambient term of the lighting (eq. 17)", 0.0, 1.0, own=True),
+)
+
+# Further keywords that a generator or pass needs are appended here (own=True),
+# each with a default that keeps the sample scene as it is.
