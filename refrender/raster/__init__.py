@@ -5,3 +5,4 @@ docs/raster.md for a walk-through and docs/semantics.md for the rules emulated.
 """
 
 from refrender.raster.constants import *  # noqa: F401,F403
+from refrender.raster.texture import *  # noqa: F401,F403  (Texture, sample, fetch, texture_2d, ...)

@@ -1,0 +1,313 @@
+"""Texture sampling for shaders: the numba functions a shader calls (GL 4.3 §8.13-8.17, §11.1.3.2).
+
+What a shader sees, mirroring GLSL:
+
+    texture_2d(h, s, t)          texture(sampler2D, vec2(s, t))
+    texture_3d(h, s, t, r)       texture(sampler3D, vec3(s, t, r))
+    texture_cube(h, x, y, z)     texture(samplerCube, vec3(x, y, z))
+    texel_fetch_2d(h, i, j)      texelFetch(sampler2D, ivec2(i, j), 0)
+    texel_fetch_3d(h, i, j, k)   texelFetch(sampler3D, ivec3(i, j, k), 0)
+
+each returning a 4-tuple of float32. `h` is `Texture.handle()`: a tuple
+(storage, ints, floats) whose layout is given by the P_* / F_* indices below.
+
+The rules followed (see docs/semantics-textures.md for every choice):
+- unnormalised coordinates u = w_t * s, v = h_t * t, w = d_t * r (eq. 8.7, no offsets);
+- NEAREST: texel (wrap(floor(u)), wrap(floor(v)), ...) (§8.14.2);
+- LINEAR: i0 = wrap(floor(u - 1/2)), i1 = wrap(floor(u - 1/2) + 1), alpha = frac(u - 1/2),
+  filtered as nested lerps a + alpha*(b - a) in s, then t, then r, which is eq. 8.9 / 8.10
+  rearranged (llvmpipe's float path does the same);
+- wrap() of table 8.19 for REPEAT, CLAMP_TO_EDGE, CLAMP_TO_BORDER, MIRRORED_REPEAT; an
+  index outside the image (only CLAMP_TO_BORDER produces one) reads the border colour;
+- cube maps: face and (s, t) by table 8.18 and eq. 8.5-ish, non-seamless (§8.13.1): each
+  face is filtered alone with its wrap modes;
+- an incomplete texture (a *_MIPMAP_* minification filter on our single-level textures,
+  §8.17) samples (0, 0, 0, 1) (§11.1.3.5), texelFetch included;
+- UNORM8 texels convert as c * (1/255) in float32 (eq. 2.1, written the llvmpipe way).
+
+All arithmetic is float32; there is no allocation and no Python object on these paths.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from refrender.raster.constants import CLAMP_TO_BORDER, CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT, TEXTURE_2D, TEXTURE_3D
+
+# Layout of a handle's integer tuple.
+P_TARGET = 0
+P_WIDTH = 1
+P_HEIGHT = 2
+P_DEPTH = 3
+P_FILTER = 4  # FILTER_NEAREST, FILTER_LINEAR or FILTER_INCOMPLETE
+P_WRAP_S = 5
+P_WRAP_T = 6
+P_WRAP_R = 7
+N_INTS = 8
+
+# Layout of a handle's float32 tuple: the border colour (already clamped to the
+# format and swizzled to the format's components), then the texel scale.
+F_BORDER = 0  # 4 entries
+F_SCALE = 4  # 1/255 for UNORM8 formats, 1 for float formats
+N_FLOATS = 5
+
+FILTER_INCOMPLETE = -1
+FILTER_NEAREST = 0
+FILTER_LINEAR = 1
+
+F0 = np.float32(0.0)
+F05 = np.float32(0.5)
+F1 = np.float32(1.0)
+# Coordinates are clamped to +-2^30 before the float -> int conversion: converting NaN,
+# infinities or huge values to an integer is undefined in LLVM (and differs between
+# CPUs). NaN is treated as -2^30.
+COORD_LIMIT = np.float32(2.0**30)
+
+
+@njit(cache=True)
+def _sanitize(u):
+    """u clamped to [-2^30, 2^30]; NaN becomes -2^30 (any fixed value keeps us deterministic)."""
+    if u >= -COORD_LIMIT:
+        if u <= COORD_LIMIT:
+            return u
+        return COORD_LIMIT
+    return -COORD_LIMIT
+
+
+@njit(cache=True)
+def _repeat(i, size):
+    """fmod(i, size) of table 8.19 for an integer i: always in [0, size)."""
+    if size & (size - 1) == 0:
+        return i & (size - 1)  # two's complement AND is the floored modulo for powers of two
+    return i % size  # numba follows Python: the result has the sign of size
+
+
+@njit(cache=True)
+def _mirror(i, size):
+    """MIRRORED_REPEAT of table 8.19: (size-1) - mirror(fmod(i, 2*size) - size)."""
+    a = i % (2 * size) - size
+    if a < 0:
+        a = -(1 + a)
+    return size - 1 - a
+
+
+@njit(cache=True)
+def _wrap(i, size, mode):
+    """wrap(i) of table 8.19 for one texel index (NEAREST)."""
+    if mode == REPEAT:
+        return _repeat(i, size)
+    if mode == CLAMP_TO_EDGE:
+        return min(max(i, 0), size - 1)
+    if mode == CLAMP_TO_BORDER:
+        return min(max(i, -1), size)  # -1 and size mean "border colour"
+    return _mirror(i, size)
+
+
+@njit(cache=True)
+def _wrap_pair(i0, size, mode):
+    """(wrap(i0), wrap(i0 + 1)) for LINEAR, with one modulo instead of two for REPEAT."""
+    if mode == REPEAT:
+        a = _repeat(i0, size)
+        b = a + 1
+        if b == size:
+            b = 0
+        return a, b
+    if mode == CLAMP_TO_EDGE:
+        return min(max(i0, 0), size - 1), min(max(i0 + 1, 0), size - 1)
+    if mode == CLAMP_TO_BORDER:
+        return min(max(i0, -1), size), min(max(i0 + 1, -1), size)
+    return _mirror(i0, size), _mirror(i0 + 1, size)
+
+
+@njit(cache=True)
+def _texel(storage, k, j, i, floats):
+    """Texel (i, j) of layer k as float32 RGBA; the border colour when outside the image.
+
+    One-channel formats read as (r, 0, 0, 1) (table 15.1's RED base format).
+    """
+    if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
+        return floats[0], floats[1], floats[2], floats[3]
+    scale = floats[F_SCALE]
+    if storage.shape[3] == 1:
+        return np.float32(storage[k, j, i, 0]) * scale, F0, F0, F1
+    return (
+        np.float32(storage[k, j, i, 0]) * scale,
+        np.float32(storage[k, j, i, 1]) * scale,
+        np.float32(storage[k, j, i, 2]) * scale,
+        np.float32(storage[k, j, i, 3]) * scale,
+    )
+
+
+@njit(cache=True)
+def _lerp4(a, b, w):
+    """a + w*(b - a) per component (float32): exact when a == b, like llvmpipe's lp_build_lerp."""
+    return (
+        a[0] + w * (b[0] - a[0]),
+        a[1] + w * (b[1] - a[1]),
+        a[2] + w * (b[2] - a[2]),
+        a[3] + w * (b[3] - a[3]),
+    )
+
+
+@njit(cache=True)
+def _sample_layer(storage, k, s, t, ints, floats):
+    """2D sample of layer k (a 2D texture's only layer or one cube face), NEAREST or LINEAR."""
+    width = ints[P_WIDTH]
+    height = ints[P_HEIGHT]
+    u = _sanitize(s * np.float32(width))
+    v = _sanitize(t * np.float32(height))
+    if ints[P_FILTER] == FILTER_NEAREST:
+        i = _wrap(np.int64(math.floor(u)), width, ints[P_WRAP_S])
+        j = _wrap(np.int64(math.floor(v)), height, ints[P_WRAP_T])
+        return _texel(storage, k, j, i, floats)
+    x = u - F05
+    y = v - F05
+    fx = np.float32(math.floor(x))
+    fy = np.float32(math.floor(y))
+    alpha = x - fx
+    beta = y - fy
+    i0, i1 = _wrap_pair(np.int64(fx), width, ints[P_WRAP_S])
+    j0, j1 = _wrap_pair(np.int64(fy), height, ints[P_WRAP_T])
+    row0 = _lerp4(_texel(storage, k, j0, i0, floats), _texel(storage, k, j0, i1, floats), alpha)
+    row1 = _lerp4(_texel(storage, k, j1, i0, floats), _texel(storage, k, j1, i1, floats), alpha)
+    return _lerp4(row0, row1, beta)
+
+
+@njit(cache=True)
+def texture_2d(h, s, t):
+    """texture(sampler2D, vec2(s, t)) (§8.14-8.15, §11.1.3.5 for the incomplete case)."""
+    storage, ints, floats = h
+    if ints[P_FILTER] == FILTER_INCOMPLETE:
+        return F0, F0, F0, F1
+    return _sample_layer(storage, 0, np.float32(s), np.float32(t), ints, floats)
+
+
+@njit(cache=True)
+def texture_3d(h, s, t, r):
+    """texture(sampler3D, vec3(s, t, r)): NEAREST or trilinear LINEAR (eq. 8.10)."""
+    storage, ints, floats = h
+    filt = ints[P_FILTER]
+    if filt == FILTER_INCOMPLETE:
+        return F0, F0, F0, F1
+    width = ints[P_WIDTH]
+    height = ints[P_HEIGHT]
+    depth = ints[P_DEPTH]
+    u = _sanitize(np.float32(s) * np.float32(width))
+    v = _sanitize(np.float32(t) * np.float32(height))
+    w = _sanitize(np.float32(r) * np.float32(depth))
+    if filt == FILTER_NEAREST:
+        i = _wrap(np.int64(math.floor(u)), width, ints[P_WRAP_S])
+        j = _wrap(np.int64(math.floor(v)), height, ints[P_WRAP_T])
+        k = _wrap(np.int64(math.floor(w)), depth, ints[P_WRAP_R])
+        return _texel(storage, k, j, i, floats)
+    x = u - F05
+    y = v - F05
+    z = w - F05
+    fx = np.float32(math.floor(x))
+    fy = np.float32(math.floor(y))
+    fz = np.float32(math.floor(z))
+    alpha = x - fx
+    beta = y - fy
+    gamma = z - fz
+    i0, i1 = _wrap_pair(np.int64(fx), width, ints[P_WRAP_S])
+    j0, j1 = _wrap_pair(np.int64(fy), height, ints[P_WRAP_T])
+    k0, k1 = _wrap_pair(np.int64(fz), depth, ints[P_WRAP_R])
+    r00 = _lerp4(_texel(storage, k0, j0, i0, floats), _texel(storage, k0, j0, i1, floats), alpha)
+    r10 = _lerp4(_texel(storage, k0, j1, i0, floats), _texel(storage, k0, j1, i1, floats), alpha)
+    r01 = _lerp4(_texel(storage, k1, j0, i0, floats), _texel(storage, k1, j0, i1, floats), alpha)
+    r11 = _lerp4(_texel(storage, k1, j1, i0, floats), _texel(storage, k1, j1, i1, floats), alpha)
+    return _lerp4(_lerp4(r00, r10, beta), _lerp4(r01, r11, beta), gamma)
+
+
+@njit(cache=True)
+def cube_face_st(x, y, z):
+    """(face, s, t) for direction (x, y, z) by table 8.18.
+
+    Ties go to Z, then Y, then X (llvmpipe's lp_build_cube_lookup: Z if |z| >= max(|x|, |y|),
+    else X if |x| > |y|, else Y); the sign of the major axis picks + or - (0 counts as +).
+    s = s_c * (0.5/|m_a|) + 0.5, llvmpipe's rounding of the spec's (s_c/|m_a| + 1)/2.
+    """
+    ax = abs(x)
+    ay = abs(y)
+    az = abs(z)
+    if az >= ax and az >= ay:
+        if z >= F0:
+            face, sc, tc, ma = 4, x, -y, az
+        else:
+            face, sc, tc, ma = 5, -x, -y, az
+    elif ax > ay:
+        if x >= F0:
+            face, sc, tc, ma = 0, -z, -y, ax
+        else:
+            face, sc, tc, ma = 1, z, -y, ax
+    else:
+        if y >= F0:
+            face, sc, tc, ma = 2, x, z, ay
+        else:
+            face, sc, tc, ma = 3, x, -z, ay
+    ima = F05 / ma
+    return face, sc * ima + F05, tc * ima + F05
+
+
+@njit(cache=True)
+def texture_cube(h, x, y, z):
+    """texture(samplerCube, vec3(x, y, z)): face by table 8.18, then a 2D lookup in that face alone."""
+    storage, ints, floats = h
+    if ints[P_FILTER] == FILTER_INCOMPLETE:
+        return F0, F0, F0, F1
+    face, s, t = cube_face_st(np.float32(x), np.float32(y), np.float32(z))
+    return _sample_layer(storage, face, s, t, ints, floats)
+
+
+@njit(cache=True)
+def _fetch(storage, k, j, i, ints, floats):
+    """texelFetch rule shared by 2D and 3D: (0,0,0,1) when incomplete, (0,0,0,0) out of range."""
+    if ints[P_FILTER] == FILTER_INCOMPLETE:
+        return F0, F0, F0, F1
+    if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
+        return F0, F0, F0, F0
+    return _texel(storage, k, j, i, floats)
+
+
+@njit(cache=True)
+def texel_fetch_2d(h, i, j):
+    """texelFetch(sampler2D, ivec2(i, j), 0) (§11.1.3.2): no filtering, no wrapping."""
+    storage, ints, floats = h
+    return _fetch(storage, 0, j, i, ints, floats)
+
+
+@njit(cache=True)
+def texel_fetch_3d(h, i, j, k):
+    """texelFetch(sampler3D, ivec3(i, j, k), 0) (§11.1.3.2)."""
+    storage, ints, floats = h
+    return _fetch(storage, k, j, i, ints, floats)
+
+
+# ---- array helpers for tests and tools (one lookup per row) ----
+
+
+@njit(cache=True)
+def sample_many(h, coords, out):
+    """out[n] = texture_2d/3d/cube(h, *coords[n]) by the handle's target: coords (N, 2) or (N, 3)."""
+    target = h[1][P_TARGET]
+    for n in range(coords.shape[0]):
+        if target == TEXTURE_2D:
+            texel = texture_2d(h, coords[n, 0], coords[n, 1])
+        elif target == TEXTURE_3D:
+            texel = texture_3d(h, coords[n, 0], coords[n, 1], coords[n, 2])
+        else:
+            texel = texture_cube(h, coords[n, 0], coords[n, 1], coords[n, 2])
+        out[n, 0], out[n, 1], out[n, 2], out[n, 3] = texel
+
+
+@njit(cache=True)
+def fetch_many(h, indices, out):
+    """out[n] = texel_fetch_2d/3d(h, *indices[n]): indices (N, 2) for 2D, (N, 3) for 3D."""
+    target = h[1][P_TARGET]
+    for n in range(indices.shape[0]):
+        if target == TEXTURE_2D:
+            texel = texel_fetch_2d(h, indices[n, 0], indices[n, 1])
+        else:
+            texel = texel_fetch_3d(h, indices[n, 0], indices[n, 1], indices[n, 2])
+        out[n, 0], out[n, 1], out[n, 2], out[n, 3] = texel

@@ -1,0 +1,193 @@
+"""Texture objects: targets, internal formats, storage, parameters, handles (GL 4.3 §8.5, §8.10, §8.17, §8.21).
+
+    tex = Texture(TEXTURE_2D, width, height, depth=1, internal_format=RGBA8, data=None)
+    tex.storage              # (layers, height, width, channels) uint8 / float32, row j = 0 is t = 0
+    tex.set_parameters(min_filter=..., mag_filter=..., wrap_s=..., wrap_t=..., wrap_r=...,
+                       border_color=(r, g, b, a))
+    tex.handle()             # what a draw's `textures` tuple holds; see sampling.py
+
+Formats (table 8.12/8.13): RGBA8 and R8 are UNORM8 (uint8 storage, c/255 on sampling),
+RGBA32F and R32F store float32 as given. One-channel textures have storage (..., 1) and
+sample as (r, 0, 0, 1).
+
+Targets: TEXTURE_2D (1 layer), TEXTURE_3D (`depth` layers, layer k is r-slice k) and
+TEXTURE_CUBE_MAP (6 square layers in GL face order +X, -X, +Y, -Y, +Z, -Z). Only level 0
+exists (no mipmaps). The initial parameters are GL's (§8.21): min filter
+NEAREST_MIPMAP_LINEAR (so, with one level, the texture is incomplete, §8.17, and samples
+(0, 0, 0, 1)), mag filter LINEAR, all wraps REPEAT, border colour (0, 0, 0, 0).
+
+The handle refers to `storage` itself, never a copy: rendering into `storage[face]` through a
+framebuffer and then sampling sees the rendered texels.
+"""
+
+import numpy as np
+
+from refrender.errors import UserError
+from refrender.raster import constants as C
+from refrender.raster import sampling
+from refrender.raster.sampling import texel_fetch_2d, texel_fetch_3d, texture_2d, texture_3d, texture_cube
+
+# The import surface re-exported by refrender.raster (shaders call the sampling functions).
+__all__ = ["Texture", "sample", "fetch", "texture_2d", "texture_3d", "texture_cube", "texel_fetch_2d", "texel_fetch_3d"]
+
+_FORMATS = {  # internal format -> (storage dtype, channels, UNORM8?)
+    C.RGBA8: (np.uint8, 4, True),
+    C.R8: (np.uint8, 1, True),
+    C.RGBA32F: (np.float32, 4, False),
+    C.R32F: (np.float32, 1, False),
+}
+_TARGETS = {C.TEXTURE_2D: "TEXTURE_2D", C.TEXTURE_3D: "TEXTURE_3D", C.TEXTURE_CUBE_MAP: "TEXTURE_CUBE_MAP"}
+_PLAIN_FILTERS = {C.NEAREST: sampling.FILTER_NEAREST, C.LINEAR: sampling.FILTER_LINEAR}
+_MIPMAP_FILTERS = (C.NEAREST_MIPMAP_NEAREST, C.LINEAR_MIPMAP_NEAREST, C.NEAREST_MIPMAP_LINEAR, C.LINEAR_MIPMAP_LINEAR)
+_WRAPS = (C.REPEAT, C.CLAMP_TO_EDGE, C.CLAMP_TO_BORDER, C.MIRRORED_REPEAT)
+_INV255 = np.float32(1.0 / 255.0)  # llvmpipe converts UNORM8 as c * (1/255), see docs/semantics-textures.md
+
+
+def _enum_name(value, names):
+    for name in names:
+        if getattr(C, name) == value:
+            return name
+    return hex(value) if isinstance(value, int) else repr(value)
+
+
+class Texture:
+    """One texture object with a single level (level 0)."""
+
+    def __init__(self, target, width, height, depth=1, internal_format=C.RGBA8, data=None):
+        if target not in _TARGETS:
+            raise UserError(f"Texture: target {_enum_name(target, ())} is not TEXTURE_2D, TEXTURE_3D or TEXTURE_CUBE_MAP")
+        if internal_format not in _FORMATS:
+            raise UserError(
+                f"Texture: internal_format {_enum_name(internal_format, ('DEPTH_COMPONENT24', 'DEPTH_COMPONENT32F'))} "
+                "is not one of RGBA8, RGBA32F, R8, R32F"
+            )
+        for name, value in (("width", width), ("height", height), ("depth", depth)):
+            if not isinstance(value, (int, np.integer)) or value < 1:
+                raise UserError(f"Texture: {name} must be a positive integer, got {value!r}")
+        if target == C.TEXTURE_CUBE_MAP and width != height:
+            raise UserError(f"Texture: cube-map faces must be square (§8.5), got width {width}, height {height}")
+        if target != C.TEXTURE_3D and depth != 1:
+            raise UserError(f"Texture: depth must be 1 for {_TARGETS[target]}, got {depth}")
+        dtype, channels, unorm = _FORMATS[internal_format]
+        layers = {C.TEXTURE_2D: 1, C.TEXTURE_3D: depth, C.TEXTURE_CUBE_MAP: 6}[target]
+        self.target = target
+        self.internal_format = internal_format
+        self.width, self.height, self.depth = int(width), int(height), int(depth)
+        self.storage = np.zeros((layers, height, width, channels), dtype=dtype)
+        self._unorm = unorm
+        # Initial state, §8.21 (table 23.14/23.15).
+        self.min_filter = C.NEAREST_MIPMAP_LINEAR
+        self.mag_filter = C.LINEAR
+        self.wrap_s = self.wrap_t = self.wrap_r = C.REPEAT
+        self.border_color = (0.0, 0.0, 0.0, 0.0)
+        if data is not None:
+            self.upload(data)
+
+    def upload(self, data, layer=None):
+        """Copy texels into storage (glTexSubImage*, in place).
+
+        `data` has the storage's shape, or that of one layer (height, width, channels) when
+        `layer` is given (or the texture has one layer); for one-channel formats the last axis
+        may be left out. Row 0 is the bottom row (t = 0). RGBA8/R8 want uint8; the float
+        formats take any float array and store it as float32.
+        """
+        data = np.asarray(data)
+        target = self.storage if layer is None else self.storage[layer]
+        if layer is None and self.storage.shape[0] == 1 and data.ndim in (2, 3) and data.shape[:2] == target.shape[1:3]:
+            target = self.storage[0]
+        shape = target.shape
+        if data.shape != shape and not (shape[-1] == 1 and data.shape == shape[:-1]):
+            raise UserError(f"Texture.upload: data has shape {data.shape}, expected {shape}")
+        if self._unorm and data.dtype != np.uint8:
+            raise UserError(f"Texture.upload: UNORM8 formats take uint8 data, got dtype {data.dtype}")
+        if not self._unorm and data.dtype.kind != "f":
+            raise UserError(f"Texture.upload: float formats take float data, got dtype {data.dtype}")
+        target[...] = data.reshape(shape)
+
+    def set_parameters(self, min_filter=None, mag_filter=None, wrap_s=None, wrap_t=None, wrap_r=None, border_color=None):
+        """glTexParameter: set any of the listed parameters, keep the others (§8.10)."""
+        if min_filter is not None:
+            if min_filter not in _PLAIN_FILTERS and min_filter not in _MIPMAP_FILTERS:
+                raise UserError(f"Texture.set_parameters: min_filter {_enum_name(min_filter, ())} is not a filter (table 8.16)")
+            self.min_filter = min_filter
+        if mag_filter is not None:
+            if mag_filter not in _PLAIN_FILTERS:
+                raise UserError(f"Texture.set_parameters: mag_filter {_enum_name(mag_filter, ())} is not NEAREST or LINEAR")
+            self.mag_filter = mag_filter
+        for name, value in (("wrap_s", wrap_s), ("wrap_t", wrap_t), ("wrap_r", wrap_r)):
+            if value is not None:
+                if value not in _WRAPS:
+                    raise UserError(
+                        f"Texture.set_parameters: {name} {_enum_name(value, ())} is not REPEAT, CLAMP_TO_EDGE, "
+                        "CLAMP_TO_BORDER or MIRRORED_REPEAT"
+                    )
+                setattr(self, name, value)
+        if border_color is not None:
+            values = tuple(float(c) for c in border_color)
+            if len(values) != 4:
+                raise UserError(f"Texture.set_parameters: border_color needs 4 values (r, g, b, a), got {len(values)}")
+            self.border_color = values
+        return self
+
+    @property
+    def complete(self):
+        """§8.17: with only level 0, a mipmapping minification filter makes the texture incomplete."""
+        return self.min_filter in _PLAIN_FILTERS
+
+    def _border(self):
+        """The border colour as sampled: clamped to [0, 1] for UNORM8 (§8.14.2), as the format's components."""
+        border = np.array(self.border_color, dtype=np.float32)
+        if self._unorm:
+            border = np.minimum(np.maximum(border, np.float32(0.0)), np.float32(1.0))
+        if self.storage.shape[3] == 1:  # RED base format: (r, 0, 0, 1)
+            border = np.array([border[0], 0.0, 0.0, 1.0], dtype=np.float32)
+        return tuple(np.float32(c) for c in border)
+
+    def handle(self):
+        """(storage, ints, floats): the numba-friendly value shaders read (layout in sampling.py).
+
+        Without derivatives we cannot tell minification from magnification, so different plain
+        min and mag filters are not emulated and raise here (set both to the same filter).
+        """
+        if not self.complete:
+            filt = sampling.FILTER_INCOMPLETE
+        elif self.min_filter != self.mag_filter:
+            raise UserError(
+                f"Texture.handle: min_filter {_enum_name(self.min_filter, ('NEAREST', 'LINEAR'))} differs from "
+                f"mag_filter {_enum_name(self.mag_filter, ('NEAREST', 'LINEAR'))}; choosing between them needs "
+                "derivatives, which are not emulated: set both to the same filter"
+            )
+        else:
+            filt = _PLAIN_FILTERS[self.min_filter]
+        ints = (self.target, self.width, self.height, self.depth, filt, self.wrap_s, self.wrap_t, self.wrap_r)
+        scale = _INV255 if self._unorm else np.float32(1.0)
+        return self.storage, ints, self._border() + (scale,)
+
+
+def sample(texture, coords):
+    """texture()/texelFetch-free lookups at many coordinates: (N, 2) for 2D, (N, 3) for 3D and cube.
+
+    Returns float32 (N, 4). `texture` is a Texture or a handle. Cube coordinates are directions.
+    """
+    h = texture.handle() if isinstance(texture, Texture) else texture
+    coords = np.ascontiguousarray(coords, dtype=np.float32)
+    out = np.zeros((coords.shape[0], 4), dtype=np.float32)
+    target = h[1][sampling.P_TARGET]
+    need = 2 if target == C.TEXTURE_2D else 3
+    if coords.ndim != 2 or coords.shape[1] != need:
+        raise UserError(f"sample: coords must have shape (N, {need}) for {_TARGETS[target]}, got {coords.shape}")
+    sampling.sample_many(h, coords, out)
+    return out
+
+
+def fetch(texture, indices):
+    """texelFetch at many integer texel positions: (N, 2) (i, j) for 2D, (N, 3) (i, j, k) for 3D."""
+    h = texture.handle() if isinstance(texture, Texture) else texture
+    indices = np.ascontiguousarray(indices, dtype=np.int64)
+    out = np.zeros((indices.shape[0], 4), dtype=np.float32)
+    target = h[1][sampling.P_TARGET]
+    need = {C.TEXTURE_2D: 2, C.TEXTURE_3D: 3}.get(target)
+    if need is None or indices.ndim != 2 or indices.shape[1] != need:
+        raise UserError(f"fetch: indices must be (N, 2) for TEXTURE_2D or (N, 3) for TEXTURE_3D, got {indices.shape}")
+    sampling.fetch_many(h, indices, out)
+    return out
