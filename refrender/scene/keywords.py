@@ -6,8 +6,10 @@ sample file's variant ``sHeigh`` as an alias); refrender's own keywords follow.
 
 Types: ``uint`` (decimal integer >= 0), ``float`` (finite decimal),
 ``vec3`` (three finite floats separated by commas, e.g. ``0.3,1,0.2``).
-``lo``/``hi`` are inclusive limits checked after parsing; ``hi`` on sizes keeps a
-render within one machine's memory and time (the reason is in ``why``).
+``lo``/``hi`` are inclusive limits checked after parsing (``lo_open=True`` makes
+``lo`` exclusive: the value must be greater, e.g. a persistence that eq. (1)
+divides by); ``hi`` on sizes keeps a render within one machine's memory and time
+(the reason is in ``why``). vec3 limits apply to each component.
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ class Keyword:
     why: str = ""  # why the limits are what they are
     aliases: tuple[str, ...] = ()
     own: bool = False  # True: refrender's keyword, not the original's
+    lo_open: bool = False  # True: the value must be > lo (lo itself excluded)
+    direction: bool = False  # vec3 only: normalised on use, so its length must not be 0
 
 
 _MEM = "larger renders exceed one machine's memory and time"
@@ -36,13 +40,15 @@ KEYWORDS: tuple[Keyword, ...] = (
     Keyword("textureWHD", "uint", 32, "edge of the 3D caustics texture (w = h = d)", 2, 256, _MEM),
     Keyword("pointsNum", "uint", 70, "Voronoi generators in the caustics texture", 1, 100000,
             "more generators than this make cells smaller than a texel"),
-    Keyword("stretch", "float", 0.1, "scale of world position into caustics texture space", 0.0, None),
+    Keyword("stretch", "float", 0.1, "scale of world position into caustics texture space", 0.0, None,
+            "zero would map the whole scene to one texel", lo_open=True),
     Keyword("raysNum", "uint", 500, "sun-ray particles", 0, 100000, _MEM),
     Keyword("bGenNum", "uint", 25, "bubble generators on the bottom", 0, 10000, _MEM),
     Keyword("bDepth", "float", 20.0, "depth of the bubble generators (positive = below the viewer)"),
     Keyword("rocksNum", "uint", 30, "rock instances", 0, 10000, _MEM),
     Keyword("rpOctaves", "uint", 4, "Perlin octaves of the rock mesh", 1, 16, "beyond 16 octaves the frequencies leave float32 range"),
-    Keyword("rpPersist", "float", 2.0, "Perlin persistence of the rock mesh (eq. 1, 2)", 0.0, None),
+    Keyword("rpPersist", "float", 2.0, "Perlin persistence of the rock mesh (eq. 1, 2)", 0.0, None,
+            "eq. (1) divides the frequency by it", lo_open=True),
     Keyword("rpFreq", "float", 1.0, "Perlin start frequency of the rock mesh", 0.0, None),
     Keyword("rpAmpl", "float", 0.7, "Perlin start amplitude of the rock mesh", 0.0, None),
     Keyword("rpHeighConst", "float", 10.0, "height multiplier of the rock mesh", 0.0, None),
@@ -50,29 +56,38 @@ KEYWORDS: tuple[Keyword, ...] = (
     Keyword("sClustersNum", "uint", 20, "seaweed clusters", 0, 10000, _MEM),
     Keyword("swNum", "uint", 18, "seaweed objects (crossed-quad bundles) per cluster", 0, 10000, _MEM),
     Keyword("swObj", "uint", 12, "strands per seaweed texture", 0, 10000, _MEM),
-    Keyword("sWidth", "float", 8.0, "strand width in the seaweed texture, texels", 0.0, 1024.0),
+    Keyword("sWidth", "float", 8.0, "strand width in the seaweed texture, texels", 0.0, 1024.0,
+            "a strand needs a width; wider than 1024 texels leaves the texture", lo_open=True),
     Keyword("sHeight", "float", 120.0, "maximum strand height in the seaweed texture, texels", 0.0, 4096.0,
-            aliases=("sHeigh",)),
+            "a strand needs a height; taller than 4096 texels leaves the texture",
+            aliases=("sHeigh",), lo_open=True),
     Keyword("swDepth", "float", 25.0, "depth at which seaweed is planted"),
-    Keyword("swFogPos", "float", 140.0, "fog distance for seaweed", 0.0, None),
+    Keyword("swFogPos", "float", 140.0, "fog distance for seaweed", 0.0, None,
+            "the fog factor grows with distance / fog distance", lo_open=True),
     Keyword("spOctaves", "uint", 4, "Perlin octaves of the sand", 1, 16, "beyond 16 octaves the frequencies leave float32 range"),
-    Keyword("spPersist", "float", 2.9, "Perlin persistence of the sand (eq. 1, 2)", 0.0, None),
+    Keyword("spPersist", "float", 2.9, "Perlin persistence of the sand (eq. 1, 2)", 0.0, None,
+            "eq. (1) divides the frequency by it", lo_open=True),
     Keyword("spFreq", "float", 1.8, "Perlin start frequency of the sand", 0.0, None),
     Keyword("spAmpl", "float", 0.8, "Perlin start amplitude of the sand", 0.0, None),
     Keyword("spHeighConst", "float", 1.5, "height multiplier of the sand", 0.0, None),
     Keyword("sDepth", "float", 20.0, "depth of the sand"),
-    Keyword("srFog", "float", 85.0, "fog distance for sand and rocks", 0.0, None),
+    Keyword("srFog", "float", 85.0, "fog distance for sand and rocks", 0.0, None,
+            "the fog factor grows with distance / fog distance", lo_open=True),
     Keyword("wLvlHeight", "float", 100.0, "height of the water surface above the viewer"),
     # --- refrender's own keywords ---
     Keyword("seed", "uint", 1, "seed of every random choice (numpy Generator)", 0, 2**63 - 1, own=True),
     Keyword("timeStep", "float", 0.04, "simulated seconds per animation frame (frame-indexed time)", 0.0, 10.0, own=True),
     Keyword("texSize", "uint", 256, "edge of the 2D sand, green-patch and rock textures, texels", 4, 4096, _MEM, own=True),
     Keyword("sandGrid", "uint", 128, "sand grid resolution: quads per side", 1, 2048, _MEM, own=True),
-    Keyword("sandExtent", "float", 200.0, "half-width of the square sand terrain, world units", 0.0, None, own=True),
-    Keyword("sandTexRepeat", "float", 16.0, "how many times the sand texture repeats across the terrain", 0.0, None, own=True),
+    Keyword("sandExtent", "float", 200.0, "half-width of the square sand terrain, world units", 0.0, None,
+            "a terrain needs an extent", own=True, lo_open=True),
+    Keyword("sandTexRepeat", "float", 16.0, "how many times the sand texture repeats across the terrain", 0.0, None,
+            "zero would stretch one texel over the whole terrain", own=True, lo_open=True),
     Keyword("rockGrid", "uint", 24, "rock template mesh resolution: quads per side", 2, 512, _MEM, own=True),
-    Keyword("rockSize", "float", 6.0, "horizontal radius of the rock template mesh, world units", 0.0, None, own=True),
-    Keyword("lightDir", "vec3", (0.3, 1.0, 0.2), "direction toward the sun (normalised on use)", own=True),
+    Keyword("rockSize", "float", 6.0, "horizontal radius of the rock template mesh, world units", 0.0, None,
+            "a rock needs a size", own=True, lo_open=True),
+    Keyword("lightDir", "vec3", (0.3, 1.0, 0.2), "direction toward the sun (normalised on use)", own=True,
+            direction=True),
     Keyword("seaColor", "vec3", (0.0, 0.22, 0.32), "sea (background and fog) colour, RGB in [0, 1]", 0.0, 1.0, own=True),
     Keyword("lightColor", "vec3", (1.0, 0.97, 0.9), "light colour, RGB in [0, 1]", 0.0, 1.0, own=True),
     Keyword("ambient", "float", 0.35, "ambient term of the lighting (eq. 17)", 0.0, 1.0, own=True),
