@@ -15,7 +15,8 @@ leaves one open (docs/config.md says the same to users):
   lines: "last wins" would hide a typo'd copy-paste.
 - uint: decimal digits only. float: a decimal number (``1``, ``-0.5``, ``.5``,
   ``1e-3``), finite in float32 because the pipeline computes in float32 like
-  GLSL. vec3: three floats separated by commas (spaces after a comma allowed).
+  GLSL; -0 reads as 0. vec3: three floats separated by commas (spaces around
+  a comma allowed).
 - The file is UTF-8 (a leading byte-order mark is skipped); lines end in LF or CRLF.
 
 ``Config`` is a frozen dataclass built from the table, one attribute per keyword;
@@ -28,9 +29,11 @@ import codecs
 import dataclasses
 import difflib
 import hashlib
-import math
+import numbers
 import re
 from pathlib import Path
+
+import numpy as np
 
 from refrender.errors import UserError
 from refrender.scene.keywords import KEYWORDS, Keyword
@@ -90,7 +93,7 @@ def _parse_float(kw: Keyword, text: str, where: str, context: str = "") -> float
             raise UserError(f"{where}: {kw.name}: expected a finite number, got {got} "
                             "(NaN and infinity are not allowed)")
         raise UserError(f"{where}: {kw.name}: expected {EXPECTED['float']}, got {got}")
-    value = float(text)
+    value = float(text) + 0.0  # -0 reads as 0: equal configs must have equal digests
     if not abs(value) <= FLOAT32_MAX:
         raise UserError(f"{where}: {kw.name}: {text}{context} is too large, expected a magnitude of at "
                         f"most {FLOAT32_MAX!r} (the pipeline computes in float32)")
@@ -131,13 +134,14 @@ def parse_value(kw: Keyword, text: str, where: str):
 def check_value(kw: Keyword, value, where: str):
     """A Python value given for kw (Config(...), cfg.replace) -> its normal form, or UserError."""
     def number(v, kind):
-        ok = isinstance(v, int) if kind == "uint" else isinstance(v, (int, float))
-        if isinstance(v, bool) or not ok:
+        # numbers.* so that numpy scalars (np.int64, np.float32) are accepted too
+        ok = isinstance(v, numbers.Integral) if kind == "uint" else isinstance(v, numbers.Real)
+        if isinstance(v, (bool, np.bool_)) or not ok:
             raise UserError(f"{where}: {kw.name}: expected {EXPECTED[kw.type]}, got {v!r}")
         if kind == "uint":
             if v < 0:
                 raise UserError(f"{where}: {kw.name}: expected {EXPECTED['uint']}, got {v!r}")
-            _check_limits(kw, v, where, repr(v))
+            _check_limits(kw, int(v), where, repr(v))
             return int(v)
         try:
             text = repr(float(v))
@@ -147,6 +151,8 @@ def check_value(kw: Keyword, value, where: str):
 
     if kw.type != "vec3":
         return number(value, kw.type)
+    if isinstance(value, np.ndarray) and value.shape == (3,):
+        value = value.tolist()
     if not isinstance(value, (tuple, list)) or len(value) != 3:
         raise UserError(f"{where}: {kw.name}: expected {EXPECTED['vec3']}, got {value!r}")
     vector = tuple(number(v, "float") for v in value)

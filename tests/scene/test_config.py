@@ -5,7 +5,9 @@ rules, not taken from the parser.
 """
 
 import dataclasses
+import math
 
+import numpy as np
 import pytest
 
 from refrender.errors import UserError
@@ -258,6 +260,19 @@ def test_replace_validates_and_accepts_aliases():
                       ({"winsize": 8}, "unknown keyword 'winsize' (did you mean 'winSize'?)")]:
         with pytest.raises(UserError, match=text.replace("(", r"\(").replace(")", r"\)").replace("?", r"\?")):
             cfg.replace(**bad)
+
+
+def test_replace_accepts_numpy_values_and_stores_python_ones():
+    cfg = Config().replace(winSize=np.int64(64), stretch=np.float32(0.5), seaColor=np.array([0, 0.5, 1]))
+    assert (cfg.winSize, cfg.stretch, cfg.seaColor) == (64, 0.5, (0.0, 0.5, 1.0))
+    assert type(cfg.winSize) is int and type(cfg.stretch) is float and type(cfg.seaColor[0]) is float
+    assert cfg == Config(winSize=64, stretch=0.5, seaColor=(0, 0.5, 1))
+
+
+def test_minus_zero_reads_as_zero():
+    cfg = parse_config("bDepth=-0\nlightDir=-0.0,1,0\n", "s.cfg")
+    assert math.copysign(1.0, cfg.bDepth) == 1.0 and math.copysign(1.0, cfg.lightDir[0]) == 1.0
+    assert cfg.digest() == Config(bDepth=0.0, lightDir=(0.0, 1.0, 0.0)).digest()
 
 
 def test_constructor_validates():

@@ -56,6 +56,8 @@ def test_table_is_consistent():
         assert kw.lo is None or kw.hi is None or kw.lo <= kw.hi, kw.name
         if kw.type == "uint":
             assert kw.lo is not None and kw.lo >= 0, kw.name
+    reserved = {"source", "replace", "digest", "items"}  # Config's own attributes
+    assert not reserved & set(names)
     Config()  # every default passes its own limits
 
 
