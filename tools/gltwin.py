@@ -363,3 +363,27 @@ class GLTwin:
         vao.release()
         for buf in buffers:
             buf.release()
+
+
+def compare(name, ours, theirs, tolerance=0):
+    """Print and return how closely refrender's array `ours` matches GL's `theirs`.
+
+    Returns (exact, total, worst, within): exact = elements equal bit for bit,
+    worst = the largest absolute difference, within = elements with
+    |difference| <= tolerance. Elements are pixels (all channels equal) when the
+    arrays are (h, w, channels) images, else single values.
+    """
+    ours, theirs = np.asarray(ours), np.asarray(theirs)
+    if ours.shape != theirs.shape:
+        raise ValueError(f"{name}: shapes differ, {ours.shape} vs {theirs.shape}")
+    diff = np.abs(ours.astype(np.float64) - theirs.astype(np.float64))
+    diff[np.isnan(ours.astype(np.float64)) & np.isnan(theirs.astype(np.float64))] = 0.0
+    diff[np.isnan(diff)] = np.inf
+    per_element = diff.max(axis=-1) if ours.ndim == 3 else diff
+    total = per_element.size
+    exact = int(np.count_nonzero(per_element == 0))
+    within = int(np.count_nonzero(per_element <= tolerance))
+    worst = float(per_element.max()) if total else 0.0
+    print(f"{name}: {exact}/{total} identical ({100.0 * exact / max(total, 1):.2f}%), "
+          f"{within}/{total} within {tolerance}, worst difference {worst:g}")
+    return exact, total, worst, within
