@@ -1,0 +1,145 @@
+"""Draw calls: glDrawArrays(Instanced) and glDrawElements(Instanced) running every
+stage in order (GL 4.3 §10.4, §10.5; the pipeline of §2.1 / figure 3.1):
+
+vertex shading -> [geometry shader] -> primitive assembly -> clipping, divide,
+viewport -> set-up (snap, facing, culling) -> binning -> per-tile rasterization,
+interpolation, fragment shader, depth test, blending, colour conversion.
+
+POINTS are accepted only as geometry-shader input: refrender does not rasterize
+points, so POINTS without a geometry shader raise UserError rather than drawing
+something that does not match GL.
+"""
+
+import numpy as np
+
+from refrender.errors import UserError
+from refrender.raster import constants as C
+from refrender.raster.assembly import assemble_instances
+from refrender.raster.clip import clip_and_project
+from refrender.raster.fragment_ops import DEPTH_FLOAT32, DEPTH_NONE, DEPTH_UNORM24
+from refrender.raster.geometry import run_geometry
+from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
+from refrender.raster.tiles import shade_tiles
+from refrender.raster.vertex import as_attribs, as_uniforms, fetch_indices, shade_vertices
+
+_DUMMY8 = np.zeros((1, 1, 4), np.uint8)
+_DUMMYF = np.zeros((1, 1, 4), np.float32)
+_DUMMY_DEPTH24 = np.zeros((1, 1), np.uint32)
+_DUMMY_DEPTHF = np.zeros((1, 1), np.float32)
+
+
+def draw_arrays(fb, state, prog, mode, first, count, attribs=None, uniforms=None,
+                textures=(), instance_count=1, trace=None):
+    """glDrawArraysInstanced(mode, first, count, instance_count) (§10.4, §10.5)."""
+    first, count = int(first), int(count)
+    if first < 0 or count < 0:
+        raise UserError(f"raster draw_arrays: first={first}, count={count}; expected >= 0")
+    vertex_ids = np.arange(first, first + count, dtype=np.int64)
+    local = np.arange(count, dtype=np.int64)
+    return _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
+                 instance_count, trace)
+
+
+def draw_elements(fb, state, prog, mode, indices, attribs=None, uniforms=None,
+                  textures=(), instance_count=1, trace=None):
+    """glDrawElementsInstanced(mode, len(indices), ..., instance_count) (§10.4, §10.5)."""
+    vertex_ids, local = fetch_indices(indices)
+    return _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
+                 instance_count, trace)
+
+
+def _viewport(fb, state):
+    x, y, w, h = state.viewport if state.viewport is not None else (0, 0, fb.width, fb.height)
+    n, f = state.depth_range
+    f32 = np.float32
+    # §13.6.1: x_w = (p_x/2) x_d + o_x with o_x = x + p_x/2, z_w = ((f-n)/2) z_d + (n+f)/2
+    vp = np.array([f32(w) / f32(2), f32(x) + f32(w) / f32(2),
+                   f32(h) / f32(2), f32(y) + f32(h) / f32(2),
+                   (f32(f) - f32(n)) / f32(2), (f32(n) + f32(f)) / f32(2)], np.float32)
+    # pixels that may be written: viewport intersected with the framebuffer
+    bounds = np.array([max(x, 0), max(y, 0), min(x + w, fb.width), min(y + h, fb.height)],
+                      np.int64)
+    return vp, bounds
+
+
+def _attachments(fb, state, prog):
+    """Split the colour attachments into UNORM8 and float32 tuples for the kernel."""
+    att8, attf = [], []
+    for i, arr in enumerate(fb.color):
+        (att8 if arr.dtype == np.uint8 else attf).append((i, arr))
+
+    def pack(items, dummy):
+        arrays = tuple(a for _, a in items) or (dummy,)
+        index = np.array([i for i, _ in items] or [0], np.int64)
+        blend = np.array([state.blend_enabled(i) for i, _ in items] or [0], np.uint8)
+        return arrays, index, blend, len(items)
+    return pack(att8, _DUMMY8), pack(attf, _DUMMYF)
+
+
+def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
+          instance_count, trace):
+    instance_count = int(instance_count)
+    if instance_count < 0:
+        raise UserError(f"raster draw: instance_count={instance_count}; expected >= 0")
+    textures = tuple(textures)
+    last = state.provoking_vertex == C.LAST_VERTEX_CONVENTION
+    attribs = as_attribs(attribs, int(vertex_ids.max()) if len(vertex_ids) else 0)
+    uniforms = as_uniforms(uniforms)
+    verts = shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures)
+    n_shaded = len(vertex_ids)
+    if prog.geometry is not None:
+        if mode != C.POINTS:
+            raise UserError(f"raster draw: mode {mode!r} with a geometry shader; its input "
+                            "layout is points, so the mode must be POINTS")
+        rows = (np.arange(instance_count, dtype=np.int64)[:, None] * n_shaded
+                + local[None, :]).reshape(-1)
+        points = np.ascontiguousarray(verts[rows])
+        verts, tris, provoking, point = run_geometry(prog, points, uniforms, textures, last)
+        n_seq = max(len(local), 1)
+        prim_id, instance = point % n_seq, point // n_seq
+    else:
+        if mode == C.POINTS:
+            raise UserError("raster draw: POINTS without a geometry shader; refrender "
+                            "rasterizes triangles only (use a geometry shader that emits strips)")
+        tris, provoking, prim_id, instance = assemble_instances(mode, local, n_shaded,
+                                                                instance_count, last)
+    vp, bounds = _viewport(fb, state)
+    pos, var, src = clip_and_project(verts, tris, provoking, prog.interpolation, vp)
+    cull_front, cull_back, front_is_ccw = cull_flags(state)
+    edges, bias, bbox, area, attrs, src2, front = setup_triangles(
+        pos, var, src, cull_front, cull_back, front_is_ccw, bounds)
+    offsets, tile_tris, tiles_x = bin_triangles(bbox, fb.width, fb.height)
+    (c8, i8, b8, n8), (cf, i_f, bf, nf) = _attachments(fb, state, prog)
+    if fb.depth is None:
+        depth_kind, d24, dfl = DEPTH_NONE, _DUMMY_DEPTH24, _DUMMY_DEPTHF
+    elif fb.depth.dtype == np.uint32:
+        depth_kind, d24, dfl = DEPTH_UNORM24, fb.depth, _DUMMY_DEPTHF
+    else:
+        depth_kind, d24, dfl = DEPTH_FLOAT32, _DUMMY_DEPTH24, fb.depth
+    trace_buf = np.zeros(3 + 7 * 256, np.float64)
+    trace_buf[:2] = (-1, -1) if trace is None else trace
+    if len(edges):
+        shade_tiles(prog.fragment, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs,
+                    front, prog.interpolation, uniforms, textures, prog.n_outputs,
+                    c8, i8, b8, n8, cf, i_f, bf, nf,
+                    state.blend_src, state.blend_dst, state.blend_equation,
+                    d24, dfl, depth_kind, state.depth_test, state.depth_func, state.depth_mask,
+                    trace_buf)
+    if trace is None:
+        return None
+    return _trace_rows(trace_buf, src2, src, prim_id, instance)
+
+
+_RESULTS = ("depth_fail", "discarded", "written")
+
+
+def _trace_rows(buf, src2, src, prim_id, instance):
+    """The pixel trace as a list of dicts, one per fragment reaching the pixel, in order."""
+    rows = []
+    for r in range(int(buf[2])):
+        t, z, result = int(buf[3 + 7 * r]), buf[4 + 7 * r], int(buf[5 + 7 * r])
+        tri = src[src2[t]]
+        rows.append({"primitive": int(prim_id[tri]), "instance": int(instance[tri]),
+                     "depth": float(z), "result": _RESULTS[result],
+                     "color_after": tuple(buf[6 + 7 * r: 10 + 7 * r])})
+    return rows

@@ -1,0 +1,156 @@
+"""Per-fragment operations (GL 4.3 §17.3): depth test, depth conversion, blending,
+and the float -> fixed-point colour conversion of eq. 2.3 (§2.3.4, §17.3.8-17.3.10).
+
+Implementation-defined choices (docs/semantics.md):
+- float -> UNORM8: clamp to [0, 1] (NaN -> 0, +Inf -> 255), then round-to-nearest-even
+  of the float32 product c * 255.0f (what llvmpipe's cvtps2dq gives).
+- DEPTH_COMPONENT24: k = RNE(clamp(z, 0, 1) * 16777215.0f), float32 product (llvmpipe and dEQP).
+  DEPTH_COMPONENT32F stores clamp(z, 0, 1) as float32.
+- Blending on UNORM8 targets is done in float32 as the spec reads it: source and
+  destination (d / 255.0f, eq. 2.1) and factors clamped to [0, 1], the equation, then
+  one conversion. RGBA32F targets blend and store unclamped.
+"""
+
+import numpy as np
+from numba import njit
+
+from refrender.raster import constants as C
+
+F0 = np.float32(0.0)
+F1 = np.float32(1.0)
+F255 = np.float32(255.0)
+F2P24M1 = np.float32(16777215.0)
+
+# Depth buffer kinds passed to the kernels
+DEPTH_NONE = 0
+DEPTH_UNORM24 = 1
+DEPTH_FLOAT32 = 2
+
+
+@njit(cache=True)
+def clamp01(x):
+    """clamp(x, 0, 1) with NaN -> 0 (GL43.md §13 pitfall 11: define clamp(NaN))."""
+    if not (x > F0):        # also catches NaN
+        return F0
+    if x > F1:
+        return F1
+    return x
+
+
+@njit(cache=True)
+def float_to_unorm8(x):
+    """Eq. 2.3 with b = 8: RNE of the float32 product clamp(x) * 255.0f."""
+    return np.uint8(np.rint(clamp01(np.float32(x)) * F255))
+
+
+@njit(cache=True)
+def unorm8_to_float(k):
+    """Eq. 2.1: c / (2^8 - 1), as a float32 division."""
+    return np.float32(k) / F255
+
+
+@njit(cache=True)
+def depth_to_unorm24(z):
+    """Eq. 2.3 with b = 24 for a DEPTH_COMPONENT24 buffer: RNE(clamp(z) * 16777215.0f)."""
+    return np.uint32(np.rint(clamp01(np.float32(z)) * F2P24M1))
+
+
+@njit(cache=True)
+def depth_passes(func, z_frag, z_stored):
+    """§17.3.6: compare the incoming depth with the stored one (same representation)."""
+    if func == C.LESS:
+        return z_frag < z_stored
+    if func == C.LEQUAL:
+        return z_frag <= z_stored
+    if func == C.GREATER:
+        return z_frag > z_stored
+    if func == C.GEQUAL:
+        return z_frag >= z_stored
+    if func == C.EQUAL:
+        return z_frag == z_stored
+    if func == C.NOTEQUAL:
+        return z_frag != z_stored
+    if func == C.ALWAYS:
+        return True
+    return False            # NEVER
+
+
+@njit(cache=True)
+def blend_factor(factor, src, dst, c):
+    """Table 17.2: the factor for channel c (0..3) from source and destination RGBA."""
+    if factor == C.ZERO:
+        return F0
+    if factor == C.ONE:
+        return F1
+    if factor == C.SRC_ALPHA:
+        return src[3]
+    if factor == C.ONE_MINUS_SRC_ALPHA:
+        return F1 - src[3]
+    if factor == C.SRC_COLOR:
+        return src[c]
+    if factor == C.ONE_MINUS_SRC_COLOR:
+        return F1 - src[c]
+    if factor == C.DST_ALPHA:
+        return dst[3]
+    if factor == C.ONE_MINUS_DST_ALPHA:
+        return F1 - dst[3]
+    if factor == C.DST_COLOR:
+        return dst[c]
+    return F1 - dst[c]      # ONE_MINUS_DST_COLOR
+
+
+@njit(cache=True)
+def blend_channel(equation, s, d, fs, fd):
+    """Table 17.1: combine source s and destination d with their factors."""
+    if equation == C.FUNC_ADD:
+        return s * fs + d * fd
+    if equation == C.FUNC_SUBTRACT:
+        return s * fs - d * fd
+    if equation == C.FUNC_REVERSE_SUBTRACT:
+        return d * fd - s * fs
+    if equation == C.MIN:
+        return min(s, d)
+    return max(s, d)        # MAX
+
+
+@njit(cache=True)
+def write_unorm8(target, y, x, color, blend, src_f, dst_f, equation, src_tmp, dst_tmp):
+    """Write (optionally blend) one fragment colour into a UNORM8 attachment (§17.3.8).
+
+    src_tmp and dst_tmp are float32[4] scratch. The target may have 1 or 4 channels;
+    a missing alpha reads as 1 (§17.3.8).
+    """
+    nc = target.shape[2]
+    if not blend:
+        for c in range(nc):
+            target[y, x, c] = float_to_unorm8(color[c])
+        return
+    for c in range(4):
+        src_tmp[c] = clamp01(color[c])
+        dst_tmp[c] = unorm8_to_float(target[y, x, c]) if c < nc else F1
+    if nc == 1:
+        dst_tmp[3] = F1
+    for c in range(nc):
+        fs = blend_factor(src_f, src_tmp, dst_tmp, c)
+        fd = blend_factor(dst_f, src_tmp, dst_tmp, c)
+        v = blend_channel(equation, src_tmp[c], dst_tmp[c], fs, fd)
+        target[y, x, c] = float_to_unorm8(v)
+
+
+@njit(cache=True)
+def write_float32(target, y, x, color, blend, src_f, dst_f, equation, src_tmp, dst_tmp):
+    """Write (optionally blend) one fragment colour into a float attachment, unclamped."""
+    nc = target.shape[2]
+    if not blend:
+        for c in range(nc):
+            target[y, x, c] = color[c]
+        return
+    for c in range(4):
+        src_tmp[c] = color[c]
+        dst_tmp[c] = target[y, x, c] if c < nc else F1
+    if nc == 1:
+        dst_tmp[3] = F1
+    for c in range(nc):
+        fs = blend_factor(src_f, src_tmp, dst_tmp, c)
+        fd = blend_factor(dst_f, src_tmp, dst_tmp, c)
+        target[y, x, c] = blend_channel(equation, src_tmp[c], dst_tmp[c], fs, fd)

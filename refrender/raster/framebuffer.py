@@ -1,0 +1,101 @@
+"""Framebuffer objects: colour attachments, a depth attachment, and clears
+(GL 4.3 §9.2 framebuffer objects, §9.2.8 attaching texture images, §17.4.3 clearing).
+
+Arrays are stored bottom-up like GL: row 0 is window y = 0. A colour attachment
+is an ndarray (height, width, channels) of uint8 (RGBA8/R8) or float32
+(RGBA32F/R32F); passing an existing array (e.g. `tex.storage[face]`) renders into
+it in place, which is how a cube-map face is attached (§9.2.8).
+"""
+
+import numpy as np
+
+from refrender.errors import UserError
+from refrender.raster import constants as C
+from refrender.raster.fragment_ops import clamp01, depth_to_unorm24, float_to_unorm8
+
+COLOR_FORMATS = {C.RGBA8: (np.uint8, 4), C.RGBA32F: (np.float32, 4),
+                 C.R8: (np.uint8, 1), C.R32F: (np.float32, 1)}
+DEPTH_FORMATS = {C.DEPTH_COMPONENT24: np.uint32, C.DEPTH_COMPONENT32F: np.float32}
+_DEPTH24_MAX = 16777215.0
+
+
+def _color_attachment(i, entry, width, height):
+    if isinstance(entry, np.ndarray):
+        if (entry.ndim != 3 or entry.shape[:2] != (height, width) or entry.shape[2] not in (1, 4)
+                or entry.dtype not in (np.uint8, np.float32)):
+            raise UserError(f"raster Framebuffer: colors[{i}] has shape {entry.shape} dtype "
+                            f"{entry.dtype}; expected ({height}, {width}, 4 or 1) uint8 or float32")
+        if not entry.flags.c_contiguous or not entry.flags.writeable:
+            raise UserError(f"raster Framebuffer: colors[{i}] must be a writeable C-contiguous "
+                            "array (e.g. tex.storage[face])")
+        return entry
+    if entry not in COLOR_FORMATS:
+        raise UserError(f"raster Framebuffer: colors[{i}]={entry!r}; expected RGBA8, RGBA32F, "
+                        "R8, R32F or an ndarray")
+    dtype, channels = COLOR_FORMATS[entry]
+    return np.zeros((height, width, channels), dtype)
+
+
+def _depth_attachment(entry, width, height):
+    if entry is None:
+        return None
+    if isinstance(entry, np.ndarray):
+        if (entry.shape != (height, width) or entry.dtype not in (np.uint32, np.float32)
+                or not entry.flags.c_contiguous):
+            raise UserError(f"raster Framebuffer: depth has shape {entry.shape} dtype {entry.dtype}; "
+                            f"expected a C-contiguous ({height}, {width}) uint32 (DEPTH24) or float32")
+        return entry
+    if entry not in DEPTH_FORMATS:
+        raise UserError(f"raster Framebuffer: depth={entry!r}; expected DEPTH_COMPONENT24, "
+                        "DEPTH_COMPONENT32F, None or an ndarray")
+    # The initial contents are undefined in GL; start at the clear value 1.0.
+    if entry == C.DEPTH_COMPONENT24:
+        return np.full((height, width), int(_DEPTH24_MAX), np.uint32)
+    return np.ones((height, width), np.float32)
+
+
+class Framebuffer:
+    """A framebuffer object with colour attachments (draw buffers 0..n-1) and a depth buffer."""
+
+    def __init__(self, width, height, colors=(C.RGBA8,), depth=C.DEPTH_COMPONENT24):
+        width, height = int(width), int(height)
+        if width <= 0 or height <= 0:
+            raise UserError(f"raster Framebuffer: size {width}x{height}; expected positive")
+        self.width, self.height = width, height
+        self.color = [_color_attachment(i, e, width, height) for i, e in enumerate(colors)]
+        self.depth = _depth_attachment(depth, width, height)
+
+    @property
+    def depth_is_float(self):
+        return self.depth is not None and self.depth.dtype == np.float32
+
+    def clear(self, color=(0.0, 0.0, 0.0, 0.0), depth=1.0, buffers=None):
+        """§17.4.3: clear the colour attachments listed in `buffers` (None = all) and
+        the depth buffer (depth=None leaves it). Clear values are converted like
+        fragment values: clamped and RNE-rounded for fixed-point attachments."""
+        if len(color) != 4:
+            raise UserError(f"raster Framebuffer.clear: color={color!r}; expected (r, g, b, a)")
+        indices = range(len(self.color)) if buffers is None else buffers
+        for i in indices:
+            if not 0 <= i < len(self.color):
+                raise UserError(f"raster Framebuffer.clear: buffers has {i}; the framebuffer "
+                                f"has {len(self.color)} colour attachments")
+            target = self.color[i]
+            nc = target.shape[2]
+            if target.dtype == np.uint8:
+                target[...] = [float_to_unorm8(np.float32(c)) for c in color[:nc]]
+            else:
+                target[...] = np.asarray(color[:nc], np.float32)
+        if depth is not None and self.depth is not None:
+            if self.depth.dtype == np.uint32:
+                self.depth[...] = depth_to_unorm24(np.float32(depth))
+            else:
+                self.depth[...] = clamp01(np.float32(depth))
+
+    def read_depth(self):
+        """The depth buffer as float64 values in [0, 1] (k / (2^24 - 1) for DEPTH24)."""
+        if self.depth is None:
+            raise UserError("raster Framebuffer.read_depth: the framebuffer has no depth buffer")
+        if self.depth.dtype == np.uint32:
+            return self.depth.astype(np.float64) / _DEPTH24_MAX
+        return self.depth.astype(np.float64)

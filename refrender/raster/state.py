@@ -1,0 +1,69 @@
+"""Fixed-function pipeline state for one draw call (GL 4.3 §13.6.1, §14.6.1, §17.3).
+
+Initial values are GL's own (§13.6.1 viewport and depth range, table 23.x state
+tables): depth test off with LESS, depth writes on, culling off with BACK,
+front face CCW, last-vertex provoking convention, blending off with ONE/ZERO
+and FUNC_ADD.
+"""
+
+from refrender.errors import UserError
+from refrender.raster import constants as C
+
+DEPTH_FUNCS = (C.NEVER, C.LESS, C.EQUAL, C.LEQUAL, C.GREATER, C.NOTEQUAL, C.GEQUAL, C.ALWAYS)
+BLEND_FACTORS = (C.ZERO, C.ONE, C.SRC_COLOR, C.ONE_MINUS_SRC_COLOR, C.SRC_ALPHA,
+                 C.ONE_MINUS_SRC_ALPHA, C.DST_ALPHA, C.ONE_MINUS_DST_ALPHA,
+                 C.DST_COLOR, C.ONE_MINUS_DST_COLOR)
+BLEND_EQUATIONS = (C.FUNC_ADD, C.FUNC_SUBTRACT, C.FUNC_REVERSE_SUBTRACT, C.MIN, C.MAX)
+
+
+def _check(value, allowed, keyword):
+    if value not in allowed:
+        raise UserError(f"raster State: {keyword}={value!r} is not one of "
+                        f"{', '.join(hex(a) for a in allowed)}")
+    return value
+
+
+class State:
+    """The state a draw reads: viewport, depth, culling, provoking vertex, blending.
+
+    `blend` is a bool (every draw buffer) or a list with one bool per draw buffer
+    (glEnablei(GL_BLEND, i), §17.3.8).
+    """
+
+    def __init__(self, viewport=None, depth_range=(0.0, 1.0),
+                 depth_test=False, depth_func=C.LESS, depth_mask=True,
+                 cull_face=False, cull_mode=C.BACK, front_face=C.CCW,
+                 provoking_vertex=C.LAST_VERTEX_CONVENTION,
+                 blend=False, blend_src=C.ONE, blend_dst=C.ZERO, blend_equation=C.FUNC_ADD):
+        if viewport is not None:
+            if len(viewport) != 4 or int(viewport[2]) <= 0 or int(viewport[3]) <= 0:
+                raise UserError(f"raster State: viewport={viewport!r}, expected (x, y, w, h) "
+                                "with w > 0 and h > 0")
+            viewport = tuple(int(v) for v in viewport)
+        self.viewport = viewport
+        if len(depth_range) != 2:
+            raise UserError(f"raster State: depth_range={depth_range!r}, expected (near, far)")
+        # §13.6.1: near and far are clamped to [0, 1] when they are specified.
+        self.depth_range = tuple(min(max(float(v), 0.0), 1.0) for v in depth_range)
+        self.depth_test = bool(depth_test)
+        self.depth_func = _check(depth_func, DEPTH_FUNCS, "depth_func")
+        self.depth_mask = bool(depth_mask)
+        self.cull_face = bool(cull_face)
+        self.cull_mode = _check(cull_mode, (C.FRONT, C.BACK, C.FRONT_AND_BACK), "cull_mode")
+        self.front_face = _check(front_face, (C.CW, C.CCW), "front_face")
+        self.provoking_vertex = _check(provoking_vertex, (C.FIRST_VERTEX_CONVENTION,
+                                                          C.LAST_VERTEX_CONVENTION),
+                                       "provoking_vertex")
+        if isinstance(blend, (list, tuple)):
+            self.blend = [bool(b) for b in blend]
+        else:
+            self.blend = bool(blend)
+        self.blend_src = _check(blend_src, BLEND_FACTORS, "blend_src")
+        self.blend_dst = _check(blend_dst, BLEND_FACTORS, "blend_dst")
+        self.blend_equation = _check(blend_equation, BLEND_EQUATIONS, "blend_equation")
+
+    def blend_enabled(self, i):
+        """Whether blending is on for draw buffer i."""
+        if isinstance(self.blend, list):
+            return self.blend[i] if i < len(self.blend) else False
+        return self.blend

@@ -1,0 +1,83 @@
+"""Vertex stage: vertex fetch, index fetch and instancing for glDrawArrays /
+glDrawElements and their Instanced forms (GL 4.3 §10.3-§10.5, §11.1).
+
+gl_VertexID is the vertex's index (first + i for arrays, the element value for
+elements, §11.1.3.9); gl_InstanceID counts instances 0..n-1 and the draw runs
+instance-major (§10.5: each instance is a complete draw). Each vertex that the
+draw references is shaded once per instance; shaders are pure functions, so
+this matches GL's "as if shaded per element" (§11.1 post-transform reuse).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from refrender.errors import UserError
+
+
+# Not disk-cached: it takes the user's shader (a numba dispatcher) as an argument.
+@njit(parallel=True)
+def _shade_vertices(vs, attribs, vertex_ids, instance_count, uniforms, textures, out):
+    n = vertex_ids.shape[0]
+    for inst in range(instance_count):
+        for i in prange(n):         # vertices are independent: any thread order gives the same bytes
+            vs(attribs, vertex_ids[i], inst, uniforms, textures, out[inst * n + i])
+
+
+def shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures):
+    """Run prog.vertex for each id in vertex_ids and each instance.
+
+    Returns float32 (instance_count * len(vertex_ids), 4 + n_vs_out): row
+    inst * n + i is vertex vertex_ids[i] of instance inst (gl_Position first).
+    """
+    stride = 4 + prog.n_vs_out
+    out = np.zeros((instance_count * len(vertex_ids), stride), np.float32)
+    if len(vertex_ids):
+        _shade_vertices(prog.vertex, attribs, vertex_ids, instance_count, uniforms, textures, out)
+    return out
+
+
+def as_attribs(attribs, max_vertex_id):
+    """The attribute array, float32 (n_vertices, k), checked to cover every vertex id
+    the draw uses (numba does not bounds-check, so this check is what prevents
+    out-of-range reads)."""
+    if attribs is None:
+        attribs = np.zeros((max(max_vertex_id + 1, 1), 1), np.float32)
+    attribs = np.ascontiguousarray(attribs, dtype=np.float32)
+    if attribs.ndim == 1:
+        attribs = attribs.reshape(-1, 1)
+    if attribs.ndim != 2:
+        raise UserError(f"raster draw: attribs has shape {attribs.shape}; expected "
+                        "(n_vertices, floats_per_vertex)")
+    if max_vertex_id >= attribs.shape[0]:
+        raise UserError(f"raster draw: the draw uses vertex {max_vertex_id} but attribs has "
+                        f"only {attribs.shape[0]} rows")
+    return attribs
+
+
+def as_uniforms(uniforms):
+    if uniforms is None:
+        return np.zeros(1, np.float32)
+    return np.ascontiguousarray(uniforms, dtype=np.float32).reshape(-1)
+
+
+def fetch_indices(indices):
+    """§10.4 DrawElements: the element array as int64, checked to be non-negative.
+
+    Returns (vertex_ids, local) where vertex_ids are the distinct vertex ids to
+    shade and local[i] is the row of element i in vertex_ids.
+    """
+    indices = np.asarray(indices)
+    if indices.ndim != 1 or indices.dtype.kind not in "iu":
+        raise UserError(f"raster draw_elements: indices has shape {indices.shape} dtype "
+                        f"{indices.dtype}; expected a 1-D integer array")
+    indices = indices.astype(np.int64)
+    if len(indices) == 0:
+        return indices, indices
+    lo, hi = int(indices.min()), int(indices.max())
+    if lo < 0:
+        raise UserError(f"raster draw_elements: negative index {lo}")
+    if hi - lo + 1 <= 2 * len(indices):
+        # A dense range: shade it whole, no sort needed.
+        return np.arange(lo, hi + 1, dtype=np.int64), indices - lo
+    vertex_ids, local = np.unique(indices, return_inverse=True)
+    return vertex_ids.astype(np.int64), local.astype(np.int64)
