@@ -95,3 +95,22 @@ KEYWORDS: tuple[Keyword, ...] = (
 
 # Further keywords that a generator or pass needs are appended here (own=True),
 # each with a default that keeps the sample scene as it is.
+KEYWORDS += (
+    # --- generators and asset bundle (refrender/scene/{geometry,textures,particles}.py) ---
+    Keyword("sandNoiseScale", "float", 25.0, "world units per noise unit of the sand heights (the sp* "
+            "frequencies are per noise unit)", 0.0, None, "the noise needs a finite scale", own=True, lo_open=True),
+    Keyword("swTexSize", "uint", 128, "width of the seaweed texture, texels (height: the larger of this and sHeight)",
+            8, 4096, _MEM, own=True),
+    Keyword("bubbleTexSize", "uint", 64, "edge of the bubble disc texture, texels", 4, 4096, _MEM, own=True),
+    Keyword("rayTexSize", "uint", 64, "edge of the sun-ray strip texture, texels", 2, 4096, _MEM, own=True),
+    Keyword("swQuadWidth", "float", 4.0, "width of each seaweed quad, world units", 0.0, None,
+            "a quad needs a width", own=True, lo_open=True),
+    Keyword("swQuadHeight", "float", 7.0, "mean height of the seaweed quads, world units (each bundle 0.7 to 1.3 times it)",
+            0.0, None, "a quad needs a height", own=True, lo_open=True),
+    Keyword("swClusterRadius", "float", 6.0, "radius of a seaweed cluster, world units", 0.0, None, own=True),
+    Keyword("bubblesPerGen", "uint", 16, "bubbles in the particle set drawn at every generator", 0, 10000, _MEM, own=True),
+    Keyword("rayLifeMin", "uint", 40, "shortest sun-ray lifetime, frames (eq. 21)", 1, 100000,
+            "a lifetime of 0 frames divides by zero in eq. 21", own=True),
+    Keyword("rayLifeMax", "uint", 120, "longest sun-ray lifetime, frames (at least rayLifeMin)", 1, 100000,
+            "a lifetime of 0 frames divides by zero in eq. 21", own=True),
+)

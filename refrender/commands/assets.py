@@ -1,0 +1,47 @@
+"""``refrender assets``: write every generated texture and buffer (issue 3, deliverable 3).
+
+The generation lives in refrender.scene.assets; this module wires it to the
+command line. The folder gets one PNG per texture for people and the bundle
+``assets.npz`` + ``assets.json`` for GPU ports (layout: docs/assets.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from refrender.scene.assets import build_assets, export_assets
+from refrender.scene.config import load_config
+
+HELP = "write every generated texture and buffer (PNGs and an npz + JSON bundle)"
+
+DESCRIPTION = """\
+Builds the scene's procedural assets (sand and rock meshes, rock offsets, seaweed
+bundles, bubble generators, particle start states, and the sand, green, rock,
+seaweed, bubble, ray and caustics textures) from the config and writes them:
+NAME.png for each texture (upright; 3D textures as a mosaic of slices) and one
+bundle, assets.npz + assets.json, that holds every array exactly as the renderer
+uploads it, with its dtype, shape, GL format, sampler state and sha256.
+"""
+
+EPILOG = """\
+examples:
+  refrender assets -o assets/                      # the default scene
+  refrender assets -o big/ --config scene.cfg      # another config
+"""
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "assets", help=HELP, description=DESCRIPTION, epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("-o", "--output", metavar="DIR", required=True, help="output folder (created if missing)")
+    parser.add_argument("--config", metavar="FILE", default=None, help="scene config file (default: the shipped one)")
+    parser.set_defaults(run=run)
+
+
+def run(args) -> int:
+    assets = build_assets(load_config(args.config))
+    paths = export_assets(assets, args.output)
+    print(f"wrote {len(paths)} files to {args.output}")
+    return 0

@@ -1,0 +1,277 @@
+"""Every generated buffer and texture of the scene, and the bundle a GPU port loads (issue 3).
+
+``build_assets(cfg)`` runs every generator (SCENE.md sections 3-5) and returns the
+arrays exactly as the renderer uploads them; ``export_assets(assets, outdir)`` writes
+them as PNGs for people plus one bundle, ``assets.npz`` + ``assets.json``
+(docs/assets.md is the layout).
+
+Randomness: one ``cfg.seed``; each generator draws from its own child Generator,
+``SeedSequence(seed, spawn_key=(STREAMS.index(name),))`` (what ``SeedSequence.spawn``
+makes), so changing one setting (say rocksNum) does not reshuffle unrelated assets.
+New streams are appended to STREAMS, never inserted, so old assets keep their bytes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from refrender.errors import UserError
+from refrender.scene import geometry, particles, textures, voronoi
+from refrender.scene.noise import make_permutation
+
+BUNDLE_VERSION = 1
+
+STREAMS = (
+    "sand_height", "rock_mesh", "rock_offsets", "sand_tex_tone", "sand_tex_grain",
+    "green_tex_patch", "green_tex_shade", "rock_tex_brown", "rock_tex_grey", "rock_tex_green",
+    "seaweed_tex", "caustics", "seaweed_layout", "bubble_generators", "bubble_start", "ray_start",
+)
+
+
+def stream(seed: int, name: str) -> np.random.Generator:
+    """The child Generator of one generator (module doc)."""
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(STREAMS.index(name),)))
+
+
+def perm(seed: int, name: str) -> np.ndarray:
+    """The noise permutation of one generator."""
+    return make_permutation(stream(seed, name))
+
+
+@dataclass(frozen=True)
+class TextureAsset:
+    """One texture as uploaded: data (layers, height, width, channels), row j = 0 is t = 0.
+    Filters and wraps are GL enum names ('LINEAR', 'REPEAT', ...)."""
+    name: str
+    target: str  # '2D' | '3D'
+    internal_format: str  # 'RGBA8' | 'RGBA32F'
+    data: np.ndarray
+    min_filter: str
+    mag_filter: str
+    wrap_s: str
+    wrap_t: str
+    wrap_r: str
+    border_color: tuple = (0.0, 0.0, 0.0, 0.0)
+    meaning: str = ""
+
+
+@dataclass
+class Assets:
+    config: object
+    textures: dict = field(default_factory=dict)  # name -> TextureAsset
+    buffers: dict = field(default_factory=dict)  # name -> ndarray
+
+    def manifest(self) -> dict:
+        """The JSON-able description of every array (the bundle's assets.json)."""
+        items = []
+        for tex in self.textures.values():
+            items.append({
+                "name": tex.name, "kind": "texture", "target": tex.target,
+                "internal_format": tex.internal_format, **_array_info(tex.data),
+                "layout": "layers, height, width, channels; row 0 is t = 0",
+                "min_filter": tex.min_filter, "mag_filter": tex.mag_filter,
+                "wrap_s": tex.wrap_s, "wrap_t": tex.wrap_t, "wrap_r": tex.wrap_r,
+                "border_color": [float(c) for c in tex.border_color], "meaning": tex.meaning,
+            })
+        for name, array in self.buffers.items():
+            entry = {"name": name, "kind": "buffer", **_array_info(array), "meaning": BUFFER_MEANING[name]}
+            if name in BUFFER_COLUMNS:
+                entry["columns"] = list(BUFFER_COLUMNS[name])
+            items.append(entry)
+        return {
+            "format": "refrender-assets", "version": BUNDLE_VERSION,
+            "config_digest": self.config.digest(),
+            "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.config.items()},
+            "arrays": items,
+        }
+
+
+def _array_info(array: np.ndarray) -> dict:
+    data = np.ascontiguousarray(array)
+    return {"dtype": data.dtype.str, "shape": list(data.shape),
+            "sha256": hashlib.sha256(data.tobytes()).hexdigest()}
+
+
+VERTEX8 = ("position_x", "position_y", "position_z", "normal_x", "normal_y", "normal_z", "u", "v")
+BUFFER_COLUMNS = {
+    "sand_vertices": VERTEX8,
+    "rock_vertices": VERTEX8,
+    "seaweed_vertices": ("position_x", "position_y", "position_z", "u", "v", "top"),
+    "bubble_generators": ("x", "y", "z"),
+    "bubble_start": particles.BUBBLE_COLUMNS,
+    "ray_start": particles.RAY_COLUMNS,
+}
+BUFFER_MEANING = {
+    "sand_vertices": "sand grid vertices, world space",
+    "sand_indices": "sand triangles (GL_TRIANGLES), counter-clockwise seen from +y",
+    "rock_vertices": "rock template mesh, object space; world = scale * p + offset (rock_offsets)",
+    "rock_indices": "rock template triangles (GL_TRIANGLES), counter-clockwise seen from +y",
+    "seaweed_vertices": "every seaweed bundle's quads, world space; top = 1 on the swaying vertices",
+    "seaweed_indices": "seaweed triangles (GL_TRIANGLES), draw without culling",
+    "bubble_generators": "world position of each bubble generator (one instance each)",
+    "bubble_start": "bubble particle set at frame 0, offsets relative to the generator",
+    "ray_start": "sun-ray particles at frame 0",
+}
+
+
+def _texture(name, target, data, filt, wraps, meaning, fmt="RGBA8", border=(0.0, 0.0, 0.0, 0.0)):
+    if data.ndim == 3:
+        data = data[None]
+    return TextureAsset(name, target, fmt, np.ascontiguousarray(data), filt, filt,
+                        wraps[0], wraps[1], wraps[2], tuple(float(b) for b in border), meaning)
+
+
+def build_textures(cfg) -> dict:
+    """Every texture, by name (docs/assets.md)."""
+    seed, size = cfg.seed, int(cfg.texSize)
+    rep, clamp = ("REPEAT",) * 3, ("CLAMP_TO_EDGE",) * 3
+    sw_height = max(int(cfg.swTexSize), int(np.ceil(cfg.sHeight)))
+    ray_border = textures.RAY_COLOR + (0.0,)
+    whd = int(cfg.textureWHD)
+    out = [
+        _texture("sand", "2D", textures.sand_texture(size, perm(seed, "sand_tex_tone"), perm(seed, "sand_tex_grain")),
+                 "LINEAR", rep, "sand colour, opaque"),
+        _texture("green", "2D", textures.green_texture(size, perm(seed, "green_tex_patch"),
+                                                       perm(seed, "green_tex_shade")),
+                 "LINEAR", rep, "dark green; alpha = patch coverage mixed over the sand"),
+        _texture("rock", "2D", textures.rock_texture(size, perm(seed, "rock_tex_brown"), perm(seed, "rock_tex_grey"),
+                                                     perm(seed, "rock_tex_green")),
+                 "LINEAR", rep, "rock: brown, grey and green layers already mixed, opaque"),
+        _texture("seaweed", "2D", textures.seaweed_texture(stream(seed, "seaweed_tex"), int(cfg.swTexSize), sw_height,
+                                                           int(cfg.swObj), float(cfg.sWidth), float(cfg.sHeight)),
+                 "LINEAR", clamp, "seaweed strands on transparent; u across a quad, v up"),
+        _texture("bubble", "2D", textures.bubble_texture(int(cfg.bubbleTexSize)), "LINEAR", clamp,
+                 "bubble disc, eq. 25 alpha"),
+        _texture("ray", "2D", textures.ray_texture(int(cfg.rayTexSize), int(cfg.rayTexSize)), "LINEAR",
+                 ("CLAMP_TO_BORDER",) * 3, "sun-ray strip: s across the ray, t along it", border=ray_border),
+        _texture("caustics", "3D", voronoi.caustics_texture(stream(seed, "caustics"), whd, int(cfg.pointsNum)),
+                 "LINEAR", rep, "Voronoi caustic intensity in alpha (RGB white); sample at P * stretch"),
+    ]
+    return {t.name: t for t in out}
+
+
+def build_assets(cfg) -> Assets:
+    """Every texture and buffer of the scene for ``cfg`` (a refrender.scene.config.Config)."""
+    if cfg.rayLifeMin > cfg.rayLifeMax:
+        raise UserError(f"rayLifeMin={cfg.rayLifeMin} is larger than rayLifeMax={cfg.rayLifeMax}; "
+                        "expected rayLifeMin <= rayLifeMax")
+    seed = cfg.seed
+    assets = Assets(config=cfg, textures=build_textures(cfg))
+    sand = geometry.SandSurface(cfg, perm(seed, "sand_height"))
+    b = assets.buffers
+    b["sand_vertices"], b["sand_indices"] = sand.mesh(float(cfg.sandTexRepeat))
+    b["rock_vertices"], b["rock_indices"] = geometry.rock_template(cfg, perm(seed, "rock_mesh"))
+    offsets = geometry.rock_offsets(cfg, stream(seed, "rock_offsets"), sand, b["rock_vertices"])
+    texels = np.zeros((1, max(1, len(offsets)), 4), np.float32)  # GL has no 0-wide texture
+    texels[0, :len(offsets)] = offsets
+    assets.textures["rock_offsets"] = _texture(
+        "rock_offsets", "2D", texels, "NEAREST", ("CLAMP_TO_EDGE",) * 3,
+        "texel (gl_InstanceID, 0): xyz = rock offset, w = uniform scale", fmt="RGBA32F")
+    b["seaweed_vertices"], b["seaweed_indices"] = geometry.seaweed_layout(cfg, stream(seed, "seaweed_layout"), sand)
+    b["bubble_generators"] = geometry.bubble_generators(cfg, stream(seed, "bubble_generators"))
+    b["bubble_start"] = particles.bubble_start(cfg, stream(seed, "bubble_start"))
+    b["ray_start"] = particles.ray_start(cfg, stream(seed, "ray_start"))
+    return assets
+
+
+# ----------------------------------------------------------------- export
+
+def _npz_bytes(arrays: dict) -> bytes:
+    """An .npz (np.load-able) with fixed zip timestamps, so equal arrays give equal bytes."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name, array in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            body = io.BytesIO()
+            np.lib.format.write_array(body, np.ascontiguousarray(array), allow_pickle=False)
+            zf.writestr(info, body.getvalue())
+    return buf.getvalue()
+
+
+def _png_bytes(tex: TextureAsset) -> bytes:
+    """A picture of the texture: upright (t = 0 at the bottom), 3D as a mosaic of its slices
+    (slice 0 top left, left to right), RGBA8 as is, RGBA32F scaled per channel to 0..255."""
+    from PIL import Image
+
+    data = tex.data
+    if data.dtype != np.uint8:
+        lo = data.min(axis=(0, 1, 2))
+        span = np.where(data.max(axis=(0, 1, 2)) > lo, data.max(axis=(0, 1, 2)) - lo, 1.0)
+        data = np.floor((data - lo) / span * 255.0 + 0.5).astype(np.uint8)
+        data[..., 3] = 255
+    layers, h, w, _ = data.shape
+    cols = int(np.ceil(np.sqrt(layers)))
+    rows = int(np.ceil(layers / cols))
+    mosaic = np.zeros((rows * h, cols * w, 4), np.uint8)
+    for k in range(layers):
+        r, c = divmod(k, cols)
+        mosaic[r * h:(r + 1) * h, c * w:(c + 1) * w] = data[k, ::-1]
+    if tex.target == "3D":  # the Voronoi is in alpha over white: show alpha as grey
+        mosaic = np.repeat(mosaic[..., 3:4], 3, axis=2)
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(mosaic)).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def bundle_files(assets: Assets) -> dict:
+    """file name -> bytes of everything export_assets writes."""
+    arrays = {f"texture_{n}": t.data for n, t in assets.textures.items()}
+    arrays.update({f"buffer_{n}": a for n, a in assets.buffers.items()})
+    manifest = assets.manifest()
+    for entry in manifest["arrays"]:
+        entry["npz_key"] = f"{entry['kind']}_{entry['name']}"
+    files = {f"{n}.png": _png_bytes(t) for n, t in assets.textures.items()}
+    files["assets.npz"] = _npz_bytes(arrays)
+    files["assets.json"] = (json.dumps(manifest, indent=2) + "\n").encode("utf-8")
+    return files
+
+
+def export_assets(assets: Assets, outdir) -> list[Path]:
+    """Write the PNGs and the bundle into outdir (created if needed). Every file is made in
+    memory first and written as a temporary file renamed into place, so an error leaves
+    no partial file. Returns the paths written."""
+    files = bundle_files(assets)
+    out = Path(outdir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"{out}: cannot create the output folder: {exc.strerror}") from None
+    temps = []
+    try:
+        for name, data in files.items():
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", dir=out)
+            temps.append((tmp, out / name))
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            os.chmod(tmp, 0o644)  # mkstemp makes it private; these are ordinary outputs
+        for tmp, final in temps:
+            os.replace(tmp, final)
+    except OSError as exc:
+        for tmp, _ in temps:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        raise UserError(f"{out}: cannot write the assets: {exc.strerror}") from None
+    return [final for _, final in temps]
+
+
+def load_bundle(outdir) -> tuple[dict, dict]:
+    """(manifest, {npz_key: array}) of a written bundle, checking every sha256."""
+    out = Path(outdir)
+    manifest = json.loads((out / "assets.json").read_text(encoding="utf-8"))
+    with np.load(out / "assets.npz", allow_pickle=False) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    for entry in manifest["arrays"]:
+        digest = hashlib.sha256(np.ascontiguousarray(arrays[entry["npz_key"]]).tobytes()).hexdigest()
+        if digest != entry["sha256"]:
+            raise UserError(f"{out / 'assets.npz'}: {entry['npz_key']}: sha256 does not match assets.json")
+    return manifest, arrays

@@ -1,0 +1,215 @@
+"""Meshes and layouts of the static and animated objects (SCENE.md sections 4 and 5).
+
+- Sand: a (sandGrid+1)^2 vertex grid over [-sandExtent, sandExtent]^2 at y = -sDepth +
+  spHeighConst * fbm_norm(x / sandNoiseScale, z / sandNoiseScale) (eq. 1, 2).
+- Rock template: a grid over the unit square mapped onto the unit disc, radius
+  rockSize, height rpHeighConst * sqrt(1 - r^2) * max(0, 1 + n) / (1 + rpAmpl) with
+  n = fbm_norm of the rp* parameters at the vertex's (x, z) in world units. The rim
+  (r = 1) is at y = 0, so the mesh has no edge or hole above its base.
+- Rock instances: (x, y, z, scale); world = scale * template + (x, y, z). Discs of
+  radius scale * rockSize do not overlap; y puts the lowest rim point exactly on the
+  sand (all other rim points are in it), so rocks neither float nor get buried.
+- Seaweed: bundles of three crossed quads 60 degrees apart around a vertical axis,
+  swNum bundles per cluster, clusters inside the fog distance; the bottom edge rests
+  on the sand at its lowest corner (like the rocks).
+- Bubble generators on the bottom at y = -bDepth.
+
+Vertex rows: position xyz, normal xyz, uv (sand, rock); seaweed: position xyz, uv,
+top. Triangles are counter-clockwise seen from above (+y). The sand surface used
+for placement is the triangulated one that is drawn (sand_height_at), not the noise.
+Heights are computed in float64 and stored float32.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from refrender.errors import UserError
+from refrender.scene.noise import fbm2_grid, fbm2_points
+
+PLACE_MIN = 0.1  # objects are placed at distances [PLACE_MIN, PLACE_MAX] * srFog from the origin
+PLACE_MAX = 0.9
+ROCK_SCALE = (0.6, 1.4)  # per-instance uniform scale range
+ROCK_GAP = 1.0  # extra clearance between rock footprints, world units
+PLACE_TRIES = 2000
+
+
+def grid_indices(n: int) -> np.ndarray:
+    """Triangles of an (n+1) x (n+1) vertex grid, vertex (i, j) = j * (n+1) + i with i
+    along +x and j along +z: (v00, v01, v10) and (v10, v01, v11), CCW seen from +y."""
+    i, j = np.meshgrid(np.arange(n), np.arange(n))
+    v00 = (j * (n + 1) + i).ravel()
+    v10 = v00 + 1
+    v01 = v00 + (n + 1)
+    v11 = v01 + 1
+    return np.stack([v00, v01, v10, v10, v01, v11], axis=1).ravel().astype(np.uint32)
+
+
+def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """Unit vertex normals: the area-weighted sum of the adjacent triangles' normals."""
+    p = positions.astype(np.float64)
+    tri = indices.reshape(-1, 3).astype(np.int64)
+    face = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
+    acc = np.zeros_like(p)
+    for corner in range(3):
+        np.add.at(acc, tri[:, corner], face)
+    length = np.sqrt((acc * acc).sum(axis=1))
+    return acc / np.where(length > 0.0, length, 1.0)[:, None]
+
+
+def _vertex_rows(pos: np.ndarray, indices: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    return np.concatenate([pos, vertex_normals(pos, indices), uv], axis=1).astype(np.float32)
+
+
+class SandSurface:
+    """The sand grid's heights and the height of the drawn (triangulated) surface anywhere."""
+
+    def __init__(self, cfg, perm: np.ndarray):
+        self.n = int(cfg.sandGrid)
+        self.extent = float(cfg.sandExtent)
+        self.coords = np.linspace(-self.extent, self.extent, self.n + 1)
+        u = self.coords / float(cfg.sandNoiseScale)
+        noise = fbm2_grid(u, u, perm, int(cfg.spOctaves), float(cfg.spPersist), float(cfg.spFreq),
+                          float(cfg.spAmpl), False, True)
+        # heights[j, i]: row j along z, column i along x; stored as it is uploaded (float32).
+        self.heights = (-float(cfg.sDepth) + float(cfg.spHeighConst) * noise).astype(np.float32)
+
+    def height_at(self, x, z) -> np.ndarray:
+        """Height of the triangulated sand at (x, z), clamped to the terrain's edge."""
+        cell = 2.0 * self.extent / self.n
+        gx = np.clip((np.asarray(x, np.float64) + self.extent) / cell, 0.0, self.n)
+        gz = np.clip((np.asarray(z, np.float64) + self.extent) / cell, 0.0, self.n)
+        i = np.minimum(np.floor(gx).astype(np.int64), self.n - 1)
+        j = np.minimum(np.floor(gz).astype(np.int64), self.n - 1)
+        fx, fz = gx - i, gz - j
+        h = self.heights.astype(np.float64)
+        h00, h10, h01, h11 = h[j, i], h[j, i + 1], h[j + 1, i], h[j + 1, i + 1]
+        lower = h00 + fx * (h10 - h00) + fz * (h01 - h00)  # triangle (v00, v01, v10)
+        upper = h11 + (1.0 - fx) * (h01 - h11) + (1.0 - fz) * (h10 - h11)  # (v10, v01, v11)
+        return np.where(fx + fz <= 1.0, lower, upper)
+
+    def mesh(self, tex_repeat: float) -> tuple[np.ndarray, np.ndarray]:
+        """(vertices float32 (N, 8), indices uint32): one uv mapping over the whole bottom."""
+        x, z = np.meshgrid(self.coords, self.coords)
+        pos = np.stack([x.ravel(), self.heights.astype(np.float64).ravel(), z.ravel()], axis=1)
+        t = (self.coords + self.extent) / (2.0 * self.extent) * tex_repeat
+        us, vs = np.meshgrid(t, t)
+        indices = grid_indices(self.n)
+        return _vertex_rows(pos, indices, np.stack([us.ravel(), vs.ravel()], axis=1)), indices
+
+
+def rock_template(cfg, perm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rock template mesh (vertices float32 (N, 8), indices uint32); see module doc."""
+    n = int(cfg.rockGrid)
+    g = np.linspace(-1.0, 1.0, n + 1)
+    u, v = np.meshgrid(g, g)  # u along +x (column i), v along +z (row j)
+    # Square -> disc (elliptical grid mapping): the square's edge lands on the unit circle.
+    dx = u * np.sqrt(1.0 - v * v / 2.0)
+    dz = v * np.sqrt(1.0 - u * u / 2.0)
+    radius = float(cfg.rockSize)
+    x, z = radius * dx, radius * dz
+    noise = fbm2_points(x.ravel(), z.ravel(), perm, int(cfg.rpOctaves), float(cfg.rpPersist),
+                        float(cfg.rpFreq), float(cfg.rpAmpl), False, True).reshape(x.shape)
+    dome = np.sqrt(np.maximum(0.0, 1.0 - (dx * dx + dz * dz)))
+    rough = np.maximum(0.0, 1.0 + noise) / (1.0 + float(cfg.rpAmpl))
+    y = float(cfg.rpHeighConst) * dome * rough
+    edge = (np.abs(u) == 1.0) | (np.abs(v) == 1.0)
+    y = np.where(edge, 0.0, y)  # the rim sits exactly at the base
+    pos = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+    uv = np.stack([(u.ravel() + 1.0) / 2.0, (v.ravel() + 1.0) / 2.0], axis=1)
+    indices = grid_indices(n)
+    return _vertex_rows(pos, indices, uv), indices
+
+
+def rock_rim(template: np.ndarray, grid: int) -> np.ndarray:
+    """(x, z) of the template's rim vertices (the grid's boundary)."""
+    xz = template[:, [0, 2]].reshape(grid + 1, grid + 1, 2)
+    edge = np.zeros((grid + 1, grid + 1), dtype=bool)
+    edge[0, :] = edge[-1, :] = edge[:, 0] = edge[:, -1] = True
+    return xz[edge].astype(np.float64)
+
+
+def _polar(rng: np.random.Generator, r_min: float, r_max: float) -> tuple[float, float]:
+    """A point uniform by area in the annulus r_min <= r <= r_max around the origin."""
+    r = math.sqrt(rng.uniform(r_min * r_min, r_max * r_max))
+    a = rng.uniform(0.0, 2.0 * math.pi)
+    return r * math.cos(a), r * math.sin(a)
+
+
+def rock_offsets(cfg, rng: np.random.Generator, sand: SandSurface, template: np.ndarray) -> np.ndarray:
+    """rocksNum rows (x, y, z, scale), float32; see module doc. Raises UserError when the
+    rocks cannot be placed without overlapping."""
+    radius = float(cfg.rockSize)
+    r_min = PLACE_MIN * float(cfg.srFog) + ROCK_SCALE[1] * radius
+    r_max = max(r_min, PLACE_MAX * float(cfg.srFog))
+    rim = rock_rim(template, int(cfg.rockGrid))
+    rows = []
+    for _ in range(int(cfg.rocksNum)):
+        for _try in range(PLACE_TRIES):
+            x, z = _polar(rng, r_min, r_max)
+            s = rng.uniform(*ROCK_SCALE)
+            if all(math.hypot(x - ox, z - oz) >= (s + os) * radius + ROCK_GAP for ox, _, oz, os in rows):
+                break
+        else:
+            raise UserError(
+                f"rocksNum={cfg.rocksNum}: only {len(rows)} rocks of radius up to "
+                f"{ROCK_SCALE[1] * radius:g} fit without overlapping within {r_max:g} of the viewer "
+                f"(0.9 * srFog); lower rocksNum or rockSize, or raise srFog")
+        ground = sand.height_at(x + s * rim[:, 0], z + s * rim[:, 1])
+        rows.append((x, float(ground.min()), z, s))  # template rim is at y = 0
+    return np.array(rows, dtype=np.float32).reshape(-1, 4)
+
+
+def seaweed_bundle(height: float, width: float, angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """One bundle around the origin: three quads 60 degrees apart, rows (x, y, z, u, v, top)
+    float64 (12, 6), and its 18 indices. Bottom at y = 0, top at y = height."""
+    verts = []
+    for q in range(3):
+        a = angle + q * math.pi / 3.0
+        cx, cz = 0.5 * width * math.cos(a), 0.5 * width * math.sin(a)
+        verts += [(-cx, 0.0, -cz, 0.0, 0.0, 0.0), (cx, 0.0, cz, 1.0, 0.0, 0.0),
+                  (cx, height, cz, 1.0, 1.0, 1.0), (-cx, height, -cz, 0.0, 1.0, 1.0)]
+    quad = np.array([0, 1, 2, 0, 2, 3])
+    return np.array(verts), np.concatenate([quad + 4 * q for q in range(3)])
+
+
+def seaweed_layout(cfg, rng: np.random.Generator, sand: SandSurface) -> tuple[np.ndarray, np.ndarray]:
+    """Every seaweed bundle of every cluster: (vertices float32 (N, 6), indices uint32).
+
+    Cluster centres are uniform by area at [0.1, 0.9] * srFog from the viewer (minus the
+    cluster radius); bundles uniform in a disc of swClusterRadius around their centre, each
+    with a random turn and a height of 0.7..1.3 * swQuadHeight."""
+    r_cluster = float(cfg.swClusterRadius)
+    r_min = PLACE_MIN * float(cfg.srFog) + r_cluster
+    r_max = max(r_min, PLACE_MAX * float(cfg.srFog) - r_cluster)
+    width = float(cfg.swQuadWidth)
+    verts, indices = [], []
+    for _ in range(int(cfg.sClustersNum)):
+        cx, cz = _polar(rng, r_min, r_max)
+        for _ in range(int(cfg.swNum)):
+            dx, dz = _polar(rng, 0.0, r_cluster)
+            angle = rng.uniform(0.0, math.pi / 3.0)
+            height = rng.uniform(0.7, 1.3) * float(cfg.swQuadHeight)
+            bundle, idx = seaweed_bundle(height, width, angle)
+            bundle[:, 0] += cx + dx
+            bundle[:, 2] += cz + dz
+            bottom = bundle[:, 5] == 0.0
+            base = sand.height_at(bundle[bottom, 0], bundle[bottom, 2]).min()
+            bundle[:, 1] += base
+            indices.append(idx + 12 * len(verts))
+            verts.append(bundle)
+    if not verts:
+        return np.zeros((0, 6), np.float32), np.zeros(0, np.uint32)
+    return np.concatenate(verts).astype(np.float32), np.concatenate(indices).astype(np.uint32)
+
+
+def bubble_generators(cfg, rng: np.random.Generator) -> np.ndarray:
+    """bGenNum world positions (float32 (bGenNum, 3)) at y = -bDepth, uniform by area at
+    [0.1, 0.9] * srFog from the viewer."""
+    rows = []
+    for _ in range(int(cfg.bGenNum)):
+        x, z = _polar(rng, PLACE_MIN * float(cfg.srFog), PLACE_MAX * float(cfg.srFog))
+        rows.append((x, -float(cfg.bDepth), z))
+    return np.array(rows, dtype=np.float32).reshape(-1, 3)

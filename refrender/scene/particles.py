@@ -1,0 +1,67 @@
+"""Start states of the particle systems (SCENE.md sections 3 and 5): bubbles and sun rays.
+
+Only the state at frame 0 is made here; the animation (refrender/scene/animation.py)
+integrates it (eq. 11-13) and respawns particles. Every column is documented in
+docs/assets.md; the column names below are the contract.
+
+Bubbles (one set, instanced at every generator): an offset from the generator in a
+small sphere, a slow upward start velocity, a radius, the mass of the air inside
+(eq. 26, 27: m = rho V, V = 4/3 pi r^3) and a phase in [0, 1) saying how far through
+its rise the bubble is at frame 0, so they do not all start together.
+
+Sun rays (eq. 21, 22): a point on the water surface y = wLvlHeight, a lifetime in
+frames, the visibility at frame 0, its maximum, the step of eq. 21
+(maxVisibility / (2 lifetime)) and the direction the visibility moves (+1 rising,
+-1 falling), so the rays start at random points of their cycle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+AIR_DENSITY = 1.2  # kg/m^3 at the surface: the gas in the bubble (eq. 26)
+BUBBLE_RADIUS = (0.05, 0.15)  # start radius range, world units (metres)
+BUBBLE_SPREAD = 0.4  # offsets lie within this radius of the generator
+BUBBLE_RISE = (0.2, 0.5)  # start upward speed range, units per second
+RAY_VISIBILITY = (0.25, 0.6)  # maxVisibility range
+
+BUBBLE_COLUMNS = ("offset_x", "offset_y", "offset_z", "velocity_x", "velocity_y", "velocity_z",
+                  "radius", "mass", "phase")
+RAY_COLUMNS = ("x", "y", "z", "lifetime", "visibility", "max_visibility", "step", "direction")
+
+
+def bubble_start(cfg, rng: np.random.Generator) -> np.ndarray:
+    """float32 (bubblesPerGen, 9) in BUBBLE_COLUMNS order."""
+    n = int(cfg.bubblesPerGen)
+    # Offsets uniform in a ball: a direction (normalised Gaussian) times r = R u^(1/3).
+    g = rng.normal(size=(n, 3))
+    length = np.sqrt((g * g).sum(axis=1))
+    direction = g / np.where(length > 0.0, length, 1.0)[:, None]
+    r = BUBBLE_SPREAD * np.array([math.pow(u, 1.0 / 3.0) for u in rng.uniform(size=n)])
+    offset = direction * r[:, None]
+    velocity = np.zeros((n, 3))
+    velocity[:, 1] = rng.uniform(*BUBBLE_RISE, size=n)
+    radius = rng.uniform(*BUBBLE_RADIUS, size=n)
+    mass = AIR_DENSITY * (4.0 / 3.0) * math.pi * (radius * radius * radius)
+    phase = rng.uniform(0.0, 1.0, size=n)
+    cols = [offset, velocity, radius[:, None], mass[:, None], phase[:, None]]
+    return np.concatenate(cols, axis=1).astype(np.float32)
+
+
+def ray_start(cfg, rng: np.random.Generator) -> np.ndarray:
+    """float32 (raysNum, 8) in RAY_COLUMNS order; x, z uniform by area within srFog."""
+    n = int(cfg.raysNum)
+    r = float(cfg.srFog) * np.sqrt(rng.uniform(size=n))
+    a = rng.uniform(0.0, 2.0 * math.pi, size=n)
+    x = r * np.array([math.cos(t) for t in a])
+    z = r * np.array([math.sin(t) for t in a])
+    y = np.full(n, float(cfg.wLvlHeight))
+    lifetime = rng.integers(int(cfg.rayLifeMin), int(cfg.rayLifeMax) + 1, size=n).astype(np.float64)
+    max_vis = rng.uniform(*RAY_VISIBILITY, size=n)
+    visibility = rng.uniform(size=n) * max_vis
+    step = max_vis / (lifetime * 2.0)  # eq. (21)
+    direction = np.where(rng.uniform(size=n) < 0.5, 1.0, -1.0)
+    cols = [x, y, z, lifetime, visibility, max_vis, step, direction]
+    return np.stack(cols, axis=1).astype(np.float32).reshape(n, len(RAY_COLUMNS))
