@@ -8,6 +8,8 @@ import os
 import sys
 from pathlib import Path
 
+pytest_plugins = ["refrender.golden.pytest_plugin"]
+
 ROOT = Path(__file__).resolve().parents[1]
 # tools/ holds the moderngl twin used by the cross-check tests.
 if str(ROOT / "tools") not in sys.path:

@@ -1,0 +1,156 @@
+"""The golden manifest, tests/golden/manifest.json (GOLDEN.md §4.2), and provenance.
+
+One entry per case, keyed "suite/case_id":
+
+    {"image":  {"sha256": ..., "shape": [h, w, c], "dtype": "uint8"},      (optional)
+     "arrays": {"depth": {"sha256": ..., "shape": [...], "dtype": "float32"}, ...},
+     "params": {...the scene parameters the test gave...},
+     "provenance": {"refrender": ..., "git_commit": ..., "numpy": ..., ...}}
+
+The files are implied by the key: <suite>/<case_id>.png and <suite>/<case_id>.npz.
+The manifest makes the fast exact check independent of any encoder and makes golden
+changes readable in a diff. It is written sorted and indented, one case per block,
+and every write re-reads the file under a lock and changes only the entries this
+process touched, so parallel pytest workers (xdist) never lose each other's updates.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import os
+import platform
+import re
+import subprocess
+from importlib import metadata
+from pathlib import Path
+
+from refrender.errors import UserError
+
+MANIFEST_FORMAT = 1
+NUMBER = r"\s*-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?"
+NUMBER_LIST = re.compile(rf"\[((?:{NUMBER},)*{NUMBER})\s*\]")
+
+
+def _one_line(match) -> str:
+    # Only lists json.dumps spread over lines: a string value never holds a raw newline.
+    if "\n" not in match.group(0):
+        return match.group(0)
+    return "[" + ", ".join(n.strip() for n in match.group(1).split(",")) + "]"
+
+
+class Manifest:
+    """The manifest file, loaded once, updated entry by entry."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.entries: dict[str, dict] = self._read()
+
+    def _read(self) -> dict:
+        if not self.path.exists():
+            return {}
+        text = self.path.read_text(encoding="utf-8")
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise UserError(f"{self.path}, line {exc.lineno}: not valid JSON ({exc.msg})") from None
+        if not isinstance(data, dict) or not isinstance(data.get("cases"), dict):
+            raise UserError(f"{self.path}: expected an object with keys 'format' and 'cases'")
+        if data.get("format") != MANIFEST_FORMAT:
+            raise UserError(
+                f"{self.path}: keyword 'format' is {data.get('format')!r}, expected {MANIFEST_FORMAT}"
+            )
+        return data["cases"]
+
+    def get(self, case: str) -> dict | None:
+        return self.entries.get(case)
+
+    def __contains__(self, case: str) -> bool:
+        return case in self.entries
+
+    def cases(self) -> list[str]:
+        return sorted(self.entries)
+
+    def set(self, case: str, entry: dict | None) -> None:
+        """Write (or with None, delete) one entry, merging with the file on disk."""
+        with self._locked():
+            # Re-read: other workers may have written their cases meanwhile.
+            on_disk = self._read()
+            if entry is None:
+                on_disk.pop(case, None)
+            else:
+                on_disk[case] = entry
+            self._write(on_disk)
+            self.entries = on_disk
+
+    @contextlib.contextmanager
+    def _locked(self):
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        lock_path = self.path.with_name(self.path.name + ".lock")
+        with open(lock_path, "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(lock, fcntl.LOCK_UN)
+
+    def _write(self, cases: dict) -> None:
+        text = json.dumps({"format": MANIFEST_FORMAT, "cases": cases}, indent=1, sort_keys=True)
+        # Shapes on one line: [64, 64, 4] reads better in a diff than four lines.
+        text = NUMBER_LIST.sub(_one_line, text)
+        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        tmp.write_text(text + "\n", encoding="utf-8")
+        os.replace(tmp, self.path)
+
+
+def _version(package: str) -> str | None:
+    # importlib.metadata, not `import numba`: recording a version must not cost a JIT import.
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def _git_commit(root: Path) -> str | None:
+    """HEAD's commit, with '+dirty' when tracked files differ from it; None outside git."""
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"],
+                              capture_output=True, text=True, timeout=10)
+        if head.returncode != 0:
+            return None
+        status = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                                capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    dirty = "+dirty" if status.returncode == 0 and status.stdout.strip() else ""
+    return head.stdout.strip() + dirty
+
+
+def current_provenance(root=None) -> dict:
+    """What produced a golden: refrender and library versions, the git commit."""
+    from refrender import __version__
+
+    return {
+        "refrender": __version__,
+        "git_commit": _git_commit(Path(root or os.getcwd())),
+        "python": platform.python_version(),
+        "numpy": _version("numpy"),
+        "numba": _version("numba"),
+        "pillow": _version("pillow"),
+    }
+
+
+def jsonable(value):
+    """Params as plain JSON values: numpy scalars and arrays, tuples and paths converted."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy scalar or array
+        return jsonable(value.tolist())
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    raise UserError(f"golden params: value {value!r} of type {type(value).__name__} is not JSON-serialisable")

@@ -1,0 +1,298 @@
+"""The golden store: check a rendered case against tests/golden, or (re)write it.
+
+GOLDEN.md §4.3 to §4.6. ``GoldenStore.check`` is what the pytest fixture calls;
+it knows nothing of pytest, so the CLI and the self-tests use it directly.
+
+A check, in order:
+1. canonicalise the inputs (uint8 (h, w, 3|4) image, plain numeric arrays);
+2. no manifest entry, or a golden file gone: *missing*; it FAILS with the command
+   that creates it, unless the update mode (missing, failed or all) writes it;
+3. decode the golden's files and check they hash to the manifest (a hand-edited
+   PNG or manifest is *corrupt* and fails);
+4. fast path: the sha256 of the actual pixels and arrays equal the manifest's:
+   pass; the case's old artifacts are removed;
+5. otherwise compare fully under the profile (exact by default); the update modes
+   failed and all rewrite the golden and pass; else the artifacts are written and
+   the check fails with a message listing them, the key numbers and the commands.
+
+Update modes nest: missing (create absent goldens) < failed (also rewrite those
+that differ) < all (also, at the end of a full run, remove unused ones).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from refrender.errors import UserError
+from refrender.golden.artifacts import clear_case_results, write_artifacts
+from refrender.golden.compare import Exact, compare_arrays, compare_images
+from refrender.golden.encoding import (array_sha256, canonical_array, canonical_image, describe,
+                                       read_npz, read_png, write_npz, write_png)
+from refrender.golden.manifest import Manifest, current_provenance, jsonable
+
+ENV_VAR = "REFRENDER_UPDATE_GOLDENS"
+UPDATE_MODES = ("missing", "failed", "all")
+NAME = re.compile(r"[A-Za-z0-9_.-]+")
+ARRAY_NAME = re.compile(r"[A-Za-z0-9_]+")
+
+
+class GoldenFailure(AssertionError):
+    """A case does not match its golden (or has none); the message says what to do."""
+
+
+class GoldenWarning(UserWarning):
+    """Something about a golden worth a look that does not fail the test."""
+
+
+def resolve_update_mode(environ=os.environ, option: str | None = None) -> str | None:
+    """The update mode from --update-goldens (wins) or $REFRENDER_UPDATE_GOLDENS; refused under CI."""
+    mode = option if option is not None else environ.get(ENV_VAR) or None
+    if mode is None:
+        return None
+    if mode not in UPDATE_MODES:
+        raise UserError(f"{ENV_VAR} / --update-goldens: got {mode!r}, expected one of "
+                        f"{', '.join(UPDATE_MODES)}")
+    if environ.get("CI"):
+        raise UserError(f"{ENV_VAR}={mode} refused: the environment variable CI is set "
+                        f"(CI={environ['CI']!r}); goldens are regenerated on a developer machine "
+                        "and reviewed, never by CI")
+    return mode
+
+
+def validate_case(case: str) -> tuple[str, str]:
+    parts = case.split("/") if isinstance(case, str) else []
+    if len(parts) != 2 or not all(NAME.fullmatch(p) and not p.startswith(".") for p in parts):
+        raise UserError(f"golden case {case!r}: expected 'suite/case_id' with both parts made of "
+                        "[A-Za-z0-9_.-] (not starting with '.')")
+    return parts[0], parts[1]
+
+
+def _param_text(value) -> str:
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if isinstance(value, (list, tuple)):
+        return "_".join(_param_text(v) for v in value)
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", str(value))
+
+
+def make_case_id(suite: str, name: str | None = None, **params) -> str:
+    """'suite/name__key-value__...' from scene parameters, in the order given.
+
+    make_case_id("skybox", frame=120, yaw=30, pitch=-10) == "skybox/frame-120__yaw-30__pitch--10"
+    """
+    parts = ([name] if name else []) + [f"{key}-{_param_text(value)}" for key, value in params.items()]
+    case = f"{suite}/{'__'.join(parts) or 'default'}"
+    validate_case(case)
+    return case
+
+
+def regenerate_command(mode: str, nodeid: str | None) -> str:
+    target = shlex.quote(nodeid) if nodeid else "<the test that checks this case>"
+    return f"{ENV_VAR}={mode} python -m pytest {target}"
+
+
+def _shown(path: Path) -> str:
+    """A path relative to the working directory when it is below it."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+class GoldenStore:
+    """tests/golden (manifest, PNGs, .npz) plus results/golden, for one session."""
+
+    def __init__(self, golden_dir, results_dir, update: str | None = None, root=None):
+        if update is not None and update not in UPDATE_MODES:
+            raise UserError(f"update mode {update!r}: expected one of {', '.join(UPDATE_MODES)}")
+        self.golden_dir = Path(golden_dir)
+        self.results_dir = Path(results_dir)
+        self.update = update
+        self.root = Path(root) if root else self.golden_dir
+        self._manifest = None
+        self._provenance = None
+        self.touched: dict[str, str | None] = {}  # case -> node id of the test that checked it
+        self.created: list[str] = []
+        self.rewritten: list[str] = []
+        self.removed: list[str] = []
+
+    @property
+    def manifest(self) -> Manifest:
+        if self._manifest is None:
+            self._manifest = Manifest(self.golden_dir / "manifest.json")
+        return self._manifest
+
+    @property
+    def provenance(self) -> dict:
+        if self._provenance is None:
+            self._provenance = current_provenance(self.root)
+        return self._provenance
+
+    def paths(self, case: str) -> tuple[Path, Path]:
+        suite, case_id = validate_case(case)
+        base = self.golden_dir / suite / case_id
+        return Path(f"{base}.png"), Path(f"{base}.npz")
+
+    # -- writing -------------------------------------------------------------------
+    def write_golden(self, case, image=None, arrays=None, params=None, provenance=None) -> dict:
+        """Write a case's PNG, .npz and manifest entry (and read them back to be sure)."""
+        png, npz = self.paths(case)
+        entry = {"params": jsonable(params or {}), "provenance": provenance or self.provenance}
+        if image is not None:
+            image = canonical_image(image)
+            write_png(png, image)
+            entry["image"] = describe(image)
+            if array_sha256(read_png(png)) != entry["image"]["sha256"]:
+                raise RuntimeError(f"{png}: the PNG written does not decode to the same pixels")
+        elif png.exists():
+            png.unlink()
+        if arrays:
+            write_npz(npz, arrays)
+            entry["arrays"] = {name: describe(a) for name, a in sorted(arrays.items())}
+        elif npz.exists():
+            npz.unlink()
+        self.manifest.set(case, entry)
+        return entry
+
+    def remove_golden(self, case: str) -> None:
+        for path in self.paths(case):
+            if path.exists():
+                path.unlink()
+        suite_dir = self.paths(case)[0].parent
+        if suite_dir.is_dir() and not any(suite_dir.iterdir()):
+            suite_dir.rmdir()
+        self.manifest.set(case, None)
+        self.removed.append(case)
+
+    def unused(self) -> list[str]:
+        """Manifest cases no check touched in this session."""
+        return [case for case in self.manifest.cases() if case not in self.touched]
+
+    # -- checking ------------------------------------------------------------------
+    def check(self, case, image=None, arrays=None, params=None, compare=None, nodeid=None) -> str:
+        """Check one case; returns 'passed', 'created', 'rewritten' or 'passed-within-tolerance'."""
+        validate_case(case)
+        image = None if image is None else canonical_image(image, f"image of {case}")
+        arrays = _canonical_arrays(case, arrays)
+        if image is None and not arrays:
+            raise UserError(f"golden case {case}: give image=..., arrays=... or both")
+        params = jsonable(params or {})
+        profile = compare or Exact()
+        if self.update and not isinstance(profile, Exact):
+            raise UserError(f"golden case {case}: goldens are written only from the CPU reference "
+                            f"with the exact comparison, not under {profile!r}")
+        self._touch(case, nodeid)
+        now = {"params": params, "provenance": None,
+               "image": None if image is None else describe(image),
+               "arrays": {name: describe(a) for name, a in sorted(arrays.items())}}
+        entry = self.manifest.get(case)
+        png, npz = self.paths(case)
+        missing = entry is None or ("image" in entry and not png.exists()) \
+            or (bool(entry.get("arrays")) and not npz.exists())
+        if missing:
+            if self.update:
+                return self._write(case, image, arrays, params, self.created, "created")
+            return self._fail(case, "missing", nodeid, image, arrays, None, {}, entry, now, [])
+        golden_image, golden_arrays, problems = self._load(case, entry)
+        same = not problems and _hashes(entry) == _hashes(now)
+        if same and params == entry.get("params"):
+            clear_case_results(self.results_dir, case)
+            return "passed"
+        if self.update in ("failed", "all"):
+            return self._write(case, image, arrays, params, self.rewritten, "rewritten")
+        if same:
+            warnings.warn(GoldenWarning(
+                f"golden {case}: pixels match but the params differ (golden {entry.get('params')}, "
+                f"now {params}); refresh with {regenerate_command('failed', nodeid)}"), stacklevel=3)
+            clear_case_results(self.results_dir, case)
+            return "passed"
+        image_cmp, array_cmps = self._compare(golden_image, image, golden_arrays, arrays, profile, problems)
+        if not problems and (image_cmp is None or image_cmp.passed) \
+                and all(c.passed for c in array_cmps.values()):
+            return "passed-within-tolerance"
+        verdict = "corrupt" if any("does not decode" in p for p in problems) else "mismatch"
+        return self._fail(case, verdict, nodeid, image, arrays, golden_image, array_cmps, entry, now,
+                          problems, image_cmp)
+
+    def _touch(self, case, nodeid):
+        first = self.touched.get(case, nodeid)
+        if case in self.touched and first != nodeid:
+            raise UserError(f"golden case {case} is checked by two tests: {first} and {nodeid}; "
+                            "give each its own case id")
+        self.touched[case] = nodeid
+
+    def _write(self, case, image, arrays, params, outcome_list, outcome) -> str:
+        self.write_golden(case, image, arrays, params)
+        outcome_list.append(case)
+        clear_case_results(self.results_dir, case)
+        return outcome
+
+    def _load(self, case, entry):
+        """Decode the golden's files; list every way they disagree with the manifest."""
+        png, npz = self.paths(case)
+        problems, golden_image, golden_arrays = [], None, {}
+        if "image" in entry:
+            golden_image = read_png(png)
+            if array_sha256(golden_image) != entry["image"]["sha256"]:
+                problems.append(f"{_shown(png)} does not decode to the manifest's sha256 "
+                                "(the file or the manifest was changed by hand)")
+        if entry.get("arrays"):
+            golden_arrays = read_npz(npz)
+            for name, record in entry["arrays"].items():
+                if name not in golden_arrays or array_sha256(golden_arrays[name]) != record["sha256"]:
+                    problems.append(f"{_shown(npz)}: array {name!r} does not decode to the manifest's sha256")
+        return golden_image, golden_arrays, problems
+
+    @staticmethod
+    def _compare(golden_image, image, golden_arrays, arrays, profile, problems):
+        image_cmp = None
+        if (golden_image is None) != (image is None):
+            problems.append("the golden has an image and the test gave none" if image is None
+                            else "the test gave an image and the golden has none")
+        elif image is not None:
+            image_cmp = compare_images(golden_image, image, profile)
+        array_cmps = {}
+        for name in sorted(set(golden_arrays) | set(arrays)):
+            if name not in arrays:
+                problems.append(f"array {name!r} is in the golden but the test did not give it")
+            elif name not in golden_arrays:
+                problems.append(f"array {name!r} was given but is not in the golden")
+            else:
+                array_cmps[name] = compare_arrays(golden_arrays[name], arrays[name],
+                                                  getattr(profile, "array_ulps", 0))
+        return image_cmp, array_cmps
+
+    def _fail(self, case, verdict, nodeid, image, arrays, golden_image, array_cmps, entry, now,
+              problems, image_cmp=None):
+        now["provenance"] = self.provenance
+        stats = {"case": case, "test": nodeid, "verdict": verdict, "problems": problems,
+                 "image": None if image_cmp is None else image_cmp.stats,
+                 "arrays": {name: c.stats for name, c in array_cmps.items()},
+                 "golden": entry, "now": now}
+        out = write_artifacts(self.results_dir, case, expected_image=golden_image, actual_image=image,
+                              comparison=image_cmp, actual_arrays=arrays, stats=stats)
+        from refrender.golden.report import failure_message
+
+        raise GoldenFailure(failure_message(stats, _shown(out), regenerate_command, nodeid))
+
+
+def _canonical_arrays(case, arrays) -> dict:
+    if arrays is None:
+        return {}
+    if not isinstance(arrays, dict):
+        raise UserError(f"golden case {case}: arrays must be a dict name -> ndarray")
+    for name in arrays:
+        if not isinstance(name, str) or not ARRAY_NAME.fullmatch(name):
+            raise UserError(f"golden case {case}: array name {name!r} must be made of [A-Za-z0-9_]")
+    return {name: canonical_array(np.asarray(a)) for name, a in arrays.items()}
+
+
+def _hashes(record) -> tuple:
+    image = (record.get("image") or {}).get("sha256")
+    return image, {name: r["sha256"] for name, r in (record.get("arrays") or {}).items()}
