@@ -384,3 +384,58 @@ def test_plugin_unused_goldens(pytester):
     removed.stdout.fnmatch_lines(["*goldens removed (unused) (1)*", "*demo/two*"])
     assert not (pytester.path / "tests/golden/demo/two.png").exists()
     assert run(pytester, "--strict-goldens").ret == 0
+
+
+# -- GPU-port expectations ---------------------------------------------------------------
+EXPECTATIONS = """
+default_profile = "edges"
+
+[profiles.edges]
+mode = "threshold"
+channel = 1
+position_deviation = 1
+window = [16, 8]
+
+[profiles.soft]
+mode = "fuzzy"
+threshold = 0.03
+
+[[cases]]
+match = "caustics/*"
+profile = "soft"
+reason = "filtered content"
+
+[[cases]]
+match = "demo/two"
+profile = "exact"
+"""
+
+
+def test_expectations_resolve_profiles(tmp_path):
+    from refrender.golden.expectations import Expectations
+
+    path = tmp_path / "gl43-mesa.toml"
+    path.write_text(EXPECTATIONS)
+    exp = Expectations(path)
+    assert exp.profile_for("caustics/frame-1") == Fuzzy(threshold=0.03)
+    assert exp.profile_for("demo/two") == Exact()
+    assert exp.profile_for("skybox/x") == Threshold(channel=1, position_deviation=1, window=(16, 8))
+    path.write_text('[profiles.bad]\nmode = "threshold"\nchanel = 1\n')
+    with pytest.raises(UserError, match="unknown keyword 'chanel'"):
+        Expectations(path)
+    path.write_text('[[cases]]\nmatch = "*"\nprofile = "nope"\n')
+    with pytest.raises(UserError, match="'nope' is not a profile"):
+        Expectations(path)
+
+
+def test_plugin_gpu_port_run_uses_expectations(pytester):
+    make_project(pytester)
+    run(pytester, "--update-goldens=missing").assert_outcomes(passed=2)
+    make_project(pytester, one=2)  # demo/one off by 1 LSB everywhere: a "GPU port's" output
+    pytester.makefile(".toml", expect=EXPECTATIONS)
+    result = run(pytester, "--golden-expectations=expect.toml")
+    result.assert_outcomes(passed=2)
+    result.stdout.fnmatch_lines(["*tolerance profile (1)*", "*demo/one*"])
+    run(pytester).assert_outcomes(passed=1, failed=1)  # the CPU run stays exact
+    refused = run(pytester, "--golden-expectations=expect.toml", "--update-goldens=failed")
+    assert refused.ret == pytest.ExitCode.USAGE_ERROR

@@ -2,7 +2,8 @@
 
 - ``Exact()``: the default and the only mode for the CPU reference: decoded pixels
   identical, float arrays identical by bits (NaN == NaN when the bits agree).
-- ``Threshold(channel=1, position_deviation=0, max_failing_pixels=0, window=None)``:
+- ``Threshold(channel=1, position_deviation=0, max_failing_pixels=0, window=None,
+  array_ulps=0)``:
   for GPU ports. A pixel passes when every channel's |Δ| <= channel (dEQP
   intThresholdCompare; 1 = 2^(8-8), dEQP's getColorThreshold for 8-bit targets).
   With position_deviation=d it may instead pass when a pixel within ±d px in the
@@ -40,11 +41,12 @@ class Exact:
 
 @dataclass(frozen=True)
 class Threshold:
-    channel: int = 1
+    channel: int | tuple = 1  # one |Δ| bound for all channels, or one per channel
     position_deviation: int = 0
     max_failing_pixels: int = 0
     window: tuple | None = None  # (size W, max failing M in any W x W window)
     accept_out_of_bounds: bool = False
+    array_ulps: int = 0  # float arrays: within this many ULPs (0 = bit-exact)
     mode = "threshold"
 
 
@@ -87,8 +89,8 @@ def difference_stats(expected: np.ndarray, actual: np.ndarray) -> dict:
     return stats
 
 
-def _within(a: np.ndarray, b: np.ndarray, channel: int) -> np.ndarray:
-    return (np.abs(a.astype(np.int16) - b.astype(np.int16)) <= channel).all(axis=2)
+def _within(a: np.ndarray, b: np.ndarray, channel) -> np.ndarray:
+    return (np.abs(a.astype(np.int16) - b.astype(np.int16)) <= np.asarray(channel)).all(axis=2)
 
 
 def _found_within_deviation(pixels: np.ndarray, other: np.ndarray, channel: int, d: int) -> np.ndarray:

@@ -9,7 +9,8 @@ in tests/conftest.py (elsewhere: ``-p refrender.golden.pytest_plugin``).
 
 Options: ``--update-goldens[=MODE]`` (MODE missing, failed (the default) or all;
 the same as REFRENDER_UPDATE_GOLDENS=MODE, refused when $CI is set) and
-``--strict-goldens`` (unused manifest entries fail a full run instead of warning).
+``--strict-goldens`` (unused manifest entries fail a full run instead of warning)
+and ``--golden-expectations=FILE`` (a GPU port's tolerance profiles, expectations.py).
 ini keys ``golden_dir`` (default tests/golden) and ``golden_results_dir``
 (default results/golden), relative to the rootdir.
 
@@ -26,11 +27,13 @@ import os
 import pytest
 
 from refrender.errors import UserError
+from refrender.golden.expectations import Expectations
 from refrender.golden.report import session_summary
 from refrender.golden.store import UPDATE_MODES, GoldenFailure, GoldenStore, make_case_id, resolve_update_mode
 
 STORE = pytest.StashKey[GoldenStore]()
 RUN = pytest.StashKey[dict]()
+EXPECTATIONS = pytest.StashKey[object]()
 
 
 def pytest_addoption(parser):
@@ -42,6 +45,9 @@ def pytest_addoption(parser):
                          "Write it --update-goldens=MODE: a separate word is taken as the mode.")
     group.addoption("--strict-goldens", action="store_true", default=False,
                     help="fail a full run when manifest entries were not checked by any test")
+    group.addoption("--golden-expectations", default=None, metavar="FILE",
+                    help="a GPU port's tolerance profiles (TOML, see refrender.golden.expectations); "
+                         "cases are then compared under them instead of exactly")
     parser.addini("golden_dir", "folder of the golden images and manifest.json", default="tests/golden")
     parser.addini("golden_results_dir", "folder of the failure artifacts", default="results/golden")
 
@@ -49,20 +55,27 @@ def pytest_addoption(parser):
 def pytest_configure(config):
     try:
         mode = resolve_update_mode(os.environ, config.getoption("update_goldens"))
+        expectations_file = config.getoption("golden_expectations")
+        expectations = Expectations(expectations_file) if expectations_file else None
     except UserError as exc:
         raise pytest.UsageError(str(exc)) from None
+    if mode and expectations:
+        raise pytest.UsageError("--golden-expectations with an update mode: goldens are written only "
+                                "by the CPU reference, never from a GPU port's run")
     root = config.rootpath
     config.stash[STORE] = GoldenStore(root / config.getini("golden_dir"),
                                       root / config.getini("golden_results_dir"),
                                       update=mode, root=root)
+    config.stash[EXPECTATIONS] = expectations
     config.stash[RUN] = {"deselected": 0, "finished": 0}
 
 
 class GoldenFixture:
     """What a test gets as ``golden``: check() bound to the test's node id."""
 
-    def __init__(self, store: GoldenStore, nodeid: str):
+    def __init__(self, store: GoldenStore, nodeid: str, expectations=None):
         self._store = store
+        self._expectations = expectations
         self.nodeid = nodeid
 
     @property
@@ -75,6 +88,8 @@ class GoldenFixture:
 
     def check(self, case, image=None, arrays=None, params=None, compare=None) -> str:
         """Compare with tests/golden/<case> (see refrender.golden.store.GoldenStore.check)."""
+        if compare is None and self._expectations is not None:
+            compare = self._expectations.profile_for(case)
         try:
             return self._store.check(case, image=image, arrays=arrays, params=params,
                                      compare=compare, nodeid=self.nodeid)
@@ -84,7 +99,7 @@ class GoldenFixture:
 
 @pytest.fixture
 def golden(request) -> GoldenFixture:
-    return GoldenFixture(request.config.stash[STORE], request.node.nodeid)
+    return GoldenFixture(request.config.stash[STORE], request.node.nodeid, request.config.stash[EXPECTATIONS])
 
 
 def pytest_deselected(items):

@@ -87,7 +87,8 @@ def session_summary(store, unused: list[str], strict: bool) -> list[tuple[str, s
     """(colour, line) pairs for the terminal summary; empty when there is nothing to say."""
     lines = []
     for title, cases in (("created", store.created), ("rewritten", store.rewritten),
-                         ("removed (unused)", store.removed)):
+                         ("removed (unused)", store.removed),
+                         ("that differ but pass under their tolerance profile", store.tolerated)):
         if cases:
             lines.append(("yellow", f"goldens {title} ({len(cases)}):"))
             lines += [("yellow", f"  {case}") for case in cases]

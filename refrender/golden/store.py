@@ -121,6 +121,7 @@ class GoldenStore:
         self.created: list[str] = []
         self.rewritten: list[str] = []
         self.removed: list[str] = []
+        self.tolerated: list[str] = []  # differed, but passed under a tolerance profile
 
     @property
     def manifest(self) -> Manifest:
@@ -215,6 +216,7 @@ class GoldenStore:
         image_cmp, array_cmps = self._compare(golden_image, image, golden_arrays, arrays, profile, problems)
         if not problems and (image_cmp is None or image_cmp.passed) \
                 and all(c.passed for c in array_cmps.values()):
+            self.tolerated.append(case)
             return "passed-within-tolerance"
         verdict = "corrupt" if any("does not decode" in p for p in problems) else "mismatch"
         return self._fail(case, verdict, nodeid, image, arrays, golden_image, array_cmps, entry, now,
