@@ -189,6 +189,19 @@ def test_hand_edited_png_is_reported(tmp_path):
         store(tmp_path).check("frames/f0", image=img, nodeid=NODE)
 
 
+def test_manifest_writes_merge_with_other_processes(tmp_path):
+    from refrender.golden.manifest import Manifest
+
+    first, second = Manifest(tmp_path / "m.json"), Manifest(tmp_path / "m.json")  # two xdist workers
+    first.set("a/one", {"params": {}})
+    second.set("a/two", {"params": {}})
+    first.set("a/three", {"params": {}})
+    assert Manifest(tmp_path / "m.json").cases() == ["a/one", "a/three", "a/two"]
+    (tmp_path / "m.json").write_text('{"format": 1,\n "cases": [}')
+    with pytest.raises(UserError, match="m.json, line 2: not valid JSON"):
+        Manifest(tmp_path / "m.json")
+
+
 def test_user_mistakes_raise_user_errors(tmp_path):
     s = store(tmp_path)
     for case in ("nosuite", "a/b/c", "sky box/x", "s/.hidden"):
@@ -353,6 +366,9 @@ def test_plugin_failure_and_rewrite(pytester):
     result.stdout.fnmatch_lines(["*demo/one differs*", "*results/golden/demo/one/*",
                                  "*REFRENDER_UPDATE_GOLDENS=failed*"])
     assert (pytester.path / "results/golden/demo/one/diff.png").exists()
+    report = (pytester.path / "results/golden/report.html").read_text()
+    assert "demo/one" in report and 'src="demo/one/diff.png"' in report
+    result.stdout.fnmatch_lines(["*1 golden case(s) failed; side by side:*report.html"])
     result = run(pytester, "--update-goldens")  # no value: failed
     result.assert_outcomes(passed=2)
     result.stdout.fnmatch_lines(["*goldens rewritten (1)*", "*demo/one*"])

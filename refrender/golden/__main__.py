@@ -1,7 +1,8 @@
 """``python -m refrender.golden``: list, verify, accept and remove goldens (GOLDEN.md §4.7).
 
-The review flow without a browser: a failing run leaves results/golden/<suite>/<case>/
-(actual.png, expected.png, diff.png, mask.png, stats.json); look at them, then
+The review flow: a failing run leaves results/golden/<suite>/<case>/
+(actual.png, expected.png, diff.png, mask.png, stats.json) and results/golden/report.html
+showing them side by side (``report`` rewrites it); look at them, then
 
     python -m refrender.golden accept skybox/frame-0120      # this one case
     python -m refrender.golden accept --all                  # every case with results
@@ -24,6 +25,7 @@ import numpy as np
 from refrender.errors import UserError
 from refrender.golden.artifacts import case_results_dir, clear_case_results
 from refrender.golden.encoding import array_sha256, read_npz, read_png
+from refrender.golden.html_report import write_html_report
 from refrender.golden.store import GoldenStore, resolve_update_mode, validate_case
 
 
@@ -112,6 +114,7 @@ def cmd_accept(args) -> int:
         store.write_golden(case, image, arrays, params, provenance)
         clear_case_results(store.results_dir, case)
         print(f"{verb} {case} from {results}")
+    write_html_report(store.results_dir)  # drop the accepted cases from the page
     print("review: git diff tests/golden (and git status tests/golden for new files)")
     return 0
 
@@ -124,6 +127,12 @@ def cmd_remove(args) -> int:
             raise UserError(f"remove: {case} is not in {store.manifest.path}")
         store.remove_golden(case)
         print(f"removed {case}")
+    return 0
+
+
+def cmd_report(args) -> int:
+    report = write_html_report(args.results_dir)
+    print(report if report else f"no artifacts under {args.results_dir}: nothing failed")
     return 0
 
 
@@ -142,6 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("cases", nargs="*", metavar="CASE")
     p.add_argument("--all", action="store_true", help="every case that has results")
     p.set_defaults(run=cmd_accept)
+    p = sub.add_parser("report", help="write results/golden/report.html from the artifacts")
+    p.set_defaults(run=cmd_report)
     p = sub.add_parser("remove", help="delete goldens and their manifest entries")
     p.add_argument("cases", nargs="+", metavar="CASE")
     p.set_defaults(run=cmd_remove)

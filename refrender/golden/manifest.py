@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import hashlib
 import json
 import os
 import platform
 import re
 import subprocess
+import tempfile
 from importlib import metadata
 from pathlib import Path
 
@@ -87,7 +89,11 @@ class Manifest:
     @contextlib.contextmanager
     def _locked(self):
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        lock_path = self.path.with_name(self.path.name + ".lock")
+        # The lock file lives in the temp dir, keyed by the manifest's path, so that no
+        # stray file appears in tests/golden (and the manifest itself is replaced, not
+        # rewritten in place, so it cannot carry the lock).
+        key = hashlib.sha256(str(self.path.resolve()).encode()).hexdigest()[:16]
+        lock_path = Path(tempfile.gettempdir()) / f"refrender-golden-manifest-{key}.lock"
         with open(lock_path, "w") as lock:
             fcntl.flock(lock, fcntl.LOCK_EX)
             try:

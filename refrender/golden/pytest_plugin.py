@@ -28,6 +28,7 @@ import pytest
 
 from refrender.errors import UserError
 from refrender.golden.expectations import Expectations
+from refrender.golden.html_report import write_html_report
 from refrender.golden.report import session_summary
 from refrender.golden.store import UPDATE_MODES, GoldenFailure, GoldenStore, make_case_id, resolve_update_mode
 
@@ -145,6 +146,8 @@ def pytest_sessionfinish(session, exitstatus):
         elif unused and config.getoption("strict_goldens") and session.exitstatus == 0:
             session.exitstatus = pytest.ExitCode.TESTS_FAILED
     config.stash[RUN]["unused"] = unused
+    if store.failed:
+        config.stash[RUN]["report"] = write_html_report(store.results_dir)
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
@@ -152,6 +155,9 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
     if store is None:
         return
     lines = session_summary(store, config.stash[RUN].get("unused", []), config.getoption("strict_goldens"))
+    report = config.stash[RUN].get("report")
+    if report is not None:
+        lines.append(("red", f"{len(store.failed)} golden case(s) failed; side by side: {report}"))
     if lines:
         terminalreporter.section("golden images", sep="=", yellow=True)
         for colour, line in lines:

@@ -122,6 +122,7 @@ class GoldenStore:
         self.rewritten: list[str] = []
         self.removed: list[str] = []
         self.tolerated: list[str] = []  # differed, but passed under a tolerance profile
+        self.failed: list[str] = []
 
     @property
     def manifest(self) -> Manifest:
@@ -273,6 +274,7 @@ class GoldenStore:
     def _fail(self, case, verdict, nodeid, image, arrays, golden_image, array_cmps, entry, now,
               problems, image_cmp=None):
         now["provenance"] = self.provenance
+        self.failed.append(case)
         stats = {"case": case, "test": nodeid, "verdict": verdict, "problems": problems,
                  "image": None if image_cmp is None else image_cmp.stats,
                  "arrays": {name: c.stats for name, c in array_cmps.items()},
