@@ -107,9 +107,12 @@ def test_alpha_blend_layers_and_instances(twin):
 
     our_colors = [np.asarray(c) for c in ours.color]
     gl_colors = theirs.color
-    _, total, worst8, within8 = gltwin.compare("blend RGBA8 (UNORM8 steps)", our_colors[0],
-                                               gl_colors[0], 1)
+    drawn = layers > 0          # compare where something was blended
+    _, total, worst8, within8 = gltwin.compare("blend RGBA8 (UNORM8 steps)",
+                                               our_colors[0][drawn][:, None],
+                                               gl_colors[0][drawn][:, None], 1)
     _, _, worst32, within32 = gltwin.compare("blend RGBA32F (UNORM8 steps)",
-                                             our_colors[1] * 255.0, gl_colors[1] * 255.0, 1)
+                                             our_colors[1][drawn][:, None] * 255.0,
+                                             gl_colors[1][drawn][:, None] * 255.0, 1)
     assert within8 == total, f"RGBA8 blend differs by {worst8} steps"
     assert within32 == total, f"RGBA32F blend differs by {worst32 / 255.0}"

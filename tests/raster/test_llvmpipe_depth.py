@@ -9,12 +9,13 @@ and nearly every pixel must keep the same winning triangle (a flip is only
 possible where two triangles' depths are within a unit or so).
 """
 
-import numba
 import numpy as np
 import pytest
 
 import gltwin
 from refrender import raster as gl
+# the same pass-through position + flat colour shaders as the coverage cross-check
+from test_llvmpipe_coverage import GL_FS, GL_VS, flat_colour_fs, pass_through_vs
 
 pytestmark = pytest.mark.llvmpipe
 
@@ -43,31 +44,6 @@ def id_attribs(tris):
     rows = np.concatenate([tris, np.repeat(colour[:, None, :].astype(np.float32), 3, 1)], 2)
     return rows.reshape(-1, 8).astype(np.float32)
 
-
-@numba.njit(cache=True)
-def pass_through_vs(attribs, vertex_id, instance_id, uniforms, textures, out):
-    for i in range(8):
-        out[i] = attribs[vertex_id, i]
-
-
-@numba.njit(cache=True)
-def flat_colour_fs(frag_coord, inputs, front_facing, uniforms, textures, out):
-    for i in range(4):
-        out[0, i] = inputs[i]
-    return True
-
-
-GL_VS = """#version 430
-layout(location = 0) in vec4 position;
-layout(location = 1) in vec4 colour;
-flat out vec4 v_colour;
-void main() { gl_Position = position; v_colour = colour; }
-"""
-GL_FS = """#version 430
-flat in vec4 v_colour;
-layout(location = 0) out vec4 frag;
-void main() { frag = v_colour; }
-"""
 
 CASES = {
     "depth LESS, range (0, 1)": (dict(depth_test=True), 1.0),
@@ -99,9 +75,11 @@ def test_depth24_within_one_unit(twin, case):
     our_depth, gl_depth = np.asarray(ours.depth).astype(np.int64), theirs.depth.astype(np.int64)
     our_id, gl_id = np.asarray(ours.color[0]), theirs.color[0]
     covered_ours, covered_gl = our_id[..., 3] > 0, gl_id[..., 3] > 0
-    _, total, worst, within = gltwin.compare(f"{case}: DEPTH24", our_depth, gl_depth, 1)
-    exact_id, _, _, _ = gltwin.compare(f"{case}: winning triangle", our_id, gl_id)
-    print(f"{case}: {int(covered_gl.sum())} pixels covered")
     assert np.array_equal(covered_ours, covered_gl), "covered pixels differ"
+    # compared over the covered pixels only (the cleared ones agree trivially)
+    _, total, worst, within = gltwin.compare(f"{case}: DEPTH24 (units)", our_depth[covered_gl],
+                                             gl_depth[covered_gl], 1)
+    exact_id, _, _, _ = gltwin.compare(f"{case}: winning triangle", our_id[covered_gl][:, None],
+                                       gl_id[covered_gl][:, None])
     assert within == total, f"DEPTH24 differs by up to {worst} units"
     assert total - exact_id <= max(2, total // 500), "too many pixels keep another triangle"

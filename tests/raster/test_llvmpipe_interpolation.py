@@ -120,13 +120,15 @@ def check(label, ours, theirs):
     for i, name in enumerate(NAMES):
         scale = 1.0 if ours[i].dtype == np.uint8 else 255.0   # compare in UNORM8 steps
         _, total, worst, within = gltwin.compare(f"{label}: {name} (UNORM8 steps)",
-                                                 ours[i] * scale, theirs[i] * scale, 1)
+                                                 ours[i][covered][:, None] * scale,
+                                                 theirs[i][covered][:, None] * scale, 1)
         assert within == total, f"{label}: {name} differs by {worst} UNORM8 steps"
-    gltwin.compare(f"{label}: gl_FragCoord.xy", ours[4][..., :2], theirs[4][..., :2])
-    gltwin.compare(f"{label}: gl_FragCoord.z", ours[4][..., 2], theirs[4][..., 2], 1e-6)
-    rel_w = np.abs(ours[4][..., 3] - theirs[4][..., 3]) / np.maximum(theirs[4][..., 3], 1e-30)
+    frag_ours, frag_gl = ours[4][covered], theirs[4][covered]
+    gltwin.compare(f"{label}: gl_FragCoord.xy", frag_ours[:, None, :2], frag_gl[:, None, :2])
+    gltwin.compare(f"{label}: gl_FragCoord.z", frag_ours[:, 2], frag_gl[:, 2], 1e-6)
+    rel_w = np.abs(frag_ours[:, 3] - frag_gl[:, 3]) / frag_gl[:, 3]
     print(f"{label}: gl_FragCoord.w worst relative difference {float(rel_w.max()):.3g}")
-    assert np.array_equal(ours[4][..., :2], theirs[4][..., :2])
+    assert np.array_equal(frag_ours[:, :2], frag_gl[:, :2]), "gl_FragCoord.xy differs"
 
 
 def test_smooth_noperspective_flat_triangles(twin):
