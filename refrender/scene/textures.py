@@ -35,9 +35,10 @@ SEAWEED_PALETTE = np.array([
 
 
 def to_unorm8(values: np.ndarray) -> np.ndarray:
-    """float in [0, 1] -> uint8 by round(c * 255) (GL's UNORM conversion)."""
-    v = np.clip(np.asarray(values, dtype=np.float32), F0, F1)
-    return np.floor(v * np.float32(255.0) + np.float32(0.5)).astype(np.uint8)
+    """float in [0, 1] -> uint8 by round(c * 255) (GL's UNORM conversion), the product
+    taken in float64 so that it is exact for float32 inputs."""
+    v = np.clip(np.asarray(values, dtype=np.float64), 0.0, 1.0)
+    return np.floor(v * 255.0 + 0.5).astype(np.uint8)
 
 
 def smoothstep(e0: float, e1: float, x: np.ndarray) -> np.ndarray:
@@ -102,16 +103,16 @@ def bubble_texture(size: int) -> np.ndarray:
     rr = x * x + y * y
     r = size / 2.0
     alpha = np.where(rr > r * r, 0.0, np.sqrt(rr) / size)
-    return _rgba(np.ones((size, size, 3), np.float32), alpha.astype(np.float32))
+    return _rgba(np.ones((size, size, 3)), alpha)
 
 
 def ray_texture(width: int, height: int) -> np.ndarray:
     """Sun-ray strip: light turquoise; s runs across the ray, t along it. Alpha falls toward
     the two long edges (s = 0, 1) as (4 s (1 - s))^2 and is constant along t."""
-    s = (np.arange(width, dtype=np.float32) + np.float32(0.5)) / np.float32(width)
-    across = np.float32(4.0) * s * (F1 - s)
+    s = (np.arange(width, dtype=np.float64) + 0.5) / width
+    across = 4.0 * s * (1.0 - s)
     alpha = np.broadcast_to(across * across, (height, width))
-    rgb = np.broadcast_to(np.asarray(RAY_COLOR, np.float32), (height, width, 3))
+    rgb = np.broadcast_to(np.asarray(RAY_COLOR), (height, width, 3))
     return _rgba(rgb, alpha)
 
 

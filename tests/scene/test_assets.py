@@ -1,0 +1,161 @@
+"""The asset bundle (issue 3, deliverables 2-3): every texture and buffer as the contract
+says, determinism across builds, processes and thread counts, stream independence,
+and the export (PNGs, npz + JSON, atomic writes, the CLI)."""
+
+import hashlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from refrender.cli import main
+from refrender.errors import UserError
+from refrender.scene.assets import build_assets, export_assets, load_bundle
+from refrender.scene.config import Config
+
+ROOT = Path(__file__).resolve().parents[2]
+SMALL = dict(textureWHD=16, texSize=32, sandGrid=24, rocksNum=8, sClustersNum=3, swNum=4, bGenNum=5,
+             raysNum=40, swTexSize=32, sHeight=30.0, sWidth=4.0, bubbleTexSize=16, rayTexSize=8)
+FILTERS = {"LINEAR", "NEAREST"}
+
+
+@pytest.fixture(scope="module")
+def small():
+    return build_assets(Config().replace(**SMALL))
+
+
+@pytest.fixture(scope="module")
+def default():
+    return build_assets(Config())
+
+
+def digests(assets):
+    return {e["kind"] + ":" + e["name"]: e["sha256"] for e in assets.manifest()["arrays"]}
+
+
+def test_every_texture_as_the_contract_says(default):
+    cfg = default.config
+    t = default.textures
+    assert set(t) == {"sand", "green", "rock", "seaweed", "bubble", "ray", "caustics", "rock_offsets"}
+    for name, tex in t.items():
+        assert tex.name == name and tex.min_filter in FILTERS and tex.mag_filter in FILTERS
+        assert tex.data.ndim == 4 and tex.data.flags.c_contiguous
+        want = (np.float32, "RGBA32F") if name == "rock_offsets" else (np.uint8, "RGBA8")
+        assert (tex.data.dtype, tex.internal_format) == want and tex.data.shape[3] == 4
+        assert tex.target == ("3D" if name == "caustics" else "2D")
+        if tex.target == "2D":
+            assert tex.data.shape[0] == 1
+    for name in ("sand", "green"):  # SCENE.md: REPEAT, LINEAR
+        assert (t[name].wrap_s, t[name].wrap_t, t[name].min_filter) == ("REPEAT", "REPEAT", "LINEAR")
+    assert t["caustics"].data.shape == (cfg.textureWHD,) * 3 + (4,)
+    assert {t["caustics"].wrap_s, t["caustics"].wrap_t, t["caustics"].wrap_r} == {"REPEAT"}
+    assert t["bubble"].wrap_s == t["bubble"].wrap_t == "CLAMP_TO_EDGE"
+    assert t["ray"].wrap_s == t["ray"].wrap_t == "CLAMP_TO_BORDER" and t["ray"].border_color[3] == 0.0
+    offsets = t["rock_offsets"]
+    assert offsets.data.shape == (1, 1, cfg.rocksNum, 4)
+    assert (offsets.min_filter, offsets.mag_filter, offsets.wrap_s) == ("NEAREST", "NEAREST", "CLAMP_TO_EDGE")
+
+
+def test_every_buffer_as_the_contract_says(default):
+    cfg = default.config
+    b = default.buffers
+    shapes = {
+        "sand_vertices": ((cfg.sandGrid + 1) ** 2, 8), "sand_indices": (6 * cfg.sandGrid ** 2,),
+        "rock_vertices": ((cfg.rockGrid + 1) ** 2, 8), "rock_indices": (6 * cfg.rockGrid ** 2,),
+        "seaweed_vertices": (12 * cfg.sClustersNum * cfg.swNum, 6),
+        "seaweed_indices": (18 * cfg.sClustersNum * cfg.swNum,),
+        "bubble_generators": (cfg.bGenNum, 3), "bubble_start": (cfg.bubblesPerGen, 9), "ray_start": (cfg.raysNum, 8),
+    }
+    assert set(b) == set(shapes)
+    for name, shape in shapes.items():
+        assert b[name].shape == shape, name
+        assert b[name].dtype == (np.uint32 if name.endswith("indices") else np.float32), name
+    for mesh in ("sand", "rock", "seaweed"):
+        assert b[f"{mesh}_indices"].max() < len(b[f"{mesh}_vertices"])
+
+
+def test_two_builds_are_byte_identical(small):
+    again = build_assets(Config().replace(**SMALL))
+    for name, tex in small.textures.items():
+        assert tex.data.tobytes() == again.textures[name].data.tobytes(), name
+    for name, array in small.buffers.items():
+        assert array.tobytes() == again.buffers[name].tobytes(), name
+
+
+def test_another_process_with_one_thread_gets_the_same_sha256s(small):
+    code = ("import json; from refrender.scene.assets import build_assets; from refrender.scene.config import Config; "
+            f"print(json.dumps(build_assets(Config().replace(**{SMALL!r})).manifest()))")
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    other = {e["kind"] + ":" + e["name"]: e["sha256"] for e in json.loads(out)["arrays"]}
+    assert other == digests(small)
+
+
+def test_changing_one_setting_leaves_unrelated_assets_alone(small):
+    before = digests(small)
+    after = digests(build_assets(Config().replace(**{**SMALL, "rocksNum": 5})))
+    changed = {k for k in before if before[k] != after[k]}
+    assert changed == {"texture:rock_offsets"}
+    after = digests(build_assets(Config().replace(**{**SMALL, "seed": 2})))
+    fixed = {"texture:bubble", "texture:ray"} | {k for k in before if k.endswith("_indices")}
+    assert {k for k in before if before[k] == after[k]} == fixed  # everything random follows the seed
+
+
+def test_manifest_describes_every_array(small):
+    m = small.manifest()
+    json.dumps(m)  # JSON-able
+    assert m["config_digest"] == small.config.digest() and m["config"]["rocksNum"] == 8
+    by_name = {e["name"]: e for e in m["arrays"]}
+    sand = by_name["sand"]
+    assert (sand["dtype"], sand["shape"], sand["internal_format"]) == ("|u1", [1, 32, 32, 4], "RGBA8")
+    assert sand["sha256"] == hashlib.sha256(small.textures["sand"].data.tobytes()).hexdigest()
+    assert by_name["ray_start"]["columns"][:3] == ["x", "y", "z"]
+    assert all(e["meaning"] for e in m["arrays"])
+
+
+def test_export_writes_pngs_and_a_bundle_that_loads_back(small, tmp_path):
+    paths = export_assets(small, tmp_path / "out")
+    names = sorted(p.name for p in paths)
+    assert names == sorted([f"{n}.png" for n in small.textures] + ["assets.npz", "assets.json"])
+    assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]  # no temporaries left
+    manifest, arrays = load_bundle(tmp_path / "out")
+    for name, tex in small.textures.items():
+        assert np.array_equal(arrays[f"texture_{name}"], tex.data)
+    for name, array in small.buffers.items():
+        assert np.array_equal(arrays[f"buffer_{name}"], array)
+    # PNGs are upright: the image's bottom row is texel row 0 (t = 0)
+    png = np.asarray(Image.open(tmp_path / "out" / "sand.png"))
+    assert np.array_equal(png[-1], small.textures["sand"].data[0, 0])
+    mosaic = np.asarray(Image.open(tmp_path / "out" / "caustics.png"))
+    assert mosaic.shape[:2] == (64, 64)  # 16 slices of 16 x 16 in a 4 x 4 mosaic
+    assert np.array_equal(mosaic[15, :16, 0], small.textures["caustics"].data[0, 0, :, 3])
+    # exporting again gives the same bytes (no timestamps in the zip)
+    export_assets(small, tmp_path / "again")
+    for name in names:
+        assert (tmp_path / "out" / name).read_bytes() == (tmp_path / "again" / name).read_bytes(), name
+
+
+def test_export_error_leaves_nothing(small, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    with pytest.raises(UserError, match="cannot create the output folder"):
+        export_assets(small, blocker / "out")
+    assert list(tmp_path.iterdir()) == [blocker]
+
+
+def test_cli_writes_the_bundle(tmp_path, capsys):
+    cfg = tmp_path / "small.cfg"
+    cfg.write_text("".join(f"{k}={v}\n" for k, v in SMALL.items()))
+    assert main(["assets", "-o", str(tmp_path / "out"), "--config", str(cfg)]) == 0
+    assert "wrote 10 files" in capsys.readouterr().out
+    manifest, _ = load_bundle(tmp_path / "out")
+    assert manifest["config"]["textureWHD"] == 16
+    bad = tmp_path / "bad.cfg"
+    bad.write_text("rocksNum=many\n")
+    assert main(["assets", "-o", str(tmp_path / "x"), "--config", str(bad)]) == 2
+    assert "bad.cfg:1" in capsys.readouterr().err and not (tmp_path / "x").exists()
