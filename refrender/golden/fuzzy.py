@@ -13,22 +13,27 @@ additive sun rays) with the CPU golden. Steps, as in dEQP:
    by area: dEQP's suggested thresholds (0.02 to 0.05) are for its image sizes.
 
 Deviation from dEQP, on purpose: the random sample positions come from numpy's
-PCG64 seeded 667 (dEQP: de::Random(667)), drawn 32 per pixel and direction without
-dEQP's early exit, and every interior pixel is scored (maxSampleSkip = 0). Scores
-are therefore deterministic and close to dEQP's, not bit-identical to them.
+PCG64 seeded 667 (dEQP: de::Random(667)): for each interior row, top to bottom,
+32 (u, v) pairs per pixel for ref -> cmp, then for cmp -> ref, drawn whether the
+search exits early or not; every interior pixel is scored (maxSampleSkip = 0).
+Scores are therefore deterministic and close to dEQP's, not bit-identical to them.
+The per-pixel search is a numba kernel in float32 with dEQP's evaluation order.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from refrender.golden.compare import EXACT, FAILED, LENIENT
 
 DEAD_ZONE = 4
 SEED = 667
 SAMPLES = 32
-ROWS_PER_CHUNK = 16  # bounds memory: chunk rows x width x SAMPLES bilinear taps
 KERNEL = (np.float32(0.1), np.float32(0.8), np.float32(0.1))
+HALF, ONE, TWO = np.float32(0.5), np.float32(1.0), np.float32(2.0)
 
 
 def _round_u8(values: np.ndarray) -> np.ndarray:
@@ -52,37 +57,58 @@ def blur(image: np.ndarray) -> np.ndarray:
     return _blur_axis(_blur_axis(image, 1), 0)
 
 
-def _dist2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    delta = np.maximum(np.abs(a.astype(np.int32) - b.astype(np.int32)) - DEAD_ZONE, 0)
-    return (delta * delta).sum(axis=-1)
+@njit(cache=True)
+def _dist2(p, q) -> int:
+    """dEQP colorDistSquared: squared RGBA distance after the dead zone."""
+    total = 0
+    for c in range(4):
+        d = abs(np.int32(p[c]) - np.int32(q[c])) - DEAD_ZONE
+        if d > 0:
+            total += d * d
+    return total
 
 
-def _bilinear(surface: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """dEQP bilinearSample at pixel-space (u, v): centres at +0.5, edges clamped."""
-    h, w = surface.shape[:2]
-    us, vs = u - np.float32(0.5), v - np.float32(0.5)
-    x0, y0 = np.floor(us).astype(np.int64), np.floor(vs).astype(np.int64)
-    a, b = (us - x0).astype(np.float32)[..., None], (vs - y0).astype(np.float32)[..., None]
-    i0, i1 = np.clip(x0, 0, w - 1), np.clip(x0 + 1, 0, w - 1)
-    j0, j1 = np.clip(y0, 0, h - 1), np.clip(y0 + 1, 0, h - 1)
-    one = np.float32(1)
-    f = (surface[j0, i0] * ((one - a) * (one - b)) + surface[j0, i1] * (a * (one - b))
-         + surface[j1, i0] * ((one - a) * b) + surface[j1, i1] * (a * b))
-    return _round_u8(f)
+@njit(cache=True)
+def _bilinear_dist2(pixel, surface, u, v) -> int:
+    """Distance from pixel to dEQP's bilinearSample of surface at pixel-space (u, v)."""
+    h, w = surface.shape[0], surface.shape[1]
+    us, vs = u - HALF, v - HALF
+    fx, fy = np.float32(math.floor(us)), np.float32(math.floor(vs))
+    a, b = us - fx, vs - fy
+    i0, j0 = min(max(int(fx), 0), w - 1), min(max(int(fy), 0), h - 1)
+    i1, j1 = min(max(int(fx) + 1, 0), w - 1), min(max(int(fy) + 1, 0), h - 1)
+    total = 0
+    for c in range(4):
+        # dEQP's expression, evaluated left to right in float32, rounded to 8 bits.
+        f = (np.float32(surface[j0, i0, c]) * (ONE - a) * (ONE - b)
+             + np.float32(surface[j0, i1, c]) * a * (ONE - b)
+             + np.float32(surface[j1, i0, c]) * (ONE - a) * b
+             + np.float32(surface[j1, i1, c]) * a * b)
+        sample = min(max(int(math.floor(f + HALF)), 0), 255)
+        d = abs(np.int32(pixel[c]) - np.int32(sample)) - DEAD_ZONE
+        if d > 0:
+            total += d * d
+    return total
 
 
-def _min_dist2_to_neighbourhood(rng, pixels, surface, rows, cols) -> np.ndarray:
-    """Per interior pixel: nearest squared distance to surface's 3x3 plus random samples."""
-    best = _dist2(pixels, surface[rows, cols])
-    for dy in (-1, 0, 1):
-        for dx in (-1, 0, 1):
-            if dy or dx:
-                best = np.minimum(best, _dist2(pixels, surface[rows + dy, cols + dx]))
-    offsets = rng.random((2,) + rows.shape + (SAMPLES,), dtype=np.float32)
-    u = cols[..., None].astype(np.float32) + offsets[0] * np.float32(2) - np.float32(0.5)
-    v = rows[..., None].astype(np.float32) + offsets[1] * np.float32(2) - np.float32(0.5)
-    samples = _bilinear(surface.astype(np.float32), u, v)
-    return np.minimum(best, _dist2(pixels[..., None, :], samples).min(axis=-1))
+@njit(cache=True)
+def _row_min_dist2(pixels, surface, y, offsets, out):
+    """dEQP distSquaredToNeighbor for the interior pixels of row y (out[x] = distance)."""
+    w = surface.shape[1]
+    for x in range(1, w - 1):
+        p = pixels[y, x]
+        best = _dist2(p, surface[y, x])
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                if best > 0 and (dy != 0 or dx != 0):
+                    best = min(best, _dist2(p, surface[y + dy, x + dx]))
+        for k in range(SAMPLES):
+            if best == 0:  # exact either way: the offsets are drawn whether used or not
+                break
+            u = np.float32(x) + offsets[x - 1, k, 0] * TWO - HALF
+            v = np.float32(y) + offsets[x - 1, k, 1] * TWO - HALF
+            best = min(best, _bilinear_dist2(p, surface, u, v))
+        out[x] = best
 
 
 def fuzzy_compare(expected: np.ndarray, actual: np.ndarray) -> tuple[float, np.ndarray]:
@@ -91,11 +117,12 @@ def fuzzy_compare(expected: np.ndarray, actual: np.ndarray) -> tuple[float, np.n
     ref, cmp = blur(expected), blur(actual)
     rng = np.random.default_rng(SEED)
     dist2 = np.zeros((h, w), np.int64)
-    for top in range(1, h - 1, ROWS_PER_CHUNK):
-        rows, cols = np.mgrid[top:min(top + ROWS_PER_CHUNK, h - 1), 1:w - 1]
-        ref_to_cmp = _min_dist2_to_neighbourhood(rng, ref[rows, cols], cmp, rows, cols)
-        cmp_to_ref = _min_dist2_to_neighbourhood(rng, cmp[rows, cols], ref, rows, cols)
-        dist2[rows, cols] = np.minimum(ref_to_cmp, cmp_to_ref)
+    ref_to_cmp, cmp_to_ref = np.zeros(w, np.int64), np.zeros(w, np.int64)
+    for y in range(1, h - 1):
+        # Per row, top to bottom: the ref->cmp offsets, then the cmp->ref ones.
+        _row_min_dist2(ref, cmp, y, rng.random((w - 2, SAMPLES, 2), dtype=np.float32), ref_to_cmp)
+        _row_min_dist2(cmp, ref, y, rng.random((w - 2, SAMPLES, 2), dtype=np.float32), cmp_to_ref)
+        dist2[y, 1:w - 1] = np.minimum(ref_to_cmp, cmp_to_ref)[1:w - 1]
     scale4 = float(255 - DEAD_ZONE) ** 4
     score = float(int((dist2 * dist2).sum()) / scale4)  # int64: exact, like dEQP's uint64 sum
     differs = (expected != actual).any(axis=2)
