@@ -10,8 +10,8 @@
   radius scale * rockSize do not overlap; y puts the lowest rim point exactly on the
   sand (all other rim points are in it), so rocks neither float nor get buried.
 - Seaweed: bundles of three crossed quads 60 degrees apart around a vertical axis,
-  swNum bundles per cluster, clusters inside the fog distance; the bottom edge rests
-  on the sand at its lowest corner (like the rocks).
+  swNum bundles per cluster, clusters inside the fog distance, bundles clear of the
+  rocks; the bottom edge rests on the sand at its lowest corner (like the rocks).
 - Bubble generators on the bottom at y = -bDepth.
 
 Vertex rows: position xyz, normal xyz, uv (sand, rock); seaweed: position xyz, uv,
@@ -175,21 +175,36 @@ def seaweed_bundle(height: float, width: float, angle: float) -> tuple[np.ndarra
     return np.array(verts), np.concatenate([quad + 4 * q for q in range(3)])
 
 
-def seaweed_layout(cfg, rng: np.random.Generator, sand: SandSurface) -> tuple[np.ndarray, np.ndarray]:
+def _clear_of_rocks(x: float, z: float, rocks: np.ndarray, radius: float, margin: float) -> bool:
+    """True when (x, z) is outside every rock footprint (scale * rockSize) by ``margin``."""
+    if len(rocks) == 0:
+        return True
+    gap = np.hypot(rocks[:, 0] - x, rocks[:, 2] - z) - rocks[:, 3] * radius
+    return bool(gap.min() >= margin)
+
+
+def seaweed_layout(cfg, rng: np.random.Generator, sand: SandSurface,
+                   rocks: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Every seaweed bundle of every cluster: (vertices float32 (N, 6), indices uint32).
 
     Cluster centres are uniform by area at [0.1, 0.9] * srFog from the viewer (minus the
     cluster radius); bundles uniform in a disc of swClusterRadius around their centre, each
-    with a random turn and a height of 0.7..1.3 * swQuadHeight."""
+    with a random turn and a height of 0.7..1.3 * swQuadHeight. A bundle whose quads would
+    reach into a rock (rows x, y, z, scale of ``rocks``) is drawn again, up to PLACE_TRIES
+    times (then it stays where the last try put it)."""
     r_cluster = float(cfg.swClusterRadius)
     r_min = PLACE_MIN * float(cfg.srFog) + r_cluster
     r_max = max(r_min, PLACE_MAX * float(cfg.srFog) - r_cluster)
     width = float(cfg.swQuadWidth)
+    rocks = np.zeros((0, 4)) if rocks is None else np.asarray(rocks, np.float64)
     verts, indices = [], []
     for _ in range(int(cfg.sClustersNum)):
         cx, cz = _polar(rng, r_min, r_max)
         for _ in range(int(cfg.swNum)):
-            dx, dz = _polar(rng, 0.0, r_cluster)
+            for _try in range(PLACE_TRIES):
+                dx, dz = _polar(rng, 0.0, r_cluster)
+                if _clear_of_rocks(cx + dx, cz + dz, rocks, float(cfg.rockSize), 0.5 * width):
+                    break
             angle = rng.uniform(0.0, math.pi / 3.0)
             height = rng.uniform(0.7, 1.3) * float(cfg.swQuadHeight)
             bundle, idx = seaweed_bundle(height, width, angle)

@@ -100,7 +100,10 @@ def test_changing_one_setting_leaves_unrelated_assets_alone(small):
     before = digests(small)
     after = digests(build_assets(Config().replace(**{**SMALL, "rocksNum": 5})))
     changed = {k for k in before if before[k] != after[k]}
-    assert changed == {"texture:rock_offsets"}
+    assert changed <= {"texture:rock_offsets", "buffer:seaweed_vertices"}  # seaweed keeps clear of rocks
+    assert "texture:rock_offsets" in changed
+    after = digests(build_assets(Config().replace(**{**SMALL, "swObj": 3})))
+    assert {k for k in before if before[k] != after[k]} == {"texture:seaweed"}
     after = digests(build_assets(Config().replace(**{**SMALL, "seed": 2})))
     fixed = {"texture:bubble", "texture:ray"} | {k for k in before if k.endswith("_indices")}
     assert {k for k in before if before[k] == after[k]} == fixed  # everything random follows the seed

@@ -160,3 +160,16 @@ def test_bubble_generators():
     r = np.hypot(gens[:, 0], gens[:, 2])
     assert (r >= 0.1 * cfg.srFog - 1e-4).all() and (r <= 0.9 * cfg.srFog + 1e-4).all()
     assert geometry.bubble_generators(cfg.replace(bGenNum=0), stream(1, "bubble_generators")).shape == (0, 3)
+
+
+def test_seaweed_keeps_clear_of_the_rocks():
+    cfg = Config().replace(sClustersNum=10, swNum=10)
+    sand, _, rocks = placed(cfg)
+    vertices, _ = geometry.seaweed_layout(cfg, stream(cfg.seed, "seaweed_layout"), sand, rocks)
+    axes = vertices.reshape(-1, 12, 6)[:, :2, [0, 2]].mean(axis=1).astype(np.float64)  # first quad's foot
+    for x, _, z, s in rocks.astype(np.float64):
+        reach = np.hypot(axes[:, 0] - x, axes[:, 1] - z) - cfg.swQuadWidth / 2
+        assert reach.min() >= s * cfg.rockSize - 1e-4
+    # without rocks the same stream puts some bundles inside them
+    free, _ = geometry.seaweed_layout(cfg, stream(cfg.seed, "seaweed_layout"), sand)
+    assert not np.array_equal(free, vertices)
