@@ -1,0 +1,72 @@
+"""``refrender render``: one frame of the underwater skybox as a PNG (issue 4)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from refrender.commands._common import add_scene_options, scene_config
+from refrender.errors import UserError
+from refrender.progress import Progress
+from refrender.scene.animation import frame_at_time
+
+HELP = "render one frame of the skybox to a PNG"
+
+DESCRIPTION = """\
+Render one frame of the underwater skybox: the static scene into the cube-map
+G-buffer, the lighting pass (caustics, water surface, fog), then the animated
+sun rays, bubbles and seaweed blended on top. The image is deterministic: the
+same config, size, frame and camera give the same bytes on every run.
+"""
+
+EPILOG = """\
+examples:
+  refrender render                               # default scene -> underwater.png
+  refrender render --size 256 -o small.png
+  refrender render --frame 120 --yaw 30 --pitch -10
+  refrender render --time 4.8 --config my.cfg    # time in simulated seconds
+"""
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("render", help=HELP, description=DESCRIPTION, epilog=EPILOG,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("-o", "--output", default="underwater.png", metavar="PATH",
+                   help="PNG file to write (default: underwater.png)")
+    when = p.add_mutually_exclusive_group()
+    when.add_argument("--frame", type=int, metavar="K", help="animation frame (default 0)")
+    when.add_argument("--time", type=float, metavar="T",
+                      help="simulated seconds; shows the nearest frame (frame = T / timeStep)")
+    add_scene_options(p)
+    p.set_defaults(run=run)
+
+
+def frame_from_args(args, cfg) -> int:
+    if args.frame is not None:
+        if args.frame < 0:
+            raise UserError(f"--frame {args.frame}: expected a frame number >= 0")
+        return args.frame
+    if args.time is not None:
+        if not math.isfinite(args.time) or args.time < 0:
+            raise UserError(f"--time {args.time}: expected a finite number of seconds >= 0")
+        return frame_at_time(cfg, args.time)
+    return 0
+
+
+def run(args) -> int:
+    from refrender.scene.output import check_image_path, save_png
+    from refrender.scene.render import Scene
+
+    cfg = scene_config(args)
+    out = check_image_path(args.output)
+    frame = frame_from_args(args, cfg)
+    with Progress(3, "render", enabled=False if args.quiet else None) as bar:
+        scene = Scene(cfg)
+        bar.advance(note="assets")
+        scene.gbuffer()
+        bar.advance(note="G-buffer")
+        image = scene.render(frame=frame, yaw=args.yaw, pitch=args.pitch)
+        bar.advance(note="frame")
+    save_png(out, image)
+    print(f"{out}: {image.shape[1]}x{image.shape[0]}, frame {frame}, yaw {args.yaw:g}, pitch {args.pitch:g}")
+    return 0

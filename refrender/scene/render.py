@@ -1,0 +1,101 @@
+"""The scene: assets uploaded as textures, the G-buffer cached, frames rendered (SCENE.md).
+
+    scene = Scene(cfg)                      # builds every asset (issue 3) and uploads it
+    img = scene.render(frame=0, yaw=30)     # (size, size, 4) uint8, row 0 = top
+    stages = scene.stages(frame=0)          # every pass's output as numpy arrays
+
+The static G-buffer depends on nothing that moves, so it is rendered once per size
+and reused for every frame and camera angle, as the original does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from refrender import raster as gl
+from refrender.scene import passes
+from refrender.scene import shaders_final as SF
+from refrender.scene.animation import Animation
+from refrender.scene.assets import build_assets
+
+_ENUMS = {"2D": gl.TEXTURE_2D, "3D": gl.TEXTURE_3D}
+_FORMATS = {"RGBA8": gl.RGBA8, "RGBA32F": gl.RGBA32F, "R8": gl.R8, "R32F": gl.R32F}
+
+
+def upload_texture(asset) -> gl.Texture:
+    """glTexImage + glTexParameter of one TextureAsset."""
+    layers, height, width, _ = asset.data.shape
+    target = _ENUMS[asset.target]
+    tex = gl.Texture(target, width, height, depth=layers if target == gl.TEXTURE_3D else 1,
+                     internal_format=_FORMATS[asset.internal_format], data=asset.data)
+    tex.set_parameters(min_filter=getattr(gl, asset.min_filter), mag_filter=getattr(gl, asset.mag_filter),
+                       wrap_s=getattr(gl, asset.wrap_s), wrap_t=getattr(gl, asset.wrap_t),
+                       wrap_r=getattr(gl, asset.wrap_r), border_color=asset.border_color)
+    return tex
+
+
+def back_to_front(indices: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Triangles reordered far to near from the origin (stable: ties keep their order)."""
+    tris = indices.reshape(-1, 3)
+    centre = vertices[tris, 0:3].astype(np.float64).mean(axis=1)
+    order = np.argsort(-(centre ** 2).sum(axis=1), kind="stable")
+    return np.ascontiguousarray(tris[order].reshape(-1))
+
+
+def to_image(color: np.ndarray) -> np.ndarray:
+    """A framebuffer attachment (row 0 = bottom) as an image (row 0 = top)."""
+    return np.ascontiguousarray(color[::-1])
+
+
+class Scene:
+    """The underwater skybox for one config."""
+
+    def __init__(self, cfg, assets=None):
+        self.cfg = cfg
+        self.assets = assets if assets is not None else build_assets(cfg)
+        self.textures = {name: upload_texture(a) for name, a in self.assets.textures.items()}
+        self.animation = Animation(cfg, self.assets)
+        b = self.assets.buffers
+        self.seaweed_indices = back_to_front(b["seaweed_indices"], b["seaweed_vertices"])
+        self._gbuffers = {}
+
+    def time(self, frame: int) -> float:
+        """Simulated seconds at a frame: frame-indexed, never the wall clock."""
+        return frame * float(self.cfg.timeStep)
+
+    def gbuffer(self, size: int | None = None) -> passes.GBuffer:
+        size = int(size or self.cfg.winSize)
+        if size not in self._gbuffers:
+            self._gbuffers[size] = passes.gbuffer_pass(self, size)
+        return self._gbuffers[size]
+
+    def render_framebuffer(self, frame=0, yaw=0.0, pitch=0.0, size=None, terms=SF.ALL_TERMS,
+                           objects=passes.ANIMATED_OBJECTS) -> gl.Framebuffer:
+        size = int(size or self.cfg.winSize)
+        g = self.gbuffer(size)
+        fb = passes.final_pass(self, g, frame, yaw, pitch, size, terms)
+        if objects:
+            passes.animated_pass(self, fb, g, frame, yaw, pitch, objects)
+        return fb
+
+    def render(self, frame=0, yaw=0.0, pitch=0.0, size=None, terms=SF.ALL_TERMS,
+               objects=passes.ANIMATED_OBJECTS) -> np.ndarray:
+        """One frame as an RGBA8 image, row 0 = top."""
+        fb = self.render_framebuffer(frame, yaw, pitch, size, terms, objects)
+        return to_image(fb.color[0])
+
+    def stages(self, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict[str, np.ndarray]:
+        """Every pass's output, for teaching views and stage-by-stage diffs against a GPU port.
+
+        Keys: gbuffer.color / .normal / .position / .depth (cube faces, GL layout), then
+        images (row 0 = top) of the final pass with one term at a time and of the whole frame.
+        """
+        out = {f"gbuffer.{k}": v for k, v in self.gbuffer(size).arrays().items()}
+        for name, terms in (("albedo", 0), ("lit", SF.LIGHT), ("caustics", SF.LIGHT | SF.CAUSTICS),
+                            ("surface", SF.SURFACE), ("fog", SF.LIGHT | SF.FOG),
+                            ("final", SF.ALL_TERMS)):
+            out[f"final.{name}"] = self.render(frame, yaw, pitch, size, terms, objects=())
+        for obj in passes.ANIMATED_OBJECTS:
+            out[f"animated.{obj}"] = self.render(frame, yaw, pitch, size, SF.ALL_TERMS, objects=(obj,))
+        out["frame"] = self.render(frame, yaw, pitch, size)
+        return out

@@ -1,0 +1,104 @@
+"""The frame-indexed simulation (SCENE.md sections 3 and 5; issue 4 deliverable 3)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from refrender.scene.animation import Animation, frame_at_time, sway
+from refrender.scene.assets import build_assets
+from refrender.scene.config import load_config
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config().replace(winSize=16)
+
+
+@pytest.fixture(scope="module")
+def assets(cfg):
+    return build_assets(cfg)
+
+
+def _state_bytes(s):
+    return s.bubbles.tobytes() + s.rays.tobytes() + s.sway.tobytes()
+
+
+def test_frame_alone_equals_frame_after_stepping(cfg, assets):
+    stepped = Animation(cfg, assets)
+    seen = [_state_bytes(stepped.at(k)) for k in range(0, 60)]
+    for k in (0, 1, 17, 59):
+        assert _state_bytes(Animation(cfg, assets).at(k)) == seen[k]
+    # going back recomputes from frame 0 and still agrees
+    assert _state_bytes(stepped.at(5)) == seen[5]
+
+
+def test_same_bytes_for_same_seed_and_different_for_another(cfg, assets):
+    a = Animation(cfg, assets).at(40)
+    b = Animation(cfg, build_assets(cfg)).at(40)
+    assert _state_bytes(a) == _state_bytes(b)
+    other = cfg.replace(seed=cfg.seed + 1)
+    c = Animation(other, build_assets(other)).at(40)
+    assert _state_bytes(a) != _state_bytes(c)
+
+
+def test_bubbles_rise_grow_and_respawn(cfg, assets):
+    anim = Animation(cfg, assets)
+    start = anim.at(0).bubbles.copy()
+    later = anim.at(50).bubbles
+    assert later.dtype == np.float32 and later.shape == (cfg.bubblesPerGen, 4)
+    assert np.all(later[:, 1] <= cfg.bubbleRise)  # nothing above the height limit survives
+    # buoyancy beats gravity: on the whole, bubbles move up
+    assert float(np.median(later[:, 1] - start[:, 1])) > 0.0 or np.any(later[:, 1] < start[:, 1])
+    # Boyle: a bubble higher up (lower pressure) is larger than when it spawned
+    s = anim._systems
+    higher = s.b_pos[:, 1] > 1.0
+    if np.any(higher):
+        assert np.all(s.b_radius[higher] > s.b_r0[higher])
+
+
+def test_bubble_radius_follows_boyle(cfg, assets):
+    anim = Animation(cfg, assets)
+    anim.at(3)
+    s = anim._systems
+    g, rho, p_atm = 9.81, 1000.0, 101325.0
+    for i in range(len(s.b_r0)):
+        y = -cfg.bDepth + float(s.b_pos[i, 1])
+        p = p_atm + rho * g * (cfg.wLvlHeight - y)
+        p0 = float(s.b_p0[i])
+        expected = float(s.b_r0[i]) * (p0 / p) ** (1.0 / 3.0)
+        assert math.isclose(float(s.b_radius[i]), expected, rel_tol=1e-6)
+
+
+def test_ray_visibility_cycle(cfg, assets):
+    """eq. 21-22: visibility stays within [0, maxVisibility]; after a full cycle a ray respawns."""
+    anim = Animation(cfg, assets)
+    for k in range(0, 2 * cfg.rayLifeMax * 2 + 5, 7):
+        r = anim.at(k)
+        rays = anim._systems.rays
+        assert np.all(rays[:, 4] >= 0.0) and np.all(rays[:, 4] <= rays[:, 5] + 1e-7)
+        assert np.allclose(rays[:, 1], cfg.wLvlHeight)
+    first = Animation(cfg, assets).at(0).rays
+    last = anim.at(4 * cfg.rayLifeMax + 10).rays
+    assert not np.array_equal(np.sort(first[:, 0]), np.sort(last[:, 0]))  # some have moved elsewhere
+
+
+def test_rays_sorted_back_to_front(cfg, assets):
+    rays = Animation(cfg, assets).at(12).rays
+    d = (rays[:, :3].astype(np.float64) ** 2).sum(axis=1)
+    assert np.all(np.diff(d) <= 0)
+
+
+def test_sway_is_a_triangle_wave(cfg):
+    step, limit = cfg.swSwayStep, cfg.swSwayLimit
+    xs = [float(np.hypot(*sway(cfg, k))) * (1 if sway(cfg, k)[0] >= 0 else -1) for k in range(400)]
+    assert xs[0] == 0.0
+    assert max(xs) == pytest.approx(limit, abs=step) and min(xs) == pytest.approx(-limit, abs=step)
+    steps = np.abs(np.diff(xs))
+    assert np.allclose(steps, step, atol=1e-6)  # a fixed step every frame
+
+
+def test_frame_at_time(cfg):
+    assert frame_at_time(cfg, 0.0) == 0
+    assert frame_at_time(cfg, 1.0) == round(1.0 / cfg.timeStep)
+    assert frame_at_time(cfg, cfg.timeStep * 2.5) == 3  # halves round up

@@ -1,0 +1,89 @@
+"""`refrender render | animate | gbuffer` (issue 4 deliverable 4): outputs, options, clean errors."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from refrender.cli import main
+
+SIZE = "24"
+
+
+def test_render_writes_png(tmp_path, capsys):
+    out = tmp_path / "u.png"
+    assert main(["render", "--size", SIZE, "-q", "-o", str(out), "--frame", "3", "--yaw", "10"]) == 0
+    img = np.asarray(Image.open(out))
+    assert img.shape == (24, 24, 4) and img.dtype == np.uint8
+    # --time picks the nearest frame: 3 * 0.04 s
+    out2 = tmp_path / "t.png"
+    assert main(["render", "--size", SIZE, "-q", "-o", str(out2), "--time", "0.12", "--yaw", "10"]) == 0
+    assert np.array_equal(np.asarray(Image.open(out2)), img)
+    assert "frame 3" in capsys.readouterr().out
+
+
+def test_render_default_output_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["render", "--size", SIZE, "-q"]) == 0
+    assert (tmp_path / "underwater.png").is_file()
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--size", "0"], "--size 0"),
+    (["--size", "99999"], "--size 99999"),
+    (["--frame", "-1"], "--frame -1"),
+    (["--time", "nan"], "--time nan"),
+    (["-o", "x.jpg"], ".png"),
+    (["--yaw", "inf"], "--yaw"),
+])
+def test_render_bad_options_exit_2_without_output(tmp_path, capsys, args, message):
+    assert main(["render", "-q", "--size", SIZE, "-o", str(tmp_path / "x.png")] + args) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_bad_config_exits_2_no_traceback(tmp_path):
+    bad = tmp_path / "bad.cfg"
+    bad.write_text("winSize=64\nrocksNum=-3\n")
+    out = tmp_path / "x.png"
+    r = subprocess.run([sys.executable, "-m", "refrender", "render", "--config", str(bad), "-o", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert "bad.cfg:2" in r.stderr and "rocksNum" in r.stderr and "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["a.gif", "a.png", "a.webp", "frames"])
+def test_animate_formats(tmp_path, name):
+    out = tmp_path / name
+    assert main(["animate", "--frames", "3", "--fps", "10", "--size", "16", "-q", "-o", str(out)]) == 0
+    if name == "frames":
+        assert sorted(p.name for p in out.iterdir()) == [f"frame_{i:05d}.png" for i in range(3)]
+    else:
+        im = Image.open(out)
+        assert getattr(im, "n_frames", 1) == 3
+
+
+def test_animate_rejects_unknown_format(tmp_path, capsys):
+    assert main(["animate", "--frames", "2", "-q", "-o", str(tmp_path / "a.mp4")]) == 2
+    assert ".mp4" in capsys.readouterr().err
+
+
+def test_gbuffer_export(tmp_path):
+    assert main(["gbuffer", "--size", "16", "-q", "-o", str(tmp_path / "g")]) == 0
+    g = tmp_path / "g"
+    for name in ("color", "normal", "position", "depth"):
+        assert Image.open(g / f"{name}.png").size == (64, 48)  # 4 x 3 faces of 16
+    data = np.load(g / "gbuffer.npz")
+    assert data["color"].shape == (6, 16, 16, 4) and data["color"].dtype == np.uint8
+    assert data["position"].dtype == np.float32 and data["depth"].dtype == np.uint32
+
+
+def test_help_reads_well():
+    for cmd in ("render", "animate", "gbuffer"):
+        with pytest.raises(SystemExit) as e:
+            main([cmd, "--help"])
+        assert e.value.code == 0

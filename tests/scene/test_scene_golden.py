@@ -1,0 +1,75 @@
+"""Golden images of every pass and of whole frames (issue 4 deliverable 5).
+
+Small sizes keep the suite fast; the comparison is exact (decoded pixels and
+float arrays bit for bit). Regenerate with REFRENDER_UPDATE_GOLDENS (docs/golden.md)
+and review every changed image.
+"""
+
+import numpy as np
+import pytest
+
+from refrender.scene import shaders_final as SF
+from refrender.scene.output import cube_cross
+GOLDEN_SIZE = 48  # as tests/scene/conftest.py
+
+CAMERAS = [(0.0, -15.0), (120.0, 30.0)]
+FRAMES = [0, 30]
+
+
+def _params(scene, **kw):
+    return {"size": GOLDEN_SIZE, "seed": scene.cfg.seed, "config": scene.cfg.digest()[:16], **kw}
+
+
+def test_gbuffer_attachments(golden, small_scene):
+    a = small_scene.gbuffer().arrays()
+    golden.check(golden.case_id("gbuffer", "color", size=GOLDEN_SIZE), image=cube_cross(a["color"]),
+                 params=_params(small_scene))
+    golden.check(golden.case_id("gbuffer", "normal", size=GOLDEN_SIZE), image=cube_cross(a["normal"]),
+                 params=_params(small_scene))
+    golden.check(golden.case_id("gbuffer", "position-depth", size=GOLDEN_SIZE),
+                 arrays={"position": a["position"], "depth": a["depth"]}, params=_params(small_scene))
+
+
+# (name, terms, camera): each term of the final pass alone; the surface needs an upward view
+FINAL_TERMS = [
+    ("albedo", 0, (0.0, -15.0)),
+    ("lit", SF.LIGHT, (0.0, -15.0)),
+    ("caustics", SF.LIGHT | SF.CAUSTICS, (0.0, -15.0)),
+    ("surface", SF.SURFACE, (0.0, 40.0)),
+    ("fog", SF.LIGHT | SF.FOG, (0.0, -15.0)),
+]
+
+
+@pytest.mark.parametrize("name,terms,camera", FINAL_TERMS, ids=[t[0] for t in FINAL_TERMS])
+def test_final_pass_terms(golden, small_scene, name, terms, camera):
+    yaw, pitch = camera
+    img = small_scene.render(frame=10, yaw=yaw, pitch=pitch, terms=terms, objects=())
+    golden.check(golden.case_id("final", name, frame=10, yaw=int(yaw), pitch=int(pitch), size=GOLDEN_SIZE),
+                 image=img, params=_params(small_scene, frame=10, yaw=yaw, pitch=pitch, terms=terms))
+
+
+ANIMATED = [("rays", (0.0, 40.0)), ("bubbles", (0.0, -10.0)), ("seaweed", (0.0, -20.0))]
+
+
+@pytest.mark.parametrize("obj,camera", ANIMATED, ids=[a[0] for a in ANIMATED])
+def test_animated_objects(golden, small_scene, obj, camera):
+    yaw, pitch = camera
+    img = small_scene.render(frame=10, yaw=yaw, pitch=pitch, objects=(obj,))
+    golden.check(golden.case_id("animated", obj, frame=10, yaw=int(yaw), pitch=int(pitch), size=GOLDEN_SIZE),
+                 image=img, params=_params(small_scene, frame=10, yaw=yaw, pitch=pitch, objects=obj))
+
+
+@pytest.mark.parametrize("frame", FRAMES)
+@pytest.mark.parametrize("yaw,pitch", CAMERAS)
+def test_full_frames(golden, small_scene, frame, yaw, pitch):
+    img = small_scene.render(frame=frame, yaw=yaw, pitch=pitch)
+    golden.check(golden.case_id("frame", frame=frame, yaw=int(yaw), pitch=int(pitch), size=GOLDEN_SIZE),
+                 image=img, params=_params(small_scene, frame=frame, yaw=yaw, pitch=pitch))
+
+
+def test_animated_objects_change_the_image(small_scene):
+    """Each animated pass draws something at its camera (a golden of an empty pass proves nothing)."""
+    for obj, (yaw, pitch) in ANIMATED:
+        base = small_scene.render(frame=10, yaw=yaw, pitch=pitch, objects=())
+        with_obj = small_scene.render(frame=10, yaw=yaw, pitch=pitch, objects=(obj,))
+        assert np.count_nonzero(np.any(base != with_obj, axis=-1)) > 0, obj
