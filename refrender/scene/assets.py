@@ -177,7 +177,7 @@ def build_assets(cfg) -> Assets:
         "rock_offsets", "2D", texels, "NEAREST", ("CLAMP_TO_EDGE",) * 3,
         "texel (gl_InstanceID, 0): xyz = rock offset, w = uniform scale", fmt="RGBA32F")
     b["seaweed_vertices"], b["seaweed_indices"] = geometry.seaweed_layout(
-        cfg, stream(seed, "seaweed_layout"), sand, offsets)
+        cfg, stream(seed, "seaweed_layout"), sand, offsets, geometry.rock_footprint(b["rock_vertices"]))
     b["bubble_generators"] = geometry.bubble_generators(cfg, stream(seed, "bubble_generators"))
     b["bubble_start"] = particles.bubble_start(cfg, stream(seed, "bubble_start"))
     b["ray_start"] = particles.ray_start(cfg, stream(seed, "ray_start"))

@@ -2,13 +2,15 @@
 
 - Sand: a (sandGrid+1)^2 vertex grid over [-sandExtent, sandExtent]^2 at y = -sDepth +
   spHeighConst * fbm_norm(x / sandNoiseScale, z / sandNoiseScale) (eq. 1, 2).
-- Rock template: a grid over the unit square mapped onto the unit disc, radius
-  rockSize, height rpHeighConst * sqrt(1 - r^2) * max(0, 1 + n) / (1 + rpAmpl) with
-  n = fbm_norm of the rp* parameters at the vertex's (x, z) in world units. The rim
-  (r = 1) is at y = 0, so the mesh has no edge or hole above its base.
+- Rock template: a grid over the unit square mapped onto the unit disc, then onto a
+  hemisphere (polar angle = disc radius * pi/2) of radius rockSize and height
+  rpHeighConst, displaced radially by max(0.2, 1 + n), n = fbm_norm of 3D noise with
+  the rp* parameters at the hemisphere point (world units). The rim is at y = 0, so
+  the mesh has no edge or hole above its base.
 - Rock instances: (x, y, z, scale); world = scale * template + (x, y, z). Discs of
-  radius scale * rockSize do not overlap; y puts the lowest rim point exactly on the
-  sand (all other rim points are in it), so rocks neither float nor get buried.
+  radius scale * footprint (the template's largest horizontal reach) do not overlap;
+  y puts the lowest rim point exactly on the sand (all other rim points are in it),
+  so rocks neither float nor get buried.
 - Seaweed: bundles of three crossed quads 60 degrees apart around a vertical axis,
   swNum bundles per cluster, clusters inside the fog distance, bundles clear of the
   rocks; the bottom edge rests on the sand at its lowest corner (like the rocks).
@@ -27,12 +29,13 @@ import math
 import numpy as np
 
 from refrender.errors import UserError
-from refrender.scene.noise import fbm2_grid, fbm2_points
+from refrender.scene.noise import fbm2_grid, fbm3_points
 
 PLACE_MIN = 0.1  # objects are placed at distances [PLACE_MIN, PLACE_MAX] * srFog from the origin
 PLACE_MAX = 0.9
 ROCK_SCALE = (0.6, 1.4)  # per-instance uniform scale range
 ROCK_GAP = 1.0  # extra clearance between rock footprints, world units
+ROCK_MIN_BUMP = 0.2  # the noise never pulls the rock surface in below this fraction
 PLACE_TRIES = 2000
 
 
@@ -108,19 +111,32 @@ def rock_template(cfg, perm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     # Square -> disc (elliptical grid mapping): the square's edge lands on the unit circle.
     dx = u * np.sqrt(1.0 - v * v / 2.0)
     dz = v * np.sqrt(1.0 - u * u / 2.0)
+    rho = np.sqrt(dx * dx + dz * dz)
+    # Disc -> hemisphere by polar angle theta = rho * pi / 2, so grid lines (and the
+    # texture) are evenly spaced along the surface instead of crowding on the flanks.
+    theta = (rho * (math.pi / 2.0)).ravel()
+    ring = np.array([math.sin(t) for t in theta]).reshape(rho.shape)
+    dome = np.array([math.cos(t) for t in theta]).reshape(rho.shape)
+    scale = np.where(rho > 0.0, ring / np.where(rho > 0.0, rho, 1.0), 1.0)
+    hx, hz = dx * scale, dz * scale  # unit hemisphere point (hx, dome, hz)
     radius = float(cfg.rockSize)
-    x, z = radius * dx, radius * dz
-    noise = fbm2_points(x.ravel(), z.ravel(), perm, int(cfg.rpOctaves), float(cfg.rpPersist),
-                        float(cfg.rpFreq), float(cfg.rpAmpl), False, True).reshape(x.shape)
-    dome = np.sqrt(np.maximum(0.0, 1.0 - (dx * dx + dz * dz)))
-    rough = np.maximum(0.0, 1.0 + noise) / (1.0 + float(cfg.rpAmpl))
-    y = float(cfg.rpHeighConst) * dome * rough
+    noise = fbm3_points((radius * hx).ravel(), (radius * dome).ravel(), (radius * hz).ravel(), perm,
+                        int(cfg.rpOctaves), float(cfg.rpPersist), float(cfg.rpFreq), float(cfg.rpAmpl),
+                        True).reshape(rho.shape)
+    bump = np.maximum(ROCK_MIN_BUMP, 1.0 + noise)  # radial displacement: lumps, an uneven outline
     edge = (np.abs(u) == 1.0) | (np.abs(v) == 1.0)
-    y = np.where(edge, 0.0, y)  # the rim sits exactly at the base
+    x = radius * hx * bump
+    z = radius * hz * bump
+    y = np.where(edge, 0.0, float(cfg.rpHeighConst) * dome * bump)  # the rim sits exactly at the base
     pos = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
     uv = np.stack([(u.ravel() + 1.0) / 2.0, (v.ravel() + 1.0) / 2.0], axis=1)
     indices = grid_indices(n)
     return _vertex_rows(pos, indices, uv), indices
+
+
+def rock_footprint(template: np.ndarray) -> float:
+    """Largest horizontal distance of the template from its axis (its footprint's radius)."""
+    return float(np.hypot(template[:, 0].astype(np.float64), template[:, 2].astype(np.float64)).max())
 
 
 def rock_rim(template: np.ndarray, grid: int) -> np.ndarray:
@@ -141,7 +157,7 @@ def _polar(rng: np.random.Generator, r_min: float, r_max: float) -> tuple[float,
 def rock_offsets(cfg, rng: np.random.Generator, sand: SandSurface, template: np.ndarray) -> np.ndarray:
     """rocksNum rows (x, y, z, scale), float32; see module doc. Raises UserError when the
     rocks cannot be placed without overlapping."""
-    radius = float(cfg.rockSize)
+    radius = rock_footprint(template)
     r_min = PLACE_MIN * float(cfg.srFog) + ROCK_SCALE[1] * radius
     r_max = max(r_min, PLACE_MAX * float(cfg.srFog))
     rim = rock_rim(template, int(cfg.rockGrid))
@@ -176,22 +192,22 @@ def seaweed_bundle(height: float, width: float, angle: float) -> tuple[np.ndarra
 
 
 def _clear_of_rocks(x: float, z: float, rocks: np.ndarray, radius: float, margin: float) -> bool:
-    """True when (x, z) is outside every rock footprint (scale * rockSize) by ``margin``."""
+    """True when (x, z) is outside every rock footprint (scale * radius) by ``margin``."""
     if len(rocks) == 0:
         return True
     gap = np.hypot(rocks[:, 0] - x, rocks[:, 2] - z) - rocks[:, 3] * radius
     return bool(gap.min() >= margin)
 
 
-def seaweed_layout(cfg, rng: np.random.Generator, sand: SandSurface,
-                   rocks: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def seaweed_layout(cfg, rng: np.random.Generator, sand: SandSurface, rocks: np.ndarray | None = None,
+                   rock_radius: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Every seaweed bundle of every cluster: (vertices float32 (N, 6), indices uint32).
 
     Cluster centres are uniform by area at [0.1, 0.9] * srFog from the viewer (minus the
-    cluster radius); bundles uniform in a disc of swClusterRadius around their centre, each
+    cluster radius) and outside the rocks; bundles uniform in a disc of swClusterRadius around their centre, each
     with a random turn and a height of 0.7..1.3 * swQuadHeight. A bundle whose quads would
-    reach into a rock (rows x, y, z, scale of ``rocks``) is drawn again, up to PLACE_TRIES
-    times (then it stays where the last try put it)."""
+    reach into a rock (rows x, y, z, scale of ``rocks``; footprint scale * rock_radius) is
+    drawn again, up to PLACE_TRIES times (then it stays where the last try put it)."""
     r_cluster = float(cfg.swClusterRadius)
     r_min = PLACE_MIN * float(cfg.srFog) + r_cluster
     r_max = max(r_min, PLACE_MAX * float(cfg.srFog) - r_cluster)
@@ -199,11 +215,14 @@ def seaweed_layout(cfg, rng: np.random.Generator, sand: SandSurface,
     rocks = np.zeros((0, 4)) if rocks is None else np.asarray(rocks, np.float64)
     verts, indices = [], []
     for _ in range(int(cfg.sClustersNum)):
-        cx, cz = _polar(rng, r_min, r_max)
+        for _try in range(PLACE_TRIES):  # a centre outside the rocks leaves room around it
+            cx, cz = _polar(rng, r_min, r_max)
+            if _clear_of_rocks(cx, cz, rocks, rock_radius, 0.5 * width):
+                break
         for _ in range(int(cfg.swNum)):
             for _try in range(PLACE_TRIES):
                 dx, dz = _polar(rng, 0.0, r_cluster)
-                if _clear_of_rocks(cx + dx, cz + dz, rocks, float(cfg.rockSize), 0.5 * width):
+                if _clear_of_rocks(cx + dx, cz + dz, rocks, rock_radius, 0.5 * width):
                     break
             angle = rng.uniform(0.0, math.pi / 3.0)
             height = rng.uniform(0.7, 1.3) * float(cfg.swQuadHeight)

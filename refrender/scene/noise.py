@@ -212,6 +212,16 @@ def fbm2_points(xs, ys, perm, octaves, persistence, freq, ampl, tile, normalise)
     return out
 
 
+@njit(cache=True, parallel=True)
+def fbm3_points(xs, ys, zs, perm, octaves, persistence, freq, ampl, normalise):
+    """fbm3 at the points (xs[k], ys[k], zs[k]) -> float64[len(xs)] (``normalise`` as fbm2_grid)."""
+    out = np.empty(xs.shape[0])
+    scale = 1.0 / amplitude_sum(octaves, persistence) if normalise else 1.0
+    for k in prange(xs.shape[0]):
+        out[k] = fbm3(xs[k], ys[k], zs[k], perm, octaves, persistence, freq, ampl, False) * scale
+    return out
+
+
 def texture_noise(size: int, perm: np.ndarray, octaves: int, freq: int) -> np.ndarray:
     """Tileable noise for a size x size texture, range about +-1: texel centres
     (i + 0.5) / size, doubling octaves (persistence 0.5) from ``freq`` cells per tile."""

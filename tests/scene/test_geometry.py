@@ -75,11 +75,23 @@ def test_rock_template():
     assert vertices.shape == ((n + 1) ** 2, 8) and indices.shape == (6 * n * n,)
     np.testing.assert_allclose(np.linalg.norm(vertices[:, 3:6], axis=1), 1.0, atol=1e-6)
     rim = geometry.rock_rim(vertices, n)
-    np.testing.assert_allclose(np.hypot(rim[:, 0], rim[:, 1]), cfg.rockSize, rtol=1e-6)  # footprint: a disc
+    reach = np.hypot(rim[:, 0], rim[:, 1])
+    bump = 1 + 1.05 * cfg.rpAmpl  # radial displacement max(0.2, 1 + n), |n| <= 1.04 rpAmpl
+    assert (reach >= 0.2 * cfg.rockSize - 1e-5).all() and (reach <= bump * cfg.rockSize).all()
     y = vertices[:, 1]
-    assert y.min() == 0.0 and 0.3 * cfg.rpHeighConst < y.max() <= cfg.rpHeighConst
-    assert np.hypot(vertices[:, 0], vertices[:, 2]).max() <= cfg.rockSize * (1 + 1e-6)
-    assert (triangle_normals(vertices, indices)[:, 1] > 0).all()  # a heightfield: no folds, no holes
+    assert (y[np.isin(np.arange(len(y)), rim_index(n))] == 0.0).all() and y.min() == 0.0  # rim at the base
+    assert 0.5 * cfg.rpHeighConst < y.max() <= bump * cfg.rpHeighConst
+    footprint = geometry.rock_footprint(vertices)
+    assert footprint == pytest.approx(np.hypot(vertices[:, 0], vertices[:, 2]).max())
+    # outward-facing: each triangle's normal points away from the rock's axis or up
+    p = vertices[:, :3].astype(np.float64)[indices.reshape(-1, 3)].mean(axis=1)
+    outward = (triangle_normals(vertices, indices) * (p - [0, 0, 0])).sum(axis=1)
+    assert (outward > 0).mean() > 0.97
+
+
+def rim_index(n):
+    j, i = np.divmod(np.arange((n + 1) ** 2), n + 1)
+    return np.flatnonzero((i == 0) | (i == n) | (j == 0) | (j == n))
 
 
 def placed(cfg):
@@ -92,10 +104,11 @@ def test_rocks_do_not_overlap_and_rest_on_the_sand():
     cfg = Config()
     sand, template, offsets = placed(cfg)
     assert offsets.shape == (cfg.rocksNum, 4) and offsets.dtype == np.float32
+    footprint = geometry.rock_footprint(template)
     for a in range(len(offsets)):
         for b in range(a):
             gap = math.dist(offsets[a, [0, 2]], offsets[b, [0, 2]])
-            assert gap >= (offsets[a, 3] + offsets[b, 3]) * cfg.rockSize  # footprints are disjoint
+            assert gap >= (offsets[a, 3] + offsets[b, 3]) * footprint  # footprints are disjoint
     rim = geometry.rock_rim(template, cfg.rockGrid)
     for x, y, z, s in offsets.astype(np.float64):
         assert 0.6 <= s <= 1.4
@@ -164,12 +177,13 @@ def test_bubble_generators():
 
 def test_seaweed_keeps_clear_of_the_rocks():
     cfg = Config().replace(sClustersNum=10, swNum=10)
-    sand, _, rocks = placed(cfg)
-    vertices, _ = geometry.seaweed_layout(cfg, stream(cfg.seed, "seaweed_layout"), sand, rocks)
+    sand, template, rocks = placed(cfg)
+    footprint = geometry.rock_footprint(template)
+    vertices, _ = geometry.seaweed_layout(cfg, stream(cfg.seed, "seaweed_layout"), sand, rocks, footprint)
     axes = vertices.reshape(-1, 12, 6)[:, :2, [0, 2]].mean(axis=1).astype(np.float64)  # first quad's foot
     for x, _, z, s in rocks.astype(np.float64):
         reach = np.hypot(axes[:, 0] - x, axes[:, 1] - z) - cfg.swQuadWidth / 2
-        assert reach.min() >= s * cfg.rockSize - 1e-4
+        assert reach.min() >= s * footprint - 1e-4
     # without rocks the same stream puts some bundles inside them
     free, _ = geometry.seaweed_layout(cfg, stream(cfg.seed, "seaweed_layout"), sand)
     assert not np.array_equal(free, vertices)
