@@ -306,6 +306,15 @@ class GLTwin:
         raw.glBlendFunc(state.blend_src, state.blend_dst)
         raw.glBlendEquation(state.blend_equation)
 
+    def upload(self, prog, attribs, indices=None):
+        """Vertex (and index) buffers made once, for draws that repeat (benchmarks).
+
+        Pass the result as `attribs` to draw_arrays / draw_elements (indices there are
+        then ignored in favour of the uploaded ones): the draw then times only GL's work.
+        """
+        vao, buffers = self._vertex_array(prog, attribs, indices)
+        return PreparedVertexArray(vao, buffers)
+
     def _vertex_array(self, prog, attribs, indices):
         ctx = self.ctx
         content, buffers = [], []
@@ -358,11 +367,22 @@ class GLTwin:
         fb.bind()
         self.apply_state(fb, state)
         self._bind_inputs(prog, uniforms, textures)
+        if isinstance(attribs, PreparedVertexArray):
+            attribs.vao.render(mode, vertices=int(count), first=int(first),
+                               instances=int(instance_count))
+            return
         vao, buffers = self._vertex_array(prog, attribs, indices)
         vao.render(mode, vertices=int(count), first=int(first), instances=int(instance_count))
         vao.release()
         for buf in buffers:
             buf.release()
+
+
+class PreparedVertexArray:
+    """A vertex array object with its buffers already in GL memory (GLTwin.upload)."""
+
+    def __init__(self, vao, buffers):
+        self.vao, self.buffers = vao, buffers
 
 
 def compare(name, ours, theirs, tolerance=0):
