@@ -203,16 +203,6 @@ def fbm2_grid(xs, ys, perm, octaves, persistence, freq, ampl, tile, normalise):
 
 
 @njit(cache=True, parallel=True)
-def fbm2_points(xs, ys, perm, octaves, persistence, freq, ampl, tile, normalise):
-    """fbm2 at the points (xs[k], ys[k]) -> float64[len(xs)] (``normalise`` as fbm2_grid)."""
-    out = np.empty(xs.shape[0])
-    scale = 1.0 / amplitude_sum(octaves, persistence) if normalise else 1.0
-    for k in prange(xs.shape[0]):
-        out[k] = fbm2(xs[k], ys[k], perm, octaves, persistence, freq, ampl, tile) * scale
-    return out
-
-
-@njit(cache=True, parallel=True)
 def fbm3_points(xs, ys, zs, perm, octaves, persistence, freq, ampl, normalise):
     """fbm3 at the points (xs[k], ys[k], zs[k]) -> float64[len(xs)] (``normalise`` as fbm2_grid)."""
     out = np.empty(xs.shape[0])

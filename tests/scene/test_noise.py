@@ -103,8 +103,9 @@ def test_normalised_sum_divides_by_the_amplitude_ratio(perm):
     raw = noise.fbm2_grid(xs, xs, perm, 4, 2.9, 1.8, 0.8, False, False)
     norm = noise.fbm2_grid(xs, xs, perm, 4, 2.9, 1.8, 0.8, False, True)
     np.testing.assert_allclose(norm, raw / (1 + 2.9 + 2.9 ** 2 + 2.9 ** 3), rtol=1e-12)
-    pts = noise.fbm2_points(xs, xs[::-1], perm, 4, 2.9, 1.8, 0.8, False, True)
-    np.testing.assert_allclose(pts, [norm[6 - k, k] for k in range(7)], rtol=1e-12)
+    pts = noise.fbm3_points(xs, xs[::-1], xs, perm, 4, 2.9, 1.8, 0.8, True)
+    want = [noise.fbm3(x, y, x, perm, 4, 2.9, 1.8, 0.8, False) / 36.699 for x, y in zip(xs, xs[::-1])]
+    np.testing.assert_allclose(pts, want, rtol=1e-12)
 
 
 def test_tiled_noise_repeats_over_the_unit_square(perm):
