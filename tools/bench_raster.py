@@ -249,32 +249,6 @@ def case_b(twin, size, rng):
 
 
 # ------------------------------------------------------------------ case (c)
-@numba.njit(cache=True)
-def colour_vs(attribs, vertex_id, instance_id, uniforms, textures, out):
-    for i in range(8):
-        out[i] = attribs[vertex_id, i]
-
-
-@numba.njit(cache=True)
-def colour_fs(frag_coord, inputs, front_facing, uniforms, textures, out):
-    for i in range(4):
-        out[0, i] = inputs[i]
-    return True
-
-
-GL_COLOUR_VS = """#version 430
-layout(location = 0) in vec4 position;
-layout(location = 1) in vec4 colour;
-out vec4 v_colour;
-void main() { gl_Position = position; v_colour = colour; }
-"""
-GL_COLOUR_FS = """#version 430
-in vec4 v_colour;
-layout(location = 0) out vec4 frag;
-void main() { frag = v_colour; }
-"""
-
-
 def case_c(twin, size, rng, n=10_000):
     centre = rng.uniform(-1, 1, size=(n, 1, 2))
     radius = 6.0 / size        # a few pixels across
@@ -283,14 +257,14 @@ def case_c(twin, size, rng, n=10_000):
     colour = np.concatenate([rng.uniform(0, 1, size=(n, 3, 3)), rng.uniform(0.2, 0.8, (n, 3, 1))], 2)
     attribs = np.concatenate([clip, colour], 2).reshape(-1, 8).astype(np.float32)
     state = gl.State(blend=True, blend_src=gl.SRC_ALPHA, blend_dst=gl.ONE_MINUS_SRC_ALPHA)
-    prog = gl.Program(vertex=colour_vs, fragment=colour_fs, n_vs_out=4)
+    prog = gl.Program(vertex=gltwin.pass_through_vs, fragment=gltwin.colour_fs, n_vs_out=4)
     fb = gl.Framebuffer(size, size, colors=[gl.RGBA8], depth=None)
 
     def ours():
         fb.clear(color=(0.1, 0.2, 0.3, 1.0))
         gl.draw_arrays(fb, state, prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs)
 
-    g_prog = twin.program(GL_COLOUR_VS, GL_COLOUR_FS)
+    g_prog = twin.program(*gltwin.pass_through_glsl())
     g_fb = twin.framebuffer(size, size, colors=[gl.RGBA8], depth=None)
     g_tris = twin.upload(g_prog, attribs)
 

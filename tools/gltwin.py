@@ -38,6 +38,7 @@ measured over all 2^24 values; see docs/crosscheck.md.)
 
 import ctypes
 
+import numba
 import numpy as np
 
 from refrender.raster import constants as C
@@ -383,6 +384,39 @@ class PreparedVertexArray:
 
     def __init__(self, vao, buffers):
         self.vao, self.buffers = vao, buffers
+
+
+# ---- the simplest program, for both pipelines: clip position + one colour per vertex
+@numba.njit(cache=True)
+def pass_through_vs(attribs, vertex_id, instance_id, uniforms, textures, out):
+    """gl_Position = attribs[0:4], colour output = attribs[4:8]."""
+    for i in range(8):
+        out[i] = attribs[vertex_id, i]
+
+
+@numba.njit(cache=True)
+def colour_fs(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """Fragment colour = the interpolated colour."""
+    for i in range(4):
+        out[0, i] = inputs[i]
+    return True
+
+
+def pass_through_glsl(qualifier="smooth"):
+    """(vertex, fragment) GLSL twins of pass_through_vs / colour_fs, with the colour's
+    interpolation qualifier (smooth, flat or noperspective)."""
+    vertex = f"""#version 430
+layout(location = 0) in vec4 position;
+layout(location = 1) in vec4 colour;
+{qualifier} out vec4 v_colour;
+void main() {{ gl_Position = position; v_colour = colour; }}
+"""
+    fragment = f"""#version 430
+{qualifier} in vec4 v_colour;
+layout(location = 0) out vec4 frag;
+void main() {{ frag = v_colour; }}
+"""
+    return vertex, fragment
 
 
 def compare(name, ours, theirs, tolerance=0):

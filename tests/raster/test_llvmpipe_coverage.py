@@ -15,7 +15,6 @@ vertices on snap ties (x_w - 0.5 an odd multiple of 2^-9, half way between two
 an edge through pixel centres.
 """
 
-import numba
 import numpy as np
 import pytest
 
@@ -165,30 +164,8 @@ def unpack(images, n):
 
 
 # ---------------------------------------------------------------- the two pipelines
-@numba.njit(cache=True)
-def pass_through_vs(attribs, vertex_id, instance_id, uniforms, textures, out):
-    for i in range(8):
-        out[i] = attribs[vertex_id, i]
-
-
-@numba.njit(cache=True)
-def flat_colour_fs(frag_coord, inputs, front_facing, uniforms, textures, out):
-    for i in range(4):
-        out[0, i] = inputs[i]
-    return True
-
-
-GL_VS = """#version 430
-layout(location = 0) in vec4 position;
-layout(location = 1) in vec4 colour;
-flat out vec4 v_colour;
-void main() { gl_Position = position; v_colour = colour; }
-"""
-GL_FS = """#version 430
-flat in vec4 v_colour;
-layout(location = 0) out vec4 frag;
-void main() { frag = v_colour; }
-"""
+# position + flat colour, the same program in both pipelines
+GL_VS, GL_FS = gltwin.pass_through_glsl("flat")
 
 
 def coverage_state(**kw):
@@ -209,7 +186,7 @@ def draw_packed(attribs, state, new_fb, program, draw):
 
 
 def refrender_images(attribs, state):
-    prog = gl.Program(vertex=pass_through_vs, fragment=flat_colour_fs, n_vs_out=4,
+    prog = gl.Program(vertex=gltwin.pass_through_vs, fragment=gltwin.colour_fs, n_vs_out=4,
                       interpolation=(gl.FLAT,) * 4, n_outputs=1)
     return draw_packed(attribs, state, lambda: gl.Framebuffer(SIZE, SIZE, colors=[gl.RGBA8],
                                                               depth=None),

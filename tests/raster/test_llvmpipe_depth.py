@@ -14,8 +14,6 @@ import pytest
 
 import gltwin
 from refrender import raster as gl
-# the same pass-through position + flat colour shaders as the coverage cross-check
-from test_llvmpipe_coverage import GL_FS, GL_VS, flat_colour_fs, pass_through_vs
 
 pytestmark = pytest.mark.llvmpipe
 
@@ -45,6 +43,8 @@ def id_attribs(tris):
     return rows.reshape(-1, 8).astype(np.float32)
 
 
+GL_VS, GL_FS = gltwin.pass_through_glsl("flat")
+
 CASES = {
     "depth LESS, range (0, 1)": (dict(depth_test=True), 1.0),
     "depth GREATER, range (0.25, 0.75)": (dict(depth_test=True, depth_func=gl.GREATER,
@@ -63,7 +63,7 @@ def test_depth24_within_one_unit(twin, case):
 
     ours = gl.Framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=gl.DEPTH_COMPONENT24)
     ours.clear(color=(0.0, 0.0, 0.0, 0.0), depth=clear_depth)
-    prog = gl.Program(vertex=pass_through_vs, fragment=flat_colour_fs, n_vs_out=4,
+    prog = gl.Program(vertex=gltwin.pass_through_vs, fragment=gltwin.colour_fs, n_vs_out=4,
                       interpolation=(gl.FLAT,) * 4)
     gl.draw_arrays(ours, state, prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs)
 
