@@ -77,15 +77,18 @@ class Assets:
             items.append({
                 "name": tex.name, "kind": "texture", "target": tex.target,
                 "internal_format": tex.internal_format, **_array_info(tex.data),
+                "upload_format": "RGBA", "upload_type": GL_TYPE[tex.data.dtype.str],
                 "layout": "layers, height, width, channels; row 0 is t = 0",
                 "min_filter": tex.min_filter, "mag_filter": tex.mag_filter,
                 "wrap_s": tex.wrap_s, "wrap_t": tex.wrap_t, "wrap_r": tex.wrap_r,
                 "border_color": [float(c) for c in tex.border_color], "meaning": tex.meaning,
             })
         for name, array in self.buffers.items():
-            entry = {"name": name, "kind": "buffer", **_array_info(array), "meaning": BUFFER_MEANING[name]}
-            if name in BUFFER_COLUMNS:
+            entry = {"name": name, "kind": "buffer", **_array_info(array), "gl_type": GL_TYPE[array.dtype.str],
+                     "meaning": BUFFER_MEANING[name]}
+            if name in BUFFER_COLUMNS:  # tightly packed rows: stride = 4 bytes * columns
                 entry["columns"] = list(BUFFER_COLUMNS[name])
+                entry["stride_bytes"] = 4 * len(BUFFER_COLUMNS[name])
             items.append(entry)
         return {
             "format": "refrender-assets", "version": BUNDLE_VERSION,
@@ -101,6 +104,7 @@ def _array_info(array: np.ndarray) -> dict:
             "sha256": hashlib.sha256(data.tobytes()).hexdigest()}
 
 
+GL_TYPE = {"|u1": "UNSIGNED_BYTE", "<u4": "UNSIGNED_INT", "<f4": "FLOAT"}  # glTexImage / attribute types
 VERTEX8 = ("position_x", "position_y", "position_z", "normal_x", "normal_y", "normal_z", "u", "v")
 BUFFER_COLUMNS = {
     "sand_vertices": VERTEX8,

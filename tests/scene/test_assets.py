@@ -118,6 +118,8 @@ def test_manifest_describes_every_array(small):
     assert (sand["dtype"], sand["shape"], sand["internal_format"]) == ("|u1", [1, 32, 32, 4], "RGBA8")
     assert sand["sha256"] == hashlib.sha256(small.textures["sand"].data.tobytes()).hexdigest()
     assert by_name["ray_start"]["columns"][:3] == ["x", "y", "z"]
+    assert (by_name["sand_vertices"]["stride_bytes"], by_name["sand_vertices"]["gl_type"]) == (32, "FLOAT")
+    assert by_name["sand_indices"]["gl_type"] == "UNSIGNED_INT" and sand["upload_type"] == "UNSIGNED_BYTE"
     assert all(e["meaning"] for e in m["arrays"])
 
 
