@@ -19,7 +19,7 @@ from refrender.raster.clip import clip_and_project
 from refrender.raster.fragment_ops import DEPTH_FLOAT32, DEPTH_NONE, DEPTH_UNORM24
 from refrender.raster.geometry import run_geometry
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
-from refrender.raster.tiles import shade_tiles
+from refrender.raster.tiles import TRACE_RECORD, shade_tiles
 from refrender.raster.vertex import as_attribs, as_uniforms, fetch_indices, shade_vertices
 
 _DUMMY8 = np.zeros((1, 1, 4), np.uint8)
@@ -116,7 +116,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
         depth_kind, d24, dfl = DEPTH_UNORM24, fb.depth, _DUMMY_DEPTHF
     else:
         depth_kind, d24, dfl = DEPTH_FLOAT32, _DUMMY_DEPTH24, fb.depth
-    trace_buf = np.zeros(3 + 7 * 256, np.float64)
+    trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
     trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(edges):
         shade_tiles(prog.fragment, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs,
@@ -134,12 +134,15 @@ _RESULTS = ("depth_fail", "discarded", "written")
 
 
 def _trace_rows(buf, src2, src, prim_id, instance):
-    """The pixel trace as a list of dicts, one per fragment reaching the pixel, in order."""
+    """The pixel trace: one dict per fragment that reached the pixel, in order.
+
+    color is fragment output 0 as the shader wrote it (zeros when the fragment
+    failed the depth test or was discarded)."""
     rows = []
     for r in range(int(buf[2])):
-        t, z, result = int(buf[3 + 7 * r]), buf[4 + 7 * r], int(buf[5 + 7 * r])
-        tri = src[src2[t]]
+        rec = buf[3 + TRACE_RECORD * r: 3 + TRACE_RECORD * (r + 1)]
+        tri = src[src2[int(rec[0])]]
         rows.append({"primitive": int(prim_id[tri]), "instance": int(instance[tri]),
-                     "depth": float(z), "result": _RESULTS[result],
-                     "color_after": tuple(buf[6 + 7 * r: 10 + 7 * r])})
+                     "depth": float(rec[1]), "result": _RESULTS[int(rec[2])],
+                     "color": tuple(float(v) for v in rec[3:7])})
     return rows

@@ -76,81 +76,41 @@ def depth_passes(func, z_frag, z_stored):
 
 
 @njit(cache=True)
-def blend_factor(factor, src, dst, c):
-    """Table 17.2: the factor for channel c (0..3) from source and destination RGBA."""
+def blend_factor(factor, s_c, s_a, d_c, d_a):
+    """Table 17.2: the factor for one channel, from that channel's source and
+    destination values (s_c, d_c) and the alphas (s_a, d_a)."""
     if factor == C.ZERO:
         return F0
     if factor == C.ONE:
         return F1
     if factor == C.SRC_ALPHA:
-        return src[3]
+        return s_a
     if factor == C.ONE_MINUS_SRC_ALPHA:
-        return F1 - src[3]
+        return F1 - s_a
     if factor == C.SRC_COLOR:
-        return src[c]
+        return s_c
     if factor == C.ONE_MINUS_SRC_COLOR:
-        return F1 - src[c]
+        return F1 - s_c
     if factor == C.DST_ALPHA:
-        return dst[3]
+        return d_a
     if factor == C.ONE_MINUS_DST_ALPHA:
-        return F1 - dst[3]
+        return F1 - d_a
     if factor == C.DST_COLOR:
-        return dst[c]
-    return F1 - dst[c]      # ONE_MINUS_DST_COLOR
+        return d_c
+    return F1 - d_c         # ONE_MINUS_DST_COLOR
 
 
 @njit(cache=True)
-def blend_channel(equation, s, d, fs, fd):
-    """Table 17.1: combine source s and destination d with their factors."""
+def blend(equation, src_f, dst_f, s_c, s_a, d_c, d_a):
+    """Table 17.1 with the factors of table 17.2 for one channel (float32)."""
+    fs = blend_factor(src_f, s_c, s_a, d_c, d_a)
+    fd = blend_factor(dst_f, s_c, s_a, d_c, d_a)
     if equation == C.FUNC_ADD:
-        return s * fs + d * fd
+        return s_c * fs + d_c * fd
     if equation == C.FUNC_SUBTRACT:
-        return s * fs - d * fd
+        return s_c * fs - d_c * fd
     if equation == C.FUNC_REVERSE_SUBTRACT:
-        return d * fd - s * fs
+        return d_c * fd - s_c * fs
     if equation == C.MIN:
-        return min(s, d)
-    return max(s, d)        # MAX
-
-
-@njit(cache=True)
-def write_unorm8(target, y, x, color, blend, src_f, dst_f, equation, src_tmp, dst_tmp):
-    """Write (optionally blend) one fragment colour into a UNORM8 attachment (§17.3.8).
-
-    src_tmp and dst_tmp are float32[4] scratch. The target may have 1 or 4 channels;
-    a missing alpha reads as 1 (§17.3.8).
-    """
-    nc = target.shape[2]
-    if not blend:
-        for c in range(nc):
-            target[y, x, c] = float_to_unorm8(color[c])
-        return
-    for c in range(4):
-        src_tmp[c] = clamp01(color[c])
-        dst_tmp[c] = unorm8_to_float(target[y, x, c]) if c < nc else F1
-    if nc == 1:
-        dst_tmp[3] = F1
-    for c in range(nc):
-        fs = blend_factor(src_f, src_tmp, dst_tmp, c)
-        fd = blend_factor(dst_f, src_tmp, dst_tmp, c)
-        v = blend_channel(equation, src_tmp[c], dst_tmp[c], fs, fd)
-        target[y, x, c] = float_to_unorm8(v)
-
-
-@njit(cache=True)
-def write_float32(target, y, x, color, blend, src_f, dst_f, equation, src_tmp, dst_tmp):
-    """Write (optionally blend) one fragment colour into a float attachment, unclamped."""
-    nc = target.shape[2]
-    if not blend:
-        for c in range(nc):
-            target[y, x, c] = color[c]
-        return
-    for c in range(4):
-        src_tmp[c] = color[c]
-        dst_tmp[c] = target[y, x, c] if c < nc else F1
-    if nc == 1:
-        dst_tmp[3] = F1
-    for c in range(nc):
-        fs = blend_factor(src_f, src_tmp, dst_tmp, c)
-        fd = blend_factor(dst_f, src_tmp, dst_tmp, c)
-        target[y, x, c] = blend_channel(equation, src_tmp[c], dst_tmp[c], fs, fd)
+        return min(s_c, d_c)
+    return max(s_c, d_c)    # MAX

@@ -25,41 +25,26 @@ FLAT = 1
 
 
 @njit(cache=True)
-def triangle_coefficients(attrs_t, base, d0, d1):
-    """Per-triangle set-up: base = f2, d0 = f0 - f2, d1 = f1 - f2 for every float
-    of attrs_t (3, 2 + nv) = (z_w, 1/w_c, outputs...)."""
-    for c in range(attrs_t.shape[1]):
-        f2 = attrs_t[2, c]
-        base[c] = f2
-        d0[c] = attrs_t[0, c] - f2
-        d1[c] = attrs_t[1, c] - f2
-
-
-@njit(cache=True)
-def interpolate_fragment(e0, e1, inv_area, attrs_t, interp, base, d0, d1, px, py,
-                         frag_coord, inputs):
-    """Fill frag_coord (x+0.5, y+0.5, z_w, 1/w_c) and the fragment inputs for the
-    pixel (px, py) whose unbiased edge values for vertices 0 and 1 are e0, e1."""
+def weights(e0, e1, inv_area, iw0, iw1, iw2):
+    """Barycentrics of a pixel from its unbiased edge values e0, e1 (int64) and the
+    vertices' 1/w_c. Returns (b0, b1, s, q0, q1): window-space weights b, the
+    interpolated 1/w_c s (gl_FragCoord.w), perspective-correct weights q."""
     b0 = np.float32(e0) * inv_area
     b1 = np.float32(e1) * inv_area
     b2 = F1 - b0 - b1
-    p0 = b0 * attrs_t[0, 1]
-    p1 = b1 * attrs_t[1, 1]
-    p2 = b2 * attrs_t[2, 1]
+    p0 = b0 * iw0
+    p1 = b1 * iw1
+    p2 = b2 * iw2
     s = p0 + p1 + p2
     rs = F1 / s
-    q0 = p0 * rs
-    q1 = p1 * rs
-    frag_coord[0] = np.float32(px) + F05
-    frag_coord[1] = np.float32(py) + F05
-    frag_coord[2] = b0 * d0[0] + b1 * d1[0] + base[0]
-    frag_coord[3] = s
-    for c in range(inputs.shape[0]):
-        q = interp[c]
-        k = 2 + c
-        if q == SMOOTH:
-            inputs[c] = q0 * d0[k] + q1 * d1[k] + base[k]
-        elif q == FLAT:
-            inputs[c] = base[k]
-        else:
-            inputs[c] = b0 * d0[k] + b1 * d1[k] + base[k]
+    return b0, b1, s, p0 * rs, p1 * rs
+
+
+@njit(cache=True)
+def interpolate(qualifier, b0, b1, q0, q1, d0, d1, f2):
+    """One fragment input from d0 = f0 - f2, d1 = f1 - f2 and f2."""
+    if qualifier == SMOOTH:
+        return q0 * d0 + q1 * d1 + f2
+    if qualifier == FLAT:
+        return f2
+    return b0 * d0 + b1 * d1 + f2       # NOPERSPECTIVE (and depth, eq. 14.10)

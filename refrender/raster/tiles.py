@@ -5,20 +5,56 @@ Tiles (64x64) are independent, so they run under prange; inside a tile the
 triangles are walked in submission order, so each pixel sees its fragments in
 primitive order and the bytes do not depend on the thread count (§2.1, §17).
 
+For each row of a triangle's bounding box the covered span is solved exactly
+from the three integer edge functions (E + bias >= 0 is linear in x), so the
+inner loop only interpolates and shades.
+
 Depth is tested before the fragment shader runs and written after it keeps the
 fragment. Shaders have no side effects and cannot write gl_FragDepth here, so this
 gives exactly the late-test result of §17.3.6 (the "as if" rule), only faster.
+
+The hot loop is written out in one function on purpose: numba passes arrays to
+helper functions with reference counting, which costs more than the work here,
+so helpers take and return scalars only.
 """
 
 import numpy as np
 from numba import njit, prange
 
-from refrender.raster.fragment_ops import (DEPTH_UNORM24, clamp01, depth_passes,
-                                           depth_to_unorm24, write_float32, write_unorm8)
-from refrender.raster.interpolate import interpolate_fragment, triangle_coefficients
+from refrender.raster.fragment_ops import (DEPTH_UNORM24, blend, clamp01, depth_passes,
+                                           depth_to_unorm24, float_to_unorm8, unorm8_to_float)
+from refrender.raster.interpolate import interpolate, weights
 from refrender.raster.rasterize import TILE
 
+F0 = np.float32(0.0)
 F1 = np.float32(1.0)
+F05 = np.float32(0.5)
+TRACE_RECORD = 8       # floats per traced fragment
+TRACE_DEPTH_FAIL, TRACE_DISCARDED, TRACE_WRITTEN = 0, 1, 2
+
+
+@njit(cache=True)
+def edge_span(a, r, k, lo, hi):
+    """Narrow [lo, hi] to the x where a*x + r + k >= 0 (exact integer arithmetic)."""
+    if a > 0:
+        lo = max(lo, -((r + k) // a))        # ceil((-r - k) / a)
+    elif a < 0:
+        hi = min(hi, (r + k) // (-a))        # floor((r + k) / -a)
+    elif r + k < 0:
+        hi = lo - 1
+    return lo, hi
+
+
+@njit(cache=True)
+def trace_record(trace, t, z, result, r, g, b, a):
+    """Append one fragment to the trace buffer: [x, y, count, records...], each record
+    (triangle, z_w, result, r, g, b, a, 0) with the pixel's first attachment after it."""
+    n = int(trace[2])
+    at = 3 + TRACE_RECORD * n
+    if at + TRACE_RECORD <= trace.shape[0]:
+        trace[at], trace[at + 1], trace[at + 2] = t, z, result
+        trace[at + 3], trace[at + 4], trace[at + 5], trace[at + 6] = r, g, b, a
+        trace[2] = n + 1
 
 
 # Not disk-cached: it takes the user's fragment shader (a numba dispatcher) as an argument.
@@ -31,6 +67,9 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs,
     n_tiles = offsets.shape[0] - 1
     n_attr = attrs.shape[2]
     n_in = n_attr - 2
+    test_depth = depth_test and depth_kind != 0
+    write_depth = test_depth and depth_mask
+    depth_is_24 = depth_kind == DEPTH_UNORM24
     for ti in prange(n_tiles):
         first, last = offsets[ti], offsets[ti + 1]
         if first == last:
@@ -38,107 +77,103 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs,
         tx0 = (ti % tiles_x) * TILE
         ty0 = (ti // tiles_x) * TILE
         # per-tile scratch, reused for every fragment of the tile
-        base = np.empty(n_attr, np.float32)
+        f2 = np.empty(n_attr, np.float32)
         d0 = np.empty(n_attr, np.float32)
         d1 = np.empty(n_attr, np.float32)
         frag_coord = np.empty(4, np.float32)
         inputs = np.empty(n_in, np.float32)
         out = np.empty((n_outputs, 4), np.float32)
-        src_tmp = np.empty(4, np.float32)
-        dst_tmp = np.empty(4, np.float32)
         for j in range(first, last):
             t = tile_tris[j]
-            x0 = max(bbox[t, 0], tx0)
-            y0 = max(bbox[t, 1], ty0)
-            x1 = min(bbox[t, 2], tx0 + TILE - 1)
-            y1 = min(bbox[t, 3], ty0 + TILE - 1)
+            x_lo = max(bbox[t, 0], tx0)
+            y_lo = max(bbox[t, 1], ty0)
+            x_hi = min(bbox[t, 2], tx0 + TILE - 1)
+            y_hi = min(bbox[t, 3], ty0 + TILE - 1)
             a0, b0, c0 = edges[t, 0, 0] * 256, edges[t, 0, 1] * 256, edges[t, 0, 2]
             a1, b1, c1 = edges[t, 1, 0] * 256, edges[t, 1, 1] * 256, edges[t, 1, 2]
             a2, b2, c2 = edges[t, 2, 0] * 256, edges[t, 2, 1] * 256, edges[t, 2, 2]
             k0, k1, k2 = bias[t, 0], bias[t, 1], bias[t, 2]
             inv_area = F1 / np.float32(area[t])
-            triangle_coefficients(attrs[t], base, d0, d1)
+            iw0, iw1, iw2 = attrs[t, 0, 1], attrs[t, 1, 1], attrs[t, 2, 1]
+            for c in range(n_attr):          # everything relative to vertex 2 (interpolate.py)
+                f2[c] = attrs[t, 2, c]
+                d0[c] = attrs[t, 0, c] - f2[c]
+                d1[c] = attrs[t, 1, c] - f2[c]
             is_front = front[t] != 0
-            for y in range(y0, y1 + 1):
-                e0 = a0 * x0 + b0 * y + c0
-                e1 = a1 * x0 + b1 * y + c1
-                e2 = a2 * x0 + b2 * y + c2
-                for x in range(x0, x1 + 1):
-                    if e0 + k0 >= 0 and e1 + k1 >= 0 and e2 + k2 >= 0:
-                        interpolate_fragment(e0, e1, inv_area, attrs[t], interp, base, d0, d1,
-                                             x, y, frag_coord, inputs)
-                        _fragment(fs, x, y, t, frag_coord, inputs, is_front, uniforms, textures,
-                                  out, colors8, attach8, blend8, n8, colorsf, attachf, blendf, nf,
-                                  blend_src, blend_dst, blend_eq, depth24, depthf, depth_kind,
-                                  depth_test, depth_func, depth_mask, src_tmp, dst_tmp, trace)
+            for y in range(y_lo, y_hi + 1):
+                r0, r1, r2 = b0 * y + c0, b1 * y + c1, b2 * y + c2
+                lo, hi = edge_span(a0, r0, k0, x_lo, x_hi)
+                lo, hi = edge_span(a1, r1, k1, lo, hi)
+                lo, hi = edge_span(a2, r2, k2, lo, hi)
+                e0 = a0 * lo + r0
+                e1 = a1 * lo + r1
+                for x in range(lo, hi + 1):
+                    bw0, bw1, s, q0, q1 = weights(e0, e1, inv_area, iw0, iw1, iw2)
                     e0 += a0
                     e1 += a1
-                    e2 += a2
-
-
-@njit
-def _fragment(fs, x, y, t, frag_coord, inputs, is_front, uniforms, textures, out,
-              colors8, attach8, blend8, n8, colorsf, attachf, blendf, nf,
-              blend_src, blend_dst, blend_eq, depth24, depthf, depth_kind,
-              depth_test, depth_func, depth_mask, src_tmp, dst_tmp, trace):
-    """One fragment: early depth test, shader, depth write, colour writes."""
-    tracing = trace[0] == x and trace[1] == y
-    test_depth = depth_test and depth_kind != 0
-    z = clamp01(frag_coord[2])
-    z24 = depth_to_unorm24(z) if depth_kind == DEPTH_UNORM24 else np.uint32(0)
-    if test_depth:
-        if depth_kind == DEPTH_UNORM24:
-            passed = depth_passes(depth_func, z24, depth24[y, x])
-        else:
-            passed = depth_passes(depth_func, z, depthf[y, x])
-        if not passed:
-            if tracing:
-                _trace_record(trace, t, frag_coord[2], 0, colors8, colorsf, n8, nf, x, y)
-            return
-    out[:, :] = 0
-    if not fs(frag_coord, inputs, is_front, uniforms, textures, out):
-        if tracing:
-            _trace_record(trace, t, frag_coord[2], 1, colors8, colorsf, n8, nf, x, y)
-        return
-    if test_depth and depth_mask:
-        if depth_kind == DEPTH_UNORM24:
-            depth24[y, x] = z24
-        else:
-            depthf[y, x] = z
-    for i in range(n8):
-        o = attach8[i]
-        if o < out.shape[0]:
-            write_unorm8(colors8[i], y, x, out[o], blend8[i] != 0, blend_src, blend_dst,
-                         blend_eq, src_tmp, dst_tmp)
-    for i in range(nf):
-        o = attachf[i]
-        if o < out.shape[0]:
-            write_float32(colorsf[i], y, x, out[o], blendf[i] != 0, blend_src, blend_dst,
-                          blend_eq, src_tmp, dst_tmp)
-    if tracing:
-        _trace_record(trace, t, frag_coord[2], 2, colors8, colorsf, n8, nf, x, y)
-
-
-@njit(cache=True)
-def _trace_record(trace, t, z, result, colors8, colorsf, n8, nf, x, y):
-    """Append (triangle, z_w, result, colour of attachment 0 after) to the trace buffer.
-
-    trace: float64 [x, y, count, then 7 floats per record]; result 0 = depth fail,
-    1 = discarded, 2 = written. Only one pixel is traced, so one thread writes it.
-    """
-    n = int(trace[2])
-    at = 3 + 7 * n
-    if at + 7 > trace.shape[0]:
-        return
-    trace[at] = t
-    trace[at + 1] = z
-    trace[at + 2] = result
-    for c in range(4):
-        if n8 > 0:
-            v = np.float64(colors8[0][y, x, c]) / 255.0 if c < colors8[0].shape[2] else 1.0
-        elif nf > 0:
-            v = np.float64(colorsf[0][y, x, c]) if c < colorsf[0].shape[2] else 1.0
-        else:
-            v = 0.0
-        trace[at + 3 + c] = v
-    trace[2] = n + 1
+                    z = bw0 * d0[0] + bw1 * d1[0] + f2[0]        # eq. 14.10
+                    tracing = trace[0] == x and trace[1] == y
+                    zc = clamp01(z)
+                    z24 = depth_to_unorm24(zc) if depth_is_24 else np.uint32(0)
+                    if test_depth:
+                        if depth_is_24:
+                            passed = depth_passes(depth_func, z24, depth24[y, x])
+                        else:
+                            passed = depth_passes(depth_func, zc, depthf[y, x])
+                        if not passed:
+                            if tracing:
+                                trace_record(trace, t, z, TRACE_DEPTH_FAIL, F0, F0, F0, F0)
+                            continue
+                    frag_coord[0] = np.float32(x) + F05
+                    frag_coord[1] = np.float32(y) + F05
+                    frag_coord[2] = z
+                    frag_coord[3] = s
+                    for c in range(n_in):
+                        inputs[c] = interpolate(interp[c], bw0, bw1, q0, q1,
+                                                d0[2 + c], d1[2 + c], f2[2 + c])
+                    for o in range(n_outputs):
+                        for c in range(4):
+                            out[o, c] = F0
+                    if not fs(frag_coord, inputs, is_front, uniforms, textures, out):
+                        if tracing:
+                            trace_record(trace, t, z, TRACE_DISCARDED, F0, F0, F0, F0)
+                        continue
+                    if write_depth:
+                        if depth_is_24:
+                            depth24[y, x] = z24
+                        else:
+                            depthf[y, x] = zc
+                    for i in range(n8):                   # UNORM8 attachments (§17.3.8, eq. 2.3)
+                        o = attach8[i]
+                        if o >= n_outputs:
+                            continue
+                        target = colors8[i]
+                        nc = target.shape[2]
+                        if blend8[i] == 0:
+                            for c in range(nc):
+                                target[y, x, c] = float_to_unorm8(out[o, c])
+                            continue
+                        s_a = clamp01(out[o, 3])
+                        d_a = unorm8_to_float(target[y, x, 3]) if nc == 4 else F1
+                        for c in range(nc):
+                            v = blend(blend_eq, blend_src, blend_dst, clamp01(out[o, c]), s_a,
+                                      unorm8_to_float(target[y, x, c]), d_a)
+                            target[y, x, c] = float_to_unorm8(v)
+                    for i in range(nf):                   # float attachments: unclamped
+                        o = attachf[i]
+                        if o >= n_outputs:
+                            continue
+                        target = colorsf[i]
+                        nc = target.shape[2]
+                        if blendf[i] == 0:
+                            for c in range(nc):
+                                target[y, x, c] = out[o, c]
+                            continue
+                        s_a = out[o, 3]
+                        d_a = target[y, x, 3] if nc == 4 else F1
+                        for c in range(nc):
+                            target[y, x, c] = blend(blend_eq, blend_src, blend_dst, out[o, c],
+                                                    s_a, target[y, x, c], d_a)
+                    if tracing:
+                        trace_record(trace, t, z, TRACE_WRITTEN,
+                                     out[0, 0], out[0, 1], out[0, 2], out[0, 3])
