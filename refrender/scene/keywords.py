@@ -114,3 +114,29 @@ KEYWORDS += (
     Keyword("rayLifeMax", "uint", 120, "longest sun-ray lifetime, frames (at least rayLifeMin)", 1, 100000,
             "a lifetime of 0 frames divides by zero in eq. 21", own=True),
 )
+
+KEYWORDS += (
+    # --- the passes and the animation (refrender/scene/{passes,animation}.py) ---
+    Keyword("causticSpeed", "float", 0.05, "caustics scroll: texture units per simulated second (T of SCENE.md section 4)",
+            0.0, 100.0, own=True),
+    Keyword("causticStrength", "float", 0.6, "brightness the caustics add on lit surfaces", 0.0, 10.0, own=True),
+    Keyword("surfaceLimit", "float", 0.25, "the water surface is seen where the view direction's y exceeds this",
+            -1.0, 1.0, "it is compared with the y of a unit vector", own=True),
+    Keyword("surfaceColor", "vec3", (0.55, 0.85, 0.9), "brightest colour of the shimmering water surface, RGB in [0, 1]",
+            0.0, 1.0, own=True),
+    Keyword("surfaceStretch", "float", 0.01, "scale of positions on the water surface into caustics texture space "
+            "(the surface is far away: a finer scale than stretch would alias)", 0.0, None, own=True),
+    Keyword("rayLength", "float", 60.0, "length of a sun ray's quad, from the surface away from the sun, world units",
+            0.0, None, own=True),
+    Keyword("bubbleRise", "float", 30.0, "height above its generator at which a bubble vanishes and respawns",
+            0.0, None, "a bubble needs room to rise", own=True, lo_open=True),
+    Keyword("bubbleDensity", "float", 950.0, "effective density of a bubble (air plus the water it drags), kg/m^3: "
+            "mass = density * volume at spawn (eq. 26, 27)", 1.0, 999.0,
+            "below the water's 1000 kg/m^3, so that buoyancy wins and bubbles rise", own=True),
+    Keyword("bubbleDrag", "float", 0.25, "linear drag of the water on a bubble, 1/s", 0.0, 10.0,
+            "explicit Euler stays stable while drag * timeStep < 1", own=True),
+    Keyword("bubbleJitter", "float", 0.3, "Brownian jitter of a bubble's horizontal velocity, units/s per sqrt(s)",
+            0.0, 100.0, own=True),
+    Keyword("swSwayStep", "float", 0.01, "seaweed tops move this far every frame, world units", 0.0, 10.0, own=True),
+    Keyword("swSwayLimit", "float", 0.5, "seaweed tops turn back past this offset, world units", 0.0, 100.0, own=True),
+)

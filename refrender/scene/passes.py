@@ -115,6 +115,7 @@ def final_uniforms(scene, frame: int, yaw: float, pitch: float, size: int, terms
     u[SF.U_SURFACE_LIMIT] = cfg.surfaceLimit
     u[SF.U_CAUSTICS] = cfg.causticStrength
     u[SF.U_SURFACE_COLOR:SF.U_SURFACE_COLOR + 3] = cfg.surfaceColor
+    u[SF.U_SURFACE_STRETCH] = cfg.surfaceStretch
     u[SF.U_FLAGS] = terms
     return u
 

@@ -40,7 +40,8 @@ U_SURFACE_LIMIT = 32  # dir.y above which the water surface is seen
 U_CAUSTICS = 33  # caustics brightness
 U_SURFACE_COLOR = 34  # vec3: the brightest colour of the surface
 U_FLAGS = 37
-N_UNIFORMS = 38
+U_SURFACE_STRETCH = 38  # scale of surface-plane positions into caustics texture space
+N_UNIFORMS = 39
 
 LIGHT, CAUSTICS, SURFACE, FOG = 1, 2, 4, 8
 ALL_TERMS = LIGHT | CAUSTICS | SURFACE | FOG
@@ -91,7 +92,7 @@ def final_fragment(frag_coord, inputs, front_facing, u, textures, out):
         if flags & SURFACE and dy > u[U_SURFACE_LIMIT]:
             dist = u[U_WATER] / dy
             qx, qz = dx * dist, dz * dist
-            st, t = u[U_STRETCH], u[U_TIME]
+            st, t = u[U_SURFACE_STRETCH], u[U_TIME]
             c = texture_3d(textures[T_CAUSTICS], qx * st + t, qz * st, t * np.float32(0.5))[3]
             k = c * smoothstep(u[U_SURFACE_LIMIT], F1, dy)
             sr, sg, sb = vec3_at(u, U_SURFACE_COLOR)

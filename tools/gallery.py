@@ -1,0 +1,98 @@
+"""Render the original's figure checklist (SCENE.md section 6) into docs/gallery/.
+
+    python tools/gallery.py [--size 256] [--out docs/gallery]
+
+Writes one PNG per figure and docs/gallery.md listing them with what each shows.
+Everything is rendered by refrender itself from the default config (with the
+overrides each figure names), so the gallery is as deterministic as the goldens.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from refrender.scene import shaders_final as SF
+from refrender.scene.config import load_config
+from refrender.scene.gbuffer_export import previews
+from refrender.scene.output import save_png
+from refrender.scene.render import Scene
+
+PITCH_DOWN = -20.0  # a view over the bottom
+PITCH_UP = 35.0  # a view of the surface and the rays
+
+
+def _texture_image(asset) -> np.ndarray:
+    """A 2D texture asset (row 0 = t 0) as an upright image."""
+    return np.ascontiguousarray(asset.data[0][::-1])
+
+
+def _slices(asset, n: int = 4) -> np.ndarray:
+    """The alpha of n slices of a 3D texture side by side, as grey."""
+    d = asset.data.shape[0]
+    tiles = [asset.data[k * d // n, ::-1, :, 3] for k in range(n)]
+    return np.concatenate(tiles, axis=1)
+
+
+def build(size: int, out: Path) -> list[tuple[str, str]]:
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = load_config().replace(winSize=size)
+    rows = []
+
+    def put(name, image, caption):
+        save_png(out / f"{name}.png", image)
+        rows.append((name, caption))
+        print(f"{out / name}.png", file=sys.stderr)
+
+    scene = Scene(cfg)
+    for name, img in previews(scene.gbuffer().arrays()).items():
+        if name != "depth":
+            put(f"gbuffer-{name}", img, f"G-buffer {name} texture, unfolded cube (texture layout of each face)")
+    t = scene.assets.textures
+    put("texture-sand-green", np.concatenate([_texture_image(t["sand"]), _texture_image(t["green"])], axis=1),
+        "sand texture and the green patches mixed over it (alpha = Perlin noise)")
+    put("texture-rock", _texture_image(t["rock"]), "three-layer rock texture: brown, grey, green")
+    put("texture-bubble", _texture_image(t["bubble"]), "bubble disc, eq. 25")
+    put("texture-seaweed", _texture_image(t["seaweed"]), "seaweed strands traced by particles")
+    put("lit-fog", scene.render(0, 0.0, PITCH_DOWN, terms=SF.LIGHT | SF.FOG, objects=()),
+        "sand + rocks + lighting + fog")
+    put("caustics-rays-surface", scene.render(40, 0.0, PITCH_UP, objects=("rays",)),
+        "caustics + sun rays + water surface")
+    put("seaweed", scene.render(0, 0.0, PITCH_DOWN, objects=("seaweed",)), "seaweed bundles (crossed quads)")
+    put("bubbles", scene.render(60, 0.0, -5.0, objects=("bubbles",)), "bubbles rising from the generators")
+    put("scene", scene.render(60, 0.0, -10.0), "the whole scene with the sample config")
+    for n in (40, 200):
+        s = Scene(cfg.replace(raysNum=n))
+        put(f"rays-{n}", s.render(40, 0.0, PITCH_UP, objects=("rays",)), f"{n} sun rays")
+    for whd in (32, 128):
+        s = Scene(cfg.replace(textureWHD=whd, pointsNum=70), assets=None)
+        put(f"caustics-{whd}", _slices(s.assets.textures["caustics"]),
+            f"caustics texture, textureWHD {whd}, 70 generators (four slices)")
+    for label, (o, p, f, a, h) in (("soft", (4, 1.4, 1.0, 0.8, 1.0)), ("sample", (4, 2.9, 1.8, 0.8, 1.5))):
+        s = Scene(cfg.replace(spOctaves=o, spPersist=p, spFreq=f, spAmpl=a, spHeighConst=h))
+        put(f"terrain-{label}", s.render(0, 0.0, PITCH_DOWN, terms=SF.LIGHT, objects=()),
+            f"terrain with octaves {o}, persistence {p}, frequency {f}, amplitude {a}, height {h}")
+    return rows
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--size", type=int, default=256)
+    p.add_argument("--out", default="docs/gallery")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    rows = build(args.size, out)
+    lines = ["# Gallery: the original's figures, rendered by refrender", "",
+             f"Made by `python tools/gallery.py --size {args.size}` from the default config "
+             "(SCENE.md section 6 lists the figures).", ""]
+    for name, caption in rows:
+        lines += [f"## {caption}", "", f"![{caption}](gallery/{name}.png)", ""]
+    (out.parent / "gallery.md").write_text("\n".join(lines), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
