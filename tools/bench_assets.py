@@ -7,7 +7,9 @@ also loads or compiles the numba cache):
 - build_assets for the default config, and for textureWHD=128, pointsNum=70;
 - the 128^3 caustics texture alone with the k-d tree (the < 1 s target);
 - the brute-force loop on a smaller cube, extrapolated to 128^3 by the texel count
-  (both loops are linear in texels for a fixed pointsNum).
+  (both loops are linear in texels for a fixed pointsNum);
+- for comparison, the plain use of the tree: cKDTree.query(k=2) for every texel
+  centre (what refrender does instead: one tree query per 8^3 block, then numba).
 """
 
 from __future__ import annotations
@@ -27,6 +29,16 @@ def best_of(repeat, fn):
         fn()
         times.append(time.perf_counter() - start)
     return min(times)
+
+
+def query_every_texel(whd: int, count: int) -> None:
+    from scipy.spatial import cKDTree
+
+    from refrender.scene import voronoi
+    points = voronoi.voronoi_points(np.random.default_rng(1), count, whd)
+    c = np.arange(whd) + 0.5
+    k, j, i = np.meshgrid(c, c, c, indexing="ij")
+    cKDTree(points, boxsize=whd).query(np.stack([i.ravel(), j.ravel(), k.ravel()], axis=1), k=2, workers=-1)
 
 
 def main() -> None:
@@ -60,6 +72,7 @@ def main() -> None:
         f"voronoi_{small}_kdtree_s": round(kd_small, 4),
         f"voronoi_{small}_brute_s": round(brute, 4),
         "voronoi_128_brute_extrapolated_s": round(brute * (128 / small) ** 3, 3),
+        "voronoi_128_kdtree_query_every_texel_s": round(best_of(args.repeat, lambda: query_every_texel(128, 70)), 3),
     }
     print(json.dumps(result, indent=2))
 

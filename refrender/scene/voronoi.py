@@ -10,7 +10,8 @@ distances to the nearest and the second-nearest generator.
 
 Two constructions give the same bytes:
 - ``voronoi_f1_f2`` (the one the assets use): scipy's periodic k-d tree
-  (``cKDTree(boxsize=whd)``) finds, for each block of 8^3 texels, every generator
+  (``cKDTree(boxsize=whd)``) finds, for each block of texels (8^3, or about one
+  generator spacing on a side when generators are denser), every generator
   that can be among the two nearest of any texel in the block (all generators
   within F2(block centre) + 2 * half-diagonal of it, by the triangle inequality);
   a numba loop then evaluates eq. 4 against those candidates only.
@@ -34,7 +35,7 @@ import numpy as np
 from numba import njit, prange
 from scipy.spatial import cKDTree
 
-BLOCK = 8  # texels per block edge in the k-d tree construction
+BLOCK_MAX = 8  # texels per block edge in the k-d tree construction, at most
 CAUSTIC_WIDTH = 0.22  # line half-width, in units of the mean generator spacing
 CAUSTIC_FLOOR = 0.08  # intensity inside the cells (never fully black)
 
@@ -103,9 +104,11 @@ def _run_blocks(points, whd, block, candidates):
 def voronoi_f1_f2(points: np.ndarray, whd: int) -> tuple[np.ndarray, np.ndarray]:
     """F1, F2 of every texel centre (float64 (whd, whd, whd), [k, j, i]) via the periodic k-d tree."""
     points = np.asarray(points, dtype=np.float64)
-    nb = (whd + BLOCK - 1) // BLOCK
-    lo = np.arange(nb) * BLOCK
-    hi = np.minimum(lo + BLOCK, whd)
+    # Blocks about one generator spacing wide keep the candidate lists short.
+    block = int(min(BLOCK_MAX, max(2.0, whd / len(points) ** (1.0 / 3.0))))
+    nb = (whd + block - 1) // block
+    lo = np.arange(nb) * block
+    hi = np.minimum(lo + block, whd)
     centre_1d = (lo + hi) / 2.0  # midpoint of the block's texel centres' span
     half_1d = (hi - lo) / 2.0
     ck, cj, ci = np.meshgrid(centre_1d, centre_1d, centre_1d, indexing="ij")
@@ -119,7 +122,7 @@ def voronoi_f1_f2(points: np.ndarray, whd: int) -> tuple[np.ndarray, np.ndarray]
     # Slack for rounding in the tree's own distance arithmetic.
     radius = far + 2.0 * half_diag + 1e-9 * whd
     candidates = tree.query_ball_point(centres, radius, return_sorted=True)
-    return _run_blocks(points, whd, BLOCK, candidates)
+    return _run_blocks(points, whd, block, candidates)
 
 
 def voronoi_f1_f2_brute(points: np.ndarray, whd: int) -> tuple[np.ndarray, np.ndarray]:

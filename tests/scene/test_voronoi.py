@@ -18,7 +18,7 @@ def numpy_f1_f2(points, whd):
     return d[..., 0], (d[..., 1] if len(points) > 1 else np.full(d.shape[:3], np.inf))
 
 
-@pytest.mark.parametrize("whd,count,seed", [(8, 5, 0), (12, 3, 1), (20, 70, 2), (16, 1, 3), (9, 2, 4), (32, 70, 5)])
+@pytest.mark.parametrize("whd,count,seed", [(8, 5, 0), (12, 3, 1), (20, 70, 2), (16, 1, 3), (9, 2, 4), (32, 70, 5), (13, 900, 6)])
 def test_kd_tree_equals_brute_force_and_numpy(whd, count, seed):
     points = voronoi.voronoi_points(np.random.default_rng(seed), count, whd)
     f1, f2 = voronoi.voronoi_f1_f2(points, whd)
