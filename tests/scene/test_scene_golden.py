@@ -73,3 +73,28 @@ def test_animated_objects_change_the_image(small_scene):
         base = small_scene.render(frame=10, yaw=yaw, pitch=pitch, objects=())
         with_obj = small_scene.render(frame=10, yaw=yaw, pitch=pitch, objects=(obj,))
         assert np.count_nonzero(np.any(base != with_obj, axis=-1)) > 0, obj
+
+
+def test_frame_alone_equals_frame_in_sequence(small_scene):
+    """Frame k rendered by a fresh Scene equals frame k rendered after frames 0..k-1."""
+    from refrender.scene.render import Scene
+
+    for k in range(0, 6):
+        seq = small_scene.render(frame=k, yaw=0.0, pitch=20.0)
+    alone = Scene(small_scene.cfg, assets=small_scene.assets).render(frame=5, yaw=0.0, pitch=20.0)
+    assert np.array_equal(seq, alone)
+
+
+def test_same_bytes_with_one_thread(small_scene):
+    import numba
+
+    many = small_scene.render(frame=7, yaw=60.0, pitch=-5.0)
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        from refrender.scene.render import Scene
+
+        one = Scene(small_scene.cfg, assets=small_scene.assets).render(frame=7, yaw=60.0, pitch=-5.0)
+    finally:
+        numba.set_num_threads(old)
+    assert np.array_equal(many, one)
