@@ -172,40 +172,67 @@ def coverage_state(**kw):
     return gl.State(blend=True, blend_src=gl.ONE, blend_dst=gl.ONE, **kw)
 
 
-def draw_packed(attribs, state, new_fb, program, draw):
-    """Draw the triangles PER_DRAW at a time; return the list of RGBA8 images."""
-    n_vertices = PER_DRAW * 3
+def draw_packed(attribs, state, new_fb, program, draw, mode):
+    """Draw PER_DRAW triangles per call (TRIANGLES: 96 vertices; strips and fans: 34);
+    return the list of RGBA8 images."""
+    n_vertices = PER_DRAW * 3 if mode == gl.TRIANGLES else PER_DRAW + 2
     images = []
     for first in range(0, len(attribs), n_vertices):
         fb = new_fb()
         fb.clear(color=(0.0, 0.0, 0.0, 0.0))
         chunk = np.ascontiguousarray(attribs[first:first + n_vertices])
-        draw(fb, state, program, gl.TRIANGLES, 0, len(chunk), attribs=chunk)
+        draw(fb, state, program, mode, 0, len(chunk), attribs=chunk)
         images.append(np.array(fb.color[0]))
     return images
 
 
-def refrender_images(attribs, state):
+def refrender_images(attribs, state, mode=gl.TRIANGLES):
     prog = gl.Program(vertex=gltwin.pass_through_vs, fragment=gltwin.colour_fs, n_vs_out=4,
                       interpolation=(gl.FLAT,) * 4, n_outputs=1)
     return draw_packed(attribs, state, lambda: gl.Framebuffer(SIZE, SIZE, colors=[gl.RGBA8],
                                                               depth=None),
-                       prog, gl.draw_arrays)
+                       prog, gl.draw_arrays, mode)
 
 
-def gl_images(twin, attribs, state):
+def gl_images(twin, attribs, state, mode=gl.TRIANGLES):
     fb = twin.framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=None)
-    return draw_packed(attribs, state, lambda: fb, twin.program(GL_VS, GL_FS), twin.draw_arrays)
+    return draw_packed(attribs, state, lambda: fb, twin.program(GL_VS, GL_FS), twin.draw_arrays,
+                       mode)
+
+
+def strip_or_fan(vertices, mode):
+    """Attribute rows for strips or fans of PER_DRAW triangles each, and the triangles.
+
+    With the last-vertex convention triangle i of a strip or fan takes its flat colour
+    from vertex i + 2 (table 13.2), so vertex i + 2 carries triangle i's bit. The
+    returned triangles, for diagnosis, follow §10.1.6 (strip: odd ones (i+1, i, i+2);
+    fan: (0, i+1, i+2)).
+    """
+    per = PER_DRAW + 2
+    n_draws = len(vertices) // per
+    vertices = vertices[:n_draws * per].reshape(n_draws, per, 4)
+    colours = np.zeros((n_draws, per, 4), np.float32)
+    k = np.arange(PER_DRAW)
+    colours[:, k + 2, k // 8] = (2.0 ** (k % 8)) / 255.0
+    rows = np.concatenate([vertices, colours], 2).reshape(-1, 8).astype(np.float32)
+    i = np.arange(PER_DRAW)
+    if mode == gl.TRIANGLE_STRIP:
+        order = np.stack([np.where(i % 2, i + 1, i), np.where(i % 2, i, i + 1), i + 2], 1)
+    else:
+        order = np.stack([np.zeros_like(i), i + 1, i + 2], 1)
+    tris = vertices[:, order].reshape(-1, 3, 4)
+    return rows, tris
 
 
 # ---------------------------------------------------------------- diagnosis
-def describe(tri, kind, ours, theirs):
+def describe(tri, kind, ours, theirs, viewport=(0, 0, SIZE, SIZE)):
     """One mismatching triangle: window and snapped positions, the differing pixels."""
     clip = tri.astype(np.float64)
+    x0, y0, w, h = viewport
     lines = [f"  kind {kind}, clip {tri.tolist()}"]
     if np.all(clip[:, 3] > 0):
-        xw = clip[:, 0] / clip[:, 3] * SIZE / 2 + SIZE / 2
-        yw = clip[:, 1] / clip[:, 3] * SIZE / 2 + SIZE / 2
+        xw = clip[:, 0] / clip[:, 3] * w / 2 + x0 + w / 2
+        yw = clip[:, 1] / clip[:, 3] * h / 2 + y0 + h / 2
         snapped = [(int(np.rint((x - 0.5) * 256)), int(np.rint((y - 0.5) * 256)))
                    for x, y in zip(xw, yw)]
         lines.append(f"  window {list(zip(xw.tolist(), yw.tolist()))}, snapped (1/256) {snapped}")
@@ -215,7 +242,7 @@ def describe(tri, kind, ours, theirs):
     return "\n".join(lines)
 
 
-def check_identical(label, tris, kinds, ours_images, gl_images_):
+def check_identical(label, tris, kinds, ours_images, gl_images_, viewport=(0, 0, SIZE, SIZE)):
     n = len(tris)
     gltwin.compare(f"{label}: packed images", np.stack(ours_images), np.stack(gl_images_))
     ours, theirs = unpack(ours_images, n), unpack(gl_images_, n)
@@ -225,10 +252,11 @@ def check_identical(label, tris, kinds, ours_images, gl_images_):
     print(f"{label}: {same}/{tests} triangle-pixel coverage tests identical, "
           f"{n - len(differ)}/{n} triangles identical, "
           f"{int(theirs.sum())} covered pixels in llvmpipe, {int(ours.sum())} in refrender")
-    for kind, _ in KINDS:
+    for kind in dict.fromkeys(kinds):
         bad = int(np.count_nonzero(kinds[differ] == kind))
         print(f"    {kind:13s}: {bad} of {int(np.count_nonzero(kinds == kind))} triangles differ")
-    report = "\n".join(describe(tris[j], kinds[j], ours[j], theirs[j]) for j in differ[:6])
+    report = "\n".join(describe(tris[j], kinds[j], ours[j], theirs[j], viewport)
+                       for j in differ[:6])
     assert len(differ) == 0, f"{label}: {len(differ)} triangles differ, first ones:\n{report}"
 
 
@@ -250,3 +278,28 @@ def test_culled_coverage_identical(twin):
     state = coverage_state(cull_face=True, cull_mode=gl.BACK, front_face=gl.CW)
     check_identical("culled coverage", tris, kinds, refrender_images(attribs, state),
                     gl_images(twin, attribs, state))
+
+
+def test_viewport_offset_coverage_identical(twin):
+    """A viewport that is offset, not square and partly outside the framebuffer
+    (§13.6.1): no fragment outside the framebuffer (§14 intro), same pixels."""
+    tris, kinds = random_triangles(SEED + 2)
+    keep = np.arange(len(tris)) % 4 == 1
+    tris, kinds = tris[keep], kinds[keep]
+    attribs = packed_attribs(tris)
+    viewport = (-13, 7, 90, 50)
+    state = coverage_state(viewport=viewport)
+    check_identical("viewport coverage", tris, kinds, refrender_images(attribs, state),
+                    gl_images(twin, attribs, state), viewport)
+
+
+@pytest.mark.parametrize("mode", [gl.TRIANGLE_STRIP, gl.TRIANGLE_FAN])
+def test_strip_and_fan_coverage_identical(twin, mode):
+    """Strips and fans of 32 triangles over the same vertex kinds (§10.1.6, §10.1.7)."""
+    tris, _ = random_triangles(SEED + 3)
+    vertices = tris.reshape(-1, 4)[: 20 * (PER_DRAW + 2)]
+    rows, strip_tris = strip_or_fan(vertices, mode)
+    kinds = np.array(["strip" if mode == gl.TRIANGLE_STRIP else "fan"] * len(strip_tris))
+    state = coverage_state()
+    check_identical(kinds[0], strip_tris, kinds, refrender_images(rows, state, mode),
+                    gl_images(twin, rows, state, mode))
