@@ -8,8 +8,7 @@ What a shader sees, mirroring GLSL:
     texel_fetch_2d(h, i, j)      texelFetch(sampler2D, ivec2(i, j), 0)
     texel_fetch_3d(h, i, j, k)   texelFetch(sampler3D, ivec3(i, j, k), 0)
 
-each returning a 4-tuple of float32. `h` is `Texture.handle()`: a tuple
-(storage, ints, floats) whose layout is given by the P_* / F_* indices below.
+each returning a 4-tuple of float32. `h` is `Texture.handle()`, a TextureHandle (below).
 
 The rules followed (see docs/semantics-textures.md for every choice):
 - unnormalised coordinates u = w_t * s, v = h_t * t, w = d_t * r (eq. 8.7, no offsets);
@@ -31,26 +30,40 @@ All arithmetic is float32; there is no allocation and no Python object on these 
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.experimental import structref
 
 from refrender.raster.constants import CLAMP_TO_BORDER, CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT, TEXTURE_2D, TEXTURE_3D
 
-# Layout of a handle's integer tuple.
-P_TARGET = 0
-P_WIDTH = 1
-P_HEIGHT = 2
-P_DEPTH = 3
-P_FILTER = 4  # FILTER_NEAREST, FILTER_LINEAR or FILTER_INCOMPLETE
-P_WRAP_S = 5
-P_WRAP_T = 6
-P_WRAP_R = 7
-N_INTS = 8
 
-# Layout of a handle's float32 tuple: the border colour (already clamped to the
-# format and swizzled to the format's components), then the texel scale.
-F_BORDER = 0  # 4 entries
-F_SCALE = 4  # 1/255 for UNORM8 formats, 1 for float formats
-N_FLOATS = 5
+
+@structref.register
+class TextureHandleType(types.StructRef):
+    """numba type of a TextureHandle; one instance per storage dtype/shape kind."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+class TextureHandle(structref.StructRefProxy):
+    """What `Texture.handle()` returns and shaders receive: storage plus the sampling state.
+
+    A StructRef rather than a plain tuple because numba's parallel loops (prange) reject tuples
+    of tuples as captured variables, and a draw's `textures` tuple is used inside them; a
+    StructRef is also disk-cacheable (a jitclass is not).
+
+    Fields: storage (layers, height, width, channels) uint8/float32, the texture's own array
+    (its shape gives the sizes); target, filter (FILTER_*), wrap_s, wrap_t, wrap_r (GL enums)
+    as int64; border (4 float32, clamped to the format and as the format's components);
+    scale (float32: 1/255 for UNORM8, 1 for float formats).
+    """
+
+    def __new__(cls, storage, target, filter, wrap_s, wrap_t, wrap_r, border, scale):
+        return structref.StructRefProxy.__new__(cls, storage, target, filter, wrap_s, wrap_t, wrap_r, border, scale)
+
+
+HANDLE_FIELDS = ("storage", "target", "filter", "wrap_s", "wrap_t", "wrap_r", "border", "scale")
+structref.define_proxy(TextureHandle, TextureHandleType, list(HANDLE_FIELDS))
 
 FILTER_INCOMPLETE = -1
 FILTER_NEAREST = 0
@@ -65,7 +78,7 @@ F1 = np.float32(1.0)
 COORD_LIMIT = np.float32(2.0**30)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sanitize(u):
     """u clamped to [-2^30, 2^30]; NaN becomes -2^30 (any fixed value keeps us deterministic)."""
     if u >= -COORD_LIMIT:
@@ -75,15 +88,24 @@ def _sanitize(u):
     return -COORD_LIMIT
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _floor(x):
+    """floor(x) as an int64 for a sanitized x, without a libm call (faster than math.floor)."""
+    i = np.int64(x)  # truncation toward zero
+    if np.float32(i) > x:
+        i -= 1
+    return i
+
+
+@njit(cache=True, inline="always")
 def _repeat(i, size):
     """fmod(i, size) of table 8.19 for an integer i: always in [0, size)."""
-    if size & (size - 1) == 0:
+    if (size & (size - 1)) == 0:
         return i & (size - 1)  # two's complement AND is the floored modulo for powers of two
     return i % size  # numba follows Python: the result has the sign of size
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mirror(i, size):
     """MIRRORED_REPEAT of table 8.19: (size-1) - mirror(fmod(i, 2*size) - size)."""
     a = i % (2 * size) - size
@@ -92,7 +114,7 @@ def _mirror(i, size):
     return size - 1 - a
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wrap(i, size, mode):
     """wrap(i) of table 8.19 for one texel index (NEAREST)."""
     if mode == REPEAT:
@@ -104,7 +126,7 @@ def _wrap(i, size, mode):
     return _mirror(i, size)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wrap_pair(i0, size, mode):
     """(wrap(i0), wrap(i0 + 1)) for LINEAR, with one modulo instead of two for REPEAT."""
     if mode == REPEAT:
@@ -120,15 +142,12 @@ def _wrap_pair(i0, size, mode):
     return _mirror(i0, size), _mirror(i0 + 1, size)
 
 
-@njit(cache=True)
-def _texel(storage, k, j, i, floats):
-    """Texel (i, j) of layer k as float32 RGBA; the border colour when outside the image.
+@njit(cache=True, inline="always")
+def _texel(storage, k, j, i, scale):
+    """Texel (i, j) of layer k as float32 RGBA (indices already in range), UNORM8 as c * (1/255).
 
     One-channel formats read as (r, 0, 0, 1) (table 15.1's RED base format).
     """
-    if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
-        return floats[0], floats[1], floats[2], floats[3]
-    scale = floats[F_SCALE]
     if storage.shape[3] == 1:
         return np.float32(storage[k, j, i, 0]) * scale, F0, F0, F1
     return (
@@ -139,7 +158,15 @@ def _texel(storage, k, j, i, floats):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _texel_or_border(storage, k, j, i, scale, border):
+    """_texel, or the border colour where CLAMP_TO_BORDER gave index -1 or size (§8.14.2)."""
+    if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
+        return border
+    return _texel(storage, k, j, i, scale)
+
+
+@njit(cache=True, inline="always")
 def _lerp4(a, b, w):
     """a + w*(b - a) per component (float32): exact when a == b, like llvmpipe's lp_build_lerp."""
     return (
@@ -150,77 +177,109 @@ def _lerp4(a, b, w):
     )
 
 
-@njit(cache=True)
-def _sample_layer(storage, k, s, t, ints, floats):
-    """2D sample of layer k (a 2D texture's only layer or one cube face), NEAREST or LINEAR."""
-    width = ints[P_WIDTH]
-    height = ints[P_HEIGHT]
+@njit(cache=True, inline="always")
+def _sample_2d(storage, k, s, t, linear, wrap_s, wrap_t, scale, border):
+    """NEAREST or LINEAR lookup in layer k (a 2D texture's only layer or one cube face)."""
+    width = storage.shape[2]
+    height = storage.shape[1]
     u = _sanitize(s * np.float32(width))
     v = _sanitize(t * np.float32(height))
-    if ints[P_FILTER] == FILTER_NEAREST:
-        i = _wrap(np.int64(math.floor(u)), width, ints[P_WRAP_S])
-        j = _wrap(np.int64(math.floor(v)), height, ints[P_WRAP_T])
-        return _texel(storage, k, j, i, floats)
+    if not linear:
+        i = _wrap(_floor(u), width, wrap_s)
+        j = _wrap(_floor(v), height, wrap_t)
+        return _texel_or_border(storage, k, j, i, scale, border)
     x = u - F05
     y = v - F05
-    fx = np.float32(math.floor(x))
-    fy = np.float32(math.floor(y))
-    alpha = x - fx
-    beta = y - fy
-    i0, i1 = _wrap_pair(np.int64(fx), width, ints[P_WRAP_S])
-    j0, j1 = _wrap_pair(np.int64(fy), height, ints[P_WRAP_T])
-    row0 = _lerp4(_texel(storage, k, j0, i0, floats), _texel(storage, k, j0, i1, floats), alpha)
-    row1 = _lerp4(_texel(storage, k, j1, i0, floats), _texel(storage, k, j1, i1, floats), alpha)
-    return _lerp4(row0, row1, beta)
+    ix = _floor(x)
+    iy = _floor(y)
+    alpha = x - np.float32(ix)
+    beta = y - np.float32(iy)
+    i0, i1 = _wrap_pair(ix, width, wrap_s)
+    j0, j1 = _wrap_pair(iy, height, wrap_t)
+    if wrap_s == CLAMP_TO_BORDER or wrap_t == CLAMP_TO_BORDER:
+        t00 = _texel_or_border(storage, k, j0, i0, scale, border)
+        t10 = _texel_or_border(storage, k, j0, i1, scale, border)
+        t01 = _texel_or_border(storage, k, j1, i0, scale, border)
+        t11 = _texel_or_border(storage, k, j1, i1, scale, border)
+    else:  # every index is inside the image: no checks on the common path
+        t00 = _texel(storage, k, j0, i0, scale)
+        t10 = _texel(storage, k, j0, i1, scale)
+        t01 = _texel(storage, k, j1, i0, scale)
+        t11 = _texel(storage, k, j1, i1, scale)
+    return _lerp4(_lerp4(t00, t10, alpha), _lerp4(t01, t11, alpha), beta)
 
 
-@njit(cache=True)
-def texture_2d(h, s, t):
-    """texture(sampler2D, vec2(s, t)) (§8.14-8.15, §11.1.3.5 for the incomplete case)."""
-    storage, ints, floats = h
-    if ints[P_FILTER] == FILTER_INCOMPLETE:
-        return F0, F0, F0, F1
-    return _sample_layer(storage, 0, np.float32(s), np.float32(t), ints, floats)
-
-
-@njit(cache=True)
-def texture_3d(h, s, t, r):
-    """texture(sampler3D, vec3(s, t, r)): NEAREST or trilinear LINEAR (eq. 8.10)."""
-    storage, ints, floats = h
-    filt = ints[P_FILTER]
-    if filt == FILTER_INCOMPLETE:
-        return F0, F0, F0, F1
-    width = ints[P_WIDTH]
-    height = ints[P_HEIGHT]
-    depth = ints[P_DEPTH]
-    u = _sanitize(np.float32(s) * np.float32(width))
-    v = _sanitize(np.float32(t) * np.float32(height))
-    w = _sanitize(np.float32(r) * np.float32(depth))
-    if filt == FILTER_NEAREST:
-        i = _wrap(np.int64(math.floor(u)), width, ints[P_WRAP_S])
-        j = _wrap(np.int64(math.floor(v)), height, ints[P_WRAP_T])
-        k = _wrap(np.int64(math.floor(w)), depth, ints[P_WRAP_R])
-        return _texel(storage, k, j, i, floats)
+@njit(cache=True, inline="always")
+def _sample_3d(storage, s, t, r, linear, wrap_s, wrap_t, wrap_r, scale, border):
+    """NEAREST or trilinear LINEAR lookup (eq. 8.10) in a 3D texture."""
+    width = storage.shape[2]
+    height = storage.shape[1]
+    depth = storage.shape[0]
+    u = _sanitize(s * np.float32(width))
+    v = _sanitize(t * np.float32(height))
+    w = _sanitize(r * np.float32(depth))
+    if not linear:
+        i = _wrap(_floor(u), width, wrap_s)
+        j = _wrap(_floor(v), height, wrap_t)
+        k = _wrap(_floor(w), depth, wrap_r)
+        return _texel_or_border(storage, k, j, i, scale, border)
     x = u - F05
     y = v - F05
     z = w - F05
-    fx = np.float32(math.floor(x))
-    fy = np.float32(math.floor(y))
-    fz = np.float32(math.floor(z))
-    alpha = x - fx
-    beta = y - fy
-    gamma = z - fz
-    i0, i1 = _wrap_pair(np.int64(fx), width, ints[P_WRAP_S])
-    j0, j1 = _wrap_pair(np.int64(fy), height, ints[P_WRAP_T])
-    k0, k1 = _wrap_pair(np.int64(fz), depth, ints[P_WRAP_R])
-    r00 = _lerp4(_texel(storage, k0, j0, i0, floats), _texel(storage, k0, j0, i1, floats), alpha)
-    r10 = _lerp4(_texel(storage, k0, j1, i0, floats), _texel(storage, k0, j1, i1, floats), alpha)
-    r01 = _lerp4(_texel(storage, k1, j0, i0, floats), _texel(storage, k1, j0, i1, floats), alpha)
-    r11 = _lerp4(_texel(storage, k1, j1, i0, floats), _texel(storage, k1, j1, i1, floats), alpha)
-    return _lerp4(_lerp4(r00, r10, beta), _lerp4(r01, r11, beta), gamma)
+    ix = _floor(x)
+    iy = _floor(y)
+    iz = _floor(z)
+    alpha = x - np.float32(ix)
+    beta = y - np.float32(iy)
+    gamma = z - np.float32(iz)
+    i0, i1 = _wrap_pair(ix, width, wrap_s)
+    j0, j1 = _wrap_pair(iy, height, wrap_t)
+    k0, k1 = _wrap_pair(iz, depth, wrap_r)
+    if wrap_s == CLAMP_TO_BORDER or wrap_t == CLAMP_TO_BORDER or wrap_r == CLAMP_TO_BORDER:
+        t000 = _texel_or_border(storage, k0, j0, i0, scale, border)
+        t100 = _texel_or_border(storage, k0, j0, i1, scale, border)
+        t010 = _texel_or_border(storage, k0, j1, i0, scale, border)
+        t110 = _texel_or_border(storage, k0, j1, i1, scale, border)
+        t001 = _texel_or_border(storage, k1, j0, i0, scale, border)
+        t101 = _texel_or_border(storage, k1, j0, i1, scale, border)
+        t011 = _texel_or_border(storage, k1, j1, i0, scale, border)
+        t111 = _texel_or_border(storage, k1, j1, i1, scale, border)
+    else:
+        t000 = _texel(storage, k0, j0, i0, scale)
+        t100 = _texel(storage, k0, j0, i1, scale)
+        t010 = _texel(storage, k0, j1, i0, scale)
+        t110 = _texel(storage, k0, j1, i1, scale)
+        t001 = _texel(storage, k1, j0, i0, scale)
+        t101 = _texel(storage, k1, j0, i1, scale)
+        t011 = _texel(storage, k1, j1, i0, scale)
+        t111 = _texel(storage, k1, j1, i1, scale)
+    slice0 = _lerp4(_lerp4(t000, t100, alpha), _lerp4(t010, t110, alpha), beta)
+    slice1 = _lerp4(_lerp4(t001, t101, alpha), _lerp4(t011, t111, alpha), beta)
+    return _lerp4(slice0, slice1, gamma)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def texture_2d(h, s, t):
+    """texture(sampler2D, vec2(s, t)) (§8.14-8.15, §11.1.3.5 for the incomplete case)."""
+    if h.filter == FILTER_INCOMPLETE:
+        return F0, F0, F0, F1
+    return _sample_2d(
+        h.storage, 0, np.float32(s), np.float32(t), h.filter == FILTER_LINEAR, h.wrap_s, h.wrap_t, h.scale, h.border
+    )
+
+
+@njit(cache=True, inline="always")
+def texture_3d(h, s, t, r):
+    """texture(sampler3D, vec3(s, t, r)): NEAREST or trilinear LINEAR (eq. 8.10)."""
+    if h.filter == FILTER_INCOMPLETE:
+        return F0, F0, F0, F1
+    return _sample_3d(
+        h.storage, np.float32(s), np.float32(t), np.float32(r), h.filter == FILTER_LINEAR,
+        h.wrap_s, h.wrap_t, h.wrap_r, h.scale, h.border,
+    )
+
+
+@njit(cache=True, inline="always")
 def cube_face_st(x, y, z):
     """(face, s, t) for direction (x, y, z) by table 8.18.
 
@@ -250,38 +309,36 @@ def cube_face_st(x, y, z):
     return face, sc * ima + F05, tc * ima + F05
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def texture_cube(h, x, y, z):
     """texture(samplerCube, vec3(x, y, z)): face by table 8.18, then a 2D lookup in that face alone."""
-    storage, ints, floats = h
-    if ints[P_FILTER] == FILTER_INCOMPLETE:
+    if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
     face, s, t = cube_face_st(np.float32(x), np.float32(y), np.float32(z))
-    return _sample_layer(storage, face, s, t, ints, floats)
+    return _sample_2d(h.storage, face, s, t, h.filter == FILTER_LINEAR, h.wrap_s, h.wrap_t, h.scale, h.border)
 
 
 @njit(cache=True)
-def _fetch(storage, k, j, i, ints, floats):
+def _fetch(h, k, j, i):
     """texelFetch rule shared by 2D and 3D: (0,0,0,1) when incomplete, (0,0,0,0) out of range."""
-    if ints[P_FILTER] == FILTER_INCOMPLETE:
+    if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
+    storage = h.storage
     if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
         return F0, F0, F0, F0
-    return _texel(storage, k, j, i, floats)
+    return _texel(storage, k, j, i, h.scale)
 
 
 @njit(cache=True)
 def texel_fetch_2d(h, i, j):
     """texelFetch(sampler2D, ivec2(i, j), 0) (§11.1.3.2): no filtering, no wrapping."""
-    storage, ints, floats = h
-    return _fetch(storage, 0, j, i, ints, floats)
+    return _fetch(h, 0, j, i)
 
 
 @njit(cache=True)
 def texel_fetch_3d(h, i, j, k):
     """texelFetch(sampler3D, ivec3(i, j, k), 0) (§11.1.3.2)."""
-    storage, ints, floats = h
-    return _fetch(storage, k, j, i, ints, floats)
+    return _fetch(h, k, j, i)
 
 
 # ---- array helpers for tests and tools (one lookup per row) ----
@@ -290,7 +347,7 @@ def texel_fetch_3d(h, i, j, k):
 @njit(cache=True)
 def sample_many(h, coords, out):
     """out[n] = texture_2d/3d/cube(h, *coords[n]) by the handle's target: coords (N, 2) or (N, 3)."""
-    target = h[1][P_TARGET]
+    target = h.target
     for n in range(coords.shape[0]):
         if target == TEXTURE_2D:
             texel = texture_2d(h, coords[n, 0], coords[n, 1])
@@ -304,7 +361,7 @@ def sample_many(h, coords, out):
 @njit(cache=True)
 def fetch_many(h, indices, out):
     """out[n] = texel_fetch_2d/3d(h, *indices[n]): indices (N, 2) for 2D, (N, 3) for 3D."""
-    target = h[1][P_TARGET]
+    target = h.target
     for n in range(indices.shape[0]):
         if target == TEXTURE_2D:
             texel = texel_fetch_2d(h, indices[n, 0], indices[n, 1])

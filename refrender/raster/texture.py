@@ -144,7 +144,7 @@ class Texture:
         return tuple(np.float32(c) for c in border)
 
     def handle(self):
-        """(storage, ints, floats): the numba-friendly value shaders read (layout in sampling.py).
+        """A sampling.TextureHandle: the numba value shaders read, referring to `storage` itself.
 
         Without derivatives we cannot tell minification from magnification, so different plain
         min and mag filters are not emulated and raise here (set both to the same filter).
@@ -159,9 +159,10 @@ class Texture:
             )
         else:
             filt = _PLAIN_FILTERS[self.min_filter]
-        ints = (self.target, self.width, self.height, self.depth, filt, self.wrap_s, self.wrap_t, self.wrap_r)
         scale = _INV255 if self._unorm else np.float32(1.0)
-        return self.storage, ints, self._border() + (scale,)
+        return sampling.TextureHandle(
+            self.storage, self.target, filt, self.wrap_s, self.wrap_t, self.wrap_r, self._border(), scale
+        )
 
 
 def sample(texture, coords):
@@ -172,7 +173,7 @@ def sample(texture, coords):
     h = texture.handle() if isinstance(texture, Texture) else texture
     coords = np.ascontiguousarray(coords, dtype=np.float32)
     out = np.zeros((coords.shape[0], 4), dtype=np.float32)
-    target = h[1][sampling.P_TARGET]
+    target = texture.target if isinstance(texture, Texture) else h.target
     need = 2 if target == C.TEXTURE_2D else 3
     if coords.ndim != 2 or coords.shape[1] != need:
         raise UserError(f"sample: coords must have shape (N, {need}) for {_TARGETS[target]}, got {coords.shape}")
@@ -185,7 +186,7 @@ def fetch(texture, indices):
     h = texture.handle() if isinstance(texture, Texture) else texture
     indices = np.ascontiguousarray(indices, dtype=np.int64)
     out = np.zeros((indices.shape[0], 4), dtype=np.float32)
-    target = h[1][sampling.P_TARGET]
+    target = texture.target if isinstance(texture, Texture) else h.target
     need = {C.TEXTURE_2D: 2, C.TEXTURE_3D: 3}.get(target)
     if need is None or indices.ndim != 2 or indices.shape[1] != need:
         raise UserError(f"fetch: indices must be (N, 2) for TEXTURE_2D or (N, 3) for TEXTURE_3D, got {indices.shape}")
