@@ -37,6 +37,13 @@ ROCK_SCALE = (0.6, 1.4)  # per-instance uniform scale range
 ROCK_GAP = 1.0  # extra clearance between rock footprints, world units
 ROCK_MIN_BUMP = 0.2  # the noise never pulls the rock surface in below this fraction
 PLACE_TRIES = 2000
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def _check_finite(values: np.ndarray, what: str, keywords: str) -> None:
+    """Heights beyond float32 range (extreme noise settings) cannot be drawn: say which keywords."""
+    if not (np.abs(values) <= FLOAT32_MAX).all():  # also False for NaN
+        raise UserError(f"the {what} mesh has heights beyond float32 range; expected smaller values of {keywords}")
 
 
 def grid_indices(n: int) -> np.ndarray:
@@ -77,7 +84,9 @@ class SandSurface:
         noise = fbm2_grid(u, u, perm, int(cfg.spOctaves), float(cfg.spPersist), float(cfg.spFreq),
                           float(cfg.spAmpl), False, True)
         # heights[j, i]: row j along z, column i along x; stored as it is uploaded (float32).
-        self.heights = (-float(cfg.sDepth) + float(cfg.spHeighConst) * noise).astype(np.float32)
+        heights = -float(cfg.sDepth) + float(cfg.spHeighConst) * noise
+        _check_finite(heights, "sand", "sDepth, spHeighConst, spFreq, spPersist, spAmpl and sandNoiseScale")
+        self.heights = heights.astype(np.float32)
 
     def height_at(self, x, z) -> np.ndarray:
         """Height of the triangulated sand at (x, z), clamped to the terrain's edge."""
@@ -129,6 +138,7 @@ def rock_template(cfg, perm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     z = radius * hz * bump
     y = np.where(edge, 0.0, float(cfg.rpHeighConst) * dome * bump)  # the rim sits exactly at the base
     pos = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+    _check_finite(pos, "rock", "rockSize, rpHeighConst, rpFreq, rpPersist and rpAmpl")
     uv = np.stack([(u.ravel() + 1.0) / 2.0, (v.ravel() + 1.0) / 2.0], axis=1)
     indices = grid_indices(n)
     return _vertex_rows(pos, indices, uv), indices

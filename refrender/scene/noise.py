@@ -26,8 +26,6 @@ no fastmath); callers store float32.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit, prange
 
@@ -49,6 +47,16 @@ def fade(t):
 @njit(cache=True)
 def lerp(t, a, b):
     return a + t * (b - a)
+
+
+@njit(cache=True)
+def lattice(f, period):
+    """Lattice index of the floored coordinate f, wrapped into [0, period). Coordinates
+    beyond 2^53 (or not finite) have no meaningful cell: they map to 0 rather than
+    overflowing the integer conversion and indexing outside the permutation."""
+    if not abs(f) < 9.0e15:
+        return 0
+    return int(f) % period
 
 
 @njit(cache=True)
@@ -89,12 +97,12 @@ def grad3(h, x, y, z):
 @njit(cache=True)
 def perlin2(x, y, perm, period):
     """2D gradient noise at (x, y); the lattice repeats every ``period`` cells."""
-    fx = math.floor(x)
-    fy = math.floor(y)
+    fx = np.floor(x)
+    fy = np.floor(y)
     xf = x - fx
     yf = y - fy
-    xi = int(fx) % period
-    yi = int(fy) % period
+    xi = lattice(fx, period)
+    yi = lattice(fy, period)
     xj = (xi + 1) % period
     yj = (yi + 1) % period
     u = fade(xf)
@@ -109,15 +117,15 @@ def perlin2(x, y, perm, period):
 @njit(cache=True)
 def perlin3(x, y, z, perm, period):
     """3D gradient noise at (x, y, z); the lattice repeats every ``period`` cells."""
-    fx = math.floor(x)
-    fy = math.floor(y)
-    fz = math.floor(z)
+    fx = np.floor(x)
+    fy = np.floor(y)
+    fz = np.floor(z)
     xf = x - fx
     yf = y - fy
     zf = z - fz
-    xi = int(fx) % period
-    yi = int(fy) % period
-    zi = int(fz) % period
+    xi = lattice(fx, period)
+    yi = lattice(fy, period)
+    zi = lattice(fz, period)
     xj = (xi + 1) % period
     yj = (yi + 1) % period
     zj = (zi + 1) % period
@@ -146,7 +154,7 @@ def perlin3(x, y, z, perm, period):
 @njit(cache=True)
 def octave_period(freq, tile):
     """Lattice period of one octave: ``freq`` cells per unit tile, or the permutation's 256."""
-    if tile:
+    if tile and freq < PERM_SIZE:
         return max(1, int(freq + 0.5))
     return PERM_SIZE
 

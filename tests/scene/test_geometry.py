@@ -187,3 +187,10 @@ def test_seaweed_keeps_clear_of_the_rocks():
     # without rocks the same stream puts some bundles inside them
     free, _ = geometry.seaweed_layout(cfg, stream(cfg.seed, "seaweed_layout"), sand)
     assert not np.array_equal(free, vertices)
+
+
+def test_extreme_noise_settings_are_user_errors():
+    with pytest.raises(UserError, match="sand mesh .* spFreq"):
+        sand_of(Config().replace(spHeighConst=3e38, spAmpl=3e38, sandGrid=4))
+    with pytest.raises(UserError, match="rock mesh .* rpHeighConst"):
+        geometry.rock_template(Config().replace(rpHeighConst=3e38, rpAmpl=1e10), perm(1, "rock_mesh"))

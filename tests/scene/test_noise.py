@@ -125,3 +125,12 @@ def test_tiled_noise_repeats_over_the_unit_square(perm):
         assert noise.fbm2(0.5 / 32, y - 1, perm, 3, 0.5, 4.0, 1.0, True) * scale == pytest.approx(tex[j, 0], abs=1e-9)
     with pytest.raises(ValueError):
         noise.texture_noise(32, perm, 2, 0)
+
+
+def test_extreme_coordinates_stay_inside_the_permutation(perm):
+    # beyond 2^53 a coordinate has no cell; it must not overflow into a wild index
+    for x in (1e17, -3e300, float("inf"), float("nan")):
+        assert noise.lattice(x, 256) == 0
+        noise.perlin2(x, 0.5, perm, 256)
+        noise.perlin3(0.5, x, 0.25, perm, 256)
+    assert noise.lattice(-1.0, 256) == 255 and noise.lattice(513.0, 256) == 1 and noise.lattice(7.0, 5) == 2
