@@ -40,10 +40,16 @@ PLACE_TRIES = 2000
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
-def _check_finite(values: np.ndarray, what: str, keywords: str) -> None:
+def config_where(cfg) -> str:
+    """"FILE: " for messages about a config read from a file, "" for one built in code."""
+    return f"{cfg.source}: " if getattr(cfg, "source", None) else ""
+
+
+def _check_finite(cfg, values: np.ndarray, what: str, keywords: str) -> None:
     """Heights beyond float32 range (extreme noise settings) cannot be drawn: say which keywords."""
     if not (np.abs(values) <= FLOAT32_MAX).all():  # also False for NaN
-        raise UserError(f"the {what} mesh has heights beyond float32 range; expected smaller values of {keywords}")
+        raise UserError(f"{config_where(cfg)}the {what} mesh has heights beyond float32 range; "
+                        f"expected smaller values of {keywords}")
 
 
 def grid_indices(n: int) -> np.ndarray:
@@ -85,7 +91,7 @@ class SandSurface:
                           float(cfg.spAmpl), False, True)
         # heights[j, i]: row j along z, column i along x; stored as it is uploaded (float32).
         heights = -float(cfg.sDepth) + float(cfg.spHeighConst) * noise
-        _check_finite(heights, "sand", "sDepth, spHeighConst, spFreq, spPersist, spAmpl and sandNoiseScale")
+        _check_finite(cfg, heights, "sand", "sDepth, spHeighConst, spFreq, spPersist, spAmpl and sandNoiseScale")
         self.heights = heights.astype(np.float32)
 
     def height_at(self, x, z) -> np.ndarray:
@@ -138,7 +144,7 @@ def rock_template(cfg, perm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     z = radius * hz * bump
     y = np.where(edge, 0.0, float(cfg.rpHeighConst) * dome * bump)  # the rim sits exactly at the base
     pos = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
-    _check_finite(pos, "rock", "rockSize, rpHeighConst, rpFreq, rpPersist and rpAmpl")
+    _check_finite(cfg, pos, "rock", "rockSize, rpHeighConst, rpFreq, rpPersist and rpAmpl")
     uv = np.stack([(u.ravel() + 1.0) / 2.0, (v.ravel() + 1.0) / 2.0], axis=1)
     indices = grid_indices(n)
     return _vertex_rows(pos, indices, uv), indices
@@ -180,7 +186,7 @@ def rock_offsets(cfg, rng: np.random.Generator, sand: SandSurface, template: np.
                 break
         else:
             raise UserError(
-                f"rocksNum={cfg.rocksNum}: only {len(rows)} rocks of radius up to "
+                f"{config_where(cfg)}rocksNum={cfg.rocksNum}: only {len(rows)} rocks of radius up to "
                 f"{ROCK_SCALE[1] * radius:g} fit without overlapping within {r_max:g} of the viewer "
                 f"(0.9 * srFog); lower rocksNum or rockSize, or raise srFog")
         ground = sand.height_at(x + s * rim[:, 0], z + s * rim[:, 1])

@@ -164,3 +164,8 @@ def test_cli_writes_the_bundle(tmp_path, capsys):
     bad.write_text("rocksNum=many\n")
     assert main(["assets", "-o", str(tmp_path / "x"), "--config", str(bad)]) == 2
     assert "bad.cfg:1" in capsys.readouterr().err and not (tmp_path / "x").exists()
+    crowded = tmp_path / "crowded.cfg"
+    crowded.write_text("rocksNum=5000\nsandGrid=4\n")
+    assert main(["assets", "-o", str(tmp_path / "y"), "--config", str(crowded)]) == 2
+    err = capsys.readouterr().err
+    assert "crowded.cfg: rocksNum=5000: only" in err and "Traceback" not in err
