@@ -166,8 +166,8 @@ def build_textures(cfg) -> dict:
 def build_assets(cfg) -> Assets:
     """Every texture and buffer of the scene for ``cfg`` (a refrender.scene.config.Config)."""
     if cfg.rayLifeMin > cfg.rayLifeMax:
-        raise UserError(f"{geometry.config_where(cfg)}rayLifeMin={cfg.rayLifeMin} is larger than rayLifeMax={cfg.rayLifeMax}; "
-                        "expected rayLifeMin <= rayLifeMax")
+        raise UserError(f"{geometry.config_where(cfg)}rayLifeMin={cfg.rayLifeMin} is larger than "
+                        f"rayLifeMax={cfg.rayLifeMax}; expected rayLifeMin <= rayLifeMax")
     seed = cfg.seed
     assets = Assets(config=cfg, textures=build_textures(cfg))
     sand = geometry.SandSurface(cfg, perm(seed, "sand_height"))
