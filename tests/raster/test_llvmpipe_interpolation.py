@@ -117,17 +117,20 @@ def check(label, ours, theirs):
     covered = theirs[4][..., 3] > 0      # gl_FragCoord.w = 1/w_c > 0 where drawn
     assert np.array_equal(covered, ours[4][..., 3] > 0), f"{label}: coverage differs"
     print(f"{label}: {int(covered.sum())} pixels drawn")
+    failures = []
     for i, name in enumerate(NAMES):
         scale = 1.0 if ours[i].dtype == np.uint8 else 255.0   # compare in UNORM8 steps
         _, total, worst, within = gltwin.compare(f"{label}: {name} (UNORM8 steps)",
                                                  ours[i][covered][:, None] * scale,
                                                  theirs[i][covered][:, None] * scale, 1)
-        assert within == total, f"{label}: {name} differs by {worst} UNORM8 steps"
+        if within != total:
+            failures.append(f"{name} differs by up to {worst} UNORM8 steps")
     frag_ours, frag_gl = ours[4][covered], theirs[4][covered]
     gltwin.compare(f"{label}: gl_FragCoord.xy", frag_ours[:, None, :2], frag_gl[:, None, :2])
     gltwin.compare(f"{label}: gl_FragCoord.z", frag_ours[:, 2], frag_gl[:, 2], 1e-6)
     rel_w = np.abs(frag_ours[:, 3] - frag_gl[:, 3]) / frag_gl[:, 3]
     print(f"{label}: gl_FragCoord.w worst relative difference {float(rel_w.max()):.3g}")
+    assert not failures, f"{label}: " + "; ".join(failures)
     assert np.array_equal(frag_ours[:, :2], frag_gl[:, :2]), "gl_FragCoord.xy differs"
 
 
