@@ -68,6 +68,7 @@ class _Systems:
         self.b_pos[:, 1] += b[:, 8] * f32(cfg.bubbleRise)
         self.b_vel = b[:, 3:6].copy()
         self.b_r0 = b[:, 6].copy()
+        self.b_mass = b[:, 7].copy()
         self.b_p0 = self._pressure(np.zeros_like(self.b_r0))
         self.b_radius = self._radius(self.b_pos[:, 1])
         r = assets.buffers["ray_start"].astype(np.float32)
@@ -90,10 +91,10 @@ class _Systems:
         n = len(self.b_r0)
         if n == 0:
             return
-        # forces per unit mass: buoyancy V rho g / m - g - drag c v; m = density * V0 (eq. 26, 27)
-        q = self.b_radius / self.b_r0
-        volume_ratio = q * q * q  # V / V0
-        buoy = (f32(WATER_DENSITY / cfg.bubbleDensity) * volume_ratio - f32(1.0)) * f32(GRAVITY)
+        # a = F / m (eq. 12) with F = V rho g - m g (eq. 5, 6) - c m v (drag)
+        r = self.b_radius
+        volume = f32(4.0 / 3.0 * math.pi) * (r * r * r)
+        buoy = (volume * f32(WATER_DENSITY) / self.b_mass - f32(1.0)) * f32(GRAVITY)
         acc = -f32(cfg.bubbleDrag) * self.b_vel
         acc[:, 1] += buoy
         jitter = self.bubble_rng.standard_normal((n, 2)).astype(np.float32)
@@ -109,6 +110,7 @@ class _Systems:
             self.b_pos[gone] = fresh[:, 0:3]
             self.b_vel[gone] = fresh[:, 3:6]
             self.b_r0[gone] = fresh[:, 6]
+            self.b_mass[gone] = fresh[:, 7]
             self.b_p0[gone] = self._pressure(fresh[:, 1])
         self.b_radius = self._radius(self.b_pos[:, 1])
 

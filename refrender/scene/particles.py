@@ -5,7 +5,7 @@ integrates it (eq. 11-13) and respawns particles. Every column is documented in
 docs/assets.md; the column names below are the contract.
 
 Bubbles (one set, instanced at every generator): an offset from the generator in a
-small sphere, a slow upward start velocity, a radius, the mass of the air inside
+small sphere, a slow upward start velocity, a radius, the bubble's effective mass
 (eq. 26, 27: m = rho V, V = 4/3 pi r^3) and a phase in [0, 1) saying how far through
 its rise the bubble is at frame 0, so they do not all start together.
 
@@ -21,7 +21,6 @@ import math
 
 import numpy as np
 
-AIR_DENSITY = 1.2  # kg/m^3 at the surface: the gas in the bubble (eq. 26)
 BUBBLE_RADIUS = (0.05, 0.15)  # start radius range, world units (metres)
 BUBBLE_SPREAD = 0.4  # offsets lie within this radius of the generator
 BUBBLE_RISE = (0.2, 0.5)  # start upward speed range, units per second
@@ -44,7 +43,9 @@ def bubble_start(cfg, rng: np.random.Generator) -> np.ndarray:
     velocity = np.zeros((n, 3))
     velocity[:, 1] = rng.uniform(*BUBBLE_RISE, size=n)
     radius = rng.uniform(*BUBBLE_RADIUS, size=n)
-    mass = AIR_DENSITY * (4.0 / 3.0) * math.pi * (radius * radius * radius)
+    # eq. 26, 27 with the effective density of a bubble (air plus the water it drags along):
+    # air's own 1.2 kg/m^3 would give an acceleration of 8,000 m/s^2 (docs/scene.md)
+    mass = float(cfg.bubbleDensity) * (4.0 / 3.0) * math.pi * (radius * radius * radius)
     phase = rng.uniform(0.0, 1.0, size=n)
     cols = [offset, velocity, radius[:, None], mass[:, None], phase[:, None]]
     return np.concatenate(cols, axis=1).astype(np.float32)

@@ -90,11 +90,10 @@ def gbuffer_pass(scene, size: int) -> GBuffer:
                        attribs=sea_cube, uniforms=u, textures=textures)
         gl.draw_elements(fb, GBUFFER_STATE, SAND_PROGRAM, gl.TRIANGLES, a["sand_indices"],
                          attribs=a["sand_vertices"], uniforms=u, textures=textures)
-        n_rocks = scene.textures["rock_offsets"].width
-        if scene.cfg.rocksNum > 0:
+        if scene.cfg.rocksNum > 0:  # (the offsets texture keeps 1 texel when rocksNum is 0)
             gl.draw_elements(fb, GBUFFER_STATE, ROCK_PROGRAM, gl.TRIANGLES, a["rock_indices"],
                              attribs=a["rock_vertices"], uniforms=u, textures=textures,
-                             instance_count=n_rocks)
+                             instance_count=scene.cfg.rocksNum)
     return g
 
 

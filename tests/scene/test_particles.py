@@ -23,7 +23,7 @@ def test_bubble_start_columns():
     r = col["radius"]
     assert ((0.05 <= r) & (r <= 0.15)).all()
     # eq. (26), (27): rho = m / V, V = 4/3 pi r^3
-    np.testing.assert_allclose(col["mass"], 1.2 * 4 / 3 * math.pi * r ** 3, rtol=1e-5)
+    np.testing.assert_allclose(col["mass"], cfg.bubbleDensity * 4 / 3 * math.pi * r ** 3, rtol=1e-5)
     assert ((0 <= col["phase"]) & (col["phase"] < 1)).all() and np.ptp(col["phase"]) > 0.5  # staggered
 
 
