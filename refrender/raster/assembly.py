@@ -5,6 +5,11 @@ Strip triangle i (0-based) is (i, i+1, i+2) for even i and (i+1, i, i+2) for odd
 i, so every triangle keeps the strip's winding; the provoking vertex is i+2
 (last-vertex convention) or i (first). Fan triangle i is (0, i+1, i+2), provoking
 i+2 or i+1. Independent triangle i is (3i, 3i+1, 3i+2), provoking 3i+2 or 3i.
+
+Under the first-vertex convention the vertices are listed starting from the
+provoking one, as Mesa's draw module does (draw_decompose_tmp.h): odd strip
+triangles as (i, i+2, i+1) and fan triangles as (i+1, i+2, 0). The winding is the
+same; only which vertex is "v0" for the interpolation set-up changes.
 """
 
 import numpy as np
@@ -26,12 +31,18 @@ def assemble(mode, n, last_convention):
         k = max(n - 2, 0)
         i = np.arange(k, dtype=np.int64)
         odd = (i & 1).astype(bool)
-        tris = np.stack([np.where(odd, i + 1, i), np.where(odd, i, i + 1), i + 2], axis=1)
+        if last_convention:
+            tris = np.stack([np.where(odd, i + 1, i), np.where(odd, i, i + 1), i + 2], axis=1)
+        else:
+            tris = np.stack([i, np.where(odd, i + 2, i + 1), np.where(odd, i + 1, i + 2)], axis=1)
         provoking = i + 2 if last_convention else i
     elif mode == C.TRIANGLE_FAN:
         k = max(n - 2, 0)
         i = np.arange(k, dtype=np.int64)
-        tris = np.stack([np.zeros(k, np.int64), i + 1, i + 2], axis=1)
+        if last_convention:
+            tris = np.stack([np.zeros(k, np.int64), i + 1, i + 2], axis=1)
+        else:
+            tris = np.stack([i + 1, i + 2, np.zeros(k, np.int64)], axis=1)
         provoking = i + 2 if last_convention else i + 1
     else:
         raise UserError(f"raster draw: primitive mode {mode!r}; expected TRIANGLES, "

@@ -7,47 +7,52 @@ Sutherland-Hodgman in homogeneous clip space and re-triangulated as a fan from
 the polygon's first vertex. There is no guard band and no division by w <= 0.
 
 Implementation-defined choices (docs/semantics.md):
-- clipping arithmetic is float32; an edge is always interpolated from its inside
-  vertex towards its outside one (t = d_in / (d_in - d_out)), so two triangles
-  sharing an edge get bit-identical new vertices;
-- new vertices interpolate every output linearly in clip space (perspective-correct
-  for smooth outputs; noperspective outputs get the same clip-space t, which the
-  spec allows for polygons: any convex combination, §14.6.1);
+- clipping arithmetic is float32, in llvmpipe's form (draw_pipe_clip.c): a new
+  vertex is out + t (in - out) with t = d_out / (d_out - d_in), always from the
+  outside vertex, so two triangles sharing an edge get bit-identical new vertices;
+- new vertices interpolate positions and smooth/flat outputs with that clip-space
+  t (perspective-correct); noperspective outputs use the t that is linear in
+  screen space, computed from x_d (or y_d) of the three points, as llvmpipe does;
 - flat outputs are copied from the provoking vertex into every vertex first, so
   every fan triangle keeps the provoking vertex's flat values;
 - triangles with a non-finite position, or clipped polygons with a vertex at
   w_c <= 0 (possible only for the degenerate point x = y = z = w = 0), are dropped;
 - viewport: x_d = x_c * (1 / w_c) (the reciprocal, as llvmpipe), then
-  x_w = (p_x / 2) x_d + o_x etc., all float32 without fused multiply-add.
+  x_w = fma(x_d, p_x / 2, o_x) etc. in float32 with one rounding (llvmpipe's
+  fmuladd, fused on FMA CPUs; interpolate.fma32).
 """
 
 import numpy as np
 from numba import njit
 
+from refrender.raster.interpolate import fma32
+
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
 FLAT = 1
+NOPERSPECTIVE = 2
 MAX_POLY = 12          # a triangle clipped by 6 planes has at most 9 vertices
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def plane_distance(v, plane):
     """Signed distance of clip-space vertex v to clip plane `plane` (>= 0 is inside)."""
+    # llvmpipe's plane order (draw_context.c): right, left, top, bottom, near, far
     w = v[3]
     if plane == 0:
-        return w + v[0]
-    if plane == 1:
         return w - v[0]
+    if plane == 1:
+        return w + v[0]
     if plane == 2:
-        return w + v[1]
-    if plane == 3:
         return w - v[1]
+    if plane == 3:
+        return w + v[1]
     if plane == 4:
         return w + v[2]
     return w - v[2]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def clip_code(v):
     """Bit p set when v is outside plane p; NaN distances count as outside."""
     code = 0
@@ -57,11 +62,29 @@ def clip_code(v):
     return code
 
 
-@njit(cache=True)
-def _clip_polygon(poly, n, tmp, plane):
+@njit(cache=True, error_model="numpy")
+def _new_vertex(dst, out_v, in_v, t, interp):
+    """dst = out + t (in - out) (llvmpipe's interp()), and for noperspective outputs
+    the t that is linear in screen space (from x_d, or y_d when the x_d are equal)."""
+    for k in range(dst.shape[0]):
+        dst[k] = out_v[k] + t * (in_v[k] - out_v[k])
+    t_screen = t
+    for k in range(2):
+        if in_v[k] != out_v[k]:
+            in_c = in_v[k] / in_v[3]
+            out_c = out_v[k] / out_v[3]
+            dst_c = dst[k] / dst[3]
+            t_screen = (dst_c - out_c) / (in_c - out_c)
+            break
+    for c in range(interp.shape[0]):
+        if interp[c] == NOPERSPECTIVE:
+            dst[4 + c] = out_v[4 + c] + t_screen * (in_v[4 + c] - out_v[4 + c])
+
+
+@njit(cache=True, error_model="numpy")
+def _clip_polygon(poly, n, tmp, plane, interp):
     """One Sutherland-Hodgman pass: clip poly[:n] against `plane` into tmp; returns the count."""
     m = 0
-    stride = poly.shape[1]
     for i in range(n):
         a = poly[i]
         b = poly[(i + 1) % n]
@@ -73,36 +96,45 @@ def _clip_polygon(poly, n, tmp, plane):
             tmp[m, :] = a
             m += 1
         if a_in != b_in:
-            # Interpolate from the inside vertex so shared edges clip identically.
-            if a_in:
-                t = da / (da - db)
-                for k in range(stride):
-                    tmp[m, k] = a[k] + t * (b[k] - a[k])
-            else:
-                t = db / (db - da)
-                for k in range(stride):
-                    tmp[m, k] = b[k] + t * (a[k] - b[k])
+            # llvmpipe's do_clip_tri: start from the vertex nearer the plane; the
+            # choice depends only on the two distances, so shared edges clip identically
+            denom = db - da
+            if not b_in:                        # going out
+                if -db < da:
+                    _new_vertex(tmp[m], b, a, db / denom, interp)
+                else:
+                    _new_vertex(tmp[m], a, b, -da / denom, interp)
+            else:                               # coming back in
+                if -da < db:
+                    _new_vertex(tmp[m], a, b, -da / denom, interp)
+                else:
+                    _new_vertex(tmp[m], b, a, db / denom, interp)
             m += 1
     return m
 
 
-@njit(cache=True)
-def _emit(poly, i0, i1, i2, vp, out_pos, out_var, k):
-    """Perspective divide and viewport transform of three polygon vertices into slot k."""
+@njit(cache=True, error_model="numpy")
+def _emit(poly, i0, i1, i2, vp, out_pos, out_var, k, fused):
+    """Perspective divide and viewport transform of three polygon vertices into slot k.
+
+    fused: llvmpipe's vertex pipeline (draw_llvm.c) uses fmuladd; its clipper's
+    new vertices are transformed by C code with a separate multiply and add."""
     nv = out_var.shape[2]
     for j in range(3):
         v = poly[(i0, i1, i2)[j]]
         oow = F1 / v[3]
-        out_pos[k, j, 0] = (v[0] * oow) * vp[0] + vp[1]
-        out_pos[k, j, 1] = (v[1] * oow) * vp[2] + vp[3]
-        out_pos[k, j, 2] = (v[2] * oow) * vp[4] + vp[5]
+        for c in range(3):
+            if fused:
+                out_pos[k, j, c] = fma32(v[c] * oow, vp[2 * c], vp[2 * c + 1])
+            else:
+                out_pos[k, j, c] = v[c] * oow * vp[2 * c] + vp[2 * c + 1]
         out_pos[k, j, 3] = oow
         for c in range(nv):
             out_var[k, j, c] = v[4 + c]
 
 
-@njit(cache=True)
-def clip_and_project(verts, tris, provoking, interp, vp):
+@njit(cache=True, error_model="numpy")
+def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
     """Clip every triangle and map the survivors to window coordinates.
 
     verts: float32 (N, 4 + nv) clip-space vertices; tris: int64 (T, 3);
@@ -150,14 +182,20 @@ def clip_and_project(verts, tris, provoking, interp, vp):
         if not finite:
             continue
         if (c0 | c1 | c2) == 0:
-            _emit(poly, 0, 1, 2, vp, out_pos, out_var, k)
+            _emit(poly, 0, 1, 2, vp, out_pos, out_var, k, True)
             src[k] = t
             k += 1
             continue
         n = 3
+        for j in range(3):          # llvmpipe drops a triangle with a NaN/Inf distance
+            for plane in range(6):
+                if not np.isfinite(plane_distance(poly[j], plane)):
+                    finite = False
+        if not finite:
+            continue
         for plane in range(6):
             if ((c0 | c1 | c2) >> plane) & 1:
-                n = _clip_polygon(poly, n, tmp, plane)
+                n = _clip_polygon(poly, n, tmp, plane, interp)
                 poly[:n, :] = tmp[:n, :]
                 if n < 3:
                     break
@@ -169,8 +207,12 @@ def clip_and_project(verts, tris, provoking, interp, vp):
                 positive = False
         if not positive:
             continue
-        for j in range(1, n - 1):
-            _emit(poly, 0, j, j + 1, vp, out_pos, out_var, k)
+        for j in range(2, n):
+            # llvmpipe's emit_poly: the polygon's first vertex stays the provoking one
+            if last_convention:
+                _emit(poly, j - 1, j, 0, vp, out_pos, out_var, k, False)
+            else:
+                _emit(poly, 0, j - 1, j, vp, out_pos, out_var, k, False)
             src[k] = t
             k += 1
     return out_pos[:k], out_var[:k], src[:k]

@@ -104,10 +104,10 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
         tris, provoking, prim_id, instance = assemble_instances(mode, local, n_shaded,
                                                                 instance_count, last)
     vp, bounds = _viewport(fb, state)
-    pos, var, src = clip_and_project(verts, tris, provoking, prog.interpolation, vp)
+    pos, var, src = clip_and_project(verts, tris, provoking, prog.interpolation, vp, last)
     cull_front, cull_back, front_is_ccw = cull_flags(state)
-    edges, bias, bbox, area, attrs, src2, front = setup_triangles(
-        pos, var, src, cull_front, cull_back, front_is_ccw, bounds)
+    edges, bias, bbox, area, planes, src2, front = setup_triangles(
+        pos, var, src, prog.interpolation, cull_front, cull_back, front_is_ccw, bounds, last)
     offsets, tile_tris, tiles_x = bin_triangles(bbox, fb.width, fb.height)
     (c8, i8, b8, n8), (cf, i_f, bf, nf) = _attachments(fb, state, prog)
     if fb.depth is None:
@@ -119,7 +119,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
     trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(edges):
-        shade_tiles(prog.fragment, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs,
+        shade_tiles(prog.fragment, offsets, tile_tris, tiles_x, edges, bias, bbox, area, planes,
                     front, prog.interpolation, uniforms, textures, prog.n_outputs,
                     c8, i8, b8, n8, cf, i_f, bf, nf,
                     state.blend_src, state.blend_dst, state.blend_equation,

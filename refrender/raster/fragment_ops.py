@@ -6,9 +6,14 @@ Implementation-defined choices (docs/semantics.md):
   of the float32 product c * 255.0f (what llvmpipe's cvtps2dq gives).
 - DEPTH_COMPONENT24: k = RNE(clamp(z, 0, 1) * 16777215.0f), float32 product (llvmpipe and dEQP).
   DEPTH_COMPONENT32F stores clamp(z, 0, 1) as float32.
-- Blending on UNORM8 targets is done in float32 as the spec reads it: source and
-  destination (d / 255.0f, eq. 2.1) and factors clamped to [0, 1], the equation, then
-  one conversion. RGBA32F targets blend and store unclamped.
+- Blending on UNORM8 targets is done in 8-bit integers, as llvmpipe does
+  (lp_bld_blend_aos.c): the source colour is first converted to UNORM8 as above,
+  factors are 8-bit (ONE_MINUS_X = 255 - X), each product is
+  mul(a, b) = (t + (t >> 8) + 128) >> 8 with t = a b (lp_build_mul_norm, a
+  rounded a b / 255 that keeps 0 and 255 exact), and sums saturate. The spec asks
+  only for a result "as if" blended in float with at least the destination's
+  precision (§17.3.8); a float blend with one final rounding would differ from
+  llvmpipe by up to one step per layer. RGBA32F targets blend in float32, unclamped.
 """
 
 import numpy as np
@@ -27,7 +32,7 @@ DEPTH_UNORM24 = 1
 DEPTH_FLOAT32 = 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def clamp01(x):
     """clamp(x, 0, 1) with NaN -> 0 (GL43.md §13 pitfall 11: define clamp(NaN))."""
     if not (x > F0):        # also catches NaN
@@ -37,25 +42,25 @@ def clamp01(x):
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def float_to_unorm8(x):
     """Eq. 2.3 with b = 8: RNE of the float32 product clamp(x) * 255.0f."""
     return np.uint8(np.rint(clamp01(np.float32(x)) * F255))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def unorm8_to_float(k):
     """Eq. 2.1: c / (2^8 - 1), as a float32 division."""
     return np.float32(k) / F255
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def depth_to_unorm24(z):
     """Eq. 2.3 with b = 24 for a DEPTH_COMPONENT24 buffer: RNE(clamp(z) * 16777215.0f)."""
     return np.uint32(np.rint(clamp01(np.float32(z)) * F2P24M1))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def depth_passes(func, z_frag, z_stored):
     """§17.3.6: compare the incoming depth with the stored one (same representation)."""
     if func == C.LESS:
@@ -75,7 +80,7 @@ def depth_passes(func, z_frag, z_stored):
     return False            # NEVER
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def blend_factor(factor, s_c, s_a, d_c, d_a):
     """Table 17.2: the factor for one channel, from that channel's source and
     destination values (s_c, d_c) and the alphas (s_a, d_a)."""
@@ -100,7 +105,7 @@ def blend_factor(factor, s_c, s_a, d_c, d_a):
     return F1 - d_c         # ONE_MINUS_DST_COLOR
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def blend(equation, src_f, dst_f, s_c, s_a, d_c, d_a):
     """Table 17.1 with the factors of table 17.2 for one channel (float32)."""
     fs = blend_factor(src_f, s_c, s_a, d_c, d_a)
@@ -114,3 +119,52 @@ def blend(equation, src_f, dst_f, s_c, s_a, d_c, d_a):
     if equation == C.MIN:
         return min(s_c, d_c)
     return max(s_c, d_c)    # MAX
+
+
+@njit(cache=True, error_model="numpy")
+def mul_norm8(a, b):
+    """a * b / 255 rounded, for 8-bit a, b (llvmpipe's lp_build_mul_norm)."""
+    t = np.int64(a) * np.int64(b)
+    return (t + (t >> 8) + 128) >> 8
+
+
+@njit(cache=True, error_model="numpy")
+def blend_factor8(factor, s_c, s_a, d_c, d_a):
+    """Table 17.2 on 8-bit values (0..255)."""
+    if factor == C.ZERO:
+        return 0
+    if factor == C.ONE:
+        return 255
+    if factor == C.SRC_ALPHA:
+        return s_a
+    if factor == C.ONE_MINUS_SRC_ALPHA:
+        return 255 - s_a
+    if factor == C.SRC_COLOR:
+        return s_c
+    if factor == C.ONE_MINUS_SRC_COLOR:
+        return 255 - s_c
+    if factor == C.DST_ALPHA:
+        return d_a
+    if factor == C.ONE_MINUS_DST_ALPHA:
+        return 255 - d_a
+    if factor == C.DST_COLOR:
+        return d_c
+    return 255 - d_c        # ONE_MINUS_DST_COLOR
+
+
+@njit(cache=True, error_model="numpy")
+def blend_unorm8(equation, src_f, dst_f, s_c, s_a, d_c, d_a):
+    """Table 17.1 in 8-bit integers with saturation; returns the stored byte."""
+    if equation == C.MIN:
+        return np.uint8(min(s_c, d_c))
+    if equation == C.MAX:
+        return np.uint8(max(s_c, d_c))
+    s = mul_norm8(s_c, blend_factor8(src_f, s_c, s_a, d_c, d_a))
+    d = mul_norm8(d_c, blend_factor8(dst_f, s_c, s_a, d_c, d_a))
+    if equation == C.FUNC_ADD:
+        v = s + d
+    elif equation == C.FUNC_SUBTRACT:
+        v = s - d
+    else:                   # FUNC_REVERSE_SUBTRACT
+        v = d - s
+    return np.uint8(min(max(v, 0), 255))

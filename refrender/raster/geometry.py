@@ -6,7 +6,8 @@ fills out[k] per EmitVertex, setting ends[k] for an EndPrimitive after vertex k.
 Each output strip (a run of vertices closed by EndPrimitive or by the end of the
 invocation) becomes triangles in the spec's A/B order: triangle j of a strip is
 (j, j+1, j+2) for even j and (j+1, j, j+2) for odd j, provoking vertex j+2 (last
-convention) or j (first). Strips with fewer than 3 vertices produce nothing.
+convention) or j (first; then odd triangles are listed (j, j+2, j+1), as in
+assembly.py). Strips with fewer than 3 vertices produce nothing.
 """
 
 import numpy as np
@@ -16,13 +17,13 @@ from refrender.errors import UserError
 
 
 # Not disk-cached: it takes the user's shader (a numba dispatcher) as an argument.
-@njit(parallel=True)
+@njit(parallel=True, error_model="numpy")
 def _run_geometry(gs, points, uniforms, textures, out, ends, counts):
     for i in prange(points.shape[0]):     # invocations are independent
         counts[i] = gs(points[i], uniforms, textures, out[i], ends[i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def decompose_strips(counts, ends, max_vertices, last_convention):
     """Triangles of every invocation's strips, as rows of out reshaped to
     (n_points * max_vertices, stride). Returns (tris (T, 3), provoking (T,),
@@ -40,13 +41,13 @@ def decompose_strips(counts, ends, max_vertices, last_convention):
         for k in range(counts[i]):
             if ends[i, k] or k == counts[i] - 1:
                 for j in range(k - start - 1):        # strip start..k has k-start+1 vertices
-                    a = start + j
-                    if j % 2 == 0:
-                        tris[m, 0], tris[m, 1] = base + a, base + a + 1
-                    else:
-                        tris[m, 0], tris[m, 1] = base + a + 1, base + a
-                    tris[m, 2] = base + a + 2
-                    provoking[m] = base + (a + 2 if last_convention else a)
+                    a = base + start + j
+                    odd = j % 2
+                    if last_convention:     # (a, a+1, a+2) / (a+1, a, a+2)
+                        tris[m, 0], tris[m, 1], tris[m, 2] = a + odd, a + 1 - odd, a + 2
+                    else:                   # (a, a+1, a+2) / (a, a+2, a+1), see assembly.py
+                        tris[m, 0], tris[m, 1], tris[m, 2] = a, a + 1 + odd, a + 2 - odd
+                    provoking[m] = a + 2 if last_convention else a
                     point[m] = i
                     m += 1
                 start = k + 1

@@ -1,50 +1,89 @@
 """Attribute interpolation at a fragment centre (GL 4.3 §14.6.1 eqs. 14.9 and 14.10,
 §13.4 flat shading, GLSL 4.30 §4.5 interpolation qualifiers, §15.2.2 gl_FragCoord).
 
-Formulation (implementation-defined, docs/semantics.md): barycentrics come from
-the exact integer edge values of the snapped triangle (as dEQP does):
-    b0 = float32(E0) * (1 / float32(area)),  b1 likewise,  b2 = 1 - b0 - b1.
-Every interpolated quantity is written relative to vertex 2,
-    f = a0 (f0 - f2) + a1 (f1 - f2) + f2,
-so a value equal at the three vertices comes out exactly (constant depth planes
-stay bit-exact, which LEQUAL/EQUAL multi-pass relies on). The weights a are
-- window-space barycentrics b for depth (eq. 14.10) and noperspective outputs;
-- perspective-correct ones for smooth outputs (eq. 14.9):
-    p_i = b_i / w_i (b_i times the stored 1/w_i),  s = p0 + p1 + p2,  a_i = p_i * (1 / s).
-s is also gl_FragCoord.w (1/w_c interpolated linearly in window space).
-Flat outputs were copied from the provoking vertex before clipping; they read f2.
+Formulation (implementation-defined; llvmpipe's, lp_state_setup.c / lp_bld_interp.c,
+chosen so that depth and colours track Mesa llvmpipe): every interpolated quantity
+gets a plane equation built from the *unsnapped* float32 window positions,
+
+    ooa  = 1 / (dx01 dy20 - dx20 dy01)              dx01 = x0 - x1, dx20 = x2 - x0, ...
+    dadx = da01 (dy20 ooa) - da20 (dy01 ooa)        da01 = a0 - a1, da20 = a2 - a0
+    dady = da20 (dx01 ooa) - da01 (dx20 ooa)
+    a00  = a_v0 - (dadx (x0 - 0.5) + dady (y0 - 0.5))   (the value at pixel (0, 0)'s centre)
+
+with llvmpipe's vertex order (v0, v1, v2) (rasterize.plane_order) and its grouping
+of the products, each operation rounded to float32 (no FMA in the set-up),
+
+and is evaluated at pixel (x, y) as fma(dady, y, fma(dadx, x, a00)) (llvmpipe's
+fmuladd, fused on FMA CPUs: emulated exactly here, see fma32).
+- z_w and noperspective outputs use the plane directly (eq. 14.10, linear in window space);
+- smooth outputs use the plane of a / w_c and are multiplied by 1 / (1/w_c)
+  interpolated (eq. 14.9): a = plane(a/w)(x, y) * (1 / plane(1/w)(x, y));
+- flat outputs were copied from the provoking vertex before clipping; constant plane;
+- gl_FragCoord.w is plane(1/w)(x, y).
 """
 
 import numpy as np
 from numba import njit
 
+F0 = np.float32(0.0)
 F1 = np.float32(1.0)
 F05 = np.float32(0.5)
 SMOOTH = 0
 FLAT = 1
 
 
-@njit(cache=True)
-def weights(e0, e1, inv_area, iw0, iw1, iw2):
-    """Barycentrics of a pixel from its unbiased edge values e0, e1 (int64) and the
-    vertices' 1/w_c. Returns (b0, b1, s, q0, q1): window-space weights b, the
-    interpolated 1/w_c s (gl_FragCoord.w), perspective-correct weights q."""
-    b0 = np.float32(e0) * inv_area
-    b1 = np.float32(e1) * inv_area
-    b2 = F1 - b0 - b1
-    p0 = b0 * iw0
-    p1 = b1 * iw1
-    p2 = b2 * iw2
-    s = p0 + p1 + p2
-    rs = F1 / s
-    return b0, b1, s, p0 * rs, p1 * rs
+@njit(cache=True, error_model="numpy")
+def fma32(a, b, c):
+    """a * b + c with one rounding to float32 (a fused multiply-add).
+
+    The float32 product is exact in float64, so only the sum rounds: first to
+    float64, then to float32. That double rounding can differ from a true FMA only
+    when the float64 sum lands exactly half-way between two float32 values."""
+    return np.float32(np.float64(a) * np.float64(b) + np.float64(c))
 
 
-@njit(cache=True)
-def interpolate(qualifier, b0, b1, q0, q1, d0, d1, f2):
-    """One fragment input from d0 = f0 - f2, d1 = f1 - f2 and f2."""
-    if qualifier == SMOOTH:
-        return q0 * d0 + q1 * d1 + f2
-    if qualifier == FLAT:
-        return f2
-    return b0 * d0 + b1 * d1 + f2       # NOPERSPECTIVE (and depth, eq. 14.10)
+@njit(cache=True, error_model="numpy")
+def plane(a_0, a_1, a_2, dx01_ooa, dy01_ooa, dx20_ooa, dy20_ooa, x0c, y0c):
+    """Plane equation (a00, dadx, dady) through three vertex values (float32)."""
+    da01 = a_0 - a_1
+    da20 = a_2 - a_0
+    dadx = da01 * dy20_ooa - da20 * dy01_ooa
+    dady = da20 * dx01_ooa - da01 * dx20_ooa
+    a00 = a_0 - (dadx * x0c + dady * y0c)
+    return a00, dadx, dady
+
+
+@njit(cache=True, error_model="numpy")
+def evaluate(a00, dadx, dady, fx, fy):
+    """A plane at pixel (fx, fy) (integer pixel coordinates as float32)."""
+    return fma32(dady, fy, fma32(dadx, fx, a00))
+
+
+@njit(cache=True, error_model="numpy")
+def triangle_planes(pos_t, var_t, order, interp, planes_t):
+    """Fill planes_t (2 + nv, 3) for one triangle: row 0 z_w, row 1 1/w_c, then one
+    row per output (smooth ones as output / w_c). pos_t: (3, 4) window x, y, z, 1/w;
+    var_t: (3, nv); order: the vertex order used (v0, v1, v2)."""
+    i0, i1, i2 = order[0], order[1], order[2]
+    x0c = pos_t[i0, 0] - F05
+    y0c = pos_t[i0, 1] - F05
+    dx01 = pos_t[i0, 0] - pos_t[i1, 0]
+    dy01 = pos_t[i0, 1] - pos_t[i1, 1]
+    dx20 = pos_t[i2, 0] - pos_t[i0, 0]
+    dy20 = pos_t[i2, 1] - pos_t[i0, 1]
+    ooa = F1 / (dx01 * dy20 - dx20 * dy01)
+    d = (dx01 * ooa, dy01 * ooa, dx20 * ooa, dy20 * ooa)
+    for c in range(2):
+        col = 2 if c == 0 else 3
+        planes_t[c, 0], planes_t[c, 1], planes_t[c, 2] = plane(
+            pos_t[i0, col], pos_t[i1, col], pos_t[i2, col], d[0], d[1], d[2], d[3], x0c, y0c)
+    for c in range(var_t.shape[1]):
+        q = interp[c]
+        if q == FLAT:
+            planes_t[2 + c, 0], planes_t[2 + c, 1], planes_t[2 + c, 2] = var_t[i2, c], F0, F0
+            continue
+        a_0, a_1, a_2 = var_t[i0, c], var_t[i1, c], var_t[i2, c]
+        if q == SMOOTH:
+            a_0, a_1, a_2 = a_0 * pos_t[i0, 3], a_1 * pos_t[i1, 3], a_2 * pos_t[i2, 3]
+        planes_t[2 + c, 0], planes_t[2 + c, 1], planes_t[2 + c, 2] = plane(
+            a_0, a_1, a_2, d[0], d[1], d[2], d[3], x0c, y0c)

@@ -16,25 +16,27 @@ import numpy as np
 from numba import njit
 
 from refrender.raster import constants as C
+from refrender.raster.interpolate import triangle_planes
 
 TILE = 64
 F256 = np.float32(256.0)
 F05 = np.float32(0.5)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def snap(v):
     """8 sub-pixel bits, pixel centre pre-offset, round-to-nearest-even."""
     return np.int64(np.rint((np.float32(v) - F05) * F256))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _ceil_div256(v):
     return -((-v) >> 8)
 
 
-@njit(cache=True)
-def setup_triangles(pos, var, src, cull_front, cull_back, front_is_ccw, bounds):
+@njit(cache=True, error_model="numpy")
+def setup_triangles(pos, var, src, interp, cull_front, cull_back, front_is_ccw, bounds,
+                    last_convention):
     """Snap, cull and orient window-space triangles; compute edge functions and bounds.
 
     pos: float32 (K, 3, 4) from clip.clip_and_project; var: float32 (K, 3, nv).
@@ -45,7 +47,8 @@ def setup_triangles(pos, var, src, cull_front, cull_back, front_is_ccw, bounds):
       bias  int64 (M, 3): 0 when edge k owns ties, -1 otherwise (inside: E + bias >= 0);
       bbox  int64 (M, 4): pixel rectangle (x0, y0, x1, y1), inclusive;
       area  int64 (M,): twice the snapped area (> 0);
-      zw    float32 (M, 3, 2 + nv): per vertex z_w, 1/w_c, outputs;
+      planes float32 (M, 2 + nv, 3): plane equations of z_w, 1/w_c and the outputs
+             (interpolate.triangle_planes);
       src2  int64 (M,): the clip-output row, front uint8 (M,): 1 when front-facing.
     """
     k_in = pos.shape[0]
@@ -54,12 +57,13 @@ def setup_triangles(pos, var, src, cull_front, cull_back, front_is_ccw, bounds):
     bias = np.empty((k_in, 3), np.int64)
     bbox = np.empty((k_in, 4), np.int64)
     area = np.empty(k_in, np.int64)
-    attrs = np.empty((k_in, 3, 2 + nv), np.float32)
+    planes = np.empty((k_in, 2 + nv, 3), np.float32)
     src2 = np.empty(k_in, np.int64)
     front = np.empty(k_in, np.uint8)
     xs = np.empty(3, np.int64)
     ys = np.empty(3, np.int64)
     order = np.empty(3, np.int64)
+    porder = np.empty(3, np.int64)
     m = 0
     for t in range(k_in):
         for j in range(3):
@@ -99,19 +103,23 @@ def setup_triangles(pos, var, src, cull_front, cull_back, front_is_ccw, bounds):
             bias[m, k] = 0 if owns else -1
         bbox[m, 0], bbox[m, 1], bbox[m, 2], bbox[m, 3] = bx0, by0, bx1, by1
         area[m] = a2
-        for j in range(3):
-            o = order[j]
-            attrs[m, j, 0] = pos[t, o, 2]
-            attrs[m, j, 1] = pos[t, o, 3]
-            for c in range(nv):
-                attrs[m, j, 2 + c] = var[t, o, c]
+        # plane equations in llvmpipe's vertex order (lp_setup_tri.c triangle_both:
+        # its positive area is GL's clockwise, and the other winding is reordered
+        # (v1, v0, v2), or (v0, v2, v1) under the first-vertex convention)
+        if not ccw:
+            porder[0], porder[1], porder[2] = 0, 1, 2
+        elif last_convention:
+            porder[0], porder[1], porder[2] = 1, 0, 2
+        else:
+            porder[0], porder[1], porder[2] = 0, 2, 1
+        triangle_planes(pos[t], var[t], porder, interp, planes[m])
         src2[m] = src[t]
         front[m] = 1 if is_front else 0
         m += 1
-    return edges[:m], bias[:m], bbox[:m], area[:m], attrs[:m], src2[:m], front[:m]
+    return edges[:m], bias[:m], bbox[:m], area[:m], planes[:m], src2[:m], front[:m]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def bin_triangles(bbox, width, height):
     """Lists of triangles per 64x64 tile, each list in submission order.
 

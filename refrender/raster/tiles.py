@@ -21,9 +21,9 @@ so helpers take and return scalars only.
 import numpy as np
 from numba import njit, prange
 
-from refrender.raster.fragment_ops import (DEPTH_UNORM24, blend, clamp01, depth_passes,
-                                           depth_to_unorm24, float_to_unorm8, unorm8_to_float)
-from refrender.raster.interpolate import interpolate, weights
+from refrender.raster.fragment_ops import (DEPTH_UNORM24, blend, blend_unorm8, clamp01, depth_passes,
+                                           depth_to_unorm24, float_to_unorm8)
+from refrender.raster.interpolate import FLAT, SMOOTH, evaluate
 from refrender.raster.rasterize import TILE
 
 F0 = np.float32(0.0)
@@ -33,7 +33,7 @@ TRACE_RECORD = 8       # floats per traced fragment
 TRACE_DEPTH_FAIL, TRACE_DISCARDED, TRACE_WRITTEN = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def edge_span(a, r, k, lo, hi):
     """Narrow [lo, hi] to the x where a*x + r + k >= 0 (exact integer arithmetic)."""
     if a > 0:
@@ -45,7 +45,7 @@ def edge_span(a, r, k, lo, hi):
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def trace_record(trace, t, z, result, r, g, b, a):
     """Append one fragment to the trace buffer: [x, y, count, records...], each record
     (triangle, z_w, result, r, g, b, a, 0) with the pixel's first attachment after it."""
@@ -58,14 +58,14 @@ def trace_record(trace, t, z, result, r, g, b, a):
 
 
 # Not disk-cached: it takes the user's fragment shader (a numba dispatcher) as an argument.
-@njit(parallel=True)
-def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs, front,
+@njit(parallel=True, error_model="numpy")
+def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, planes, front,
                 interp, uniforms, textures, n_outputs,
                 colors8, attach8, blend8, n8, colorsf, attachf, blendf, nf,
                 blend_src, blend_dst, blend_eq,
                 depth24, depthf, depth_kind, depth_test, depth_func, depth_mask, trace):
     n_tiles = offsets.shape[0] - 1
-    n_attr = attrs.shape[2]
+    n_attr = planes.shape[1]
     n_in = n_attr - 2
     test_depth = depth_test and depth_kind != 0
     write_depth = test_depth and depth_mask
@@ -77,9 +77,6 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs,
         tx0 = (ti % tiles_x) * TILE
         ty0 = (ti // tiles_x) * TILE
         # per-tile scratch, reused for every fragment of the tile
-        f2 = np.empty(n_attr, np.float32)
-        d0 = np.empty(n_attr, np.float32)
-        d1 = np.empty(n_attr, np.float32)
         frag_coord = np.empty(4, np.float32)
         inputs = np.empty(n_in, np.float32)
         out = np.empty((n_outputs, 4), np.float32)
@@ -93,25 +90,17 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs,
             a1, b1, c1 = edges[t, 1, 0] * 256, edges[t, 1, 1] * 256, edges[t, 1, 2]
             a2, b2, c2 = edges[t, 2, 0] * 256, edges[t, 2, 1] * 256, edges[t, 2, 2]
             k0, k1, k2 = bias[t, 0], bias[t, 1], bias[t, 2]
-            inv_area = F1 / np.float32(area[t])
-            iw0, iw1, iw2 = attrs[t, 0, 1], attrs[t, 1, 1], attrs[t, 2, 1]
-            for c in range(n_attr):          # everything relative to vertex 2 (interpolate.py)
-                f2[c] = attrs[t, 2, c]
-                d0[c] = attrs[t, 0, c] - f2[c]
-                d1[c] = attrs[t, 1, c] - f2[c]
+            pl = planes[t]
             is_front = front[t] != 0
             for y in range(y_lo, y_hi + 1):
                 r0, r1, r2 = b0 * y + c0, b1 * y + c1, b2 * y + c2
                 lo, hi = edge_span(a0, r0, k0, x_lo, x_hi)
                 lo, hi = edge_span(a1, r1, k1, lo, hi)
                 lo, hi = edge_span(a2, r2, k2, lo, hi)
-                e0 = a0 * lo + r0
-                e1 = a1 * lo + r1
+                fy = np.float32(y)
                 for x in range(lo, hi + 1):
-                    bw0, bw1, s, q0, q1 = weights(e0, e1, inv_area, iw0, iw1, iw2)
-                    e0 += a0
-                    e1 += a1
-                    z = bw0 * d0[0] + bw1 * d1[0] + f2[0]        # eq. 14.10
+                    fx = np.float32(x)
+                    z = evaluate(pl[0, 0], pl[0, 1], pl[0, 2], fx, fy)        # eq. 14.10
                     tracing = trace[0] == x and trace[1] == y
                     zc = clamp01(z)
                     z24 = depth_to_unorm24(zc) if depth_is_24 else np.uint32(0)
@@ -124,13 +113,19 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs,
                             if tracing:
                                 trace_record(trace, t, z, TRACE_DEPTH_FAIL, F0, F0, F0, F0)
                             continue
-                    frag_coord[0] = np.float32(x) + F05
-                    frag_coord[1] = np.float32(y) + F05
+                    oow = evaluate(pl[1, 0], pl[1, 1], pl[1, 2], fx, fy)
+                    w = F1 / oow
+                    frag_coord[0] = fx + F05
+                    frag_coord[1] = fy + F05
                     frag_coord[2] = z
-                    frag_coord[3] = s
+                    frag_coord[3] = oow
                     for c in range(n_in):
-                        inputs[c] = interpolate(interp[c], bw0, bw1, q0, q1,
-                                                d0[2 + c], d1[2 + c], f2[2 + c])
+                        q = interp[c]
+                        if q == FLAT:
+                            inputs[c] = pl[2 + c, 0]
+                        else:
+                            v = evaluate(pl[2 + c, 0], pl[2 + c, 1], pl[2 + c, 2], fx, fy)
+                            inputs[c] = v * w if q == SMOOTH else v          # eq. 14.9
                     for o in range(n_outputs):
                         for c in range(4):
                             out[o, c] = F0
@@ -153,12 +148,12 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, attrs,
                             for c in range(nc):
                                 target[y, x, c] = float_to_unorm8(out[o, c])
                             continue
-                        s_a = clamp01(out[o, 3])
-                        d_a = unorm8_to_float(target[y, x, 3]) if nc == 4 else F1
+                        s_a = np.int64(float_to_unorm8(out[o, 3]))
+                        d_a = np.int64(target[y, x, 3]) if nc == 4 else np.int64(255)
                         for c in range(nc):
-                            v = blend(blend_eq, blend_src, blend_dst, clamp01(out[o, c]), s_a,
-                                      unorm8_to_float(target[y, x, c]), d_a)
-                            target[y, x, c] = float_to_unorm8(v)
+                            target[y, x, c] = blend_unorm8(blend_eq, blend_src, blend_dst,
+                                                     np.int64(float_to_unorm8(out[o, c])), s_a,
+                                                     np.int64(target[y, x, c]), d_a)
                     for i in range(nf):                   # float attachments: unclamped
                         o = attachf[i]
                         if o >= n_outputs:

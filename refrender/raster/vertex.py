@@ -15,7 +15,7 @@ from refrender.errors import UserError
 
 
 # Not disk-cached: it takes the user's shader (a numba dispatcher) as an argument.
-@njit(parallel=True)
+@njit(parallel=True, error_model="numpy")
 def _shade_vertices(vs, attribs, vertex_ids, instance_count, uniforms, textures, out):
     n = vertex_ids.shape[0]
     for inst in range(instance_count):

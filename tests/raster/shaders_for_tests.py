@@ -1,0 +1,98 @@
+"""Shaders and helpers shared by the raster conformance tests.
+
+A handful of generic shaders keeps the suite's JIT time down: each distinct
+fragment shader (and framebuffer layout) compiles the tile kernel once per process.
+Vertices are given directly in clip space: attribs row = (x_c, y_c, z_c, w_c,
+outputs...), so every expected value can be worked out by hand from the spec.
+"""
+
+import numpy as np
+from numba import njit
+
+from refrender import raster as gl
+
+F0 = np.float32(0.0)
+F1 = np.float32(1.0)
+
+
+@njit(cache=True)
+def vs_clip(attribs, vertex_id, instance_id, uniforms, textures, out):
+    """gl_Position = attribs[id][0:4]; outputs = the rest of the row."""
+    a = attribs[vertex_id]
+    for c in range(out.shape[0]):
+        out[c] = a[c]
+
+
+@njit(cache=True)
+def vs_instanced(attribs, vertex_id, instance_id, uniforms, textures, out):
+    """Like vs_clip, but x_c moves by uniforms[0] per instance and outputs 0..3 are
+    the instance's colour uniforms[4 + 4 i: 8 + 4 i]."""
+    a = attribs[vertex_id]
+    for c in range(4):
+        out[c] = a[c]
+    out[0] += uniforms[0] * np.float32(instance_id)
+    for c in range(4):
+        out[4 + c] = uniforms[4 + 4 * instance_id + c]
+
+
+@njit(cache=True)
+def fs_inputs(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """Every output = inputs[0:4] (missing inputs read 1)."""
+    for o in range(out.shape[0]):
+        for c in range(4):
+            out[o, c] = inputs[c] if c < inputs.shape[0] else F1
+    return True
+
+
+@njit(cache=True)
+def fs_uniforms(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """Every output = uniforms[0:4]."""
+    for o in range(out.shape[0]):
+        for c in range(4):
+            out[o, c] = uniforms[c]
+    return True
+
+
+@njit(cache=True)
+def fs_builtins(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """Output 0 = gl_FragCoord; output 1 = (gl_FrontFacing, inputs[0], inputs[1], inputs[2])."""
+    for c in range(4):
+        out[0, c] = frag_coord[c]
+    out[1, 0] = F1 if front_facing else F0
+    for c in range(3):
+        out[1, 1 + c] = inputs[c] if c < inputs.shape[0] else F0
+    return True
+
+
+@njit(cache=True)
+def fs_discard(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """inputs[0:4] as colour, discarding fragments whose inputs[0] < 0.5."""
+    for c in range(4):
+        out[0, c] = inputs[c]
+    return inputs[0] >= np.float32(0.5)
+
+
+def program(n_vs_out, fragment=fs_inputs, n_outputs=1, interpolation=None, vertex=vs_clip):
+    return gl.Program(vertex=vertex, fragment=fragment, n_vs_out=n_vs_out, n_outputs=n_outputs,
+                      interpolation=interpolation)
+
+
+def window_to_clip(xw, yw, size, z=0.0, w=1.0):
+    """Clip coordinates of window position (xw, yw) in a size x size viewport at
+    origin, float32 (§13.6.1 inverted; exact when xw, yw have few fraction bits)."""
+    half = np.float32(size) / np.float32(2)
+    xd = (np.float32(xw) - half) / half
+    yd = (np.float32(yw) - half) / half
+    w = np.float32(w)
+    return np.array([xd * w, yd * w, np.float32(z) * w, w], np.float32)
+
+
+def count_fb(size):
+    """A float framebuffer for counting fragments with ONE + ONE blending."""
+    fb = gl.Framebuffer(size, size, colors=[gl.RGBA32F], depth=None)
+    fb.clear(color=(0.0, 0.0, 0.0, 0.0))
+    return fb
+
+
+COUNT_STATE = dict(blend=True, blend_src=gl.ONE, blend_dst=gl.ONE)
+ONES = np.ones(4, np.float32)
