@@ -53,16 +53,16 @@ class TextureHandle(structref.StructRefProxy):
     StructRef is also disk-cacheable (a jitclass is not).
 
     Fields: storage (layers, height, width, channels) uint8/float32, the texture's own array
-    (its shape gives the sizes); target, filter (FILTER_*), wrap_s, wrap_t, wrap_r (GL enums)
-    as int64; border (4 float32, clamped to the format and as the format's components);
+    (its shape gives the sizes); target, filter (FILTER_*), fixed (1: LINEAR goes through the
+    8.8 fixed-point path, see _fixed_coord), wrap_s, wrap_t, wrap_r (GL enums) as int64; border (4 float32, clamped to the format and as the format's components);
     scale (float32: 1/255 for UNORM8, 1 for float formats).
     """
 
-    def __new__(cls, storage, target, filter, wrap_s, wrap_t, wrap_r, border, scale):
-        return structref.StructRefProxy.__new__(cls, storage, target, filter, wrap_s, wrap_t, wrap_r, border, scale)
+    def __new__(cls, storage, target, filter, fixed, wrap_s, wrap_t, wrap_r, border, scale):
+        return structref.StructRefProxy.__new__(cls, storage, target, filter, fixed, wrap_s, wrap_t, wrap_r, border, scale)
 
 
-HANDLE_FIELDS = ("storage", "target", "filter", "wrap_s", "wrap_t", "wrap_r", "border", "scale")
+HANDLE_FIELDS = ("storage", "target", "filter", "fixed", "wrap_s", "wrap_t", "wrap_r", "border", "scale")
 structref.define_proxy(TextureHandle, TextureHandleType, list(HANDLE_FIELDS))
 
 FILTER_INCOMPLETE = -1
@@ -177,9 +177,104 @@ def _lerp4(a, b, w):
     )
 
 
+# ---- LINEAR on UNORM8 with REPEAT / CLAMP_TO_EDGE: llvmpipe's 8.8 fixed-point (AoS) path ----
+# llvmpipe (lp_bld_sample_aos.c) filters 8-bit texels with 8-bit weights and returns an 8-bit
+# result k, converted as k * (1/255). We reproduce it bit for bit so that RGBA8 bilinear and
+# trilinear samples match the OpenGL twin exactly (exact float weights differ from it by up
+# to 1.7 UNORM8 steps); see docs/semantics-textures.md.
+
+F256 = np.float32(256.0)
+
+
 @njit(cache=True, inline="always")
-def _sample_2d(storage, k, s, t, linear, wrap_s, wrap_t, scale, border):
+def _fixed_coord(s, size, mode):
+    """(i0, i1, weight): texel pair and 8-bit weight for LINEAR along one axis (REPEAT or CLAMP_TO_EDGE).
+
+    c = round_to_nearest_even(s * size * 256) - 128 (the -1/2 of eq. 8.8), i0 = c >> 8,
+    weight = c & 255, then table 8.19's wrap on the integer texel pair. Non-power-of-two REPEAT
+    wraps first in float: c from fract(s) * size * 256, then i0 = -1 becomes size - 1.
+    """
+    if mode == REPEAT and (size & (size - 1)) != 0:
+        f = s - np.float32(_floor(_sanitize(s)))  # fract(s), in [0, 1]
+        c = np.int64(np.rint(_sanitize(f * np.float32(size) * F256))) - 128
+        i0 = c >> 8
+        if i0 < 0:
+            i0 = size - 1
+        i1 = i0 + 1
+        if i1 == size:
+            i1 = 0
+        return i0, i1, c & 255
+    c = np.int64(np.rint(_sanitize(s * np.float32(size * 256)))) - 128
+    i0 = c >> 8
+    if mode == REPEAT:
+        return i0 & (size - 1), (i0 + 1) & (size - 1), c & 255
+    return min(max(i0, 0), size - 1), min(max(i0 + 1, 0), size - 1), c & 255
+
+
+@njit(cache=True, inline="always")
+def _texel8(storage, k, j, i):
+    """Texel (i, j) of layer k as four integers 0..255; one-channel formats as (r, 0, 0, 255)."""
+    if storage.shape[3] == 1:
+        return np.int64(storage[k, j, i, 0]), np.int64(0), np.int64(0), np.int64(255)
+    return (
+        np.int64(storage[k, j, i, 0]),
+        np.int64(storage[k, j, i, 1]),
+        np.int64(storage[k, j, i, 2]),
+        np.int64(storage[k, j, i, 3]),
+    )
+
+
+@njit(cache=True, inline="always")
+def _lerp8(a, b, w):
+    """a + round(w * (b - a) / 256) per component, ties up (llvmpipe's pmulhrsw lerp); stays in 0..255."""
+    return (
+        a[0] + ((w * (b[0] - a[0]) + 128) >> 8),
+        a[1] + ((w * (b[1] - a[1]) + 128) >> 8),
+        a[2] + ((w * (b[2] - a[2]) + 128) >> 8),
+        a[3] + ((w * (b[3] - a[3]) + 128) >> 8),
+    )
+
+
+@njit(cache=True, inline="always")
+def _unorm4(c, scale):
+    """Four 8-bit results as float32 k * (1/255)."""
+    return np.float32(c[0]) * scale, np.float32(c[1]) * scale, np.float32(c[2]) * scale, np.float32(c[3]) * scale
+
+
+@njit(cache=True, inline="always")
+def _fixed_2d(storage, k, s, t, wrap_s, wrap_t, scale):
+    """Bilinear lookup in layer k by the 8.8 fixed-point path: lerp in s, then in t."""
+    i0, i1, ws = _fixed_coord(s, storage.shape[2], wrap_s)
+    j0, j1, wt = _fixed_coord(t, storage.shape[1], wrap_t)
+    row0 = _lerp8(_texel8(storage, k, j0, i0), _texel8(storage, k, j0, i1), ws)
+    row1 = _lerp8(_texel8(storage, k, j1, i0), _texel8(storage, k, j1, i1), ws)
+    return _unorm4(_lerp8(row0, row1, wt), scale)
+
+
+@njit(cache=True, inline="always")
+def _fixed_3d(storage, s, t, r, wrap_s, wrap_t, wrap_r, scale):
+    """Trilinear lookup by the 8.8 fixed-point path: lerp in s, then t, then r."""
+    i0, i1, ws = _fixed_coord(s, storage.shape[2], wrap_s)
+    j0, j1, wt = _fixed_coord(t, storage.shape[1], wrap_t)
+    k0, k1, wr = _fixed_coord(r, storage.shape[0], wrap_r)
+    slice0 = _lerp8(
+        _lerp8(_texel8(storage, k0, j0, i0), _texel8(storage, k0, j0, i1), ws),
+        _lerp8(_texel8(storage, k0, j1, i0), _texel8(storage, k0, j1, i1), ws),
+        wt,
+    )
+    slice1 = _lerp8(
+        _lerp8(_texel8(storage, k1, j0, i0), _texel8(storage, k1, j0, i1), ws),
+        _lerp8(_texel8(storage, k1, j1, i0), _texel8(storage, k1, j1, i1), ws),
+        wt,
+    )
+    return _unorm4(_lerp8(slice0, slice1, wr), scale)
+
+
+@njit(cache=True, inline="always")
+def _sample_2d(storage, k, s, t, linear, fixed, wrap_s, wrap_t, scale, border):
     """NEAREST or LINEAR lookup in layer k (a 2D texture's only layer or one cube face)."""
+    if fixed:
+        return _fixed_2d(storage, k, s, t, wrap_s, wrap_t, scale)
     width = storage.shape[2]
     height = storage.shape[1]
     u = _sanitize(s * np.float32(width))
@@ -210,8 +305,10 @@ def _sample_2d(storage, k, s, t, linear, wrap_s, wrap_t, scale, border):
 
 
 @njit(cache=True, inline="always")
-def _sample_3d(storage, s, t, r, linear, wrap_s, wrap_t, wrap_r, scale, border):
+def _sample_3d(storage, s, t, r, linear, fixed, wrap_s, wrap_t, wrap_r, scale, border):
     """NEAREST or trilinear LINEAR lookup (eq. 8.10) in a 3D texture."""
+    if fixed:
+        return _fixed_3d(storage, s, t, r, wrap_s, wrap_t, wrap_r, scale)
     width = storage.shape[2]
     height = storage.shape[1]
     depth = storage.shape[0]
@@ -264,7 +361,7 @@ def texture_2d(h, s, t):
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
     return _sample_2d(
-        h.storage, 0, np.float32(s), np.float32(t), h.filter == FILTER_LINEAR, h.wrap_s, h.wrap_t, h.scale, h.border
+        h.storage, 0, np.float32(s), np.float32(t), h.filter == FILTER_LINEAR, h.fixed, h.wrap_s, h.wrap_t, h.scale, h.border
     )
 
 
@@ -274,7 +371,7 @@ def texture_3d(h, s, t, r):
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
     return _sample_3d(
-        h.storage, np.float32(s), np.float32(t), np.float32(r), h.filter == FILTER_LINEAR,
+        h.storage, np.float32(s), np.float32(t), np.float32(r), h.filter == FILTER_LINEAR, h.fixed,
         h.wrap_s, h.wrap_t, h.wrap_r, h.scale, h.border,
     )
 
@@ -315,7 +412,7 @@ def texture_cube(h, x, y, z):
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
     face, s, t = cube_face_st(np.float32(x), np.float32(y), np.float32(z))
-    return _sample_2d(h.storage, face, s, t, h.filter == FILTER_LINEAR, h.wrap_s, h.wrap_t, h.scale, h.border)
+    return _sample_2d(h.storage, face, s, t, h.filter == FILTER_LINEAR, h.fixed, h.wrap_s, h.wrap_t, h.scale, h.border)
 
 
 @njit(cache=True)

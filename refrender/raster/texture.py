@@ -160,8 +160,13 @@ class Texture:
         else:
             filt = _PLAIN_FILTERS[self.min_filter]
         scale = _INV255 if self._unorm else np.float32(1.0)
+        # llvmpipe's 8.8 fixed-point path: UNORM8, LINEAR, and only REPEAT / CLAMP_TO_EDGE on the
+        # axes the target uses (r for 3D only); everything else takes the float path.
+        axes = {C.TEXTURE_2D: 2, C.TEXTURE_CUBE_MAP: 2, C.TEXTURE_3D: 3}[self.target]
+        simple = all(w in (C.REPEAT, C.CLAMP_TO_EDGE) for w in (self.wrap_s, self.wrap_t, self.wrap_r)[:axes])
+        fixed = int(self._unorm and filt == sampling.FILTER_LINEAR and simple)
         return sampling.TextureHandle(
-            self.storage, self.target, filt, self.wrap_s, self.wrap_t, self.wrap_r, self._border(), scale
+            self.storage, self.target, filt, fixed, self.wrap_s, self.wrap_t, self.wrap_r, self._border(), scale
         )
 
 
