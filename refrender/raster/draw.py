@@ -127,13 +127,13 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
                     trace_buf)
     if trace is None:
         return None
-    return _trace_rows(trace_buf, src2, src, prim_id, instance)
+    return _trace_rows(trace_buf, src2, prim_id, instance)
 
 
 _RESULTS = ("depth_fail", "discarded", "written")
 
 
-def _trace_rows(buf, src2, src, prim_id, instance):
+def _trace_rows(buf, src2, prim_id, instance):
     """The pixel trace: one dict per fragment that reached the pixel, in order.
 
     color is fragment output 0 as the shader wrote it (zeros when the fragment
@@ -141,7 +141,7 @@ def _trace_rows(buf, src2, src, prim_id, instance):
     rows = []
     for r in range(int(buf[2])):
         rec = buf[3 + TRACE_RECORD * r: 3 + TRACE_RECORD * (r + 1)]
-        tri = src[src2[int(rec[0])]]
+        tri = src2[int(rec[0])]          # the assembled triangle it came from
         rows.append({"primitive": int(prim_id[tri]), "instance": int(instance[tri]),
                      "depth": float(rec[1]), "result": _RESULTS[int(rec[2])],
                      "color": tuple(float(v) for v in rec[3:7])})

@@ -49,7 +49,8 @@ def setup_triangles(pos, var, src, interp, cull_front, cull_back, front_is_ccw, 
       area  int64 (M,): twice the snapped area (> 0);
       planes float32 (M, 2 + nv, 3): plane equations of z_w, 1/w_c and the outputs
              (interpolate.triangle_planes);
-      src2  int64 (M,): the clip-output row, front uint8 (M,): 1 when front-facing.
+      src2  int64 (M,): the assembled triangle (src of that clip output);
+      front uint8 (M,): 1 when front-facing.
     """
     k_in = pos.shape[0]
     nv = var.shape[2]
