@@ -61,11 +61,25 @@ def sky_fs(frag_coord, inputs, front_facing, uniforms, textures, out):
     sky = gl.texture_cube(textures[0], x, y, -F1)
     u = x * F05 + F05
     v = y * F05 + F05
-    a = gl.texture_3d(textures[1], u, v, np.float32(0.25))
-    b = gl.texture_3d(textures[1], u * F2, v * F2, np.float32(0.5))
-    c = gl.texture_3d(textures[1], u * np.float32(4.0), v * np.float32(4.0), np.float32(0.75))
-    for i in range(4):
-        out[0, i] = sky[i] * np.float32(0.5) + (a[i] + b[i] + c[i]) * np.float32(0.1666667)
+    # three trilinear lookups at 1x, 2x, 4x frequency (a loop, as the GLSL twin: one
+    # inlined copy of the sampler instead of three halves numba's compile time)
+    r0 = np.float32(0.0)
+    r1 = np.float32(0.0)
+    r2 = np.float32(0.0)
+    r3 = np.float32(0.0)
+    scale = F1
+    for k in range(3):
+        t = gl.texture_3d(textures[1], u * scale, v * scale, np.float32(0.25) * np.float32(k + 1))
+        r0 += t[0]
+        r1 += t[1]
+        r2 += t[2]
+        r3 += t[3]
+        scale = scale * F2
+    third = np.float32(0.1666667)
+    out[0, 0] = sky[0] * F05 + r0 * third
+    out[0, 1] = sky[1] * F05 + r1 * third
+    out[0, 2] = sky[2] * F05 + r2 * third
+    out[0, 3] = sky[3] * F05 + r3 * third
     return True
 
 
@@ -82,10 +96,13 @@ layout(location = 0) out vec4 frag;
 void main() {
     vec4 s = texture(sky, vec3(v_ndc, -1.0));
     vec2 uv = v_ndc * 0.5 + 0.5;
-    vec4 a = texture(volume, vec3(uv, 0.25));
-    vec4 b = texture(volume, vec3(uv * 2.0, 0.5));
-    vec4 c = texture(volume, vec3(uv * 4.0, 0.75));
-    frag = s * 0.5 + (a + b + c) * 0.1666667;
+    vec4 sum = vec4(0.0);
+    float scale = 1.0;
+    for (int k = 0; k < 3; k++) {
+        sum += texture(volume, vec3(uv * scale, 0.25 * float(k + 1)));
+        scale *= 2.0;
+    }
+    frag = s * 0.5 + sum * 0.1666667;
 }
 """
 QUAD = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]], np.float32)
