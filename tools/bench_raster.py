@@ -1,6 +1,6 @@
 """Benchmark: refrender.raster against Mesa llvmpipe on the same work (issue 2, deliverable 6).
 
-    python tools/bench_raster.py [--size 800] [--repeat 3] [--cases a,b,c]
+    python tools/bench_raster.py [--size 800] [--repeat 5] [--cases a,b,c]
 
 Cases (GL 4.3 features exercised in brackets):
   (a) a full-screen quad whose fragment shader samples a cube map and makes three
@@ -12,8 +12,8 @@ Cases (GL 4.3 features exercised in brackets):
   (c) 10,000 small smooth-shaded triangles blended SRC_ALPHA, ONE_MINUS_SRC_ALPHA
       [§17.3.8].
 Both pipelines do the same clears and draws from the same numpy data. Each case runs
-once to warm up (numba JIT, llvmpipe shader compile), then `repeat` timed runs; the
-median is reported. llvmpipe runs end with glFinish, so its rasterizer threads'
+once to warm up (numba JIT, llvmpipe shader compile), then `repeat` timed runs of each,
+interleaved (so both see the same load on a shared machine); the medians are reported. llvmpipe runs end with glFinish, so its rasterizer threads'
 work is inside the time. Prints ONE JSON object: per case the two times (seconds)
 and ratio = refrender / llvmpipe, plus the thread counts. Timing is the point of
 this script, so it uses the wall clock (time.perf_counter); nothing it measures
@@ -300,19 +300,21 @@ CASES = {
 }
 
 
-def median_time(fn, repeat):
-    times = []
+def median_times(ours, theirs, repeat):
+    """Median run time of each, the runs interleaved so both see the same machine load."""
+    times = ([], [])
     for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        for fn, out in zip((ours, theirs), times):
+            start = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - start)
+    return statistics.median(times[0]), statistics.median(times[1])
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=800, help="target width = height (800)")
-    parser.add_argument("--repeat", type=int, default=3, help="timed runs per case (median)")
+    parser.add_argument("--repeat", type=int, default=5, help="timed runs per case (median)")
     parser.add_argument("--cases", default="a,b,c", help="comma-separated subset of a,b,c")
     args = parser.parse_args(argv)
     twin = gltwin.GLTwin()
@@ -331,8 +333,7 @@ def main(argv=None):
         ours()                      # JIT warm-up
         warm = time.perf_counter() - start
         theirs()
-        t_ours = median_time(ours, args.repeat)
-        t_gl = median_time(theirs, args.repeat)
+        t_ours, t_gl = median_times(ours, theirs, args.repeat)
         a, b = images()
         diff = np.abs(a.astype(np.float64) - b.astype(np.float64))
         result["cases"][name] = {
