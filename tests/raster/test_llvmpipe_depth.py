@@ -2,7 +2,9 @@
 §14.6.1 eq. 14.10, §17.3.6).
 
 Seeded overlapping perspective triangles (some crossing the near plane) are drawn
-with the depth test on; the stored 24-bit values must be within 1 unit of
+with the depth test on, for every depth function (§17.3.6), glDepthRange (including
+a reversed range), depth writes off, and a second EQUAL pass over the same
+triangles; the stored 24-bit values must be within 1 unit of
 llvmpipe's (z_w is interpolated linearly in window space from float plane
 equations, so the last ulp may differ), the covered pixels must be identical,
 and nearly every pixel must keep the same winning triangle (a flip is only
@@ -34,10 +36,11 @@ def perspective_triangles(rng, n):
     return (eye @ proj.T).astype(np.float32)
 
 
-def id_attribs(tris):
-    """(clip xyzw, id colour) per vertex: triangle i writes (i & 255, i >> 8) / 255."""
+def id_attribs(tris, offset=0):
+    """(clip xyzw, id colour) per vertex: triangle i writes id = offset + i + 1 as
+    (id & 255, id >> 8) / 255."""
     n = len(tris)
-    ids = np.arange(1, n + 1)
+    ids = np.arange(1, n + 1) + offset
     colour = np.stack([(ids & 255) / 255.0, (ids >> 8) / 255.0, np.zeros(n), np.ones(n)], 1)
     rows = np.concatenate([tris, np.repeat(colour[:, None, :].astype(np.float32), 3, 1)], 2)
     return rows.reshape(-1, 8).astype(np.float32)
@@ -45,37 +48,51 @@ def id_attribs(tris):
 
 GL_VS, GL_FS = gltwin.pass_through_glsl("flat")
 
+# name: (passes of (gl.State keywords, triangle id offset), clear depth). A second pass
+# redraws the same triangles with new ids: with EQUAL it keeps exactly the pixels whose
+# recomputed z equals the stored one (a multi-pass technique, GL 4.3 appendix A rule 5).
 CASES = {
-    "depth LESS, range (0, 1)": (dict(depth_test=True), 1.0),
-    "depth GREATER, range (0.25, 0.75)": (dict(depth_test=True, depth_func=gl.GREATER,
-                                               depth_range=(0.25, 0.75)), 0.0),
-    "depth LEQUAL, range (1, 0)": (dict(depth_test=True, depth_func=gl.LEQUAL,
-                                        depth_range=(1.0, 0.0)), 1.0),
+    "LESS, range (0, 1)": ([(dict(depth_test=True), 0)], 1.0),
+    "GREATER, range (0.25, 0.75)": ([(dict(depth_test=True, depth_func=gl.GREATER,
+                                            depth_range=(0.25, 0.75)), 0)], 0.0),
+    "LEQUAL, range (1, 0)": ([(dict(depth_test=True, depth_func=gl.LEQUAL,
+                                   depth_range=(1.0, 0.0)), 0)], 1.0),
+    "GEQUAL, then NOTEQUAL": ([(dict(depth_test=True, depth_func=gl.GEQUAL), 0),
+                               (dict(depth_test=True, depth_func=gl.NOTEQUAL), 300)], 0.0),
+    "LESS, then EQUAL again": ([(dict(depth_test=True), 0),
+                                (dict(depth_test=True, depth_func=gl.EQUAL), 300)], 1.0),
+    "LESS without depth writes": ([(dict(depth_test=True, depth_mask=False), 0)], 0.6),
+    "ALWAYS, then NEVER": ([(dict(depth_test=True, depth_func=gl.ALWAYS), 0),
+                            (dict(depth_test=True, depth_func=gl.NEVER), 300)], 1.0),
 }
 
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_depth24_within_one_unit(twin, case):
-    keywords, clear_depth = CASES[case]
+    passes, clear_depth = CASES[case]
     rng = np.random.default_rng(SEED)
-    attribs = id_attribs(perspective_triangles(rng, 300))
-    state = gl.State(**keywords)
+    tris = perspective_triangles(rng, 300)
 
     ours = gl.Framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=gl.DEPTH_COMPONENT24)
-    ours.clear(color=(0.0, 0.0, 0.0, 0.0), depth=clear_depth)
+    theirs = twin.framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=gl.DEPTH_COMPONENT24)
+    for fb in (ours, theirs):
+        fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=clear_depth)
     prog = gl.Program(vertex=gltwin.pass_through_vs, fragment=gltwin.colour_fs, n_vs_out=4,
                       interpolation=(gl.FLAT,) * 4)
-    gl.draw_arrays(ours, state, prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs)
-
-    theirs = twin.framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=gl.DEPTH_COMPONENT24)
-    theirs.clear(color=(0.0, 0.0, 0.0, 0.0), depth=clear_depth)
-    twin.draw_arrays(theirs, state, twin.program(GL_VS, GL_FS), gl.TRIANGLES, 0, len(attribs),
-                     attribs=attribs)
+    gl_prog = twin.program(GL_VS, GL_FS)
+    for keywords, id_offset in passes:
+        state = gl.State(**keywords)
+        attribs = id_attribs(tris, id_offset)
+        gl.draw_arrays(ours, state, prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs)
+        twin.draw_arrays(theirs, state, gl_prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs)
 
     our_depth, gl_depth = np.asarray(ours.depth).astype(np.int64), theirs.depth.astype(np.int64)
     our_id, gl_id = np.asarray(ours.color[0]), theirs.color[0]
     covered_ours, covered_gl = our_id[..., 3] > 0, gl_id[..., 3] > 0
     assert np.array_equal(covered_ours, covered_gl), "covered pixels differ"
+    if len(passes) > 1:
+        second = (gl_id[..., 0].astype(np.int64) + 256 * gl_id[..., 1].astype(np.int64)) > 300
+        print(f"{case}: {int(second.sum())} pixels taken by the second pass in llvmpipe")
     # compared over the covered pixels only (the cleared ones agree trivially)
     _, total, worst, within = gltwin.compare(f"{case}: DEPTH24 (units)", our_depth[covered_gl],
                                              gl_depth[covered_gl], 1)
