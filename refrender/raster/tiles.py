@@ -30,6 +30,7 @@ F0 = np.float32(0.0)
 F1 = np.float32(1.0)
 F05 = np.float32(0.5)
 TRACE_RECORD = 8       # floats per traced fragment
+NARROW = 24            # rows narrower than this are walked, wider ones solved
 TRACE_DEPTH_FAIL, TRACE_DISCARDED, TRACE_WRITTEN = 0, 1, 2
 
 
@@ -43,6 +44,27 @@ def edge_span(a, r, k, lo, hi):
     elif r + k < 0:
         hi = lo - 1
     return lo, hi
+
+
+@njit(cache=True, error_model="numpy")
+def scan_span(a0, r0, k0, a1, r1, k1, a2, r2, k2, lo, hi):
+    """The covered span of a row found by walking it (the coverage of a row of a
+    triangle is one run, so: skip uncovered pixels, then take covered ones).
+    Cheaper than edge_span's divisions on short rows."""
+    e0, e1, e2 = a0 * lo + r0 + k0, a1 * lo + r1 + k1, a2 * lo + r2 + k2
+    x = lo
+    while x <= hi and not (e0 >= 0 and e1 >= 0 and e2 >= 0):
+        x += 1
+        e0 += a0
+        e1 += a1
+        e2 += a2
+    first = x
+    while x <= hi and e0 >= 0 and e1 >= 0 and e2 >= 0:
+        x += 1
+        e0 += a0
+        e1 += a1
+        e2 += a2
+    return first, x - 1
 
 
 @njit(cache=True, error_model="numpy")
@@ -70,6 +92,7 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, planes
     test_depth = depth_test and depth_kind != 0
     write_depth = test_depth and depth_mask
     depth_is_24 = depth_kind == DEPTH_UNORM24
+    trace_x, trace_y = np.int64(trace[0]), np.int64(trace[1])
     for ti in prange(n_tiles):
         first, last = offsets[ti], offsets[ti + 1]
         if first == last:
@@ -80,6 +103,10 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, planes
         frag_coord = np.empty(4, np.float32)
         inputs = np.empty(n_in, np.float32)
         out = np.empty((n_outputs, 4), np.float32)
+        z_row = np.empty(TILE, np.float32)
+        oow_row = np.empty(TILE, np.float32)
+        w_row = np.empty(TILE, np.float32)
+        in_row = np.empty((n_in, TILE), np.float32)
         for j in range(first, last):
             t = tile_tris[j]
             x_lo = max(bbox[t, 0], tx0)
@@ -94,16 +121,39 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, planes
             is_front = front[t] != 0
             for y in range(y_lo, y_hi + 1):
                 r0, r1, r2 = b0 * y + c0, b1 * y + c1, b2 * y + c2
-                lo, hi = edge_span(a0, r0, k0, x_lo, x_hi)
-                lo, hi = edge_span(a1, r1, k1, lo, hi)
-                lo, hi = edge_span(a2, r2, k2, lo, hi)
+                if x_hi - x_lo < NARROW:
+                    lo, hi = scan_span(a0, r0, k0, a1, r1, k1, a2, r2, k2, x_lo, x_hi)
+                else:
+                    lo, hi = edge_span(a0, r0, k0, x_lo, x_hi)
+                    lo, hi = edge_span(a1, r1, k1, lo, hi)
+                    lo, hi = edge_span(a2, r2, k2, lo, hi)
                 fy = np.float32(y)
-                for x in range(lo, hi + 1):
-                    fx = np.float32(x)
-                    z = evaluate(pl[0, 0], pl[0, 1], pl[0, 2], fx, fy)        # eq. 14.10
-                    tracing = trace[0] == x and trace[1] == y
+                # Interpolate the whole span first: simple loops that LLVM vectorizes.
+                n_span = hi - lo + 1
+                for i in range(n_span):
+                    fx = np.float32(lo + i)
+                    z_row[i] = evaluate(pl[0, 0], pl[0, 1], pl[0, 2], fx, fy)        # eq. 14.10
+                    oow = evaluate(pl[1, 0], pl[1, 1], pl[1, 2], fx, fy)
+                    oow_row[i] = oow
+                    w_row[i] = F1 / oow
+                for c in range(n_in):
+                    q = interp[c]
+                    p0, p1, p2 = pl[2 + c, 0], pl[2 + c, 1], pl[2 + c, 2]
+                    if q == FLAT:
+                        for i in range(n_span):
+                            in_row[c, i] = p0
+                    elif q == SMOOTH:                                       # eq. 14.9
+                        for i in range(n_span):
+                            in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy) * w_row[i]
+                    else:
+                        for i in range(n_span):
+                            in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy)
+                for i in range(n_span):
+                    x = lo + i
+                    z = z_row[i]
+                    tracing = x == trace_x and y == trace_y
                     zc = clamp01(z)
-                    z24 = depth_to_unorm24(zc) if depth_is_24 else np.uint32(0)
+                    z24 = depth_to_unorm24(zc) if test_depth and depth_is_24 else np.uint32(0)
                     if test_depth:
                         if depth_is_24:
                             passed = depth_passes(depth_func, z24, depth24[y, x])
@@ -113,19 +163,12 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, planes
                             if tracing:
                                 trace_record(trace, t, z, TRACE_DEPTH_FAIL, F0, F0, F0, F0)
                             continue
-                    oow = evaluate(pl[1, 0], pl[1, 1], pl[1, 2], fx, fy)
-                    w = F1 / oow
-                    frag_coord[0] = fx + F05
+                    frag_coord[0] = np.float32(x) + F05
                     frag_coord[1] = fy + F05
                     frag_coord[2] = z
-                    frag_coord[3] = oow
+                    frag_coord[3] = oow_row[i]
                     for c in range(n_in):
-                        q = interp[c]
-                        if q == FLAT:
-                            inputs[c] = pl[2 + c, 0]
-                        else:
-                            v = evaluate(pl[2 + c, 0], pl[2 + c, 1], pl[2 + c, 2], fx, fy)
-                            inputs[c] = v * w if q == SMOOTH else v          # eq. 14.9
+                        inputs[c] = in_row[c, i]
                     for o in range(n_outputs):
                         for c in range(4):
                             out[o, c] = F0
