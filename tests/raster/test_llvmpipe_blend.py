@@ -76,19 +76,15 @@ void main() { o_unorm = v_colour; o_float = v_colour; }
 COLORS = [gl.RGBA8, gl.RGBA32F]
 
 
-def test_alpha_blend_layers_and_instances(twin):
-    rng = np.random.default_rng(SEED)
-    attribs = translucent_triangles(rng, 60)
-    over = dict(blend_src=gl.SRC_ALPHA, blend_dst=gl.ONE_MINUS_SRC_ALPHA)
-    draws = [(gl.State(blend=True, **over), INSTANCES),
-             (gl.State(blend=[False, True], **over), 2)]
-
+def blend_both(twin, attribs, draws, clear):
+    """Run the draws [(State, instance_count)] in both pipelines over `clear`; return
+    (our colours, GL colours, pixels blended at least once)."""
     ours = gl.Framebuffer(SIZE, SIZE, colors=COLORS, depth=None)
     theirs = twin.framebuffer(SIZE, SIZE, colors=COLORS, depth=None)
     prog = gl.Program(vertex=instanced_vs, fragment=two_targets_fs, n_vs_out=4, n_outputs=2)
     gl_prog = twin.program(GL_VS, GL_FS)
     for fb in (ours, theirs):
-        fb.clear(color=(0.2, 0.3, 0.5, 1.0))
+        fb.clear(color=clear)
     for state, instances in draws:
         gl.draw_arrays(ours, state, prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs,
                        instance_count=instances)
@@ -101,18 +97,53 @@ def test_alpha_blend_layers_and_instances(twin):
                              "o_unorm = vec4(1.0); o_float = vec4(1.0);")
     twin.draw_arrays(counter, gl.State(blend=True, blend_src=gl.ONE, blend_dst=gl.ONE),
                      twin.program(GL_VS, count_fs), gl.TRIANGLES, 0, len(attribs),
-                     attribs=attribs, instance_count=INSTANCES)
+                     attribs=attribs, instance_count=max(n for _, n in draws))
     layers = counter.color[0][..., 0]
     print(f"blend: up to {int(layers.max())} layers per pixel, mean {float(layers.mean()):.1f}")
+    return [np.asarray(c) for c in ours.color], theirs.color, layers > 0
 
-    our_colors = [np.asarray(c) for c in ours.color]
-    gl_colors = theirs.color
-    drawn = layers > 0          # compare where something was blended
-    _, total, worst8, within8 = gltwin.compare("blend RGBA8 (UNORM8 steps)",
+
+def check_within_one_step(label, our_colors, gl_colors, drawn):
+    _, total, worst8, within8 = gltwin.compare(f"{label} RGBA8 (UNORM8 steps)",
                                                our_colors[0][drawn][:, None],
                                                gl_colors[0][drawn][:, None], 1)
-    _, _, worst32, within32 = gltwin.compare("blend RGBA32F (UNORM8 steps)",
+    _, _, worst32, within32 = gltwin.compare(f"{label} RGBA32F (UNORM8 steps)",
                                              our_colors[1][drawn][:, None] * 255.0,
                                              gl_colors[1][drawn][:, None] * 255.0, 1)
-    assert within8 == total, f"RGBA8 blend differs by {worst8} steps"
-    assert within32 == total, f"RGBA32F blend differs by {worst32 / 255.0}"
+    assert within8 == total, f"{label}: RGBA8 blend differs by {worst8} steps"
+    assert within32 == total, f"{label}: RGBA32F blend differs by {worst32 / 255.0}"
+
+
+def test_alpha_blend_layers_and_instances(twin):
+    rng = np.random.default_rng(SEED)
+    attribs = translucent_triangles(rng, 60)
+    over = dict(blend_src=gl.SRC_ALPHA, blend_dst=gl.ONE_MINUS_SRC_ALPHA)
+    draws = [(gl.State(blend=True, **over), INSTANCES),
+             (gl.State(blend=[False, True], **over), 2)]
+    ours, theirs, drawn = blend_both(twin, attribs, draws, (0.2, 0.3, 0.5, 1.0))
+    check_within_one_step("blend", ours, theirs, drawn)
+
+
+# Other factors and equations of tables 17.1 / 17.2 (the scene needs only the first kind;
+# these keep refrender's 8-bit path honest for the rest).
+OTHER_BLENDS = {
+    "ONE, ONE_MINUS_SRC_ALPHA": (gl.ONE, gl.ONE_MINUS_SRC_ALPHA, gl.FUNC_ADD),
+    "DST_COLOR, ZERO": (gl.DST_COLOR, gl.ZERO, gl.FUNC_ADD),
+    "SRC_COLOR, ONE_MINUS_SRC_COLOR": (gl.SRC_COLOR, gl.ONE_MINUS_SRC_COLOR, gl.FUNC_ADD),
+    "DST_ALPHA, ONE_MINUS_DST_ALPHA": (gl.DST_ALPHA, gl.ONE_MINUS_DST_ALPHA, gl.FUNC_ADD),
+    "ONE_MINUS_DST_COLOR, ONE": (gl.ONE_MINUS_DST_COLOR, gl.ONE, gl.FUNC_ADD),
+    "SRC_ALPHA, ONE, FUNC_SUBTRACT": (gl.SRC_ALPHA, gl.ONE, gl.FUNC_SUBTRACT),
+    "ONE, SRC_ALPHA, FUNC_REVERSE_SUBTRACT": (gl.ONE, gl.SRC_ALPHA, gl.FUNC_REVERSE_SUBTRACT),
+    "MIN": (gl.ONE, gl.ONE, gl.MIN),
+    "MAX": (gl.ONE, gl.ONE, gl.MAX),
+}
+
+
+@pytest.mark.parametrize("case", list(OTHER_BLENDS))
+def test_other_blend_functions(twin, case):
+    src, dst, equation = OTHER_BLENDS[case]
+    rng = np.random.default_rng(SEED + 1)
+    attribs = translucent_triangles(rng, 40)
+    state = gl.State(blend=True, blend_src=src, blend_dst=dst, blend_equation=equation)
+    ours, theirs, drawn = blend_both(twin, attribs, [(state, 3)], (0.2, 0.3, 0.5, 0.6))
+    check_within_one_step(case, ours, theirs, drawn)
