@@ -323,7 +323,9 @@ def main(argv=None):
               "numba_num_threads": numba.get_num_threads(),
               "NUMBA_NUM_THREADS": os.environ.get("NUMBA_NUM_THREADS"),
               "llvmpipe_threads": os.environ.get("LP_NUM_THREADS", f"default ({os.cpu_count()} CPUs)"),
-              "gl_renderer": twin.renderer, "cases": {}}
+              "gl_renderer": twin.renderer,
+              # the machine may be shared: other work inflates either side's times
+              "load_average_1min_at_start": round(os.getloadavg()[0], 2), "cases": {}}
     for name, make in CASES.items():
         if name[0] not in wanted:
             continue
@@ -341,6 +343,7 @@ def main(argv=None):
             "ratio": round(t_ours / t_gl, 2), "refrender_first_call_s": round(warm, 2),
             "image_pixels_within_1": round(float(np.mean(diff.max(-1) <= 1.0)), 4),
         }
+    result["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
     print(json.dumps(result, indent=2))
 
 
