@@ -57,6 +57,12 @@ def assemble_instances(mode, local, n_shaded, instance_count, last_convention):
     local[i] is the shaded row of the i-th vertex of the sequence. Returns
     (tris (T, 3), provoking (T,), prim_id (T,), instance (T,)), all int64.
     """
+    if mode == C.TRIANGLES and instance_count == 1:
+        # the common case, without the gathers: local is already the triangle list
+        k = len(local) // 3
+        tris = local[:3 * k].reshape(k, 3)
+        provoking = np.ascontiguousarray(tris[:, 2] if last_convention else tris[:, 0])
+        return tris, provoking, np.arange(k, dtype=np.int64), np.zeros(k, np.int64)
     seq_tris, seq_prov = assemble(mode, len(local), last_convention)
     n_prim = len(seq_tris)
     base_tris = local[seq_tris]

@@ -54,6 +54,21 @@ def _depth_attachment(entry, width, height):
     return np.ones((height, width), np.float32)
 
 
+def _fill(target, value):
+    """target[...] = value (one pixel), as a plain memory fill where the layout allows."""
+    if (value == value[0]).all() and not np.isnan(value[0]):
+        target.fill(value[0])
+    elif target.dtype == np.uint8 and target.shape[2] == 4:
+        target.view(np.uint32).fill(value.view(np.uint32)[0])      # 4 bytes = one pixel
+    elif target.dtype == np.float32 and target.shape[2] == 4:
+        pair = value.view(np.uint64)                                # 2 channels per word
+        words = target.view(np.uint64).reshape(-1, 2)
+        words[:, 0] = pair[0]
+        words[:, 1] = pair[1]
+    else:
+        target[...] = value
+
+
 class Framebuffer:
     """A framebuffer object with colour attachments (draw buffers 0..n-1) and a depth buffer."""
 
@@ -83,9 +98,10 @@ class Framebuffer:
             target = self.color[i]
             nc = target.shape[2]
             if target.dtype == np.uint8:
-                target[...] = [float_to_unorm8(np.float32(c)) for c in color[:nc]]
+                value = np.array([float_to_unorm8(np.float32(c)) for c in color[:nc]], np.uint8)
             else:
-                target[...] = np.asarray(color[:nc], np.float32)
+                value = np.array(color[:nc], np.float32)
+            _fill(target, value)
         if depth is not None and self.depth is not None:
             if self.depth.dtype == np.uint32:
                 self.depth[...] = depth_to_unorm24(np.float32(depth))
