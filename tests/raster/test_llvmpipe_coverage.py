@@ -1,6 +1,6 @@
 """Cross-check of triangle coverage against Mesa llvmpipe (GL 4.3 §14.6.1, §13.5).
 
-2,560 seeded random triangles, drawn by refrender and by real OpenGL into a
+2,688 seeded random triangles, drawn by refrender and by real OpenGL into a
 64x64 RGBA8 target, must cover IDENTICAL pixels. Each draw packs 32 triangles:
 triangle j writes the single bit (j % 8) of channel j // 8, as a flat colour
 2^b / 255 with additive blending (ONE, ONE), so every pixel's byte values are
@@ -11,8 +11,8 @@ crack or double hit between its fan pieces) carries into the next bit.
 The triangle kinds follow issue 2: ordinary, slivers, sub-pixel, huge (clipped
 at x/y), crossing the near plane and w <= 0, vertices exactly on pixel centres,
 vertices on snap ties (x_w - 0.5 an odd multiple of 2^-9, half way between two
-1/256 steps, where llvmpipe's round-to-nearest-even decides), and pairs sharing
-an edge through pixel centres.
+1/256 steps, where llvmpipe's round-to-nearest-even decides), pairs sharing
+an edge through pixel centres, and clip coordinates of extreme magnitude.
 """
 
 import numpy as np
@@ -27,7 +27,8 @@ SIZE = 64
 SEED = 20261214
 PER_DRAW = 32            # 4 channels x 8 bits
 KINDS = (("random", 384), ("sliver", 320), ("subpixel", 320), ("huge", 224),
-         ("near_w", 352), ("pixel_centre", 320), ("snap_tie", 320), ("shared_edge", 320))
+         ("near_w", 352), ("pixel_centre", 320), ("snap_tie", 320), ("shared_edge", 320),
+         ("extreme", 128))
 
 
 # ---------------------------------------------------------------- triangles
@@ -93,6 +94,8 @@ def random_triangles(seed=SEED):
             tri = _clip_from_window(xw, yw, z, w)
         elif kind == "shared_edge":
             tri = _shared_edge_pairs(rng, n)
+        elif kind == "extreme":
+            tri = _extreme_magnitudes(rng, n)
         out.append(tri.astype(np.float32))
         kinds += [kind] * n
     return np.concatenate(out), np.array(kinds)
@@ -141,6 +144,19 @@ def _shared_edge_pairs(rng, n):
     pts = np.array(tris[:n])
     z = rng.uniform(-0.9, 0.9, size=(n, 3))
     return _clip_from_window(pts[..., 0], pts[..., 1], z, np.ones((n, 3)))
+
+
+def _extreme_magnitudes(rng, n):
+    """Ordinary triangles with one clip coordinate replaced by +-1e30, +-1e-30 or a
+    float32 denormal (+-1e-40): huge and tiny magnitudes through clipping and the
+    viewport. (Not included: w = +inf and values near FLT_MAX, where llvmpipe's own
+    arithmetic overflows and GL leaves the result unspecified, §2.3.4.1.)"""
+    xw, yw = _random_window(rng, n)
+    tri = _clip_from_window(xw, yw, rng.uniform(-0.9, 0.9, size=(n, 3)),
+                            rng.uniform(0.5, 2.0, size=(n, 3)))
+    values = rng.choice([1e30, -1e30, 1e-30, -1e-30, 1e-40, -1e-40], size=n)
+    tri[np.arange(n), rng.integers(0, 3, n), rng.integers(0, 4, n)] = values
+    return tri
 
 
 def packed_attribs(tris):
