@@ -147,9 +147,9 @@ class TwinTexture:
         else:
             raise ValueError(f"gltwin: texture target {target:#x} not supported")
         self.size = (width, height)
-        # GL's initial state (§8.21) except MAX_LEVEL 0: the twin never has mipmaps,
-        # and the caller sets filters explicitly (the default min filter would make
-        # the texture incomplete, as in refrender).
+        # GL's initial parameters (§8.21), not moderngl's (which sets LINEAR): with one
+        # level the default NEAREST_MIPMAP_LINEAR makes the texture incomplete, exactly
+        # as a gl.Texture left at its defaults.
         self.set_parameters()
 
     def set_parameters(self, min_filter=C.NEAREST_MIPMAP_LINEAR, mag_filter=C.LINEAR,
@@ -193,7 +193,7 @@ class TwinFramebuffer:
             else:
                 dtype = _attachment_dtype(entry)[0]
                 tex = ctx.texture((width, height), 4, dtype=dtype)
-                tex.filter = (0x2600, 0x2600)   # NEAREST: a render target needs no mipmaps
+                tex.filter = (C.NEAREST, C.NEAREST)   # a render target needs no mipmaps
                 self._keep.append(tex)
                 target, glo = C.TEXTURE_2D, tex.glo
             self._color_dtypes.append(dtype)
