@@ -355,7 +355,7 @@ def _sample_3d(storage, s, t, r, linear, fixed, wrap_s, wrap_t, wrap_r, scale, b
     return _lerp4(slice0, slice1, gamma)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def texture_2d(h, s, t):
     """texture(sampler2D, vec2(s, t)) (§8.14-8.15, §11.1.3.5 for the incomplete case)."""
     if h.filter == FILTER_INCOMPLETE:
@@ -365,7 +365,7 @@ def texture_2d(h, s, t):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def texture_3d(h, s, t, r):
     """texture(sampler3D, vec3(s, t, r)): NEAREST or trilinear LINEAR (eq. 8.10)."""
     if h.filter == FILTER_INCOMPLETE:
@@ -406,7 +406,7 @@ def cube_face_st(x, y, z):
     return face, sc * ima + F05, tc * ima + F05
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def texture_cube(h, x, y, z):
     """texture(samplerCube, vec3(x, y, z)): face by table 8.18, then a 2D lookup in that face alone."""
     if h.filter == FILTER_INCOMPLETE:
@@ -415,13 +415,19 @@ def texture_cube(h, x, y, z):
     return _sample_2d(h.storage, face, s, t, h.filter == FILTER_LINEAR, h.fixed, h.wrap_s, h.wrap_t, h.scale, h.border)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _fetch(h, k, j, i):
-    """texelFetch rule shared by 2D and 3D: (0,0,0,1) when incomplete, (0,0,0,0) out of range."""
+    """texelFetch shared by 2D and 3D (§11.1.3.2).
+
+    Incomplete: (0, 0, 0, 1) (§11.1.3.5). Out of range (undefined in GL 4.3): the format's
+    zero texel, (0, 0, 0, 0) for RGBA and (0, 0, 0, 1) for one-channel formats, as llvmpipe.
+    """
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
     storage = h.storage
     if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
+        if storage.shape[3] == 1:
+            return F0, F0, F0, F1
         return F0, F0, F0, F0
     return _texel(storage, k, j, i, h.scale)
 

@@ -1,0 +1,128 @@
+"""Cross-check of texture sampling against Mesa llvmpipe (GL 4.3 §8.13-8.17, §11.1.3.2).
+
+The same textures are sampled by refrender (`gl.sample` / `gl.fetch`) and by llvmpipe (a
+full-screen quad into an RGBA32F framebuffer whose fragment shader reads its coordinate from
+an RGBA32F texture and writes texture(...) / texelFetch(...), tools/gltwin_textures.py) at
+seeded random coordinates. Every sample must be within one UNORM8 step (1/255); each case
+prints the share of samples that match bit for bit. Expected shares on Mesa 22.3 (measured):
+100% for UNORM8 NEAREST, UNORM8 LINEAR with REPEAT/CLAMP_TO_EDGE (llvmpipe's 8.8 fixed-point
+path, which refrender reproduces) and the cube-face selection; less on llvmpipe's float path
+(float formats, CLAMP_TO_BORDER, MIRRORED_REPEAT), whose lerps are fused multiply-adds.
+"""
+
+import numpy as np
+import pytest
+
+from refrender import raster as gl
+from gltwin_textures import gl_fetch, gl_sample
+
+pytestmark = pytest.mark.llvmpipe
+
+SEED = 2024
+N = 4096
+STEP = 1.0 / 255.0
+BORDER = (0.2, 0.4, 1.5, -0.5)
+FORMATS = {(np.uint8, 4): gl.RGBA8, (np.uint8, 1): gl.R8, (np.float32, 4): gl.RGBA32F, (np.float32, 1): gl.R32F}
+
+
+def storage_for(rng, fmt, shape):
+    channels = 1 if fmt in ("R8", "R32F") else 4
+    if fmt in ("RGBA8", "R8"):
+        return rng.integers(0, 256, shape + (channels,), dtype=np.uint8)
+    return rng.random(shape + (channels,)).astype(np.float32)
+
+
+def ours(target, storage, params, coords, fetch=False):
+    layers, height, width, channels = storage.shape
+    tex = gl.Texture(target, width, height, depth=layers if target == gl.TEXTURE_3D else 1,
+                     internal_format=FORMATS[(storage.dtype.type, channels)], data=storage)
+    tex.set_parameters(**params)
+    return gl.fetch(tex, coords) if fetch else gl.sample(tex, coords)
+
+
+def check(name, mine, theirs):
+    diff = np.abs(mine.astype(np.float64) - theirs.astype(np.float64)).max(axis=1)
+    exact = np.mean(np.all(mine == theirs, axis=1))
+    print(f"{name}: {100 * exact:.2f}% bit-identical, worst {diff.max() / STEP:.4f} UNORM8 steps")
+    assert diff.max() <= STEP + 1e-7, f"{name}: {diff.max() / STEP:.3f} UNORM8 steps from llvmpipe"
+    return exact
+
+
+CASES_2D = [(fmt, filt, wrap, size)
+            for fmt in ("RGBA8", "RGBA32F", "R8", "R32F")
+            for filt in (gl.NEAREST, gl.LINEAR)
+            for wrap in (gl.REPEAT, gl.CLAMP_TO_EDGE, gl.CLAMP_TO_BORDER, gl.MIRRORED_REPEAT)
+            for size in ((16, 8), (13, 7))]
+
+
+@pytest.mark.parametrize("fmt,filt,wrap,size", CASES_2D)
+def test_2d_samples_match_llvmpipe(twin, fmt, filt, wrap, size):
+    rng = np.random.default_rng([SEED, CASES_2D.index((fmt, filt, wrap, size))])
+    storage = storage_for(rng, fmt, (1, size[1], size[0]))
+    params = dict(min_filter=filt, mag_filter=filt, wrap_s=wrap, wrap_t=wrap, border_color=BORDER)
+    coords = rng.uniform(-1.5, 2.5, (N, 2)).astype(np.float32)
+    exact = check(f"2D {fmt} filter {filt:#x} wrap {wrap:#x} {size}", ours(gl.TEXTURE_2D, storage, params, coords),
+                  gl_sample(twin, gl.TEXTURE_2D, storage, params, coords))
+    if fmt in ("RGBA8", "R8") and (filt == gl.NEAREST or wrap in (gl.REPEAT, gl.CLAMP_TO_EDGE)):
+        assert exact == 1.0  # the fixed-point path and NEAREST reproduce llvmpipe bit for bit
+
+
+@pytest.mark.parametrize("fmt", ["RGBA8", "RGBA32F"])
+@pytest.mark.parametrize("wrap", [gl.REPEAT, gl.CLAMP_TO_EDGE, gl.CLAMP_TO_BORDER])
+def test_3d_trilinear_matches_llvmpipe(twin, fmt, wrap):
+    rng = np.random.default_rng([SEED, 100, wrap])
+    storage = storage_for(rng, fmt, (8, 16, 12))
+    params = dict(min_filter=gl.LINEAR, mag_filter=gl.LINEAR, wrap_s=wrap, wrap_t=wrap, wrap_r=wrap,
+                  border_color=BORDER)
+    coords = rng.uniform(-1.5, 2.5, (N, 3)).astype(np.float32)
+    check(f"3D {fmt} LINEAR wrap {wrap:#x}", ours(gl.TEXTURE_3D, storage, params, coords),
+          gl_sample(twin, gl.TEXTURE_3D, storage, params, coords))
+
+
+@pytest.mark.parametrize("fmt", ["RGBA8", "RGBA32F"])
+@pytest.mark.parametrize("filt", [gl.NEAREST, gl.LINEAR])
+def test_cube_matches_llvmpipe(twin, fmt, filt):
+    """Random directions, plus directions near face edges and corners."""
+    rng = np.random.default_rng([SEED, 200, filt])
+    storage = storage_for(rng, fmt, (6, 16, 16))
+    params = dict(min_filter=filt, mag_filter=filt, wrap_s=gl.CLAMP_TO_EDGE, wrap_t=gl.CLAMP_TO_EDGE)
+    edges = np.sign(rng.normal(size=(N // 4, 3))) * (1 - rng.uniform(0, 1e-3, (N // 4, 3)))
+    directions = np.concatenate([rng.normal(size=(N, 3)), edges]).astype(np.float32)
+    check(f"cube {fmt} filter {filt:#x}", ours(gl.TEXTURE_CUBE_MAP, storage, params, directions),
+          gl_sample(twin, gl.TEXTURE_CUBE_MAP, storage, params, directions))
+
+
+def test_cube_ties_match_llvmpipe(twin):
+    """Exact diagonals: the tie rule (Z, then Y, then X) is llvmpipe's."""
+    storage = np.zeros((6, 4, 4, 4), np.uint8)
+    storage[..., 0] = (np.arange(6) * 40)[:, None, None]
+    params = dict(min_filter=gl.NEAREST, mag_filter=gl.NEAREST)
+    signs = np.array(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1])).reshape(3, -1).T
+    ties = signs[np.count_nonzero(signs, axis=1) >= 2].astype(np.float32) * 0.75
+    assert check("cube ties", ours(gl.TEXTURE_CUBE_MAP, storage, params, ties),
+                 gl_sample(twin, gl.TEXTURE_CUBE_MAP, storage, params, ties)) == 1.0
+
+
+def test_texel_fetch_matches_llvmpipe(twin):
+    rng = np.random.default_rng([SEED, 300])
+    for fmt in ("RGBA8", "R32F"):
+        storage = storage_for(rng, fmt, (1, 6, 9))
+        params = dict(min_filter=gl.NEAREST, mag_filter=gl.NEAREST)
+        ij = np.stack([rng.integers(0, 9, 500), rng.integers(0, 6, 500)], 1)
+        assert check(f"texelFetch 2D {fmt}", ours(gl.TEXTURE_2D, storage, params, ij, fetch=True),
+                     gl_fetch(twin, gl.TEXTURE_2D, storage, params, ij)) == 1.0
+    volume = storage_for(rng, "RGBA8", (5, 6, 7))
+    ijk = np.stack([rng.integers(0, 7, 500), rng.integers(0, 6, 500), rng.integers(0, 5, 500)], 1)
+    params = dict(min_filter=gl.LINEAR, mag_filter=gl.LINEAR)
+    assert check("texelFetch 3D RGBA8", ours(gl.TEXTURE_3D, volume, params, ijk, fetch=True),
+                 gl_fetch(twin, gl.TEXTURE_3D, volume, params, ijk)) == 1.0
+
+
+def test_incomplete_texture_matches_llvmpipe(twin):
+    """Default parameters (min filter NEAREST_MIPMAP_LINEAR, one level): (0, 0, 0, 1) on both sides."""
+    rng = np.random.default_rng([SEED, 400])
+    storage = storage_for(rng, "RGBA8", (1, 8, 8))
+    coords = rng.uniform(0, 1, (256, 2)).astype(np.float32)
+    mine = ours(gl.TEXTURE_2D, storage, {}, coords)
+    assert check("incomplete 2D", mine, gl_sample(twin, gl.TEXTURE_2D, storage, {}, coords)) == 1.0
+    assert np.all(mine == np.float32([0, 0, 0, 1]))
