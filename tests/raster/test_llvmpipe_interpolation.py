@@ -149,3 +149,53 @@ def test_indexed_strip_first_vertex_convention(twin):
     state = gl.State(provoking_vertex=gl.FIRST_VERTEX_CONVENTION)
     ours, theirs = draw_both(twin, state, gl.TRIANGLE_STRIP, attribs, indices)
     check("indexed strip, first vertex", ours, theirs)
+
+
+@numba.njit(cache=True)
+def facing_discard_fs(frag_coord, inputs, front_facing, uniforms, textures, out):
+    # discard every third pixel on a diagonal pattern (§15.2: discard drops the fragment)
+    if (np.int64(frag_coord[0]) + np.int64(frag_coord[1])) % 3 == 0:
+        return False
+    out[0, 0] = np.float32(1.0) if front_facing else np.float32(0.0)
+    out[0, 1] = inputs[0]
+    out[0, 2] = np.float32(0.0) if front_facing else np.float32(1.0)
+    out[0, 3] = np.float32(1.0)
+    return True
+
+
+GL_FACING_FS = """#version 430
+smooth in vec4 v_colour;
+layout(location = 0) out vec4 frag;
+void main() {
+    if ((int(gl_FragCoord.x) + int(gl_FragCoord.y)) % 3 == 0)
+        discard;
+    frag = vec4(gl_FrontFacing ? 1.0 : 0.0, v_colour.r, gl_FrontFacing ? 0.0 : 1.0, 1.0);
+}
+"""
+
+
+@pytest.mark.parametrize("front_face", [gl.CCW, gl.CW])
+def test_front_facing_and_discard(twin, front_face):
+    """gl_FrontFacing from the snapped signed area and glFrontFace (§14.6.1, eq. 14.8),
+    for both windings, some triangles clipped; plus discard."""
+    rng = np.random.default_rng(SEED + 2)
+    attribs = coloured_triangles(rng, 120)
+    state = gl.State(front_face=front_face)
+    ours = gl.Framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=None)
+    theirs = twin.framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=None)
+    for fb in (ours, theirs):
+        fb.clear(color=(0.0, 0.0, 0.0, 0.0))
+    prog = gl.Program(vertex=gltwin.pass_through_vs, fragment=facing_discard_fs, n_vs_out=4)
+    gl.draw_arrays(ours, state, prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs)
+    twin.draw_arrays(theirs, state, twin.program(gltwin.pass_through_glsl()[0], GL_FACING_FS),
+                     gl.TRIANGLES, 0, len(attribs), attribs=attribs)
+    our_img, gl_img = np.asarray(ours.color[0]), theirs.color[0]
+    drawn = gl_img[..., 3] > 0
+    label = f"front face {'CCW' if front_face == gl.CCW else 'CW'}"
+    print(f"{label}: {int(drawn.sum())} pixels drawn, {int((gl_img[..., 0] == 255).sum())} "
+          "front-facing in llvmpipe")
+    assert np.array_equal(drawn, our_img[..., 3] > 0), f"{label}: drawn/discarded pixels differ"
+    _, total, worst, within = gltwin.compare(f"{label}: facing + smooth RGBA8",
+                                             our_img[drawn][:, None], gl_img[drawn][:, None], 1)
+    assert np.array_equal(our_img[..., 0], gl_img[..., 0]), f"{label}: gl_FrontFacing differs"
+    assert within == total, f"{label}: colours differ by {worst} steps"
