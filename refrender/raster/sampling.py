@@ -10,16 +10,20 @@ What a shader sees, mirroring GLSL:
 
 each returning a 4-tuple of float32. `h` is `Texture.handle()`, a TextureHandle (below).
 
-The rules followed (see docs/semantics-textures.md for every choice):
+The rules followed (every choice is argued in docs/semantics-textures.md):
 - unnormalised coordinates u = w_t * s, v = h_t * t, w = d_t * r (eq. 8.7, no offsets);
 - NEAREST: texel (wrap(floor(u)), wrap(floor(v)), ...) (§8.14.2);
-- LINEAR: i0 = wrap(floor(u - 1/2)), i1 = wrap(floor(u - 1/2) + 1), alpha = frac(u - 1/2),
-  filtered as nested lerps a + alpha*(b - a) in s, then t, then r, which is eq. 8.9 / 8.10
-  rearranged (llvmpipe's float path does the same);
+- LINEAR, float path (float formats; UNORM8 with CLAMP_TO_BORDER or MIRRORED_REPEAT):
+  i0 = wrap(floor(u - 1/2)), i1 = wrap(floor(u - 1/2) + 1), alpha = frac(u - 1/2), filtered
+  as nested lerps a + alpha*(b - a) in s, then t, then r: eq. 8.9 / 8.10 rearranged, as
+  llvmpipe's float path does it (unfused here);
+- LINEAR, fixed-point path (UNORM8 with only REPEAT / CLAMP_TO_EDGE): llvmpipe's 8.8
+  fixed-point weights and 8-bit lerps (_fixed_coord, _lerp8), bit-identical to llvmpipe;
 - wrap() of table 8.19 for REPEAT, CLAMP_TO_EDGE, CLAMP_TO_BORDER, MIRRORED_REPEAT; an
   index outside the image (only CLAMP_TO_BORDER produces one) reads the border colour;
-- cube maps: face and (s, t) by table 8.18 and eq. 8.5-ish, non-seamless (§8.13.1): each
-  face is filtered alone with its wrap modes;
+- cube maps: face by table 8.18 with ties to Z, then Y, then X, and s = s_c * (0.5/|m_a|) + 0.5
+  (llvmpipe's rounding of (s_c/|m_a| + 1)/2); non-seamless (§8.13.1): each face is filtered
+  alone with its wrap modes;
 - an incomplete texture (a *_MIPMAP_* minification filter on our single-level textures,
   §8.17) samples (0, 0, 0, 1) (§11.1.3.5), texelFetch included;
 - UNORM8 texels convert as c * (1/255) in float32 (eq. 2.1, written the llvmpipe way).
@@ -445,6 +449,12 @@ def texel_fetch_3d(h, i, j, k):
 
 
 # ---- array helpers for tests and tools (one lookup per row) ----
+
+
+@njit(cache=True)
+def handle_target(h):
+    """The texture target a handle was made for (StructRef fields are not visible from Python)."""
+    return h.target
 
 
 @njit(cache=True)

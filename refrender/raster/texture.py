@@ -178,7 +178,7 @@ def sample(texture, coords):
     h = texture.handle() if isinstance(texture, Texture) else texture
     coords = np.ascontiguousarray(coords, dtype=np.float32)
     out = np.zeros((coords.shape[0], 4), dtype=np.float32)
-    target = texture.target if isinstance(texture, Texture) else h.target
+    target = sampling.handle_target(h)
     need = 2 if target == C.TEXTURE_2D else 3
     if coords.ndim != 2 or coords.shape[1] != need:
         raise UserError(f"sample: coords must have shape (N, {need}) for {_TARGETS[target]}, got {coords.shape}")
@@ -191,7 +191,7 @@ def fetch(texture, indices):
     h = texture.handle() if isinstance(texture, Texture) else texture
     indices = np.ascontiguousarray(indices, dtype=np.int64)
     out = np.zeros((indices.shape[0], 4), dtype=np.float32)
-    target = texture.target if isinstance(texture, Texture) else h.target
+    target = sampling.handle_target(h)
     need = {C.TEXTURE_2D: 2, C.TEXTURE_3D: 3}.get(target)
     if need is None or indices.ndim != 2 or indices.shape[1] != need:
         raise UserError(f"fetch: indices must be (N, 2) for TEXTURE_2D or (N, 3) for TEXTURE_3D, got {indices.shape}")
