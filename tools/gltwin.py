@@ -273,6 +273,17 @@ class GLTwin:
     def framebuffer(self, width, height, colors=(C.RGBA8,), depth=C.DEPTH_COMPONENT24):
         return TwinFramebuffer(self, width, height, colors, depth)
 
+    def framebuffer_pair(self, width, height, colors=(C.RGBA8,), depth=None,
+                         color=(0.0, 0.0, 0.0, 0.0), clear_depth=1.0):
+        """(refrender gl.Framebuffer, its GL twin): same attachments, both cleared."""
+        from refrender.raster import Framebuffer
+
+        pair = (Framebuffer(width, height, colors=list(colors), depth=depth),
+                self.framebuffer(width, height, colors, depth))
+        for fb in pair:
+            fb.clear(color=color, depth=clear_depth)
+        return pair
+
     def texture(self, target, storage, **parameters):
         tex = TwinTexture(self, target, storage)
         if parameters:

@@ -79,12 +79,9 @@ COLORS = [gl.RGBA8, gl.RGBA32F]
 def blend_both(twin, attribs, draws, clear):
     """Run the draws [(State, instance_count)] in both pipelines over `clear`; return
     (our colours, GL colours, pixels blended at least once)."""
-    ours = gl.Framebuffer(SIZE, SIZE, colors=COLORS, depth=None)
-    theirs = twin.framebuffer(SIZE, SIZE, colors=COLORS, depth=None)
+    ours, theirs = twin.framebuffer_pair(SIZE, SIZE, colors=COLORS, color=clear)
     prog = gl.Program(vertex=instanced_vs, fragment=two_targets_fs, n_vs_out=4, n_outputs=2)
     gl_prog = twin.program(GL_VS, GL_FS)
-    for fb in (ours, theirs):
-        fb.clear(color=clear)
     for state, instances in draws:
         gl.draw_arrays(ours, state, prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs,
                        instance_count=instances)

@@ -73,10 +73,8 @@ def test_depth24_within_one_unit(twin, case):
     rng = np.random.default_rng(SEED)
     tris = perspective_triangles(rng, 300)
 
-    ours = gl.Framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=gl.DEPTH_COMPONENT24)
-    theirs = twin.framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=gl.DEPTH_COMPONENT24)
-    for fb in (ours, theirs):
-        fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=clear_depth)
+    ours, theirs = twin.framebuffer_pair(SIZE, SIZE, depth=gl.DEPTH_COMPONENT24,
+                                         clear_depth=clear_depth)
     prog = gl.Program(vertex=gltwin.pass_through_vs, fragment=gltwin.colour_fs, n_vs_out=4,
                       interpolation=(gl.FLAT,) * 4)
     gl_prog = twin.program(GL_VS, GL_FS)

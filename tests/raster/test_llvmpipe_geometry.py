@@ -110,10 +110,7 @@ def test_points_to_strips(twin):
     # back faces culled: with the spec's A/B order every strip triangle here is
     # counter-clockwise, so a wrong decomposition would lose the odd triangles
     state = gl.State(cull_face=True)
-    ours = gl.Framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=None)
-    theirs = twin.framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=None)
-    for fb in (ours, theirs):
-        fb.clear(color=(0.0, 0.0, 0.0, 0.0))
+    ours, theirs = twin.framebuffer_pair(SIZE, SIZE)
     prog = gl.Program(vertex=point_vs, geometry=quad_and_triangle_gs, fragment=gltwin.colour_fs,
                       n_vs_out=5, n_gs_out=4, gs_max_vertices=7)
     gl.draw_arrays(ours, state, prog, gl.POINTS, 0, len(attribs), attribs=attribs)
@@ -137,10 +134,7 @@ def _coverage(twin, prog, gl_prog, attribs):
     ones = attribs.copy()
     ones[:, 4:8] = 0.5
     state = gl.State(cull_face=True, blend=True, blend_src=gl.ONE, blend_dst=gl.ONE)
-    ours = gl.Framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=None)
-    theirs = twin.framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=None)
-    for fb in (ours, theirs):
-        fb.clear(color=(0.0, 0.0, 0.0, 0.0))
+    ours, theirs = twin.framebuffer_pair(SIZE, SIZE)
     gl.draw_arrays(ours, state, prog, gl.POINTS, 0, len(ones), attribs=ones)
     twin.draw_arrays(theirs, state, gl_prog, gl.POINTS, 0, len(ones), attribs=ones)
     return np.asarray(ours.color[0])[..., 1] > 0, theirs.color[0][..., 1] > 0

@@ -96,14 +96,11 @@ NAMES = ["smooth RGBA8", "noperspective RGBA8", "flat RGBA8", "smooth RGBA32F"]
 
 
 def draw_both(twin, state, mode, attribs, indices=None):
-    ours = gl.Framebuffer(SIZE, SIZE, colors=COLORS, depth=None)
-    theirs = twin.framebuffer(SIZE, SIZE, colors=COLORS, depth=None)
+    ours, theirs = twin.framebuffer_pair(SIZE, SIZE, colors=COLORS)
     prog = gl.Program(vertex=three_qualifier_vs, fragment=five_outputs_fs, n_vs_out=12,
                       interpolation=(gl.SMOOTH,) * 4 + (gl.NOPERSPECTIVE,) * 4 + (gl.FLAT,) * 4,
                       n_outputs=5)
     gl_prog = twin.program(GL_VS, GL_FS)
-    for fb in (ours, theirs):
-        fb.clear(color=(0.0, 0.0, 0.0, 0.0))
     if indices is None:
         gl.draw_arrays(ours, state, prog, mode, 0, len(attribs), attribs=attribs)
         twin.draw_arrays(theirs, state, gl_prog, mode, 0, len(attribs), attribs=attribs)
@@ -181,10 +178,7 @@ def test_front_facing_and_discard(twin, front_face):
     rng = np.random.default_rng(SEED + 2)
     attribs = coloured_triangles(rng, 120)
     state = gl.State(front_face=front_face)
-    ours = gl.Framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=None)
-    theirs = twin.framebuffer(SIZE, SIZE, colors=[gl.RGBA8], depth=None)
-    for fb in (ours, theirs):
-        fb.clear(color=(0.0, 0.0, 0.0, 0.0))
+    ours, theirs = twin.framebuffer_pair(SIZE, SIZE)
     prog = gl.Program(vertex=gltwin.pass_through_vs, fragment=facing_discard_fs, n_vs_out=4)
     gl.draw_arrays(ours, state, prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs)
     twin.draw_arrays(theirs, state, twin.program(gltwin.pass_through_glsl()[0], GL_FACING_FS),
