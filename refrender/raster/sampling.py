@@ -215,34 +215,42 @@ def _fixed_coord(s, size, mode):
     return min(max(i0, 0), size - 1), min(max(i0 + 1, 0), size - 1), c & 255
 
 
+# Two 8-bit channels per integer, 16 bits apart (r | b << 16 and g | a << 16), so that one
+# multiply-add lerps two channels: every intermediate stays below 2^16 per channel.
+LOW8 = np.int64(0x00FF00FF)
+HALF = np.int64(0x00800080)
+
+
 @njit(cache=True, inline="always")
 def _texel8(storage, k, j, i):
-    """Texel (i, j) of layer k as four integers 0..255; one-channel formats as (r, 0, 0, 255)."""
+    """Texel (i, j) of layer k as two channel pairs (r | b << 16, g | a << 16), channels 0..255;
+    one-channel formats as (r, 0, 0, 255)."""
     if storage.shape[3] == 1:
-        return np.int64(storage[k, j, i, 0]), np.int64(0), np.int64(0), np.int64(255)
-    return (
-        np.int64(storage[k, j, i, 0]),
-        np.int64(storage[k, j, i, 1]),
-        np.int64(storage[k, j, i, 2]),
-        np.int64(storage[k, j, i, 3]),
-    )
+        return np.int64(storage[k, j, i, 0]), np.int64(255 << 16)
+    rb = np.int64(storage[k, j, i, 0]) | (np.int64(storage[k, j, i, 2]) << 16)
+    ga = np.int64(storage[k, j, i, 1]) | (np.int64(storage[k, j, i, 3]) << 16)
+    return rb, ga
 
 
 @njit(cache=True, inline="always")
 def _lerp8(a, b, w):
-    """a + round(w * (b - a) / 256) per component, ties up (llvmpipe's pmulhrsw lerp); stays in 0..255."""
+    """Per channel a + floor((w * (b - a) + 128) / 256), written (a * (256 - w) + b * w + 128) >> 8
+    (the same integer, never negative): llvmpipe's rounded lerp (pmulhrsw). Stays in 0..255."""
     return (
-        a[0] + ((w * (b[0] - a[0]) + 128) >> 8),
-        a[1] + ((w * (b[1] - a[1]) + 128) >> 8),
-        a[2] + ((w * (b[2] - a[2]) + 128) >> 8),
-        a[3] + ((w * (b[3] - a[3]) + 128) >> 8),
+        ((a[0] * (256 - w) + b[0] * w + HALF) >> 8) & LOW8,
+        ((a[1] * (256 - w) + b[1] * w + HALF) >> 8) & LOW8,
     )
 
 
 @njit(cache=True, inline="always")
 def _unorm4(c, scale):
-    """Four 8-bit results as float32 k * (1/255)."""
-    return np.float32(c[0]) * scale, np.float32(c[1]) * scale, np.float32(c[2]) * scale, np.float32(c[3]) * scale
+    """The two channel pairs as float32 RGBA, k * (1/255) each."""
+    return (
+        np.float32(c[0] & 255) * scale,
+        np.float32(c[1] & 255) * scale,
+        np.float32(c[0] >> 16) * scale,
+        np.float32(c[1] >> 16) * scale,
+    )
 
 
 @njit(cache=True, inline="always")
