@@ -119,7 +119,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
     trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(edges):
-        shade_tiles(prog.fragment, offsets, tile_tris, tiles_x, edges, bias, bbox, area, planes,
+        shade_tiles(prog.fragment, offsets, tile_tris, tiles_x, edges, bias, bbox, planes,
                     front, prog.interpolation, uniforms, textures, prog.n_outputs,
                     c8, i8, b8, n8, cf, i_f, bf, nf,
                     state.blend_src, state.blend_dst, state.blend_equation,

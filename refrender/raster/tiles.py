@@ -81,7 +81,7 @@ def trace_record(trace, t, z, result, r, g, b, a):
 
 # Not disk-cached: it takes the user's fragment shader (a numba dispatcher) as an argument.
 @njit(parallel=True, error_model="numpy")
-def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, area, planes, front,
+def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, planes, front,
                 interp, uniforms, textures, n_outputs,
                 colors8, attach8, blend8, n8, colorsf, attachf, blendf, nf,
                 blend_src, blend_dst, blend_eq,
