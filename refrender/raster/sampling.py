@@ -82,7 +82,7 @@ F1 = np.float32(1.0)
 COORD_LIMIT = np.float32(2.0**30)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _sanitize(u):
     """u clamped to [-2^30, 2^30]; NaN becomes -2^30 (any fixed value keeps us deterministic)."""
     if u >= -COORD_LIMIT:
@@ -92,7 +92,7 @@ def _sanitize(u):
     return -COORD_LIMIT
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _floor(x):
     """floor(x) as an int64 for a sanitized x, without a libm call (faster than math.floor)."""
     i = np.int64(x)  # truncation toward zero
@@ -101,7 +101,7 @@ def _floor(x):
     return i
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _repeat(i, size):
     """fmod(i, size) of table 8.19 for an integer i: always in [0, size)."""
     if (size & (size - 1)) == 0:
@@ -109,7 +109,7 @@ def _repeat(i, size):
     return i % size  # numba follows Python: the result has the sign of size
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _mirror(i, size):
     """MIRRORED_REPEAT of table 8.19: (size-1) - mirror(fmod(i, 2*size) - size)."""
     a = i % (2 * size) - size
@@ -118,7 +118,7 @@ def _mirror(i, size):
     return size - 1 - a
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _wrap(i, size, mode):
     """wrap(i) of table 8.19 for one texel index (NEAREST)."""
     if mode == REPEAT:
@@ -130,7 +130,7 @@ def _wrap(i, size, mode):
     return _mirror(i, size)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _wrap_pair(i0, size, mode):
     """(wrap(i0), wrap(i0 + 1)) for LINEAR, with one modulo instead of two for REPEAT."""
     if mode == REPEAT:
