@@ -6,8 +6,11 @@ triangles are walked in submission order, so each pixel sees its fragments in
 primitive order and the bytes do not depend on the thread count (§2.1, §17).
 
 For each row of a triangle's bounding box the covered span is solved exactly
-from the three integer edge functions (E + bias >= 0 is linear in x), so the
-inner loop only interpolates and shades.
+from the three integer edge functions (E + bias >= 0 is linear in x), or walked
+when the row is short. The span is then handled in three passes: interpolation
+(simple loops that vectorize), depth test and fragment shader per pixel (the
+outputs stashed per pixel), and the colour writes of the kept fragments. Each
+pixel occurs once in a span, so the passes keep GL's per-pixel order.
 
 Depth is tested before the fragment shader runs and written after it keeps the
 fragment. Shaders have no side effects and cannot write gl_FragDepth here, so this
@@ -107,6 +110,8 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, planes, fron
         oow_row = np.empty(TILE, np.float32)
         w_row = np.empty(TILE, np.float32)
         in_row = np.empty((n_in, TILE), np.float32)
+        out_row = np.empty((n_outputs, 4, TILE), np.float32)
+        keep_row = np.zeros(TILE, np.uint8)
         for j in range(first, last):
             t = tile_tris[j]
             x_lo = max(bbox[t, 0], tx0)
@@ -149,6 +154,7 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, planes, fron
                         for i in range(n_span):
                             in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy)
                 for i in range(n_span):
+                    keep_row[i] = 0
                     x = lo + i
                     z = z_row[i]
                     tracing = x == trace_x and y == trace_y
@@ -181,37 +187,52 @@ def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, planes, fron
                             depth24[y, x] = z24
                         else:
                             depthf[y, x] = zc
-                    for i in range(n8):                   # UNORM8 attachments (§17.3.8, eq. 2.3)
-                        o = attach8[i]
-                        if o >= n_outputs:
-                            continue
-                        target = colors8[i]
-                        nc = target.shape[2]
-                        if blend8[i] == 0:
-                            for c in range(nc):
-                                target[y, x, c] = float_to_unorm8(out[o, c])
-                            continue
-                        s_a = np.int64(float_to_unorm8(out[o, 3]))
-                        d_a = np.int64(target[y, x, 3]) if nc == 4 else np.int64(255)
-                        for c in range(nc):
-                            target[y, x, c] = blend_unorm8(blend_eq, blend_src, blend_dst,
-                                                     np.int64(float_to_unorm8(out[o, c])), s_a,
-                                                     np.int64(target[y, x, c]), d_a)
-                    for i in range(nf):                   # float attachments: unclamped
-                        o = attachf[i]
-                        if o >= n_outputs:
-                            continue
-                        target = colorsf[i]
-                        nc = target.shape[2]
-                        if blendf[i] == 0:
-                            for c in range(nc):
-                                target[y, x, c] = out[o, c]
-                            continue
-                        s_a = out[o, 3]
-                        d_a = target[y, x, 3] if nc == 4 else F1
-                        for c in range(nc):
-                            target[y, x, c] = blend(blend_eq, blend_src, blend_dst, out[o, c],
-                                                    s_a, target[y, x, c], d_a)
+                    keep_row[i] = 1
+                    for o in range(n_outputs):
+                        for c in range(4):
+                            out_row[o, c, i] = out[o, c]
                     if tracing:
                         trace_record(trace, t, z, TRACE_WRITTEN,
                                      out[0, 0], out[0, 1], out[0, 2], out[0, 3])
+                # Colour writes for the span's kept fragments, in a loop without calls.
+                for i in range(n8):                   # UNORM8 attachments (§17.3.8, eq. 2.3)
+                    o = attach8[i]
+                    if o >= n_outputs:
+                        continue
+                    target = colors8[i]
+                    nc = target.shape[2]
+                    if blend8[i] == 0:
+                        for j in range(n_span):
+                            if keep_row[j]:
+                                for c in range(nc):
+                                    target[y, lo + j, c] = float_to_unorm8(out_row[o, c, j])
+                        continue
+                    for j in range(n_span):
+                        if keep_row[j]:
+                            x = lo + j
+                            s_a = np.int64(float_to_unorm8(out_row[o, 3, j]))
+                            d_a = np.int64(target[y, x, 3]) if nc == 4 else np.int64(255)
+                            for c in range(nc):
+                                s_c = np.int64(float_to_unorm8(out_row[o, c, j]))
+                                target[y, x, c] = blend_unorm8(blend_eq, blend_src, blend_dst, s_c,
+                                                               s_a, np.int64(target[y, x, c]), d_a)
+                for i in range(nf):                   # float attachments: unclamped
+                    o = attachf[i]
+                    if o >= n_outputs:
+                        continue
+                    target = colorsf[i]
+                    nc = target.shape[2]
+                    if blendf[i] == 0:
+                        for j in range(n_span):
+                            if keep_row[j]:
+                                for c in range(nc):
+                                    target[y, lo + j, c] = out_row[o, c, j]
+                        continue
+                    for j in range(n_span):
+                        if keep_row[j]:
+                            x = lo + j
+                            s_a = out_row[o, 3, j]
+                            d_a = target[y, x, 3] if nc == 4 else F1
+                            for c in range(nc):
+                                target[y, x, c] = blend(blend_eq, blend_src, blend_dst,
+                                                        out_row[o, c, j], s_a, target[y, x, c], d_a)
