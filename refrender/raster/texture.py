@@ -70,8 +70,8 @@ class Texture:
             raise UserError(f"Texture: depth must be 1 for {_TARGETS[target]}, got {depth}")
         dtype, channels, unorm = _FORMATS[internal_format]
         layers = {C.TEXTURE_2D: 1, C.TEXTURE_3D: depth, C.TEXTURE_CUBE_MAP: 6}[target]
-        self.target = target
-        self.internal_format = internal_format
+        self.target = int(target)
+        self.internal_format = int(internal_format)
         self.width, self.height, self.depth = int(width), int(height), int(depth)
         self.storage = np.zeros((layers, height, width, channels), dtype=dtype)
         self._unorm = unorm
@@ -109,11 +109,11 @@ class Texture:
         if min_filter is not None:
             if min_filter not in _PLAIN_FILTERS and min_filter not in _MIPMAP_FILTERS:
                 raise UserError(f"Texture.set_parameters: min_filter {_enum_name(min_filter, ())} is not a filter (table 8.16)")
-            self.min_filter = min_filter
+            self.min_filter = int(min_filter)
         if mag_filter is not None:
             if mag_filter not in _PLAIN_FILTERS:
                 raise UserError(f"Texture.set_parameters: mag_filter {_enum_name(mag_filter, ())} is not NEAREST or LINEAR")
-            self.mag_filter = mag_filter
+            self.mag_filter = int(mag_filter)
         for name, value in (("wrap_s", wrap_s), ("wrap_t", wrap_t), ("wrap_r", wrap_r)):
             if value is not None:
                 if value not in _WRAPS:
@@ -121,7 +121,7 @@ class Texture:
                         f"Texture.set_parameters: {name} {_enum_name(value, ())} is not REPEAT, CLAMP_TO_EDGE, "
                         "CLAMP_TO_BORDER or MIRRORED_REPEAT"
                     )
-                setattr(self, name, value)
+                setattr(self, name, int(value))  # plain ints: one numba handle type
         if border_color is not None:
             values = tuple(float(c) for c in border_color)
             if len(values) != 4:
