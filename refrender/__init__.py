@@ -5,3 +5,7 @@ animated underwater skybox drawn with it.
 """
 
 __version__ = "0.1.0"
+
+from refrender import jitcache as _jitcache
+
+_jitcache.configure()

@@ -19,6 +19,8 @@ from refrender.raster.clip import clip_and_project
 from refrender.raster.fragment_ops import DEPTH_FLOAT32, DEPTH_NONE, DEPTH_UNORM24
 from refrender.raster.geometry import run_geometry
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
+from refrender.raster.specialize import bind
+from refrender.raster.threads import parallel_chunks
 from refrender.raster.tiles import TRACE_RECORD, shade_tiles
 from refrender.raster.vertex import as_attribs, as_uniforms, fetch_indices, shade_vertices
 
@@ -119,12 +121,16 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
     trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(edges):
-        shade_tiles(prog.fragment, offsets, tile_tris, tiles_x, edges, bias, bbox, planes,
-                    front, prog.interpolation, uniforms, textures, prog.n_outputs,
-                    c8, i8, b8, n8, cf, i_f, bf, nf,
-                    state.blend_src, state.blend_dst, state.blend_equation,
-                    d24, dfl, depth_kind, state.depth_test, state.depth_func, state.depth_mask,
-                    trace_buf)
+        # Non-empty tiles, run in chunks on threads: each tile is one thread's, so the
+        # per-pixel order is the submission order whatever the thread count.
+        tile_ids = np.flatnonzero(offsets[1:] > offsets[:-1]).astype(np.int64)
+        run = bind(shade_tiles, prog.fragment)
+        parallel_chunks(run, len(tile_ids), tile_ids, offsets, tile_tris, tiles_x, edges, bias,
+                        bbox, planes, front, prog.interpolation, uniforms, textures,
+                        prog.n_outputs, c8, i8, b8, n8, cf, i_f, bf, nf,
+                        state.blend_src, state.blend_dst, state.blend_equation,
+                        d24, dfl, depth_kind, state.depth_test, state.depth_func,
+                        state.depth_mask, trace_buf)
     if trace is None:
         return None
     return _trace_rows(trace_buf, src2, prim_id, instance)

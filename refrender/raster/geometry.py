@@ -11,15 +11,18 @@ assembly.py). Strips with fewer than 3 vertices produce nothing.
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from refrender.errors import UserError
+from refrender.raster.specialize import bind
+from refrender.raster.threads import parallel_chunks
 
 
-# Not disk-cached: it takes the user's shader (a numba dispatcher) as an argument.
-@njit(parallel=True, error_model="numpy")
-def _run_geometry(gs, points, uniforms, textures, out, ends, counts):
-    for i in prange(points.shape[0]):     # invocations are independent
+# Takes the user's shader: run through specialize.bind (disk-cached) on chunks [lo, hi)
+# of the points; invocations are independent, so any split gives the same bytes.
+@njit(nogil=True, error_model="numpy")
+def run_geometry_points(gs, lo, hi, points, uniforms, textures, out, ends, counts):
+    for i in range(lo, hi):
         counts[i] = gs(points[i], uniforms, textures, out[i], ends[i])
 
 
@@ -66,7 +69,8 @@ def run_geometry(prog, points, uniforms, textures, last_convention):
     ends = np.zeros((n_points, max_v), np.bool_)
     counts = np.zeros(n_points, np.int64)
     if n_points:
-        _run_geometry(prog.geometry, points, uniforms, textures, out, ends, counts)
+        run = bind(run_geometry_points, prog.geometry)
+        parallel_chunks(run, n_points, points, uniforms, textures, out, ends, counts, min_chunk=256)
     if counts.size and (counts.min() < 0 or counts.max() > max_v):
         raise UserError(f"raster geometry shader: returned {int(counts.max())} vertices; "
                         f"max_vertices is {max_v}")

@@ -10,7 +10,7 @@ What a shader sees, mirroring GLSL:
 
 each returning a 4-tuple of float32. `h` is `Texture.handle()`, a TextureHandle (below).
 
-The rules followed (every choice is argued in docs/semantics-textures.md):
+The rules followed (every choice is argued in docs/semantics.md (Textures and sampling)):
 - unnormalised coordinates u = w_t * s, v = h_t * t, w = d_t * r (eq. 8.7, no offsets);
 - NEAREST: texel (wrap(floor(u)), wrap(floor(v)), ...) (§8.14.2);
 - LINEAR, float path (float formats; UNORM8 with CLAMP_TO_BORDER or MIRRORED_REPEAT):
@@ -185,7 +185,7 @@ def _lerp4(a, b, w):
 # llvmpipe (lp_bld_sample_aos.c) filters 8-bit texels with 8-bit weights and returns an 8-bit
 # result k, converted as k * (1/255). We reproduce it bit for bit so that RGBA8 bilinear and
 # trilinear samples match the OpenGL twin exactly (exact float weights differ from it by up
-# to 1.7 UNORM8 steps); see docs/semantics-textures.md.
+# to 1.7 UNORM8 steps); see docs/semantics.md (Textures and sampling).
 
 F256 = np.float32(256.0)
 

@@ -40,7 +40,7 @@ _TARGETS = {C.TEXTURE_2D: "TEXTURE_2D", C.TEXTURE_3D: "TEXTURE_3D", C.TEXTURE_CU
 _PLAIN_FILTERS = {C.NEAREST: sampling.FILTER_NEAREST, C.LINEAR: sampling.FILTER_LINEAR}
 _MIPMAP_FILTERS = (C.NEAREST_MIPMAP_NEAREST, C.LINEAR_MIPMAP_NEAREST, C.NEAREST_MIPMAP_LINEAR, C.LINEAR_MIPMAP_LINEAR)
 _WRAPS = (C.REPEAT, C.CLAMP_TO_EDGE, C.CLAMP_TO_BORDER, C.MIRRORED_REPEAT)
-_INV255 = np.float32(1.0 / 255.0)  # llvmpipe converts UNORM8 as c * (1/255), see docs/semantics-textures.md
+_INV255 = np.float32(1.0 / 255.0)  # llvmpipe converts UNORM8 as c * (1/255), see docs/semantics.md (Textures and sampling)
 
 
 def _enum_name(value, names):

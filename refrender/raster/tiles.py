@@ -1,9 +1,10 @@
 """The per-tile fragment loop: coverage, interpolation, the fragment shader and the
 per-fragment operations (GL 4.3 §14.6.1 coverage, §15 fragment shaders, §17.3).
 
-Tiles (64x64) are independent, so they run under prange; inside a tile the
-triangles are walked in submission order, so each pixel sees its fragments in
-primitive order and the bytes do not depend on the thread count (§2.1, §17).
+Tiles (64x64) are independent, so chunks of them run on several threads
+(refrender/raster/threads.py); inside a tile the triangles are walked in
+submission order, so each pixel sees its fragments in primitive order and the
+bytes do not depend on the thread count (§2.1, §17).
 
 For each row of a triangle's bounding box the covered span is solved exactly
 from the three integer edge functions (E + bias >= 0 is linear in x), or walked
@@ -22,7 +23,7 @@ so helpers take and return scalars only.
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from refrender.raster.fragment_ops import (DEPTH_UNORM24, blend, blend_unorm8, clamp01, depth_passes,
                                            depth_to_unorm24, float_to_unorm8)
@@ -82,24 +83,23 @@ def trace_record(trace, t, z, result, r, g, b, a):
         trace[2] = n + 1
 
 
-# Not disk-cached: it takes the user's fragment shader (a numba dispatcher) as an argument.
-@njit(parallel=True, error_model="numpy")
-def shade_tiles(fs, offsets, tile_tris, tiles_x, edges, bias, bbox, planes, front,
+# Takes the user's fragment shader; draw.py runs it through specialize.bind (disk-cached)
+# on chunks [lo, hi) of the non-empty tiles `tile_ids`, one thread per chunk.
+@njit(nogil=True, error_model="numpy")
+def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edges, bias, bbox, planes, front,
                 interp, uniforms, textures, n_outputs,
                 colors8, attach8, blend8, n8, colorsf, attachf, blendf, nf,
                 blend_src, blend_dst, blend_eq,
                 depth24, depthf, depth_kind, depth_test, depth_func, depth_mask, trace):
-    n_tiles = offsets.shape[0] - 1
     n_attr = planes.shape[1]
     n_in = n_attr - 2
     test_depth = depth_test and depth_kind != 0
     write_depth = test_depth and depth_mask
     depth_is_24 = depth_kind == DEPTH_UNORM24
     trace_x, trace_y = np.int64(trace[0]), np.int64(trace[1])
-    for ti in prange(n_tiles):
+    for k in range(lo_tile, hi_tile):
+        ti = tile_ids[k]
         first, last = offsets[ti], offsets[ti + 1]
-        if first == last:
-            continue
         tx0 = (ti % tiles_x) * TILE
         ty0 = (ti // tiles_x) * TILE
         # per-tile scratch, reused for every fragment of the tile

@@ -9,18 +9,21 @@ this matches GL's "as if shaded per element" (§11.1 post-transform reuse).
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from refrender.errors import UserError
+from refrender.raster.specialize import bind
+from refrender.raster.threads import parallel_chunks
 
 
-# Not disk-cached: it takes the user's shader (a numba dispatcher) as an argument.
-@njit(parallel=True, error_model="numpy")
-def _shade_vertices(vs, attribs, vertex_ids, instance_count, uniforms, textures, out):
+# Takes the user's shader: run through specialize.bind (disk-cached) on chunks [lo, hi)
+# of the rows inst * n + i; vertices are independent, so any split gives the same bytes.
+@njit(nogil=True, error_model="numpy")
+def shade_vertex_rows(vs, lo, hi, attribs, vertex_ids, uniforms, textures, out):
     n = vertex_ids.shape[0]
-    for inst in range(instance_count):
-        for i in prange(n):         # vertices are independent: any thread order gives the same bytes
-            vs(attribs, vertex_ids[i], inst, uniforms, textures, out[inst * n + i])
+    for row in range(lo, hi):
+        inst, i = row // n, row % n
+        vs(attribs, vertex_ids[i], inst, uniforms, textures, out[row])
 
 
 def shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures):
@@ -32,7 +35,9 @@ def shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures
     stride = 4 + prog.n_vs_out
     out = np.zeros((instance_count * len(vertex_ids), stride), np.float32)
     if len(vertex_ids):
-        _shade_vertices(prog.vertex, attribs, vertex_ids, instance_count, uniforms, textures, out)
+        run = bind(shade_vertex_rows, prog.vertex)
+        parallel_chunks(run, out.shape[0], attribs, vertex_ids, uniforms, textures, out,
+                        min_chunk=1024)
     return out
 
 

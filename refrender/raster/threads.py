@@ -1,0 +1,47 @@
+"""Running a stage's kernel on several threads without changing a byte of its output.
+
+The stages that call user shaders (vertex, geometry, tiles) split their work into
+independent items (vertices, points, 64x64 tiles: disjoint outputs, §2.1 order
+kept within each) and run ``kernel(lo, hi, ...)`` over chunks of items on a pool
+of Python threads; the kernels are numba ``nogil`` functions, so the threads run
+in parallel. Unlike numba's ``prange`` this lets the kernels be disk-cached
+(refrender/raster/specialize.py) and compiles several times faster. The thread
+count is numba's (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numba
+
+_POOL: ThreadPoolExecutor | None = None
+_POOL_SIZE = 0
+
+
+def _pool(n: int) -> ThreadPoolExecutor:
+    global _POOL, _POOL_SIZE
+    if _POOL is None or _POOL_SIZE < n:
+        _POOL = ThreadPoolExecutor(max_workers=n, thread_name_prefix="refrender")
+        _POOL_SIZE = n
+    return _POOL
+
+
+def parallel_chunks(kernel, n_items: int, *args, min_chunk: int = 1, chunks_per_thread: int = 4) -> None:
+    """kernel(lo, hi, *args) over [0, n_items) in chunks; returns when all are done.
+
+    Chunks are independent by the caller's contract, so the result does not depend
+    on how many threads run them or in which order they finish.
+    """
+    if n_items <= 0:
+        return
+    threads = numba.get_num_threads()
+    n_chunks = min(max(1, n_items // max(min_chunk, 1)), threads * chunks_per_thread)
+    if threads <= 1 or n_chunks <= 1:
+        kernel(0, n_items, *args)
+        return
+    bounds = [n_items * k // n_chunks for k in range(n_chunks + 1)]
+    pool = _pool(threads)
+    futures = [pool.submit(kernel, bounds[k], bounds[k + 1], *args) for k in range(n_chunks)]
+    for f in futures:
+        f.result()
