@@ -165,9 +165,14 @@ class Texture:
         axes = {C.TEXTURE_2D: 2, C.TEXTURE_CUBE_MAP: 2, C.TEXTURE_3D: 3}[self.target]
         simple = all(w in (C.REPEAT, C.CLAMP_TO_EDGE) for w in (self.wrap_s, self.wrap_t, self.wrap_r)[:axes])
         fixed = int(self._unorm and filt == sampling.FILTER_LINEAR and simple)
-        return sampling.TextureHandle(
+        handle = sampling.TextureHandle(
             self.storage, self.target, filt, fixed, self.wrap_s, self.wrap_t, self.wrap_r, self._border(), scale
         )
+        # Another handle of the same texture, for another thread: numba reference-counts the
+        # storage on every lookup, atomically, and threads sharing one handle serialise on it
+        # (measured: 5x slower on two threads). The pipeline gives each thread its own.
+        handle.fresh = self.handle
+        return handle
 
 
 def sample(texture, coords):
