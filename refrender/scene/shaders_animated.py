@@ -47,6 +47,18 @@ def _fogged(u, r, g, b, x, y, z):
     return mix(r, u[U_SEA], f), mix(g, u[U_SEA + 1], f), mix(b, u[U_SEA + 2], f)
 
 
+@njit(cache=True)
+def _textured_fogged(u, textures, s, t, x, y, z, out):
+    """fragColor = texture(object, st) fogged by the distance of (x, y, z); discard where the
+    texel is transparent or the point is behind the static scene."""
+    r, g, b, a = texture_2d(textures[T_OBJECT], s, t)
+    if a == F0 or occluded(textures[T_POSITION], x, y, z):
+        return False  # discard
+    r, g, b = _fogged(u, r, g, b, x, y, z)
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, a
+    return True
+
+
 # --- seaweed: crossed quads whose top vertices sway --------------------------------------
 
 @njit(cache=True)
@@ -62,13 +74,8 @@ def seaweed_vertex(attribs, vertex_id, instance_id, u, textures, out):
 
 @njit(cache=True)
 def seaweed_fragment(frag_coord, inputs, front_facing, u, textures, out):
-    x, y, z = inputs[0], inputs[1], inputs[2]
-    r, g, b, a = texture_2d(textures[T_OBJECT], inputs[3], inputs[4])
-    if a == F0 or occluded(textures[T_POSITION], x, y, z):
-        return False  # discard
-    r, g, b = _fogged(u, r, g, b, x, y, z)
-    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, a
-    return True
+    """inputs: world position (3), uv (2)."""
+    return _textured_fogged(u, textures, inputs[3], inputs[4], inputs[0], inputs[1], inputs[2], out)
 
 
 # --- bubbles: points, instanced per generator, expanded into billboards -------------------
@@ -105,13 +112,8 @@ def bubble_geometry(inp, u, textures, out, ends):
 
 @njit(cache=True)
 def bubble_fragment(frag_coord, inputs, front_facing, u, textures, out):
-    x, y, z = inputs[2], inputs[3], inputs[4]
-    r, g, b, a = texture_2d(textures[T_OBJECT], inputs[0], inputs[1])
-    if a == F0 or occluded(textures[T_POSITION], x, y, z):
-        return False
-    r, g, b = _fogged(u, r, g, b, x, y, z)
-    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, a
-    return True
+    """inputs: uv (2), world position of the bubble's centre (3, flat)."""
+    return _textured_fogged(u, textures, inputs[0], inputs[1], inputs[2], inputs[3], inputs[4], out)
 
 
 # --- sun rays: points on the surface, expanded into quads pointing away from the sun ------
