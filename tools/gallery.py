@@ -30,10 +30,13 @@ def _texture_image(asset) -> np.ndarray:
     return np.ascontiguousarray(asset.data[0][::-1])
 
 
-def _slices(asset, n: int = 4) -> np.ndarray:
-    """The alpha of n slices of a 3D texture side by side, as grey."""
-    d = asset.data.shape[0]
-    tiles = [asset.data[k * d // n, ::-1, :, 3] for k in range(n)]
+def _slices(asset, n: int = 4, tile: int = 128) -> np.ndarray:
+    """The alpha of n slices of a 3D texture side by side, as grey, each shown tile x tile
+    (nearest texel, so a 32^3 and a 128^3 texture compare at the same scale)."""
+    d, h, w = asset.data.shape[:3]
+    rows = np.arange(tile) * h // tile
+    cols = np.arange(tile) * w // tile
+    tiles = [asset.data[k * d // n, ::-1, :, 3][rows][:, cols] for k in range(n)]
     return np.concatenate(tiles, axis=1)
 
 
