@@ -52,6 +52,10 @@ def parallel_chunks(kernel, n_items: int, *args, min_chunk: int = 1, chunks_per_
         kernel(0, n_items, *args)
         return
     threads = min(threads, n_chunks)
+    # An empty call on this thread first: it compiles the kernel for these argument types
+    # here, instead of in a worker while the others wait on numba's compiler lock (at
+    # 800 px that wait cost 45 s of a cold render).
+    kernel(0, 0, *args)
     bounds = [n_items * k // n_chunks for k in range(n_chunks + 1)]
 
     next_chunk = itertools.count()  # next() on it is atomic under the GIL: dynamic scheduling
