@@ -97,13 +97,18 @@ def gbuffer_pass(scene, size: int) -> GBuffer:
     return g
 
 
+def light_direction(cfg) -> np.ndarray:
+    """normalize(lightDir), toward the sun (float64; uniforms round it to float32)."""
+    light = np.asarray(cfg.lightDir, np.float64)
+    return light / np.sqrt(light @ light)
+
+
 def final_uniforms(scene, frame: int, yaw: float, pitch: float, size: int, terms: int) -> np.ndarray:
     cfg = scene.cfg
     u = np.zeros(SF.N_UNIFORMS, np.float32)
     u[SF.U_MV:SF.U_MV + 16] = pack_mat4(model_view(yaw, pitch))
     u[SF.U_SIZE:SF.U_SIZE + 2] = size
-    light = np.asarray(cfg.lightDir, np.float64)
-    u[SF.U_LIGHT_DIR:SF.U_LIGHT_DIR + 3] = light / np.sqrt(light @ light)
+    u[SF.U_LIGHT_DIR:SF.U_LIGHT_DIR + 3] = light_direction(cfg)
     u[SF.U_LIGHT_COLOR:SF.U_LIGHT_COLOR + 3] = cfg.lightColor
     u[SF.U_SEA:SF.U_SEA + 3] = cfg.seaColor
     u[SF.U_AMBIENT] = cfg.ambient
@@ -146,8 +151,7 @@ def animated_uniforms(scene, frame: int, yaw: float, pitch: float) -> np.ndarray
     u[SA.U_P:SA.U_P + 16] = pack_mat4(proj)
     u[SA.U_MV:SA.U_MV + 16] = pack_mat4(mv)
     u[SA.U_SEA:SA.U_SEA + 3] = cfg.seaColor
-    light = np.asarray(cfg.lightDir, np.float64)
-    light = light / np.sqrt(light @ light) * cfg.rayLength
+    light = light_direction(cfg) * cfg.rayLength
     u[SA.U_LIGHT:SA.U_LIGHT + 4] = view.astype(np.float64) @ np.array([*light, 0.0])
     u[SA.U_GENERATORS:] = gens.reshape(-1)
     return u
