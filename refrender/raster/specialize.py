@@ -68,6 +68,11 @@ def _importable(fn) -> tuple[str, str] | None:
     return module, name
 
 
+def _scratch_dir() -> Path:
+    """A per-user temporary folder for generated modules that are not (or cannot be) kept."""
+    return Path(tempfile.gettempdir()) / f"refrender-kernels-{os.getuid() if hasattr(os, 'getuid') else 0}"
+
+
 def _write_once(path: Path, text: str) -> None:
     """Write atomically, and only when the content differs (numba's cache keys on mtime)."""
     if path.exists() and path.read_text(encoding="utf-8") == text:
@@ -89,7 +94,7 @@ def bind(kernel, *shaders):
     """
     key = (id(kernel),) + tuple(id(s) for s in shaders)
     if key in _RUNNERS:
-        return _RUNNERS[key]
+        return _RUNNERS[key][0]
     py = kernel.py_func
     params = list(inspect.signature(py).parameters)
     bound_names, rest = params[:len(shaders)], params[len(shaders):]
@@ -121,13 +126,17 @@ def bind(kernel, *shaders):
         header.append("from refrender.raster.specialize import _BOUND")
         header += [f"{name} = _BOUND[{stem!r}][{i}]" for i, name in enumerate(bound_names)]
     text = "\n".join(header + ["", "", f'@njit(cache={cacheable}, nogil=True, error_model="numpy")', body, ""])
-    folder = cache_dir() if cacheable else Path(tempfile.gettempdir()) / "refrender-kernels-uncached"
+    folder = cache_dir() if cacheable else _scratch_dir()
     path = folder / f"{stem}.py"
-    _write_once(path, text)
+    try:
+        _write_once(path, text)
+    except OSError:  # an unwritable cache folder: keep working, from a scratch folder
+        path = _scratch_dir() / f"{stem}.py"
+        _write_once(path, text)
     name = f"refrender_kernels.{stem}"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
-    _RUNNERS[key] = module.run
+    _RUNNERS[key] = (module.run, kernel, shaders)  # keeps the objects (and so their ids) alive
     return module.run
