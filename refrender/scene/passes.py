@@ -72,9 +72,13 @@ class GBuffer:
                 "position": self.position.storage, "depth": self.depth}
 
 
-def gbuffer_pass(scene, size: int) -> GBuffer:
-    """Render sea, sand and rocks into the six faces (glFramebufferTexture2D per face)."""
+def gbuffer_pass(scene, size: int, trace=None) -> GBuffer:
+    """Render sea, sand and rocks into the six faces (glFramebufferTexture2D per face).
+
+    trace=(face, x, y) records every fragment that reached that texel, per draw, in
+    ``g.history`` (a list of (draw, fragments), raster's pixel-trace records)."""
     g = GBuffer(size)
+    g.history = []
     a = scene.assets.buffers
     tex = scene.textures
     textures = (tex["sand"].handle(), tex["green"].handle(), tex["rock"].handle(),
@@ -86,14 +90,18 @@ def gbuffer_pass(scene, size: int) -> GBuffer:
                                                 g.position.storage[face]], depth=g.depth[face])
         fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
         u = _face_uniforms(face, sea)
-        gl.draw_arrays(fb, GBUFFER_STATE, SEA_PROGRAM, gl.TRIANGLES, 0, len(sea_cube),
-                       attribs=sea_cube, uniforms=u, textures=textures)
-        gl.draw_elements(fb, GBUFFER_STATE, SAND_PROGRAM, gl.TRIANGLES, a["sand_indices"],
-                         attribs=a["sand_vertices"], uniforms=u, textures=textures)
+        t = tuple(trace[1:]) if trace is not None and trace[0] == face else None
+        records = [("sea", gl.draw_arrays(fb, GBUFFER_STATE, SEA_PROGRAM, gl.TRIANGLES, 0, len(sea_cube),
+                                          attribs=sea_cube, uniforms=u, textures=textures, trace=t)),
+                   ("sand", gl.draw_elements(fb, GBUFFER_STATE, SAND_PROGRAM, gl.TRIANGLES, a["sand_indices"],
+                                             attribs=a["sand_vertices"], uniforms=u, textures=textures,
+                                             trace=t))]
         if scene.cfg.rocksNum > 0:  # (the offsets texture keeps 1 texel when rocksNum is 0)
-            gl.draw_elements(fb, GBUFFER_STATE, ROCK_PROGRAM, gl.TRIANGLES, a["rock_indices"],
-                             attribs=a["rock_vertices"], uniforms=u, textures=textures,
-                             instance_count=scene.cfg.rocksNum)
+            records.append(("rocks", gl.draw_elements(
+                fb, GBUFFER_STATE, ROCK_PROGRAM, gl.TRIANGLES, a["rock_indices"], attribs=a["rock_vertices"],
+                uniforms=u, textures=textures, instance_count=scene.cfg.rocksNum, trace=t)))
+        if t is not None:
+            g.history = records
     return g
 
 
@@ -125,14 +133,16 @@ def final_uniforms(scene, frame: int, yaw: float, pitch: float, size: int, terms
 
 
 def final_pass(scene, gbuffer: GBuffer, frame: int, yaw: float, pitch: float, size: int,
-               terms: int = SF.ALL_TERMS) -> gl.Framebuffer:
-    """The lighting pass into a size x size RGBA8 framebuffer (no depth buffer)."""
+               terms: int = SF.ALL_TERMS, trace=None) -> gl.Framebuffer:
+    """The lighting pass into a size x size RGBA8 framebuffer (no depth buffer).
+    trace=(x, y): the fragments of that pixel go to ``fb.history``."""
     fb = gl.Framebuffer(size, size, colors=[gl.RGBA8], depth=None)
     textures = (gbuffer.color.handle(), gbuffer.normal.handle(), gbuffer.position.handle(),
                 scene.textures["caustics"].handle())
     u = final_uniforms(scene, frame, yaw, pitch, size, terms)
-    gl.draw_arrays(fb, FINAL_STATE, FINAL_PROGRAM, gl.TRIANGLES, 0, 6,
-                   attribs=SF.FULL_SCREEN_QUAD, uniforms=u, textures=textures)
+    fb.history = [("final", gl.draw_arrays(fb, FINAL_STATE, FINAL_PROGRAM, gl.TRIANGLES, 0, 6,
+                                           attribs=SF.FULL_SCREEN_QUAD, uniforms=u, textures=textures,
+                                           trace=trace))]
     return fb
 
 
@@ -158,8 +168,11 @@ def animated_uniforms(scene, frame: int, yaw: float, pitch: float) -> np.ndarray
 
 
 def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: float,
-                  pitch: float, objects=ANIMATED_OBJECTS) -> gl.Framebuffer:
-    """Seaweed, then bubbles, then rays, each back to front, blended over ``fb`` (docs/scene.md)."""
+                  pitch: float, objects=ANIMATED_OBJECTS, trace=None) -> gl.Framebuffer:
+    """Seaweed, then bubbles, then rays, each back to front, blended over ``fb`` (docs/scene.md).
+    trace=(x, y): each draw's fragments of that pixel are appended to ``fb.history``."""
+    if not hasattr(fb, "history"):
+        fb.history = []
     cfg = scene.cfg
     state = scene.animation.at(frame)
     u = animated_uniforms(scene, frame, yaw, pitch)
@@ -169,15 +182,18 @@ def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: 
     if "seaweed" in objects and len(scene.seaweed_indices):
         u[SA.U_FOG] = cfg.swFogPos
         u[SA.U_SWAY:SA.U_SWAY + 2] = state.sway
-        gl.draw_elements(fb, BLEND_STATE, SEAWEED_PROGRAM, gl.TRIANGLES, scene.seaweed_indices,
-                         attribs=a["seaweed_vertices"], uniforms=u,
-                         textures=(tex["seaweed"].handle(), gpos))
+        fb.history.append(("seaweed", gl.draw_elements(
+            fb, BLEND_STATE, SEAWEED_PROGRAM, gl.TRIANGLES, scene.seaweed_indices,
+            attribs=a["seaweed_vertices"], uniforms=u, textures=(tex["seaweed"].handle(), gpos),
+            trace=trace)))
     if "bubbles" in objects and len(state.bubbles) and cfg.bGenNum > 0:
         u[SA.U_FOG] = cfg.srFog
-        gl.draw_arrays(fb, BLEND_STATE, BUBBLE_PROGRAM, gl.POINTS, 0, len(state.bubbles),
-                       attribs=state.bubbles, uniforms=u, textures=(tex["bubble"].handle(), gpos),
-                       instance_count=cfg.bGenNum)
+        fb.history.append(("bubbles", gl.draw_arrays(
+            fb, BLEND_STATE, BUBBLE_PROGRAM, gl.POINTS, 0, len(state.bubbles), attribs=state.bubbles,
+            uniforms=u, textures=(tex["bubble"].handle(), gpos), instance_count=cfg.bGenNum,
+            trace=trace)))
     if "rays" in objects and len(state.rays):
-        gl.draw_arrays(fb, BLEND_STATE, RAY_PROGRAM, gl.POINTS, 0, len(state.rays),
-                       attribs=state.rays, uniforms=u, textures=(tex["ray"].handle(), gpos))
+        fb.history.append(("rays", gl.draw_arrays(
+            fb, BLEND_STATE, RAY_PROGRAM, gl.POINTS, 0, len(state.rays), attribs=state.rays,
+            uniforms=u, textures=(tex["ray"].handle(), gpos), trace=trace)))
     return fb

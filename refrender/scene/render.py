@@ -84,6 +84,34 @@ class Scene:
         fb = self.render_framebuffer(frame, yaw, pitch, size, terms, objects)
         return to_image(fb.color[0])
 
+    def pixel_history(self, x: int, y: int, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict:
+        """Everything that made pixel (x, y) (window coordinates: y = 0 is the bottom row,
+        image row size - 1 - y), for stepping through the deferred shading:
+
+        - direction: the view direction ComputeVector gives at the pixel centre;
+        - face, texel: the G-buffer texel the final pass reads there (NEAREST);
+        - gbuffer: that texel's albedo, normal, position and depth;
+        - static: per static draw (sea, sand, rocks), the fragments that reached the texel,
+          in order, with depth results (raster's pixel trace);
+        - final, then one entry per animated draw: the fragments at the pixel;
+        - color: the pixel's final RGBA8 value.
+        """
+        from refrender.raster.sampling import cube_face_st
+
+        size = int(size or self.cfg.winSize)
+        u = passes.final_uniforms(self, frame, yaw, pitch, size, SF.ALL_TERMS)
+        d = SF.compute_vector(u, np.float32(x + 0.5), np.float32(y + 0.5))
+        face, s, t = cube_face_st(*d)
+        i = min(max(int(np.floor(np.float32(s) * np.float32(size))), 0), size - 1)
+        j = min(max(int(np.floor(np.float32(t) * np.float32(size))), 0), size - 1)
+        g = passes.gbuffer_pass(self, size, trace=(face, i, j))
+        fb = passes.final_pass(self, g, frame, yaw, pitch, size, trace=(x, y))
+        passes.animated_pass(self, fb, g, frame, yaw, pitch, trace=(x, y))
+        texel = {k: v[face, j, i].tolist() for k, v in g.arrays().items()}
+        return {"direction": [float(c) for c in d], "face": int(face), "texel": (i, j),
+                "gbuffer": texel, "static": g.history, "passes": fb.history,
+                "color": fb.color[0][y, x].tolist()}
+
     def stages(self, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict[str, np.ndarray]:
         """Every pass's output, for teaching views and stage-by-stage diffs against a GPU port.
 
