@@ -70,8 +70,7 @@ def run_geometry(prog, points, uniforms, textures, last_convention):
     counts = np.zeros(n_points, np.int64)
     if n_points:
         run = bind(run_geometry_points, prog.geometry)
-        parallel_chunks(run, n_points, points, uniforms, textures, out, ends, counts, min_chunk=256,
-                        textures_at=2)
+        parallel_chunks(run, n_points, points, uniforms, textures, out, ends, counts, min_chunk=256)
     if counts.size and (counts.min() < 0 or counts.max() > max_v):
         raise UserError(f"raster geometry shader: returned {int(counts.max())} vertices; "
                         f"max_vertices is {max_v}")

@@ -18,7 +18,7 @@ The rules followed (every choice is argued in docs/semantics.md (Textures and sa
   as nested lerps a + alpha*(b - a) in s, then t, then r: eq. 8.9 / 8.10 rearranged, as
   llvmpipe's float path does it (unfused here);
 - LINEAR, fixed-point path (UNORM8 with only REPEAT / CLAMP_TO_EDGE): llvmpipe's 8.8
-  fixed-point weights and 8-bit lerps (_fixed_coord, _lerp8), bit-identical to llvmpipe;
+  fixed-point weights and 8-bit lerps (_fixed_coord, fixed_filter.py), bit-identical to llvmpipe;
 - wrap() of table 8.19 for REPEAT, CLAMP_TO_EDGE, CLAMP_TO_BORDER, MIRRORED_REPEAT; an
   index outside the image (only CLAMP_TO_BORDER produces one) reads the border colour;
 - cube maps: face by table 8.18 with ties to Z, then Y, then X, and s = s_c * (0.5/|m_a|) + 0.5
@@ -34,40 +34,64 @@ All arithmetic is float32; there is no allocation and no Python object on these 
 import math
 
 import numpy as np
+from typing import NamedTuple
+
 from numba import njit, types
-from numba.experimental import structref
 
+from refrender.raster.borrow import array_at
 from refrender.raster.constants import CLAMP_TO_BORDER, CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT, TEXTURE_2D, TEXTURE_3D
+from refrender.raster.fixed_filter import filter_texels
 
 
 
-@structref.register
-class TextureHandleType(types.StructRef):
-    """numba type of a TextureHandle; one instance per storage dtype/shape kind."""
+class _HandleFields(NamedTuple):
+    address: int        # storage's data pointer
+    layers: int         # storage.shape: (layers, height, width, channels)
+    height: int
+    width: int
+    channels: int
+    kind: object        # a zero of the storage dtype (np.uint8 or np.float32): types the view
+    target: int
+    filter: int         # FILTER_*
+    fixed: int          # 1: LINEAR goes through the 8.8 fixed-point path, see _fixed_coord
+    wrap_s: int         # GL enums
+    wrap_t: int
+    wrap_r: int
+    border: tuple       # 4 float32, clamped to the format and as the format's components
+    scale: object       # float32: 1/255 for UNORM8, 1 for float formats
 
-    def preprocess_fields(self, fields):
-        return tuple((name, types.unliteral(typ)) for name, typ in fields)
 
+class TextureHandle(_HandleFields):
+    """What `Texture.handle()` returns and shaders receive: where the storage is, plus the sampling state.
 
-class TextureHandle(structref.StructRefProxy):
-    """What `Texture.handle()` returns and shaders receive: storage plus the sampling state.
+    A plain (named) tuple of numbers on purpose. numba reference-counts every array it takes
+    out of a tuple or a structure, with atomic operations that cost more than a bilinear
+    lookup (measured: 37 ns a lookup through a StructRef handle in the draw's `textures`
+    tuple, 18.5 ns through this one) and make threads sharing a handle stall each other. The
+    samplers rebuild a view of the storage from `address` and the shape (`_view`, borrow.array_at):
+    a numba array without a reference count, so a lookup does no atomic operation at all.
 
-    A StructRef rather than a plain tuple because numba's parallel loops (prange) reject tuples
-    of tuples as captured variables, and a draw's `textures` tuple is used inside them; a
-    StructRef is also disk-cacheable (a jitclass is not).
-
-    Fields: storage (layers, height, width, channels) uint8/float32, the texture's own array
-    (its shape gives the sizes); target, filter (FILTER_*), fixed (1: LINEAR goes through the
-    8.8 fixed-point path, see _fixed_coord), wrap_s, wrap_t, wrap_r (GL enums) as int64; border (4 float32, clamped to the format and as the format's components);
-    scale (float32: 1/255 for UNORM8, 1 for float formats).
+    The Python object keeps `storage` alive (attribute `keep`) for as long as the handle
+    lives; a draw holds its `textures` tuple for the whole call. Do not keep a handle inside
+    compiled code beyond the life of its Python object.
     """
 
     def __new__(cls, storage, target, filter, fixed, wrap_s, wrap_t, wrap_r, border, scale):
-        return structref.StructRefProxy.__new__(cls, storage, target, filter, fixed, wrap_s, wrap_t, wrap_r, border, scale)
+        if not storage.flags.c_contiguous or storage.ndim != 4 or storage.ctypes.data % 4:
+            raise ValueError("TextureHandle: storage must be a C-contiguous, 4-byte aligned 4-D array")
+        kind = np.uint8(0) if storage.dtype == np.uint8 else np.float32(0)
+        self = super().__new__(cls, storage.ctypes.data, *storage.shape, kind, int(target), int(filter),
+                               int(fixed), int(wrap_s), int(wrap_t), int(wrap_r),
+                               tuple(np.float32(c) for c in border), np.float32(scale))
+        self.keep = storage
+        return self
 
 
-HANDLE_FIELDS = ("storage", "target", "filter", "fixed", "wrap_s", "wrap_t", "wrap_r", "border", "scale")
-structref.define_proxy(TextureHandle, TextureHandleType, list(HANDLE_FIELDS))
+@njit(cache=True, inline="always")
+def _view(h):
+    """The handle's storage, (layers, height, width, channels) (see TextureHandle)."""
+    return array_at(h.address, h.kind, (h.layers, h.height, h.width, h.channels))
+
 
 FILTER_INCOMPLETE = -1
 FILTER_NEAREST = 0
@@ -215,83 +239,48 @@ def _fixed_coord(s, size, mode):
     return min(max(i0, 0), size - 1), min(max(i0 + 1, 0), size - 1), c & 255
 
 
-# Two 8-bit channels per integer, 16 bits apart (r | b << 16 and g | a << 16), so that one
-# multiply-add lerps two channels: every intermediate stays below 2^16 per channel.
-LOW8 = np.int64(0x00FF00FF)
-HALF = np.int64(0x00800080)
+@njit(cache=True, inline="always")
+def _fixed_filter(h, offsets, weights):
+    """filter_texels on the handle's storage: RGBA8 read as one 32-bit word a texel, R8 as bytes."""
+    if h.channels == 1:
+        return filter_texels(h.address, np.uint8(0), offsets, weights, h.scale)
+    return filter_texels(h.address, np.uint32(0), offsets, weights, h.scale)
 
 
 @njit(cache=True, inline="always")
-def _texel8(storage, k, j, i):
-    """Texel (i, j) of layer k as two channel pairs (r | b << 16, g | a << 16), channels 0..255;
-    one-channel formats as (r, 0, 0, 255)."""
-    if storage.shape[3] == 1:
-        return np.int64(storage[k, j, i, 0]), np.int64(255 << 16)
-    rb = np.int64(storage[k, j, i, 0]) | (np.int64(storage[k, j, i, 2]) << 16)
-    ga = np.int64(storage[k, j, i, 1]) | (np.int64(storage[k, j, i, 3]) << 16)
-    return rb, ga
-
-
-@njit(cache=True, inline="always")
-def _lerp8(a, b, w):
-    """Per channel a + floor((w * (b - a) + 128) / 256), written (a * (256 - w) + b * w + 128) >> 8
-    (the same integer, never negative): llvmpipe's rounded lerp (pmulhrsw). Stays in 0..255."""
-    return (
-        ((a[0] * (256 - w) + b[0] * w + HALF) >> 8) & LOW8,
-        ((a[1] * (256 - w) + b[1] * w + HALF) >> 8) & LOW8,
-    )
-
-
-@njit(cache=True, inline="always")
-def _unorm4(c, scale):
-    """The two channel pairs as float32 RGBA, k * (1/255) each."""
-    return (
-        np.float32(c[0] & 255) * scale,
-        np.float32(c[1] & 255) * scale,
-        np.float32(c[0] >> 16) * scale,
-        np.float32(c[1] >> 16) * scale,
-    )
-
-
-@njit(cache=True, inline="always")
-def _fixed_2d(storage, k, s, t, wrap_s, wrap_t, scale):
+def _fixed_2d(h, k, s, t):
     """Bilinear lookup in layer k by the 8.8 fixed-point path: lerp in s, then in t."""
-    i0, i1, ws = _fixed_coord(s, storage.shape[2], wrap_s)
-    j0, j1, wt = _fixed_coord(t, storage.shape[1], wrap_t)
-    row0 = _lerp8(_texel8(storage, k, j0, i0), _texel8(storage, k, j0, i1), ws)
-    row1 = _lerp8(_texel8(storage, k, j1, i0), _texel8(storage, k, j1, i1), ws)
-    return _unorm4(_lerp8(row0, row1, wt), scale)
+    i0, i1, ws = _fixed_coord(s, h.width, h.wrap_s)
+    j0, j1, wt = _fixed_coord(t, h.height, h.wrap_t)
+    row0 = (k * h.height + j0) * h.width
+    row1 = (k * h.height + j1) * h.width
+    return _fixed_filter(h, (row0 + i0, row0 + i1, row1 + i0, row1 + i1), (ws, wt))
 
 
 @njit(cache=True, inline="always")
-def _fixed_3d(storage, s, t, r, wrap_s, wrap_t, wrap_r, scale):
+def _fixed_3d(h, s, t, r):
     """Trilinear lookup by the 8.8 fixed-point path: lerp in s, then t, then r."""
-    i0, i1, ws = _fixed_coord(s, storage.shape[2], wrap_s)
-    j0, j1, wt = _fixed_coord(t, storage.shape[1], wrap_t)
-    k0, k1, wr = _fixed_coord(r, storage.shape[0], wrap_r)
-    slice0 = _lerp8(
-        _lerp8(_texel8(storage, k0, j0, i0), _texel8(storage, k0, j0, i1), ws),
-        _lerp8(_texel8(storage, k0, j1, i0), _texel8(storage, k0, j1, i1), ws),
-        wt,
-    )
-    slice1 = _lerp8(
-        _lerp8(_texel8(storage, k1, j0, i0), _texel8(storage, k1, j0, i1), ws),
-        _lerp8(_texel8(storage, k1, j1, i0), _texel8(storage, k1, j1, i1), ws),
-        wt,
-    )
-    return _unorm4(_lerp8(slice0, slice1, wr), scale)
+    i0, i1, ws = _fixed_coord(s, h.width, h.wrap_s)
+    j0, j1, wt = _fixed_coord(t, h.height, h.wrap_t)
+    k0, k1, wr = _fixed_coord(r, h.layers, h.wrap_r)
+    row00 = (k0 * h.height + j0) * h.width
+    row10 = (k0 * h.height + j1) * h.width
+    row01 = (k1 * h.height + j0) * h.width
+    row11 = (k1 * h.height + j1) * h.width
+    offsets = (row00 + i0, row00 + i1, row10 + i0, row10 + i1, row01 + i0, row01 + i1, row11 + i0, row11 + i1)
+    return _fixed_filter(h, offsets, (ws, wt, wr))
 
 
-@njit(cache=True, inline="always")
-def _sample_2d(storage, k, s, t, linear, fixed, wrap_s, wrap_t, scale, border):
-    """NEAREST or LINEAR lookup in layer k (a 2D texture's only layer or one cube face)."""
-    if fixed:
-        return _fixed_2d(storage, k, s, t, wrap_s, wrap_t, scale)
+@njit(cache=True)
+def _sample_2d(h, k, s, t):
+    """NEAREST or float-path LINEAR lookup in layer k (a 2D texture's only layer or one cube face).
+    Not inlined: the fixed-point path, inlined into the shader, is the common one."""
+    storage, scale, border, wrap_s, wrap_t = _view(h), h.scale, h.border, h.wrap_s, h.wrap_t
     width = storage.shape[2]
     height = storage.shape[1]
     u = _sanitize(s * np.float32(width))
     v = _sanitize(t * np.float32(height))
-    if not linear:
+    if h.filter != FILTER_LINEAR:
         i = _wrap(_floor(u), width, wrap_s)
         j = _wrap(_floor(v), height, wrap_t)
         return _texel_or_border(storage, k, j, i, scale, border)
@@ -316,18 +305,18 @@ def _sample_2d(storage, k, s, t, linear, fixed, wrap_s, wrap_t, scale, border):
     return _lerp4(_lerp4(t00, t10, alpha), _lerp4(t01, t11, alpha), beta)
 
 
-@njit(cache=True, inline="always")
-def _sample_3d(storage, s, t, r, linear, fixed, wrap_s, wrap_t, wrap_r, scale, border):
-    """NEAREST or trilinear LINEAR lookup (eq. 8.10) in a 3D texture."""
-    if fixed:
-        return _fixed_3d(storage, s, t, r, wrap_s, wrap_t, wrap_r, scale)
+@njit(cache=True)
+def _sample_3d(h, s, t, r):
+    """NEAREST or float-path trilinear LINEAR lookup (eq. 8.10) in a 3D texture (not inlined)."""
+    storage, scale, border = _view(h), h.scale, h.border
+    wrap_s, wrap_t, wrap_r = h.wrap_s, h.wrap_t, h.wrap_r
     width = storage.shape[2]
     height = storage.shape[1]
     depth = storage.shape[0]
     u = _sanitize(s * np.float32(width))
     v = _sanitize(t * np.float32(height))
     w = _sanitize(r * np.float32(depth))
-    if not linear:
+    if h.filter != FILTER_LINEAR:
         i = _wrap(_floor(u), width, wrap_s)
         j = _wrap(_floor(v), height, wrap_t)
         k = _wrap(_floor(w), depth, wrap_r)
@@ -367,25 +356,28 @@ def _sample_3d(storage, s, t, r, linear, fixed, wrap_s, wrap_t, wrap_r, scale, b
     return _lerp4(slice0, slice1, gamma)
 
 
-@njit(cache=True)
+# The three texture functions are inlined into the shader that calls them (a call costs about
+# 4 ns, a third of a bilinear lookup), with the fixed-point path; the other paths stay calls.
+
+
+@njit(cache=True, inline="always")
 def texture_2d(h, s, t):
     """texture(sampler2D, vec2(s, t)) (§8.14-8.15, §11.1.3.5 for the incomplete case)."""
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
-    return _sample_2d(
-        h.storage, 0, np.float32(s), np.float32(t), h.filter == FILTER_LINEAR, h.fixed, h.wrap_s, h.wrap_t, h.scale, h.border
-    )
+    if h.fixed:
+        return _fixed_2d(h, 0, np.float32(s), np.float32(t))
+    return _sample_2d(h, 0, np.float32(s), np.float32(t))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def texture_3d(h, s, t, r):
     """texture(sampler3D, vec3(s, t, r)): NEAREST or trilinear LINEAR (eq. 8.10)."""
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
-    return _sample_3d(
-        h.storage, np.float32(s), np.float32(t), np.float32(r), h.filter == FILTER_LINEAR, h.fixed,
-        h.wrap_s, h.wrap_t, h.wrap_r, h.scale, h.border,
-    )
+    if h.fixed:
+        return _fixed_3d(h, np.float32(s), np.float32(t), np.float32(r))
+    return _sample_3d(h, np.float32(s), np.float32(t), np.float32(r))
 
 
 @njit(cache=True, inline="always")
@@ -418,13 +410,15 @@ def cube_face_st(x, y, z):
     return face, sc * ima + F05, tc * ima + F05
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def texture_cube(h, x, y, z):
     """texture(samplerCube, vec3(x, y, z)): face by table 8.18, then a 2D lookup in that face alone."""
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
     face, s, t = cube_face_st(np.float32(x), np.float32(y), np.float32(z))
-    return _sample_2d(h.storage, face, s, t, h.filter == FILTER_LINEAR, h.fixed, h.wrap_s, h.wrap_t, h.scale, h.border)
+    if h.fixed:
+        return _fixed_2d(h, face, s, t)
+    return _sample_2d(h, face, s, t)
 
 
 @njit(cache=True, inline="always")
@@ -436,7 +430,7 @@ def _fetch(h, k, j, i):
     """
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
-    storage = h.storage
+    storage = _view(h)
     if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
         if storage.shape[3] == 1:
             return F0, F0, F0, F1

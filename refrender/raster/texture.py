@@ -144,7 +144,7 @@ class Texture:
         return tuple(np.float32(c) for c in border)
 
     def handle(self):
-        """A sampling.TextureHandle: the numba value shaders read, referring to `storage` itself.
+        """A sampling.TextureHandle: the tuple shaders read, referring to `storage` itself.
 
         Without derivatives we cannot tell minification from magnification, so different plain
         min and mag filters are not emulated and raise here (set both to the same filter).
@@ -168,10 +168,6 @@ class Texture:
         handle = sampling.TextureHandle(
             self.storage, self.target, filt, fixed, self.wrap_s, self.wrap_t, self.wrap_r, self._border(), scale
         )
-        # Another handle of the same texture, for another thread: numba reference-counts the
-        # storage on every lookup, atomically, and threads sharing one handle serialise on it
-        # (measured: 5x slower on two threads). The pipeline gives each thread its own.
-        handle.fresh = self.handle
         return handle
 
 

@@ -29,20 +29,14 @@ def _pool(n: int) -> ThreadPoolExecutor:
     return _POOL
 
 
-def fresh_textures(textures: tuple) -> tuple:
-    """The textures tuple with a new handle for every texture handle in it (Texture.handle's
-    ``fresh``): a thread of its own does not share reference counts with the others."""
-    return tuple(h.fresh() if hasattr(h, "fresh") else h for h in textures)
-
-
-def parallel_chunks(kernel, n_items: int, *args, min_chunk: int = 1, chunks_per_thread: int = 8,
-                    textures_at: int | None = None) -> None:
+def parallel_chunks(kernel, n_items: int, *args, min_chunk: int = 1,
+                    chunks_per_thread: int = 8) -> None:
     """kernel(lo, hi, *args) over [0, n_items) in chunks; returns when all are done.
 
     Chunks are independent by the caller's contract, so the result does not depend
     on how many threads run them or in which order they finish. Each thread takes the
-    next chunk not yet taken; ``args[textures_at]``, if given, is a textures tuple that
-    each thread but the first gets fresh handles of (fresh_textures).
+    next chunk not yet taken. Every thread gets the same arguments: texture handles hold no
+    reference count (sampling.TextureHandle), so sharing them costs nothing.
     """
     if n_items <= 0:
         return
@@ -60,19 +54,13 @@ def parallel_chunks(kernel, n_items: int, *args, min_chunk: int = 1, chunks_per_
 
     next_chunk = itertools.count()  # next() on it is atomic under the GIL: dynamic scheduling
 
-    def work(targs):
+    def work():
         for k in iter(lambda: next(next_chunk), None):
             if k >= n_chunks:
                 return
-            kernel(bounds[k], bounds[k + 1], *targs)
+            kernel(bounds[k], bounds[k + 1], *args)
 
-    arg_sets = [args]
-    for _ in range(1, threads):
-        if textures_at is None:
-            arg_sets.append(args)
-        else:
-            arg_sets.append(args[:textures_at] + (fresh_textures(args[textures_at]),) + args[textures_at + 1:])
     pool = _pool(threads)
-    futures = [pool.submit(work, arg_sets[t]) for t in range(threads)]
+    futures = [pool.submit(work) for _ in range(threads)]
     for f in futures:
         f.result()

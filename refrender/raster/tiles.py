@@ -25,6 +25,7 @@ so helpers take and return scalars only.
 import numpy as np
 from numba import njit
 
+from refrender.raster.borrow import borrowed, keep_alive
 from refrender.raster.fragment_ops import (DEPTH_UNORM24, blend, blend_unorm8, clamp01, depth_passes,
                                            depth_to_unorm24, float_to_unorm8)
 from refrender.raster.interpolate import FLAT, SMOOTH, evaluate
@@ -97,21 +98,24 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
     write_depth = test_depth and depth_mask
     depth_is_24 = depth_kind == DEPTH_UNORM24
     trace_x, trace_y = np.int64(trace[0]), np.int64(trace[1])
+    # Scratch reused for every fragment. What the shader gets is borrowed (borrow.py): no
+    # reference count, so no atomic operation per fragment; the owners live to keep_alive.
+    frag_coord_mem = np.empty(4, np.float32)
+    inputs_mem = np.empty(n_in, np.float32)
+    out_mem = np.empty((n_outputs, 4), np.float32)
+    frag_coord, inputs, out = borrowed(frag_coord_mem), borrowed(inputs_mem), borrowed(out_mem)
+    uniforms = borrowed(uniforms)     # the caller's array, alive for the whole call
+    z_row = np.empty(TILE, np.float32)
+    oow_row = np.empty(TILE, np.float32)
+    w_row = np.empty(TILE, np.float32)
+    in_row = np.empty((n_in, TILE), np.float32)
+    out_row = np.empty((n_outputs, 4, TILE), np.float32)
+    keep_row = np.zeros(TILE, np.uint8)
     for k in range(lo_tile, hi_tile):
         ti = tile_ids[k]
         first, last = offsets[ti], offsets[ti + 1]
         tx0 = (ti % tiles_x) * TILE
         ty0 = (ti // tiles_x) * TILE
-        # per-tile scratch, reused for every fragment of the tile
-        frag_coord = np.empty(4, np.float32)
-        inputs = np.empty(n_in, np.float32)
-        out = np.empty((n_outputs, 4), np.float32)
-        z_row = np.empty(TILE, np.float32)
-        oow_row = np.empty(TILE, np.float32)
-        w_row = np.empty(TILE, np.float32)
-        in_row = np.empty((n_in, TILE), np.float32)
-        out_row = np.empty((n_outputs, 4, TILE), np.float32)
-        keep_row = np.zeros(TILE, np.uint8)
         for j in range(first, last):
             t = tile_tris[j]
             x_lo = max(bbox[t, 0], tx0)
@@ -236,3 +240,4 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
                             for c in range(nc):
                                 target[y, x, c] = blend(blend_eq, blend_src, blend_dst,
                                                         out_row[o, c, j], s_a, target[y, x, c], d_a)
+    keep_alive(frag_coord_mem, inputs_mem, out_mem)

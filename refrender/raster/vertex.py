@@ -37,7 +37,7 @@ def shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures
     if len(vertex_ids):
         run = bind(shade_vertex_rows, prog.vertex)
         parallel_chunks(run, out.shape[0], attribs, vertex_ids, uniforms, textures, out,
-                        min_chunk=1024, textures_at=3)
+                        min_chunk=1024)
     return out
 
 

@@ -14,7 +14,7 @@ from numba import njit
 
 import kernels_for_tests as K
 from refrender.raster.specialize import bind
-from refrender.raster.threads import fresh_textures, parallel_chunks
+from refrender.raster.threads import parallel_chunks
 
 HERE = Path(__file__).resolve().parent
 
@@ -75,11 +75,21 @@ def test_parallel_chunks_runs_every_item_once(n, threads):
     assert np.all(seen == 1)
 
 
-def test_each_thread_gets_fresh_texture_handles():
+def test_texture_handle_sees_its_storage_and_keeps_it_alive():
+    """Handles carry the storage's address, not a counted reference (sampling.TextureHandle):
+    a write to the storage shows in the next lookup, and the handle keeps the storage alive
+    after its Texture is gone."""
+    import gc
+
     from refrender import raster as gl
 
     tex = gl.Texture(gl.TEXTURE_2D, 2, 2).set_parameters(min_filter=gl.NEAREST, mag_filter=gl.NEAREST)
     h = tex.handle()
-    other = object()
-    fresh = fresh_textures((h, other))
-    assert fresh[0] is not h and fresh[1] is other
+    tex.storage[0, 1, 0] = (255, 0, 51, 255)          # texel (i=0, j=1)
+    del tex
+    gc.collect()
+    _ = [np.full((2, 2, 1, 4), 7, np.uint8) for _ in range(100)]   # reuse freed memory, if any
+    got = gl.sample(h, np.array([[0.25, 0.75]], np.float32))[0]
+    inv255 = np.float32(1.0 / 255.0)                   # eq. 2.1 the llvmpipe way: c * (1/255)
+    expected = np.array([255, 0, 51, 255], np.float32) * inv255
+    assert np.array_equal(got, expected)

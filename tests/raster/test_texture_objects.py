@@ -1,12 +1,14 @@
 """Texture objects (GL 4.3 §8.5, §8.10, §8.21): storage layout, initial state, uploads, user errors,
-and handles used the way draws use them (inside parallel loops, reading storage in place)."""
+and handles used the way draws use them (shared by the pool's threads, reading storage in place)."""
 
+import numba
 import numpy as np
 import pytest
-from numba import njit, prange
+from numba import njit
 
 from refrender import raster as gl
 from refrender.errors import UserError
+from refrender.raster.threads import parallel_chunks
 
 
 def test_storage_layout_and_initial_state():
@@ -49,10 +51,10 @@ def test_rendering_into_storage_is_seen_by_sampling():
     assert gl.sample(handle, [[0.1, 0.2, 1.0]]).tolist() == [[0.25, 0.5, 0.75, 1.0]]
 
 
-@njit(parallel=True)
-def _rows_in_parallel(textures, out):
-    """The shape of a draw: a textures tuple used inside prange, one lookup per pixel."""
-    for y in prange(out.shape[0]):
+@njit(nogil=True)
+def _rows(lo, hi, textures, out):
+    """The shape of a draw: rows [lo, hi) on one of the pool's threads, one lookup per pixel."""
+    for y in range(lo, hi):
         for x in range(out.shape[1]):
             s = (np.float32(x) + np.float32(0.5)) / np.float32(out.shape[1])
             t = (np.float32(y) + np.float32(0.5)) / np.float32(out.shape[0])
@@ -65,7 +67,7 @@ def _rows_in_parallel(textures, out):
             out[y, x, 3] = gl.texel_fetch_2d(textures[0], x % 4, y % 3)[2]
 
 
-def test_handles_work_inside_parallel_loops_and_match_serial_lookups():
+def test_handles_shared_by_threads_match_serial_lookups():
     rng = np.random.default_rng(40)
     t2 = gl.Texture(gl.TEXTURE_2D, 4, 3, data=rng.integers(0, 256, (1, 3, 4, 4), dtype=np.uint8))
     t3 = gl.Texture(gl.TEXTURE_3D, 4, 4, 4, internal_format=gl.RGBA32F, data=rng.random((4, 4, 4, 4)))
@@ -73,7 +75,12 @@ def test_handles_work_inside_parallel_loops_and_match_serial_lookups():
     for tex in (t2, t3, tc):
         tex.set_parameters(min_filter=gl.LINEAR, wrap_s=gl.CLAMP_TO_EDGE)
     out = np.zeros((9, 7, 4), np.float32)
-    _rows_in_parallel((t2.handle(), t3.handle(), tc.handle()), out)
+    old = numba.get_num_threads()
+    numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+    try:    # all threads share the same handles, as a draw's do (sampling.TextureHandle)
+        parallel_chunks(_rows, out.shape[0], (t2.handle(), t3.handle(), tc.handle()), out)
+    finally:
+        numba.set_num_threads(old)
     y, x = np.mgrid[0:9, 0:7]
     s = ((x + 0.5) / 7).astype(np.float32).ravel()
     t = ((y + 0.5) / 9).astype(np.float32).ravel()
