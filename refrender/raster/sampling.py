@@ -220,10 +220,13 @@ def _fixed_coord(s, size, mode):
 
     c = round_to_nearest_even(s * size * 256) - 128 (the -1/2 of eq. 8.8), i0 = c >> 8,
     weight = c & 255, then table 8.19's wrap on the integer texel pair. Non-power-of-two REPEAT
-    wraps first in float: c from fract(s) * size * 256, then i0 = -1 becomes size - 1.
+    wraps first in float: c from fract(s) * size * 256, then i0 = -1 becomes size - 1. Every index
+    returned is in [0, size) whatever s is (NaN and infinities included).
     """
     if mode == REPEAT and (size & (size - 1)) != 0:
-        f = s - np.float32(_floor(_sanitize(s)))  # fract(s), in [0, 1]
+        # fract(s) in [0, 1]: exact for |s| < 2^30, 0 beyond (float32 values >= 2^24 are integers)
+        # and for NaN and infinities, so that every index below is in range
+        f = s - np.float32(_floor(s)) if abs(s) < COORD_LIMIT else F0
         c = np.int64(np.rint(_sanitize(f * np.float32(size) * F256))) - 128
         i0 = c >> 8
         if i0 < 0:
@@ -406,6 +409,8 @@ def cube_face_st(x, y, z):
             face, sc, tc, ma = 2, x, z, ay
         else:
             face, sc, tc, ma = 3, x, -z, ay
+    if ma == F0:  # the direction (0, 0, 0): undefined in GL; the centre of +Z, not a division by 0
+        return face, F05, F05
     ima = F05 / ma
     return face, sc * ima + F05, tc * ima + F05
 

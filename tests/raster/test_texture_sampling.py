@@ -310,3 +310,46 @@ def test_incomplete_texture_samples_0001(min_filter):
         if target != gl.TEXTURE_CUBE_MAP:
             indices = np.zeros((3, coords.shape[1]), np.int64) + [[0], [1], [2]]
             np.testing.assert_array_equal(gl.fetch(tex, indices), np.float32([[0, 0, 0, 1]] * 3))
+
+
+NON_FINITE = [np.nan, np.inf, -np.inf, 1e30, -1e30, 2.0**31, -(2.0**31)]
+
+
+@pytest.mark.parametrize("filt", [gl.LINEAR, gl.NEAREST])
+@pytest.mark.parametrize("fmt", ["RGBA8", "R8", "RGBA32F"])
+def test_non_finite_and_huge_coordinates_read_inside_the_texture(fmt, filt):
+    """GL leaves NaN and infinite coordinates undefined; refrender defines them (docs/semantics.md):
+    every texel read is inside the storage and the result is repeatable. For REPEAT on a size
+    that is not a power of two, whose fixed-point path wraps in float, fract(s) of a huge, infinite
+    or NaN s is 0 (exact for finite |s| >= 2^24, which are integers), so the sample equals the one
+    at s = 0."""
+    rng = np.random.default_rng(31)
+    channels, dtype = {"RGBA8": (4, np.uint8), "R8": (1, np.uint8), "RGBA32F": (4, np.float32)}[fmt]
+    data = (rng.integers(0, 256, (1, 5, 6, channels)).astype(dtype) if dtype == np.uint8
+            else rng.random((1, 5, 6, channels)).astype(dtype))
+    tex = make(gl.TEXTURE_2D, data, min_filter=filt, mag_filter=filt, wrap_s=gl.REPEAT, wrap_t=gl.REPEAT)
+    t = np.float32(0.3)
+    coords = np.array([[s, t] for s in NON_FINITE] + [[t, s] for s in NON_FINITE], np.float32)
+    got = gl.sample(tex, coords)
+    assert np.all(np.isfinite(got)) and np.array_equal(got, gl.sample(tex, coords))
+    if dtype == np.uint8 and filt == gl.LINEAR:      # the fixed-point path: fract -> 0
+        at_zero = gl.sample(tex, np.array([[0.0, t], [t, 0.0]], np.float32))
+        n = len(NON_FINITE)
+        assert np.array_equal(got[:n], np.broadcast_to(at_zero[0], (n, 4)))
+        assert np.array_equal(got[n:], np.broadcast_to(at_zero[1], (n, 4)))
+
+
+def test_cube_zero_direction_reads_the_centre_of_positive_z():
+    """Direction (0, 0, 0) is undefined in GL (table 8.18 divides by |m_a| = 0); refrender takes the
+    tie rule's face (+Z) at its centre, s = t = 1/2, instead of dividing by zero."""
+    rng = np.random.default_rng(32)
+    storage = rng.integers(0, 256, (6, 4, 4, 4), dtype=np.uint8)
+    tex = make(gl.TEXTURE_CUBE_MAP, storage, min_filter=gl.LINEAR, mag_filter=gl.LINEAR,
+               wrap_s=gl.CLAMP_TO_EDGE, wrap_t=gl.CLAMP_TO_EDGE)
+    got = gl.sample(tex, np.array([[0.0, 0.0, 0.0], [-0.0, 0.0, -0.0]], np.float32))
+    # +Z face centre on a 4x4 face: u = v = 2, so LINEAR averages texels (1..2, 1..2) with weights 1/2
+    centre = storage[4, 1:3, 1:3].astype(np.int64)
+    row = (centre[:, 0] * 128 + centre[:, 1] * 128 + 128) >> 8          # llvmpipe's 8-bit lerp, w = 128
+    value = (row[0] * 128 + row[1] * 128 + 128) >> 8
+    expected = value.astype(np.float32) * np.float32(1.0 / 255.0)
+    assert np.array_equal(got, np.stack([expected, expected]))
