@@ -7,8 +7,10 @@ fragment on the same cache line, which cost more than the shading itself and mak
 that share the array stall each other. An array whose meminfo is NULL has no count: numba's
 NRT_incref / NRT_decref return at once. Two ways to make one:
 
-- `borrowed(a)`: `a` itself (same data, shape, strides) with meminfo NULL. The caller keeps
-  `a` alive for as long as the borrowed array is used (`keep_alive(a)` after the last use);
+- `borrowed(a)`: `a` itself (same data, shape, strides) with meminfo NULL, or a tuple of
+  arrays with each borrowed. The caller keeps `a` alive for as long as the borrowed array is
+  used (a kernel's arguments are alive for the whole call; a local array needs
+  `keep_alive(a)` after the last use). Views of a borrowed array are borrowed too;
 - `array_at(address, kind, shape)`: a C-contiguous array of `kind`'s dtype over the memory at
   an integer address (what numba.carray does from a pointer). Texture handles use it
   (sampling.TextureHandle); the Python handle object keeps the memory alive.
@@ -21,19 +23,31 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 
+def _borrow_one(context, builder, arrty, value):
+    ary = context.make_array(arrty)(context, builder, value=value)
+    ary.meminfo = cgutils.get_null_value(ary.meminfo.type)
+    ary.parent = cgutils.get_null_value(ary.parent.type)
+    return ary._getvalue()
+
+
 @intrinsic
 def borrowed(typingctx, arr):
-    """`arr` with meminfo NULL: not reference-counted, not freed through this value."""
-    if not isinstance(arr, types.Array):
-        return None
+    """`arr` with meminfo NULL: not reference-counted, not freed through this value. `arr` is
+    an array or a tuple of arrays (each element borrowed)."""
+    if isinstance(arr, types.Array):
+        def codegen(context, builder, signature, args):
+            return _borrow_one(context, builder, arr, args[0])
 
-    def codegen(context, builder, signature, args):
-        ary = context.make_array(arr)(context, builder, value=args[0])
-        ary.meminfo = cgutils.get_null_value(ary.meminfo.type)
-        ary.parent = cgutils.get_null_value(ary.parent.type)
-        return ary._getvalue()
+        return arr(arr), codegen
+    if isinstance(arr, types.BaseTuple) and all(isinstance(t, types.Array) for t in arr):
+        def codegen_tuple(context, builder, signature, args):
+            value = args[0]
+            for n, t in enumerate(arr):
+                value = builder.insert_value(value, _borrow_one(context, builder, t, builder.extract_value(value, n)), n)
+            return value
 
-    return arr(arr), codegen
+        return arr(arr), codegen_tuple
+    return None
 
 
 @njit(cache=True)

@@ -25,6 +25,7 @@ Implementation-defined choices (docs/semantics.md):
 import numpy as np
 from numba import njit
 
+from refrender.raster.borrow import borrowed, keep_alive
 from refrender.raster.interpolate import fma32
 
 F0 = np.float32(0.0)
@@ -146,6 +147,9 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
     n_verts = verts.shape[0]
     stride = verts.shape[1]
     nv = stride - 4
+    # Inside the loops every array is a borrowed view (borrow.py): the rows and slices taken
+    # per triangle then cost no atomic reference counting. The owners outlive the loops.
+    verts = borrowed(verts)
     codes = np.empty(n_verts, np.int64)
     for i in range(n_verts):
         codes[i] = clip_code(verts[i])
@@ -160,8 +164,10 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
     out_pos = np.empty((capacity, 3, 4), np.float32)
     out_var = np.empty((capacity, 3, nv), np.float32)
     src = np.empty(capacity, np.int64)
-    poly = np.empty((MAX_POLY, stride), np.float32)
-    tmp = np.empty((MAX_POLY, stride), np.float32)
+    poly_mem = np.empty((MAX_POLY, stride), np.float32)
+    tmp_mem = np.empty((MAX_POLY, stride), np.float32)
+    poly, tmp = borrowed(poly_mem), borrowed(tmp_mem)
+    pos_out, var_out = borrowed(out_pos), borrowed(out_var)
     k = 0
     for t in range(n_tris):
         c0, c1, c2 = codes[tris[t, 0]], codes[tris[t, 1]], codes[tris[t, 2]]
@@ -182,7 +188,7 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
         if not finite:
             continue
         if (c0 | c1 | c2) == 0:
-            _emit(poly, 0, 1, 2, vp, out_pos, out_var, k, True)
+            _emit(poly, 0, 1, 2, vp, pos_out, var_out, k, True)
             src[k] = t
             k += 1
             continue
@@ -210,9 +216,10 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
         for j in range(2, n):
             # llvmpipe's emit_poly: the polygon's first vertex stays the provoking one
             if last_convention:
-                _emit(poly, j - 1, j, 0, vp, out_pos, out_var, k, False)
+                _emit(poly, j - 1, j, 0, vp, pos_out, var_out, k, False)
             else:
-                _emit(poly, 0, j - 1, j, vp, out_pos, out_var, k, False)
+                _emit(poly, 0, j - 1, j, vp, pos_out, var_out, k, False)
             src[k] = t
             k += 1
+    keep_alive(poly_mem, tmp_mem)
     return out_pos[:k], out_var[:k], src[:k]

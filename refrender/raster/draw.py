@@ -122,8 +122,12 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(edges):
         # Non-empty tiles, run in chunks on threads: each tile is one thread's, so the
-        # per-pixel order is the submission order whatever the thread count.
-        tile_ids = np.flatnonzero(offsets[1:] > offsets[:-1]).astype(np.int64)
+        # per-pixel order is the submission order whatever the thread count. Busiest
+        # tiles first (by triangle count; a stable sort), so that the threads' last
+        # chunks are small ones and they finish together.
+        counts = offsets[1:] - offsets[:-1]
+        tile_ids = np.flatnonzero(counts > 0).astype(np.int64)
+        tile_ids = tile_ids[np.argsort(-counts[tile_ids], kind="stable")]
         run = bind(shade_tiles, prog.fragment)
         parallel_chunks(run, len(tile_ids), tile_ids, offsets, tile_tris, tiles_x, edges, bias,
                         bbox, planes, front, prog.interpolation, uniforms, textures,

@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from refrender.errors import UserError
+from refrender.raster.borrow import borrowed
 from refrender.raster.specialize import bind
 from refrender.raster.threads import parallel_chunks
 
@@ -22,6 +23,8 @@ from refrender.raster.threads import parallel_chunks
 # of the points; invocations are independent, so any split gives the same bytes.
 @njit(nogil=True, error_model="numpy")
 def run_geometry_points(gs, lo, hi, points, uniforms, textures, out, ends, counts):
+    # borrowed views (borrow.py): the caller's arrays, alive for the whole call
+    points, uniforms, out, ends = borrowed(points), borrowed(uniforms), borrowed(out), borrowed(ends)
     for i in range(lo, hi):
         counts[i] = gs(points[i], uniforms, textures, out[i], ends[i])
 

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from refrender.raster import constants as C
+from refrender.raster.borrow import borrowed, keep_alive
 from refrender.raster.interpolate import triangle_planes
 
 TILE = 64
@@ -54,6 +55,7 @@ def setup_triangles(pos, var, src, interp, cull_front, cull_back, front_is_ccw, 
     """
     k_in = pos.shape[0]
     nv = var.shape[2]
+    pos, var = borrowed(pos), borrowed(var)    # rows taken per triangle: no reference counting
     edges = np.empty((k_in, 3, 3), np.int64)
     bias = np.empty((k_in, 3), np.int64)
     bbox = np.empty((k_in, 4), np.int64)
@@ -61,10 +63,12 @@ def setup_triangles(pos, var, src, interp, cull_front, cull_back, front_is_ccw, 
     planes = np.empty((k_in, 2 + nv, 3), np.float32)
     src2 = np.empty(k_in, np.int64)
     front = np.empty(k_in, np.uint8)
+    planes_out = borrowed(planes)
     xs = np.empty(3, np.int64)
     ys = np.empty(3, np.int64)
     order = np.empty(3, np.int64)
-    porder = np.empty(3, np.int64)
+    porder_mem = np.empty(3, np.int64)
+    porder = borrowed(porder_mem)
     m = 0
     for t in range(k_in):
         for j in range(3):
@@ -113,10 +117,11 @@ def setup_triangles(pos, var, src, interp, cull_front, cull_back, front_is_ccw, 
             porder[0], porder[1], porder[2] = 1, 0, 2
         else:
             porder[0], porder[1], porder[2] = 0, 2, 1
-        triangle_planes(pos[t], var[t], porder, interp, planes[m])
+        triangle_planes(pos[t], var[t], porder, interp, planes_out[m])
         src2[m] = src[t]
         front[m] = 1 if is_front else 0
         m += 1
+    keep_alive(porder_mem)
     return edges[:m], bias[:m], bbox[:m], area[:m], planes[:m], src2[:m], front[:m]
 
 

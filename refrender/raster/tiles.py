@@ -104,7 +104,10 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
     inputs_mem = np.empty(n_in, np.float32)
     out_mem = np.empty((n_outputs, 4), np.float32)
     frag_coord, inputs, out = borrowed(frag_coord_mem), borrowed(inputs_mem), borrowed(out_mem)
-    uniforms = borrowed(uniforms)     # the caller's array, alive for the whole call
+    # The caller's arrays, alive for the whole call: borrowed, so that taking a triangle's
+    # planes or an attachment out of its tuple costs no atomic operation (per row, that
+    # was most of the time of small triangles).
+    uniforms, planes, colors8, colorsf = borrowed(uniforms), borrowed(planes), borrowed(colors8), borrowed(colorsf)
     z_row = np.empty(TILE, np.float32)
     oow_row = np.empty(TILE, np.float32)
     w_row = np.empty(TILE, np.float32)

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from refrender.errors import UserError
+from refrender.raster.borrow import borrowed
 from refrender.raster.specialize import bind
 from refrender.raster.threads import parallel_chunks
 
@@ -21,6 +22,9 @@ from refrender.raster.threads import parallel_chunks
 @njit(nogil=True, error_model="numpy")
 def shade_vertex_rows(vs, lo, hi, attribs, vertex_ids, uniforms, textures, out):
     n = vertex_ids.shape[0]
+    # borrowed views (borrow.py): the caller's arrays, alive for the whole call; no atomic
+    # reference counting per vertex for the rows handed to the shader
+    attribs, uniforms, out = borrowed(attribs), borrowed(uniforms), borrowed(out)
     for row in range(lo, hi):
         inst, i = row // n, row % n
         vs(attribs, vertex_ids[i], inst, uniforms, textures, out[row])
