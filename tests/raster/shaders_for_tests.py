@@ -13,6 +13,7 @@ from refrender import raster as gl
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
+F05 = np.float32(0.5)
 
 
 @njit(cache=True)
@@ -70,6 +71,20 @@ def fs_discard(frag_coord, inputs, front_facing, uniforms, textures, out):
     for c in range(4):
         out[0, c] = inputs[c]
     return inputs[0] >= np.float32(0.5)
+
+
+@njit(cache=True)
+def fs_textures(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """Output 0 = a cube lookup (direction inputs[0:3]) plus a 3D lookup at inputs[0:3];
+    output 1 = a 2D lookup at inputs[0:2] in textures[2] (any filter, any format)."""
+    c = gl.texture_cube(textures[0], inputs[0] - F05, inputs[1] - F05, inputs[2] - F05)
+    v = gl.texture_3d(textures[1], inputs[0], inputs[1], inputs[2])
+    for k in range(4):
+        out[0, k] = c[k] * F05 + v[k] * F05
+    t = gl.texture_2d(textures[2], inputs[0] * np.float32(3.0), inputs[1])
+    for k in range(4):
+        out[1, k] = t[k]
+    return True
 
 
 def program(n_vs_out, fragment=fs_inputs, n_outputs=1, interpolation=None, vertex=vs_clip):

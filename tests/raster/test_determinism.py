@@ -3,7 +3,8 @@ gives the same bytes with NUMBA_NUM_THREADS=1 and 2 and in separate processes.
 
 The scene spans many 64x64 tiles, overlaps heavily (depth test, blending, three
 draw buffers including RGBA32F) and crosses the near plane, so any thread-order
-dependence in binning or per-tile shading would show up in the hash.
+dependence in binning or per-tile shading would show up in the hash. A second draw
+samples textures by both filter paths (the threads share the texture handles).
 """
 
 import hashlib
@@ -22,7 +23,7 @@ ROOT = HERE.parents[1]
 
 def render_hash():
     sys.path.insert(0, str(HERE))
-    from shaders_for_tests import fs_inputs, program
+    from shaders_for_tests import fs_inputs, fs_textures, program
 
     rng = np.random.default_rng(99)
     n = 400
@@ -39,6 +40,17 @@ def render_hash():
                      blend_src=gl.SRC_ALPHA, blend_dst=gl.ONE_MINUS_SRC_ALPHA)
     gl.draw_arrays(fb, state, program(4, fs_inputs, n_outputs=3), gl.TRIANGLES, 0, 3 * n,
                    attribs=attribs)
+    # A second draw through the texture paths: fixed-point cube and trilinear 3D lookups
+    # (RGBA8 LINEAR) and a float-path 2D one (RGBA32F, CLAMP_TO_BORDER), blended on top.
+    cube = gl.Texture(gl.TEXTURE_CUBE_MAP, 16, 16, data=rng.integers(0, 256, (6, 16, 16, 4), dtype=np.uint8))
+    vol = gl.Texture(gl.TEXTURE_3D, 8, 6, depth=5, data=rng.integers(0, 256, (5, 6, 8, 4), dtype=np.uint8))
+    flat = gl.Texture(gl.TEXTURE_2D, 7, 5, internal_format=gl.RGBA32F,
+                      data=rng.random((1, 5, 7, 4)).astype(np.float32))
+    for tex, wrap in ((cube, gl.CLAMP_TO_EDGE), (vol, gl.REPEAT), (flat, gl.CLAMP_TO_BORDER)):
+        tex.set_parameters(min_filter=gl.LINEAR, mag_filter=gl.LINEAR, wrap_s=wrap, wrap_t=wrap, wrap_r=wrap,
+                           border_color=(0.5, 0.25, 1.0, 0.75))
+    gl.draw_arrays(fb, state, program(4, fs_textures, n_outputs=2), gl.TRIANGLES, 0, 3 * n,
+                   attribs=attribs, textures=(cube.handle(), vol.handle(), flat.handle()))
     digest = hashlib.sha256()
     for array in fb.color + [fb.depth]:
         digest.update(np.ascontiguousarray(array).tobytes())
