@@ -52,6 +52,8 @@ GL_SCISSOR_TEST = 0x0C11
 GL_FRAMEBUFFER = 0x8D40
 GL_COLOR_ATTACHMENT0 = 0x8CE0
 GL_DEPTH_ATTACHMENT = 0x8D00
+GL_DEPTH_COMPONENT = 0x1902
+GL_FLOAT = 0x1406
 GL_FRAMEBUFFER_COMPLETE = 0x8CD5
 GL_TEXTURE_CUBE_MAP_POSITIVE_X = 0x8515
 GL_TEXTURE_MIN_FILTER = 0x2801
@@ -95,6 +97,10 @@ class _GL:
         "glBindTexture": (ctypes.c_uint, ctypes.c_uint),
         "glTexParameteri": (ctypes.c_uint, ctypes.c_uint, ctypes.c_int),
         "glTexParameterfv": (ctypes.c_uint, ctypes.c_uint, ctypes.POINTER(ctypes.c_float)),
+        "glGenTextures": (ctypes.c_int, ctypes.POINTER(ctypes.c_uint)),
+        "glDeleteTextures": (ctypes.c_int, ctypes.POINTER(ctypes.c_uint)),
+        "glTexImage2D": (ctypes.c_uint, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int,
+                         ctypes.c_int, ctypes.c_uint, ctypes.c_uint, ctypes.c_void_p),
     }
 
     def __init__(self):
@@ -172,7 +178,7 @@ class TwinFramebuffer:
     """A GL framebuffer object shaped like gl.Framebuffer (§9.2).
 
     colors: formats (RGBA8, RGBA32F) or (TwinTexture cube, face) pairs to render
-    into a cube face; depth: DEPTH_COMPONENT24 or None.
+    into a cube face; depth: DEPTH_COMPONENT24, DEPTH_COMPONENT32F or None.
     """
 
     def __init__(self, twin, width, height, colors=(C.RGBA8,), depth=C.DEPTH_COMPONENT24):
@@ -198,12 +204,25 @@ class TwinFramebuffer:
                 target, glo = C.TEXTURE_2D, tex.glo
             self._color_dtypes.append(dtype)
             raw.glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, target, glo, 0)
-        if depth is not None:
-            if depth != C.DEPTH_COMPONENT24:
-                raise ValueError("gltwin: only DEPTH_COMPONENT24 depth buffers are supported")
+        self._depth_texture = None
+        if depth == C.DEPTH_COMPONENT24:
             dtex = ctx.depth_texture((width, height))   # moderngl: GL_DEPTH_COMPONENT24
             self._keep.append(dtex)
             raw.glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, C.TEXTURE_2D, dtex.glo, 0)
+        elif depth == C.DEPTH_COMPONENT32F:              # moderngl has no float depth textures
+            name = ctypes.c_uint(0)
+            raw.glGenTextures(1, ctypes.byref(name))
+            raw.glBindTexture(C.TEXTURE_2D, name.value)
+            raw.glTexImage2D(C.TEXTURE_2D, 0, C.DEPTH_COMPONENT32F, width, height, 0,
+                             GL_DEPTH_COMPONENT, GL_FLOAT, None)
+            raw.glTexParameteri(C.TEXTURE_2D, GL_TEXTURE_MIN_FILTER, C.NEAREST)
+            raw.glTexParameteri(C.TEXTURE_2D, GL_TEXTURE_MAG_FILTER, C.NEAREST)
+            raw.glBindTexture(C.TEXTURE_2D, 0)
+            self._depth_texture = name
+            raw.glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, C.TEXTURE_2D, name.value, 0)
+        elif depth is not None:
+            raise ValueError("gltwin: depth buffers are DEPTH_COMPONENT24 or DEPTH_COMPONENT32F")
+        self.depth_format = depth
         status = raw.glCheckFramebufferStatus(GL_FRAMEBUFFER)
         if status != GL_FRAMEBUFFER_COMPLETE:
             raise RuntimeError(f"gltwin: framebuffer incomplete ({status:#x})")
@@ -243,11 +262,17 @@ class TwinFramebuffer:
 
     @property
     def depth(self):
-        """DEPTH24 as uint32 k (value k / (2^24 - 1)), like refrender's fb.depth."""
+        """Like refrender's fb.depth: DEPTH24 as uint32 k (value k / (2^24 - 1)), DEPTH32F as
+        float32 (glReadPixels with GL_FLOAT returns the stored values of a float buffer)."""
+        if self.depth_format == C.DEPTH_COMPONENT32F:
+            data = self.fbo.read(components=1, attachment=-1, dtype="f4")
+            return np.frombuffer(data, np.float32).reshape(self.height, self.width).copy()
         data = self.fbo.read(components=1, attachment=-1, dtype="u4")
         return np.frombuffer(data, np.uint32).reshape(self.height, self.width) >> np.uint32(8)
 
     def read_depth(self):
+        if self.depth_format == C.DEPTH_COMPONENT32F:
+            return self.depth.astype(np.float64)
         return self.depth.astype(np.float64) / float(2 ** 24 - 1)
 
 

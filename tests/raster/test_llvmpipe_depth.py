@@ -1,5 +1,5 @@
-"""Cross-check of DEPTH_COMPONENT24 values against Mesa llvmpipe (GL 4.3 §13.6.1,
-§14.6.1 eq. 14.10, §17.3.6).
+"""Cross-check of DEPTH_COMPONENT24 and DEPTH_COMPONENT32F values against Mesa llvmpipe
+(GL 4.3 §13.6.1, §14.6.1 eq. 14.10, §17.3.6).
 
 Seeded overlapping perspective triangles (some crossing the near plane) are drawn
 with the depth test on, for every depth function (§17.3.6), glDepthRange (including
@@ -67,14 +67,12 @@ CASES = {
 }
 
 
-@pytest.mark.parametrize("case", list(CASES))
-def test_depth24_within_one_unit(twin, case):
+def draw_case(twin, case, depth_format):
+    """Both framebuffers after the case's passes: (ours, llvmpipe's)."""
     passes, clear_depth = CASES[case]
     rng = np.random.default_rng(SEED)
     tris = perspective_triangles(rng, 300)
-
-    ours, theirs = twin.framebuffer_pair(SIZE, SIZE, depth=gl.DEPTH_COMPONENT24,
-                                         clear_depth=clear_depth)
+    ours, theirs = twin.framebuffer_pair(SIZE, SIZE, depth=depth_format, clear_depth=clear_depth)
     prog = gl.Program(vertex=gltwin.pass_through_vs, fragment=gltwin.colour_fs, n_vs_out=4,
                       interpolation=(gl.FLAT,) * 4)
     gl_prog = twin.program(GL_VS, GL_FS)
@@ -83,18 +81,48 @@ def test_depth24_within_one_unit(twin, case):
         attribs = id_attribs(tris, id_offset)
         gl.draw_arrays(ours, state, prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs)
         twin.draw_arrays(theirs, state, gl_prog, gl.TRIANGLES, 0, len(attribs), attribs=attribs)
+    return ours, theirs
 
-    our_depth, gl_depth = np.asarray(ours.depth).astype(np.int64), theirs.depth.astype(np.int64)
+
+def covered_and_ids(case, ours, theirs):
     our_id, gl_id = np.asarray(ours.color[0]), theirs.color[0]
     covered_ours, covered_gl = our_id[..., 3] > 0, gl_id[..., 3] > 0
     assert np.array_equal(covered_ours, covered_gl), "covered pixels differ"
-    if len(passes) > 1:
+    if len(CASES[case][0]) > 1:
         second = (gl_id[..., 0].astype(np.int64) + 256 * gl_id[..., 1].astype(np.int64)) > 300
         print(f"{case}: {int(second.sum())} pixels taken by the second pass in llvmpipe")
+    return covered_gl, our_id, gl_id
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_depth24_within_one_unit(twin, case):
+    ours, theirs = draw_case(twin, case, gl.DEPTH_COMPONENT24)
+    covered_gl, our_id, gl_id = covered_and_ids(case, ours, theirs)
+    our_depth, gl_depth = np.asarray(ours.depth).astype(np.int64), theirs.depth.astype(np.int64)
     # compared over the covered pixels only (the cleared ones agree trivially)
     _, total, worst, within = gltwin.compare(f"{case}: DEPTH24 (units)", our_depth[covered_gl],
                                              gl_depth[covered_gl], 1)
     exact_id, _, _, _ = gltwin.compare(f"{case}: winning triangle", our_id[covered_gl][:, None],
                                        gl_id[covered_gl][:, None])
     assert within == total, f"DEPTH24 differs by up to {worst} units"
+    assert total - exact_id <= max(2, total // 500), "too many pixels keep another triangle"
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_depth32f_matches(twin, case):
+    """DEPTH_COMPONENT32F: the stored float32 z_w (clamped to [0, 1], §13.6.1) compared in
+    units in the last place; the issue asks DEPTH24 within 1 unit, and the same bound is
+    held here for the float buffer (1 ulp of z_w)."""
+    ours, theirs = draw_case(twin, case, gl.DEPTH_COMPONENT32F)
+    covered_gl, our_id, gl_id = covered_and_ids(case, ours, theirs)
+    our_depth, gl_depth = np.asarray(ours.depth), theirs.depth
+    assert our_depth.dtype == np.float32 and gl_depth.dtype == np.float32
+    # float32 bit patterns of non-negative values are ordered like the values: their
+    # difference is the distance in ulps
+    our_bits = our_depth[covered_gl].view(np.int32).astype(np.int64)
+    gl_bits = gl_depth[covered_gl].view(np.int32).astype(np.int64)
+    _, total, worst, within = gltwin.compare(f"{case}: DEPTH32F (ulps)", our_bits, gl_bits, 1)
+    exact_id, _, _, _ = gltwin.compare(f"{case}: winning triangle (DEPTH32F)",
+                                       our_id[covered_gl][:, None], gl_id[covered_gl][:, None])
+    assert within == total, f"DEPTH32F differs by up to {worst} ulps"
     assert total - exact_id <= max(2, total // 500), "too many pixels keep another triangle"
