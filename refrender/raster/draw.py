@@ -134,7 +134,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
                         prog.n_outputs, c8, i8, b8, n8, cf, i_f, bf, nf,
                         state.blend_src, state.blend_dst, state.blend_equation,
                         d24, dfl, depth_kind, state.depth_test, state.depth_func,
-                        state.depth_mask, trace_buf)
+                        state.depth_mask, trace_buf, True if prog.lanes else None)
     if trace is None:
         return None
     return _trace_rows(trace_buf, src2, prim_id, instance)

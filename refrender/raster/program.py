@@ -28,7 +28,7 @@ class Program:
     """A linked program (§7.3). Attributes mirror the constructor's keywords."""
 
     def __init__(self, vertex, fragment, geometry=None, n_vs_out=0, n_gs_out=0,
-                 gs_max_vertices=0, interpolation=None, n_outputs=1):
+                 gs_max_vertices=0, interpolation=None, n_outputs=1, lanes=False):
         self.vertex = _check_shader(vertex, "vertex", True)
         self.fragment = _check_shader(fragment, "fragment", True)
         self.geometry = _check_shader(geometry, "geometry", False)
@@ -36,6 +36,7 @@ class Program:
         self.n_gs_out = int(n_gs_out)
         self.gs_max_vertices = int(gs_max_vertices)
         self.n_outputs = int(n_outputs)
+        self.lanes = bool(lanes)     # shade 8 fragments at once (raster/lanes.py)
         if self.n_vs_out < 0 or self.n_gs_out < 0 or self.n_outputs < 1:
             raise UserError("raster Program: n_vs_out and n_gs_out must be >= 0 and "
                             f"n_outputs >= 1 (got {n_vs_out}, {n_gs_out}, {n_outputs})")

@@ -37,10 +37,13 @@ import numpy as np
 from typing import NamedTuple
 
 from numba import njit, types
+from numba.extending import overload
 
 from refrender.raster.borrow import array_at
 from refrender.raster.constants import CLAMP_TO_BORDER, CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT, TEXTURE_2D, TEXTURE_3D
 from refrender.raster.fixed_filter import filter_texels
+from refrender.raster.lanes import WIDTH, as_lanes, f32x8, lane, with_lane
+from refrender.raster.lanes_sampling import fixed_cube8, fixed_grid8
 
 
 
@@ -364,26 +367,6 @@ def _sample_3d(h, s, t, r):
 
 
 @njit(cache=True, inline="always")
-def texture_2d(h, s, t):
-    """texture(sampler2D, vec2(s, t)) (§8.14-8.15, §11.1.3.5 for the incomplete case)."""
-    if h.filter == FILTER_INCOMPLETE:
-        return F0, F0, F0, F1
-    if h.fixed:
-        return _fixed_2d(h, 0, np.float32(s), np.float32(t))
-    return _sample_2d(h, 0, np.float32(s), np.float32(t))
-
-
-@njit(cache=True, inline="always")
-def texture_3d(h, s, t, r):
-    """texture(sampler3D, vec3(s, t, r)): NEAREST or trilinear LINEAR (eq. 8.10)."""
-    if h.filter == FILTER_INCOMPLETE:
-        return F0, F0, F0, F1
-    if h.fixed:
-        return _fixed_3d(h, np.float32(s), np.float32(t), np.float32(r))
-    return _sample_3d(h, np.float32(s), np.float32(t), np.float32(r))
-
-
-@njit(cache=True, inline="always")
 def cube_face_st(x, y, z):
     """(face, s, t) for direction (x, y, z) by table 8.18.
 
@@ -416,14 +399,123 @@ def cube_face_st(x, y, z):
 
 
 @njit(cache=True, inline="always")
+def texture_2d(h, s, t):
+    """texture(sampler2D, vec2(s, t)) (§8.14-8.15, §11.1.3.5 for the incomplete case)."""
+    return _texture_2d(h, s, t)
+
+
+@njit(cache=True, inline="always")
+def texture_3d(h, s, t, r):
+    """texture(sampler3D, vec3(s, t, r)): NEAREST or trilinear LINEAR (eq. 8.10)."""
+    return _texture_3d(h, s, t, r)
+
+
+@njit(cache=True, inline="always")
 def texture_cube(h, x, y, z):
     """texture(samplerCube, vec3(x, y, z)): face by table 8.18, then a 2D lookup in that face alone."""
+    return _texture_cube(h, x, y, z)
+
+
+# Each texture function has a scalar form and a lanes form (eight fragments, lanes.py), chosen
+# by the coordinates' type; both give the same bits lane by lane.
+
+
+def _texture_2d(h, s, t):
+    raise NotImplementedError("jitted code only")
+
+
+def _texture_3d(h, s, t, r):
+    raise NotImplementedError("jitted code only")
+
+
+def _texture_cube(h, x, y, z):
+    raise NotImplementedError("jitted code only")
+
+
+def _texture_2d_scalar(h, s, t):
+    if h.filter == FILTER_INCOMPLETE:
+        return F0, F0, F0, F1
+    if h.fixed:
+        return _fixed_2d(h, 0, np.float32(s), np.float32(t))
+    return _sample_2d(h, 0, np.float32(s), np.float32(t))
+
+
+def _texture_3d_scalar(h, s, t, r):
+    if h.filter == FILTER_INCOMPLETE:
+        return F0, F0, F0, F1
+    if h.fixed:
+        return _fixed_3d(h, np.float32(s), np.float32(t), np.float32(r))
+    return _sample_3d(h, np.float32(s), np.float32(t), np.float32(r))
+
+
+def _texture_cube_scalar(h, x, y, z):
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
     face, s, t = cube_face_st(np.float32(x), np.float32(y), np.float32(z))
     if h.fixed:
         return _fixed_2d(h, face, s, t)
     return _sample_2d(h, face, s, t)
+
+
+def _texture_2d_lanes(h, s, t):
+    s, t = as_lanes(s), as_lanes(t)
+    if h.filter == FILTER_INCOMPLETE:
+        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
+    if h.fixed:
+        if h.channels == 1:
+            return fixed_grid8(h.address, np.uint8(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
+        return fixed_grid8(h.address, np.uint32(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
+    r = g = b = a = as_lanes(F0)
+    for k in range(WIDTH):       # the other paths, lane by lane
+        c = _texture_2d(h, lane(s, k), lane(t, k))
+        r, g, b, a = with_lane(r, k, c[0]), with_lane(g, k, c[1]), with_lane(b, k, c[2]), with_lane(a, k, c[3])
+    return r, g, b, a
+
+
+def _texture_3d_lanes(h, s, t, r):
+    s, t, q = as_lanes(s), as_lanes(t), as_lanes(r)
+    if h.filter == FILTER_INCOMPLETE:
+        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
+    if h.fixed:
+        sizes, wraps = (h.width, h.height, h.layers), (h.wrap_s, h.wrap_t, h.wrap_r)
+        if h.channels == 1:
+            return fixed_grid8(h.address, np.uint8(0), (s, t, q), sizes, wraps, h.scale)
+        return fixed_grid8(h.address, np.uint32(0), (s, t, q), sizes, wraps, h.scale)
+    r = g = b = a = as_lanes(F0)
+    for k in range(WIDTH):
+        c = _texture_3d(h, lane(s, k), lane(t, k), lane(q, k))
+        r, g, b, a = with_lane(r, k, c[0]), with_lane(g, k, c[1]), with_lane(b, k, c[2]), with_lane(a, k, c[3])
+    return r, g, b, a
+
+
+def _texture_cube_lanes(h, x, y, z):
+    x, y, z = as_lanes(x), as_lanes(y), as_lanes(z)
+    if h.filter == FILTER_INCOMPLETE:
+        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
+    if h.fixed:
+        if h.channels == 1:
+            return fixed_cube8(h.address, np.uint8(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
+        return fixed_cube8(h.address, np.uint32(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
+    r = g = b = a = as_lanes(F0)
+    for k in range(WIDTH):
+        c = _texture_cube(h, lane(x, k), lane(y, k), lane(z, k))
+        r, g, b, a = with_lane(r, k, c[0]), with_lane(g, k, c[1]), with_lane(b, k, c[2]), with_lane(a, k, c[3])
+    return r, g, b, a
+
+
+@overload(_texture_2d, inline="always")
+def _choose_2d(h, s, t):
+    return _texture_2d_lanes if f32x8 in (s, t) else _texture_2d_scalar
+
+
+@overload(_texture_3d, inline="always")
+def _choose_3d(h, s, t, r):
+    return _texture_3d_lanes if f32x8 in (s, t, r) else _texture_3d_scalar
+
+
+@overload(_texture_cube, inline="always")
+def _choose_cube(h, x, y, z):
+    return _texture_cube_lanes if f32x8 in (x, y, z) else _texture_cube_scalar
 
 
 @njit(cache=True, inline="always")

@@ -29,6 +29,7 @@ from refrender.raster.borrow import borrowed, keep_alive
 from refrender.raster.fragment_ops import (DEPTH_UNORM24, blend, blend_unorm8, clamp01, depth_passes,
                                            depth_to_unorm24, float_to_unorm8)
 from refrender.raster.interpolate import FLAT, SMOOTH, evaluate
+from refrender.raster.lanes import WIDTH, lanes_out, lanes_rows
 from refrender.raster.rasterize import TILE
 
 F0 = np.float32(0.0)
@@ -91,7 +92,7 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
                 interp, uniforms, textures, n_outputs,
                 colors8, attach8, blend8, n8, colorsf, attachf, blendf, nf,
                 blend_src, blend_dst, blend_eq,
-                depth24, depthf, depth_kind, depth_test, depth_func, depth_mask, trace):
+                depth24, depthf, depth_kind, depth_test, depth_func, depth_mask, trace, lanes):
     n_attr = planes.shape[1]
     n_in = n_attr - 2
     test_depth = depth_test and depth_kind != 0
@@ -114,6 +115,7 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
     in_row = np.empty((n_in, TILE), np.float32)
     out_row = np.empty((n_outputs, 4, TILE), np.float32)
     keep_row = np.zeros(TILE, np.uint8)
+    fc_row = np.empty((4, TILE), np.float32)     # frag_coord of the span, for lanes shading
     for k in range(lo_tile, hi_tile):
         ti = tile_ids[k]
         first, last = offsets[ti], offsets[ti + 1]
@@ -142,6 +144,8 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
                 fy = np.float32(y)
                 # Interpolate the whole span first: simple loops that LLVM vectorizes.
                 n_span = hi - lo + 1
+                if n_span <= 0:          # the row misses the triangle
+                    continue
                 for i in range(n_span):
                     fx = np.float32(lo + i)
                     z_row[i] = evaluate(pl[0, 0], pl[0, 1], pl[0, 2], fx, fy)        # eq. 14.10
@@ -160,47 +164,83 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
                     else:
                         for i in range(n_span):
                             in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy)
+                # 1. Depth test of the span (before shading: see the module docstring):
+                #    keep_row[i] = 1 when the fragment passed, 0 when it failed.
                 for i in range(n_span):
-                    keep_row[i] = 0
-                    x = lo + i
-                    z = z_row[i]
-                    tracing = x == trace_x and y == trace_y
-                    zc = clamp01(z)
-                    z24 = depth_to_unorm24(zc) if test_depth and depth_is_24 else np.uint32(0)
+                    keep_row[i] = 1
                     if test_depth:
+                        x = lo + i
+                        zc = clamp01(z_row[i])
                         if depth_is_24:
-                            passed = depth_passes(depth_func, z24, depth24[y, x])
+                            passed = depth_passes(depth_func, depth_to_unorm24(zc), depth24[y, x])
                         else:
                             passed = depth_passes(depth_func, zc, depthf[y, x])
                         if not passed:
-                            if tracing:
-                                trace_record(trace, t, z, TRACE_DEPTH_FAIL, F0, F0, F0, F0)
+                            keep_row[i] = 0
+                            if x == trace_x and y == trace_y:
+                                trace_record(trace, t, z_row[i], TRACE_DEPTH_FAIL, F0, F0, F0, F0)
+                # 2. The fragment shader on the fragments that passed (keep_row 2: discarded).
+                if lanes is None:          # one fragment at a time
+                    for i in range(n_span):
+                        if keep_row[i] == 0:
                             continue
-                    frag_coord[0] = np.float32(x) + F05
-                    frag_coord[1] = fy + F05
-                    frag_coord[2] = z
-                    frag_coord[3] = oow_row[i]
-                    for c in range(n_in):
-                        inputs[c] = in_row[c, i]
-                    for o in range(n_outputs):
+                        frag_coord[0] = np.float32(lo + i) + F05
+                        frag_coord[1] = fy + F05
+                        frag_coord[2] = z_row[i]
+                        frag_coord[3] = oow_row[i]
+                        for c in range(n_in):
+                            inputs[c] = in_row[c, i]
+                        for o in range(n_outputs):
+                            for c in range(4):
+                                out[o, c] = F0
+                        if fs(frag_coord, inputs, is_front, uniforms, textures, out):
+                            for o in range(n_outputs):
+                                for c in range(4):
+                                    out_row[o, c, i] = out[o, c]
+                        else:
+                            keep_row[i] = 2
+                else:                      # eight at a time (lanes.py), the same bits per lane
+                    for i in range(n_span):
+                        fc_row[0, i] = np.float32(lo + i) + F05
+                        fc_row[1, i] = fy + F05
+                        fc_row[2, i] = z_row[i]
+                        fc_row[3, i] = oow_row[i]
+                    # the last group's spare lanes compute a copy of the last fragment, discarded
+                    for i in range(n_span, (n_span + WIDTH - 1) // WIDTH * WIDTH):
                         for c in range(4):
-                            out[o, c] = F0
-                    if not fs(frag_coord, inputs, is_front, uniforms, textures, out):
+                            fc_row[c, i] = fc_row[c, n_span - 1]
+                        for c in range(n_in):
+                            in_row[c, i] = in_row[c, n_span - 1]
+                    for g in range(0, n_span, WIDTH):
+                        for o in range(n_outputs):
+                            for c in range(4):
+                                for i in range(g, g + WIDTH):
+                                    out_row[o, c, i] = F0
+                        if not fs(lanes_rows(fc_row, g), lanes_rows(in_row, g), is_front, uniforms, textures,
+                                  lanes_out(out_row, g)):
+                            for i in range(g, min(g + WIDTH, n_span)):
+                                if keep_row[i] == 1:
+                                    keep_row[i] = 2
+                # 3. Depth writes and the pixel trace of the fragments that reached the shader.
+                for i in range(n_span):
+                    if keep_row[i] == 0:
+                        continue
+                    x = lo + i
+                    tracing = x == trace_x and y == trace_y
+                    if keep_row[i] == 2:
+                        keep_row[i] = 0
                         if tracing:
-                            trace_record(trace, t, z, TRACE_DISCARDED, F0, F0, F0, F0)
+                            trace_record(trace, t, z_row[i], TRACE_DISCARDED, F0, F0, F0, F0)
                         continue
                     if write_depth:
+                        zc = clamp01(z_row[i])
                         if depth_is_24:
-                            depth24[y, x] = z24
+                            depth24[y, x] = depth_to_unorm24(zc)
                         else:
                             depthf[y, x] = zc
-                    keep_row[i] = 1
-                    for o in range(n_outputs):
-                        for c in range(4):
-                            out_row[o, c, i] = out[o, c]
                     if tracing:
-                        trace_record(trace, t, z, TRACE_WRITTEN,
-                                     out[0, 0], out[0, 1], out[0, 2], out[0, 3])
+                        trace_record(trace, t, z_row[i], TRACE_WRITTEN,
+                                     out_row[0, 0, i], out_row[0, 1, i], out_row[0, 2, i], out_row[0, 3, i])
                 # Colour writes for the span's kept fragments, in a loop without calls.
                 for i in range(n8):                   # UNORM8 attachments (§17.3.8, eq. 2.3)
                     o = attach8[i]

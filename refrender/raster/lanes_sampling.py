@@ -1,0 +1,231 @@
+"""Texture lookups for eight fragments at once (lanes.py): the 8.8 fixed-point LINEAR path on
+8-bit textures, lane by lane the same integers as sampling.py and fixed_filter.py
+(GL 4.3 §8.13 table 8.18, §8.14.2 eq. 8.8-8.10, table 8.19).
+
+    fixed_cube8(address, kind, x, y, z, size, wrap_s, wrap_t, scale)
+    fixed_grid8(address, kind, coords, sizes, wraps, scale)      # 2D (s, t) or 3D (s, t, r)
+
+Each returns four f32x8 (r, g, b, a). Every step is the scalar path's, per lane:
+- cube face and (s, t): sampling.cube_face_st (ties Z, Y, X; s = s_c * (0.5/|m_a|) + 0.5;
+  direction (0, 0, 0) -> +Z's centre);
+- coordinates: sampling._fixed_coord (clamp to +-2^30 with NaN -> -2^30 before the integer
+  conversion, round to nearest even, -128, >> 8 and & 255, the wrap of the integer pair; for
+  REPEAT on other sizes fract(s) first, 0 for |s| >= 2^30 and NaN);
+- texels read as 32-bit words (R8 as (r, 0, 0, 255)), widened to 16-bit lanes, lerped
+  (a * (256 - w) + b * w + 128) >> 8 in s, then t, then r (every value below 2^16, exact),
+  converted k * scale.
+The other paths (NEAREST, float formats, CLAMP_TO_BORDER, MIRRORED_REPEAT) run lane by lane
+through the scalar functions (sampling.py).
+"""
+
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from refrender.raster.constants import REPEAT
+from refrender.raster.lanes import WIDTH, f32x8, splat
+
+F32, I8, I16, I32, I64 = ir.FloatType(), ir.IntType(8), ir.IntType(16), ir.IntType(32), ir.IntType(64)
+VF = ir.VectorType(F32, WIDTH)
+VI = ir.VectorType(I32, WIDTH)
+LIMIT = 2.0 ** 30
+
+
+def _vi(value):
+    return ir.Constant(VI, [ir.Constant(I32, value)] * WIDTH)
+
+
+def _vf(value):
+    return ir.Constant(VF, [ir.Constant(F32, value)] * WIDTH)
+
+
+def _splat_i(builder, value):
+    one = builder.insert_element(ir.Constant(VI, ir.Undefined), value, ir.Constant(I32, 0))
+    return builder.shuffle_vector(one, ir.Constant(VI, ir.Undefined), _vi(0))
+
+
+def _call(builder, name, value):
+    fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(value.type, [value.type]), name)
+    return builder.call(fn, [value])
+
+
+def _select_min(builder, a, b):
+    return builder.select(builder.icmp_signed("<", a, b), a, b)
+
+
+def _select_max(builder, a, b):
+    return builder.select(builder.icmp_signed(">", a, b), a, b)
+
+
+def _sanitize(builder, x):
+    """sampling._sanitize per lane: clamp to [-2^30, 2^30], NaN -> -2^30."""
+    x = builder.select(builder.fcmp_ordered(">=", x, _vf(-LIMIT)), x, _vf(-LIMIT))
+    return builder.select(builder.fcmp_ordered("<=", x, _vf(LIMIT)), x, _vf(LIMIT))
+
+
+def _axis(builder, s, size, mode):
+    """sampling._fixed_coord per lane: (i0, i1, weight) as <8 x i32>; size, mode int64 scalars."""
+    size32 = builder.trunc(size, I32)
+    last = _splat_i(builder, builder.sub(size32, ir.Constant(I32, 1)))
+    size_v = _splat_i(builder, size32)
+    repeat = builder.icmp_signed("==", mode, ir.Constant(mode.type, REPEAT))
+    pow2 = builder.icmp_signed("==", builder.and_(size, builder.sub(size, ir.Constant(size.type, 1))),
+                               ir.Constant(size.type, 0))
+    fsize = builder.sitofp(size, F32)
+    fsize_v = splat(builder, fsize)
+    # REPEAT on a size that is not a power of two: fract(s) first
+    fract = builder.fsub(s, _call(builder, "llvm.floor.v8f32", s))
+    small = builder.fcmp_ordered("<", _call(builder, "llvm.fabs.v8f32", s), _vf(LIMIT))
+    fract = builder.select(small, fract, _vf(0.0))
+    u_np2 = builder.fmul(builder.fmul(fract, fsize_v), _vf(256.0))
+    c_np2 = builder.sub(builder.fptosi(_call(builder, "llvm.rint.v8f32", _sanitize(builder, u_np2)), VI), _vi(128))
+    i0_np2 = builder.ashr(c_np2, _vi(8))
+    i0_np2 = builder.select(builder.icmp_signed("<", i0_np2, _vi(0)), last, i0_np2)
+    i1_np2 = builder.add(i0_np2, _vi(1))
+    i1_np2 = builder.select(builder.icmp_signed("==", i1_np2, size_v), _vi(0), i1_np2)
+    # the other cases: c = rne(s * size * 256) - 128
+    scale256 = splat(builder, builder.sitofp(builder.mul(size, ir.Constant(size.type, 256)), F32))
+    c = builder.sub(builder.fptosi(_call(builder, "llvm.rint.v8f32", _sanitize(builder, builder.fmul(s, scale256))),
+                                   VI), _vi(128))
+    i0 = builder.ashr(c, _vi(8))
+    i0n = builder.add(i0, _vi(1))
+    rep0, rep1 = builder.and_(i0, last), builder.and_(i0n, last)
+    clamp0 = _select_min(builder, _select_max(builder, i0, _vi(0)), last)
+    clamp1 = _select_min(builder, _select_max(builder, i0n, _vi(0)), last)
+    a0 = builder.select(repeat, rep0, clamp0)
+    a1 = builder.select(repeat, rep1, clamp1)
+    np2 = builder.and_(repeat, builder.not_(pow2))
+    a0 = builder.select(np2, i0_np2, a0)
+    a1 = builder.select(np2, i1_np2, a1)
+    weight = builder.select(np2, builder.and_(c_np2, _vi(255)), builder.and_(c, _vi(255)))
+    return a0, a1, weight
+
+
+def _load(builder, address, kind, offsets):
+    """The texels at `offsets` (<8 x i32>) as packed RGBA words <8 x i32>."""
+    if kind == types.uint32:
+        base = builder.inttoptr(address, I32.as_pointer())
+    else:
+        base = builder.inttoptr(address, I8.as_pointer())
+    words = ir.Constant(VI, ir.Undefined)
+    for n in range(WIDTH):
+        ptr = builder.gep(base, [builder.sext(builder.extract_element(offsets, ir.Constant(I32, n)), I64)],
+                          inbounds=True)
+        if kind == types.uint32:
+            word = builder.load(ptr, align=4)
+        else:                       # R8: (r, 0, 0, 255)
+            word = builder.or_(builder.zext(builder.load(ptr, align=1), I32), ir.Constant(I32, 0xFF000000))
+        words = builder.insert_element(words, word, ir.Constant(I32, n))
+    v16 = ir.VectorType(I16, 4 * WIDTH)
+    return builder.zext(builder.bitcast(words, ir.VectorType(I8, 4 * WIDTH)), v16)   # lane p channel c at 4p + c
+
+
+def _lerp(builder, a, b, weight):
+    """(a * (256 - w) + b * w + 128) >> 8 on the 16-bit channel lanes; w <8 x i32>, one per fragment."""
+    v16 = a.type
+    w = builder.trunc(weight, ir.VectorType(I16, WIDTH))
+    w = builder.shuffle_vector(w, ir.Constant(w.type, ir.Undefined),
+                               ir.Constant(ir.VectorType(I32, 4 * WIDTH),
+                                           [ir.Constant(I32, p) for p in range(WIDTH) for _ in range(4)]))
+    const = lambda v: ir.Constant(v16, [ir.Constant(I16, v)] * (4 * WIDTH))   # noqa: E731
+    total = builder.add(builder.add(builder.mul(a, builder.sub(const(256), w)), builder.mul(b, w)), const(128))
+    return builder.lshr(total, const(8))
+
+
+def _channels(context, builder, v, scale, return_type):
+    """The 16-bit channel lanes as four f32x8 k * scale, as a tuple."""
+    scale_v = splat(builder, scale)
+    out = []
+    for c in range(4):
+        lanes = builder.shuffle_vector(v, ir.Constant(v.type, ir.Undefined),
+                                       ir.Constant(ir.VectorType(I32, WIDTH), [4 * p + c for p in range(WIDTH)]))
+        out.append(builder.fmul(builder.uitofp(lanes, VF), scale_v))
+    return context.make_tuple(builder, return_type, out)
+
+
+def _offsets(builder, i, j, k, width, height):
+    """((k * height) + j) * width + i per lane."""
+    return builder.add(builder.mul(builder.add(builder.mul(k, height), j), width), i)
+
+
+def _bilinear(builder, address, kind, layer, s, t, width, height, wrap_s, wrap_t):
+    i0, i1, ws = _axis(builder, s, width, wrap_s)
+    j0, j1, wt = _axis(builder, t, height, wrap_t)
+    w_v, h_v = _splat_i(builder, builder.trunc(width, I32)), _splat_i(builder, builder.trunc(height, I32))
+    t00 = _load(builder, address, kind, _offsets(builder, i0, j0, layer, w_v, h_v))
+    t10 = _load(builder, address, kind, _offsets(builder, i1, j0, layer, w_v, h_v))
+    t01 = _load(builder, address, kind, _offsets(builder, i0, j1, layer, w_v, h_v))
+    t11 = _load(builder, address, kind, _offsets(builder, i1, j1, layer, w_v, h_v))
+    return _lerp(builder, _lerp(builder, t00, t10, ws), _lerp(builder, t01, t11, ws), wt)
+
+
+def _face(builder, x, y, z):
+    """sampling.cube_face_st per lane: (face <8 x i32>, s, t)."""
+    ax, ay, az = (_call(builder, "llvm.fabs.v8f32", v) for v in (x, y, z))
+    zero = _vf(0.0)
+    use_z = builder.and_(builder.fcmp_ordered(">=", az, ax), builder.fcmp_ordered(">=", az, ay))
+    use_x = builder.fcmp_ordered(">", ax, ay)
+    z_pos, x_pos, y_pos = (builder.fcmp_ordered(">=", v, zero) for v in (z, x, y))
+    nx, ny, nz = builder.fneg(x), builder.fneg(y), builder.fneg(z)
+    # Z faces 4 / 5, X faces 0 / 1, Y faces 2 / 3, chosen as the scalar branches do
+    face_z = builder.select(z_pos, _vi(4), _vi(5))
+    sc_z = builder.select(z_pos, x, nx)
+    face_x = builder.select(x_pos, _vi(0), _vi(1))
+    sc_x = builder.select(x_pos, nz, z)
+    face_y = builder.select(y_pos, _vi(2), _vi(3))
+    tc_y = builder.select(y_pos, z, nz)
+    face = builder.select(use_z, face_z, builder.select(use_x, face_x, face_y))
+    sc = builder.select(use_z, sc_z, builder.select(use_x, sc_x, x))
+    tc = builder.select(use_z, ny, builder.select(use_x, ny, tc_y))
+    ma = builder.select(use_z, az, builder.select(use_x, ax, ay))
+    ima = builder.fdiv(_vf(0.5), ma)
+    s = builder.fadd(builder.fmul(sc, ima), _vf(0.5))
+    t = builder.fadd(builder.fmul(tc, ima), _vf(0.5))
+    centre = builder.fcmp_ordered("==", ma, zero)        # direction (0, 0, 0): +Z's centre
+    s = builder.select(centre, _vf(0.5), s)
+    t = builder.select(centre, _vf(0.5), t)
+    return face, s, t
+
+
+@intrinsic
+def fixed_cube8(typingctx, address, kind, x, y, z, size, wrap_s, wrap_t, scale):
+    """See the module docstring (cube maps: square faces of `size`)."""
+    if not all(v == f32x8 for v in (x, y, z)) or kind not in (types.uint32, types.uint8):
+        return None
+    ret = types.UniTuple(f32x8, 4)
+
+    def codegen(context, builder, sig, args):
+        address_v, _, x_v, y_v, z_v, size_v, wrap_s_v, wrap_t_v, scale_v = args
+        face, s, t = _face(builder, x_v, y_v, z_v)
+        v = _bilinear(builder, address_v, kind, face, s, t, size_v, size_v, wrap_s_v, wrap_t_v)
+        return _channels(context, builder, v, scale_v, ret)
+
+    return ret(address, kind, x, y, z, size, wrap_s, wrap_t, scale), codegen
+
+
+@intrinsic
+def fixed_grid8(typingctx, address, kind, coords, sizes, wraps, scale):
+    """See the module docstring: coords (s, t) or (s, t, r) f32x8; sizes (width, height[, depth])."""
+    if not (isinstance(coords, types.UniTuple) and coords.dtype == f32x8 and coords.count in (2, 3)):
+        return None
+    if kind not in (types.uint32, types.uint8):
+        return None
+    axes = coords.count
+    ret = types.UniTuple(f32x8, 4)
+
+    def codegen(context, builder, sig, args):
+        address_v, _, coords_v, sizes_v, wraps_v, scale_v = args
+        c = cgutils.unpack_tuple(builder, coords_v)
+        n = cgutils.unpack_tuple(builder, sizes_v)
+        w = cgutils.unpack_tuple(builder, wraps_v)
+        if axes == 2:
+            v = _bilinear(builder, address_v, kind, _vi(0), c[0], c[1], n[0], n[1], w[0], w[1])
+        else:
+            k0, k1, wr = _axis(builder, c[2], n[2], w[2])
+            slice0 = _bilinear(builder, address_v, kind, k0, c[0], c[1], n[0], n[1], w[0], w[1])
+            slice1 = _bilinear(builder, address_v, kind, k1, c[0], c[1], n[0], n[1], w[0], w[1])
+            v = _lerp(builder, slice0, slice1, wr)
+        return _channels(context, builder, v, scale_v, ret)
+
+    return ret(address, kind, coords, sizes, wraps, scale), codegen
