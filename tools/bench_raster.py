@@ -4,7 +4,9 @@
 
 Cases (GL 4.3 features exercised in brackets):
   (a) a full-screen quad whose fragment shader samples a cube map and makes three
-      trilinear 3D-texture lookups [§8.13 cube maps, §8.14.2 LINEAR on TEXTURE_3D];
+      trilinear 3D-texture lookups [§8.13 cube maps, §8.14.2 LINEAR on TEXTURE_3D]; the shader
+      runs on eight fragments at once (Program(lanes=True), raster/lanes.py); the same draw one
+      fragment at a time is timed too and must give the same bytes;
   (b) a 255 x 255-quad grid (130,050 triangles) wrapped round the camera, drawn into
       the 6 faces of a size x size cube map with three colour attachments (RGBA8,
       RGBA8, RGBA32F) and a DEPTH24 buffer, 90-degree projection per face
@@ -117,12 +119,21 @@ def case_a(twin, size, rng):
     vol = gl.Texture(gl.TEXTURE_3D, 32, 32, depth=32, data=vol_data)
     vol.set_parameters(**linear)
     textures = (cube.handle(), vol.handle())
-    prog = gl.Program(vertex=quad_vs, fragment=sky_fs, n_vs_out=2)
+    # sky_fs has no branch on a value, so it can shade eight fragments at once (raster/lanes.py,
+    # bit-identical to one at a time): the timed run uses lanes, the scalar run is reported too.
+    prog = gl.Program(vertex=quad_vs, fragment=sky_fs, n_vs_out=2, lanes=True)
+    prog_scalar = gl.Program(vertex=quad_vs, fragment=sky_fs, n_vs_out=2)
     fb = gl.Framebuffer(size, size, colors=[gl.RGBA8], depth=None)
+    fb_scalar = gl.Framebuffer(size, size, colors=[gl.RGBA8], depth=None)
 
     def ours():
         fb.clear()
         gl.draw_arrays(fb, gl.State(), prog, gl.TRIANGLE_STRIP, 0, 4, attribs=QUAD,
+                       textures=textures)
+
+    def ours_scalar():
+        fb_scalar.clear()
+        gl.draw_arrays(fb_scalar, gl.State(), prog_scalar, gl.TRIANGLE_STRIP, 0, 4, attribs=QUAD,
                        textures=textures)
 
     g_textures = (twin.texture(gl.TEXTURE_CUBE_MAP, cube_data, wrap_s=gl.CLAMP_TO_EDGE,
@@ -138,7 +149,13 @@ def case_a(twin, size, rng):
                          textures=g_textures)
         twin.finish()
 
-    return ours, theirs, lambda: (np.asarray(fb.color[0]), g_fb.color[0])
+    def scalar_check():
+        ours()
+        ours_scalar()
+        return bool(np.array_equal(np.asarray(fb.color[0]), np.asarray(fb_scalar.color[0])))
+
+    images = lambda: (np.asarray(fb.color[0]), g_fb.color[0])   # noqa: E731
+    return ours, theirs, images, {"one_fragment_at_a_time": (ours_scalar, scalar_check)}
 
 
 # ------------------------------------------------------------------ case (b)
@@ -330,7 +347,7 @@ def main(argv=None):
         if name[0] not in wanted:
             continue
         rng = np.random.default_rng(SEED)
-        ours, theirs, images = make(twin, args.size, rng)
+        ours, theirs, images, *more = make(twin, args.size, rng)
         start = time.perf_counter()
         ours()                      # JIT warm-up
         warm = time.perf_counter() - start
@@ -338,11 +355,17 @@ def main(argv=None):
         t_ours, t_gl = median_times(ours, theirs, args.repeat)
         a, b = images()
         diff = np.abs(a.astype(np.float64) - b.astype(np.float64))
-        result["cases"][name] = {
+        entry = result["cases"][name] = {
             "refrender_s": round(t_ours, 4), "llvmpipe_s": round(t_gl, 4),
             "ratio": round(t_ours / t_gl, 2), "refrender_first_call_s": round(warm, 2),
             "image_pixels_within_1": round(float(np.mean(diff.max(-1) <= 1.0)), 4),
         }
+        for variant, (run, same_bytes) in (more[0] if more else {}).items():
+            run()                   # JIT warm-up
+            t_variant, t_gl2 = median_times(run, theirs, args.repeat)
+            entry[variant] = {"refrender_s": round(t_variant, 4), "llvmpipe_s": round(t_gl2, 4),
+                              "ratio": round(t_variant / t_gl2, 2),
+                              "same_bytes_as_timed_run": same_bytes()}
     result["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
     print(json.dumps(result, indent=2))
 

@@ -10,6 +10,7 @@ points, so POINTS without a geometry shader raise UserError rather than drawing
 something that does not match GL.
 """
 
+import numba
 import numpy as np
 
 from refrender.errors import UserError
@@ -129,6 +130,13 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
         tile_ids = np.flatnonzero(counts > 0).astype(np.int64)
         tile_ids = tile_ids[np.argsort(-counts[tile_ids], kind="stable")]
         run = bind(shade_tiles, prog.fragment)
+        if prog.lanes:
+            _check_lanes(run, prog, (tile_ids, offsets, tile_tris, tiles_x, edges, bias,
+                         bbox, planes, front, prog.interpolation, uniforms, textures,
+                         prog.n_outputs, c8, i8, b8, n8, cf, i_f, bf, nf,
+                         state.blend_src, state.blend_dst, state.blend_equation,
+                         d24, dfl, depth_kind, state.depth_test, state.depth_func,
+                         state.depth_mask, trace_buf, True))
         parallel_chunks(run, len(tile_ids), tile_ids, offsets, tile_tris, tiles_x, edges, bias,
                         bbox, planes, front, prog.interpolation, uniforms, textures,
                         prog.n_outputs, c8, i8, b8, n8, cf, i_f, bf, nf,
@@ -138,6 +146,21 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     if trace is None:
         return None
     return _trace_rows(trace_buf, src2, prim_id, instance)
+
+
+def _check_lanes(run, prog, args):
+    """Compile the lanes kernel (an empty call); a shader that cannot shade eight fragments at
+    once is the user's mistake, reported as one (raster/lanes.py says what a lanes shader may use)."""
+    try:
+        run(0, 0, *args)
+    except numba.core.errors.TypingError as exc:
+        name = getattr(prog.fragment, "__name__", "the fragment shader")
+        detail = next((line.strip() for line in str(exc).splitlines()
+                       if "No implementation" in line or "Cannot" in line or "Invalid use" in line), "")
+        raise UserError(f"raster Program(lanes=True): fragment shader {name!r} does not compile for eight "
+                        f"fragments at once ({detail or 'a typing error'}); a lanes shader may use "
+                        "float32 arithmetic, texture lookups and outputs, but no branch on a value "
+                        "(see refrender/raster/lanes.py); use lanes=False") from None
 
 
 _RESULTS = ("depth_fail", "discarded", "written")

@@ -103,22 +103,28 @@ def _axis(builder, s, size, mode):
 
 
 def _load(builder, address, kind, offsets):
-    """The texels at `offsets` (<8 x i32>) as packed RGBA words <8 x i32>."""
-    if kind == types.uint32:
-        base = builder.inttoptr(address, I32.as_pointer())
-    else:
-        base = builder.inttoptr(address, I8.as_pointer())
-    words = ir.Constant(VI, ir.Undefined)
-    for n in range(WIDTH):
-        ptr = builder.gep(base, [builder.sext(builder.extract_element(offsets, ir.Constant(I32, n)), I64)],
-                          inbounds=True)
-        if kind == types.uint32:
-            word = builder.load(ptr, align=4)
-        else:                       # R8: (r, 0, 0, 255)
-            word = builder.or_(builder.zext(builder.load(ptr, align=1), I32), ir.Constant(I32, 0xFF000000))
-        words = builder.insert_element(words, word, ir.Constant(I32, n))
+    """The texels at `offsets` (<8 x i32>) as 16-bit channel lanes <32 x i16> (lane p channel c at
+    4p + c): one masked gather of 32-bit words (R8: of bytes, read as (r, 0, 0, 255)), which
+    LLVM turns into the CPU's gather instruction or into eight loads."""
+    item = I32 if kind == types.uint32 else I8
+    v64 = ir.VectorType(I64, WIDTH)
+    base = builder.insert_element(ir.Constant(v64, ir.Undefined), address, ir.Constant(I32, 0))
+    base = builder.shuffle_vector(base, ir.Constant(v64, ir.Undefined), _vi(0))
+    size = ir.Constant(v64, [ir.Constant(I64, 4 if kind == types.uint32 else 1)] * WIDTH)
+    addresses = builder.add(base, builder.mul(builder.sext(offsets, v64), size))
+    pointers = builder.inttoptr(addresses, ir.VectorType(item.as_pointer(), WIDTH))
+    vec = ir.VectorType(item, WIDTH)
+    mask_type = ir.VectorType(ir.IntType(1), WIDTH)
+    gather = cgutils.get_or_insert_function(
+        builder.module, ir.FunctionType(vec, [pointers.type, I32, mask_type, vec]),
+        f"llvm.masked.gather.v{WIDTH}i{item.width}.v{WIDTH}p0")
+    words = builder.call(gather, [pointers, ir.Constant(I32, item.width // 8),
+                                  ir.Constant(mask_type, [ir.Constant(ir.IntType(1), 1)] * WIDTH),
+                                  ir.Constant(vec, ir.Undefined)])
+    if kind != types.uint32:           # R8: (r, 0, 0, 255)
+        words = builder.or_(builder.zext(words, VI), _vi(-16777216))     # 0xFF000000
     v16 = ir.VectorType(I16, 4 * WIDTH)
-    return builder.zext(builder.bitcast(words, ir.VectorType(I8, 4 * WIDTH)), v16)   # lane p channel c at 4p + c
+    return builder.zext(builder.bitcast(words, ir.VectorType(I8, 4 * WIDTH)), v16)
 
 
 def _lerp(builder, a, b, weight):

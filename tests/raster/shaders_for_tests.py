@@ -87,9 +87,32 @@ def fs_textures(frag_coord, inputs, front_facing, uniforms, textures, out):
     return True
 
 
-def program(n_vs_out, fragment=fs_inputs, n_outputs=1, interpolation=None, vertex=vs_clip):
+@njit(cache=True)
+def fs_lanes_mix(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """Everything a lanes shader may use (raster/lanes.py): inputs, gl_FragCoord, a uniform,
+    cube / 3D / 2D lookups, two outputs, and discard of back faces (return front_facing)."""
+    x, y, z = inputs[0], inputs[1], inputs[2]
+    k = uniforms[0]
+    c = gl.texture_cube(textures[0], x - F05, y * k - F05, -(z + F05))
+    v = gl.texture_3d(textures[1], x * np.float32(2.0), y, frag_coord[2])
+    t = gl.texture_2d(textures[2], frag_coord[0] / np.float32(37.0), frag_coord[1] / np.float32(29.0))
+    for j in range(4):
+        out[0, j] = c[j] * F05 + v[j] * F05
+        out[1, j] = t[j] - inputs[3] / (frag_coord[3] + F1)
+    return front_facing
+
+
+@njit(cache=True)
+def fs_value_branch(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """A branch on a value: fine one fragment at a time, not lanes-capable."""
+    if inputs[0] > F05:
+        out[0, 0] = F1
+    return True
+
+
+def program(n_vs_out, fragment=fs_inputs, n_outputs=1, interpolation=None, vertex=vs_clip, lanes=False):
     return gl.Program(vertex=vertex, fragment=fragment, n_vs_out=n_vs_out, n_outputs=n_outputs,
-                      interpolation=interpolation)
+                      interpolation=interpolation, lanes=lanes)
 
 
 def window_to_clip(xw, yw, size, z=0.0, w=1.0):
