@@ -4,7 +4,8 @@ gives the same bytes with NUMBA_NUM_THREADS=1 and 2 and in separate processes.
 The scene spans many 64x64 tiles, overlaps heavily (depth test, blending, three
 draw buffers including RGBA32F) and crosses the near plane, so any thread-order
 dependence in binning or per-tile shading would show up in the hash. A second draw
-samples textures by both filter paths (the threads share the texture handles).
+samples textures by both filter paths (the threads share the texture handles), a third
+shades eight fragments at once (lanes).
 """
 
 import hashlib
@@ -23,7 +24,7 @@ ROOT = HERE.parents[1]
 
 def render_hash():
     sys.path.insert(0, str(HERE))
-    from shaders_for_tests import fs_inputs, fs_textures, program
+    from shaders_for_tests import fs_inputs, fs_lanes_mix, fs_textures, program
 
     rng = np.random.default_rng(99)
     n = 400
@@ -51,6 +52,10 @@ def render_hash():
                            border_color=(0.5, 0.25, 1.0, 0.75))
     gl.draw_arrays(fb, state, program(4, fs_textures, n_outputs=2), gl.TRIANGLES, 0, 3 * n,
                    attribs=attribs, textures=(cube.handle(), vol.handle(), flat.handle()))
+    # and a third through lanes shading (eight fragments at once, raster/lanes.py)
+    gl.draw_arrays(fb, state, program(4, fs_lanes_mix, n_outputs=2, lanes=True), gl.TRIANGLES, 0, 3 * n,
+                   attribs=attribs[::-1].copy(), uniforms=np.array([0.75], np.float32),
+                   textures=(cube.handle(), vol.handle(), flat.handle()))
     digest = hashlib.sha256()
     for array in fb.color + [fb.depth]:
         digest.update(np.ascontiguousarray(array).tobytes())
