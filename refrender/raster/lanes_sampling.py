@@ -16,15 +16,20 @@ Each returns four f32x8 (r, g, b, a). Every step is the scalar path's, per lane:
   converted k * scale.
 The other paths (NEAREST, float formats, CLAMP_TO_BORDER, MIRRORED_REPEAT) run lane by lane
 through the scalar functions (sampling.py).
+
+texture_2d_lanes / texture_3d_lanes / texture_cube_lanes at the end are the lanes forms of the
+shader-facing texture functions; sampling.py picks them when a coordinate is an f32x8.
 """
 
+import numpy as np
 from llvmlite import ir
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from refrender.raster import sampling as S
 from refrender.raster.constants import REPEAT
-from refrender.raster.lanes import WIDTH, f32x8, splat
+from refrender.raster.lanes import WIDTH, as_lanes, f32x8, lane, splat, with_lane
 
 F32, I8, I16, I32, I64 = ir.FloatType(), ir.IntType(8), ir.IntType(16), ir.IntType(32), ir.IntType(64)
 VF = ir.VectorType(F32, WIDTH)
@@ -235,3 +240,55 @@ def fixed_grid8(typingctx, address, kind, coords, sizes, wraps, scale):
         return _channels(context, builder, v, scale_v, ret)
 
     return ret(address, kind, coords, sizes, wraps, scale), codegen
+
+
+# ---- the lanes forms of texture_2d / texture_3d / texture_cube (sampling.py chooses them when
+# a coordinate is f32x8; plain Python functions that numba compiles into the caller) ----
+
+def texture_2d_lanes(h, s, t):
+    s, t = as_lanes(s), as_lanes(t)
+    if h.filter == S.FILTER_INCOMPLETE:
+        return as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F1)
+    if h.fixed:
+        if h.channels == 1:
+            return fixed_grid8(h.address, np.uint8(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
+        return fixed_grid8(h.address, np.uint32(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
+    red = green = blue = alpha = as_lanes(S.F0)
+    for k in range(WIDTH):       # the other paths, lane by lane
+        c = S._texture_2d(h, lane(s, k), lane(t, k))
+        red, green = with_lane(red, k, c[0]), with_lane(green, k, c[1])
+        blue, alpha = with_lane(blue, k, c[2]), with_lane(alpha, k, c[3])
+    return red, green, blue, alpha
+
+
+def texture_3d_lanes(h, s, t, r):
+    s, t, q = as_lanes(s), as_lanes(t), as_lanes(r)
+    if h.filter == S.FILTER_INCOMPLETE:
+        return as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F1)
+    if h.fixed:
+        sizes, wraps = (h.width, h.height, h.layers), (h.wrap_s, h.wrap_t, h.wrap_r)
+        if h.channels == 1:
+            return fixed_grid8(h.address, np.uint8(0), (s, t, q), sizes, wraps, h.scale)
+        return fixed_grid8(h.address, np.uint32(0), (s, t, q), sizes, wraps, h.scale)
+    red = green = blue = alpha = as_lanes(S.F0)
+    for k in range(WIDTH):
+        c = S._texture_3d(h, lane(s, k), lane(t, k), lane(q, k))
+        red, green = with_lane(red, k, c[0]), with_lane(green, k, c[1])
+        blue, alpha = with_lane(blue, k, c[2]), with_lane(alpha, k, c[3])
+    return red, green, blue, alpha
+
+
+def texture_cube_lanes(h, x, y, z):
+    x, y, z = as_lanes(x), as_lanes(y), as_lanes(z)
+    if h.filter == S.FILTER_INCOMPLETE:
+        return as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F1)
+    if h.fixed:
+        if h.channels == 1:
+            return fixed_cube8(h.address, np.uint8(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
+        return fixed_cube8(h.address, np.uint32(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
+    red = green = blue = alpha = as_lanes(S.F0)
+    for k in range(WIDTH):
+        c = S._texture_cube(h, lane(x, k), lane(y, k), lane(z, k))
+        red, green = with_lane(red, k, c[0]), with_lane(green, k, c[1])
+        blue, alpha = with_lane(blue, k, c[2]), with_lane(alpha, k, c[3])
+    return red, green, blue, alpha

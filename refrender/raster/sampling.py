@@ -9,6 +9,8 @@ What a shader sees, mirroring GLSL:
     texel_fetch_3d(h, i, j, k)   texelFetch(sampler3D, ivec3(i, j, k), 0)
 
 each returning a 4-tuple of float32. `h` is `Texture.handle()`, a TextureHandle (below).
+Called with f32x8 coordinates (a lanes shader, lanes.py) they return four f32x8, the same
+bits lane by lane (lanes_sampling.py).
 
 The rules followed (every choice is argued in docs/semantics.md (Textures and sampling)):
 - unnormalised coordinates u = w_t * s, v = h_t * t, w = d_t * r (eq. 8.7, no offsets);
@@ -42,8 +44,7 @@ from numba.extending import overload
 from refrender.raster.borrow import array_at
 from refrender.raster.constants import CLAMP_TO_BORDER, CLAMP_TO_EDGE, MIRRORED_REPEAT, REPEAT, TEXTURE_2D, TEXTURE_3D
 from refrender.raster.fixed_filter import filter_texels
-from refrender.raster.lanes import WIDTH, as_lanes, f32x8, lane, with_lane
-from refrender.raster.lanes_sampling import fixed_cube8, fixed_grid8
+from refrender.raster.lanes import f32x8
 
 
 
@@ -416,8 +417,8 @@ def texture_cube(h, x, y, z):
     return _texture_cube(h, x, y, z)
 
 
-# Each texture function has a scalar form and a lanes form (eight fragments, lanes.py), chosen
-# by the coordinates' type; both give the same bits lane by lane.
+# Each texture function has a scalar form (below) and a lanes form (eight fragments at once,
+# lanes_sampling.py), chosen by the coordinates' type; both give the same bits lane by lane.
 
 
 def _texture_2d(h, s, t):
@@ -457,65 +458,28 @@ def _texture_cube_scalar(h, x, y, z):
     return _sample_2d(h, face, s, t)
 
 
-def _texture_2d_lanes(h, s, t):
-    s, t = as_lanes(s), as_lanes(t)
-    if h.filter == FILTER_INCOMPLETE:
-        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
-    if h.fixed:
-        if h.channels == 1:
-            return fixed_grid8(h.address, np.uint8(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
-        return fixed_grid8(h.address, np.uint32(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
-    r = g = b = a = as_lanes(F0)
-    for k in range(WIDTH):       # the other paths, lane by lane
-        c = _texture_2d(h, lane(s, k), lane(t, k))
-        r, g, b, a = with_lane(r, k, c[0]), with_lane(g, k, c[1]), with_lane(b, k, c[2]), with_lane(a, k, c[3])
-    return r, g, b, a
-
-
-def _texture_3d_lanes(h, s, t, r):
-    s, t, q = as_lanes(s), as_lanes(t), as_lanes(r)
-    if h.filter == FILTER_INCOMPLETE:
-        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
-    if h.fixed:
-        sizes, wraps = (h.width, h.height, h.layers), (h.wrap_s, h.wrap_t, h.wrap_r)
-        if h.channels == 1:
-            return fixed_grid8(h.address, np.uint8(0), (s, t, q), sizes, wraps, h.scale)
-        return fixed_grid8(h.address, np.uint32(0), (s, t, q), sizes, wraps, h.scale)
-    r = g = b = a = as_lanes(F0)
-    for k in range(WIDTH):
-        c = _texture_3d(h, lane(s, k), lane(t, k), lane(q, k))
-        r, g, b, a = with_lane(r, k, c[0]), with_lane(g, k, c[1]), with_lane(b, k, c[2]), with_lane(a, k, c[3])
-    return r, g, b, a
-
-
-def _texture_cube_lanes(h, x, y, z):
-    x, y, z = as_lanes(x), as_lanes(y), as_lanes(z)
-    if h.filter == FILTER_INCOMPLETE:
-        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
-    if h.fixed:
-        if h.channels == 1:
-            return fixed_cube8(h.address, np.uint8(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
-        return fixed_cube8(h.address, np.uint32(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
-    r = g = b = a = as_lanes(F0)
-    for k in range(WIDTH):
-        c = _texture_cube(h, lane(x, k), lane(y, k), lane(z, k))
-        r, g, b, a = with_lane(r, k, c[0]), with_lane(g, k, c[1]), with_lane(b, k, c[2]), with_lane(a, k, c[3])
-    return r, g, b, a
-
-
 @overload(_texture_2d, inline="always")
 def _choose_2d(h, s, t):
-    return _texture_2d_lanes if f32x8 in (s, t) else _texture_2d_scalar
+    if f32x8 in (s, t):
+        from refrender.raster.lanes_sampling import texture_2d_lanes
+        return texture_2d_lanes
+    return _texture_2d_scalar
 
 
 @overload(_texture_3d, inline="always")
 def _choose_3d(h, s, t, r):
-    return _texture_3d_lanes if f32x8 in (s, t, r) else _texture_3d_scalar
+    if f32x8 in (s, t, r):
+        from refrender.raster.lanes_sampling import texture_3d_lanes
+        return texture_3d_lanes
+    return _texture_3d_scalar
 
 
 @overload(_texture_cube, inline="always")
 def _choose_cube(h, x, y, z):
-    return _texture_cube_lanes if f32x8 in (x, y, z) else _texture_cube_scalar
+    if f32x8 in (x, y, z):
+        from refrender.raster.lanes_sampling import texture_cube_lanes
+        return texture_cube_lanes
+    return _texture_cube_scalar
 
 
 @njit(cache=True, inline="always")
