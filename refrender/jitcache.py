@@ -47,3 +47,20 @@ def configure() -> None:
     config = sys.modules.get("numba.core.config")
     if config is not None:  # numba was imported first: tell it too
         config.CACHE_DIR = str(folder)
+
+
+def quiet_inliner_checks() -> None:
+    """Silence numba's NumbaIRAssumptionWarning "variable ... is not in scope".
+
+    It is "an internal pedantic check" (numba's words) that fires when numba inlines the
+    texture functions' fixed-point path (inline="always") into a shader, about the scope
+    bookkeeping of the inlined variables; it says nothing about the compiled code, whose
+    results the conformance tests, the llvmpipe cross-checks and the golden images check.
+    Left alone it printed some fifty warnings on a first `refrender render`. Only that
+    message is filtered; every other numba warning still shows.
+    """
+    import warnings
+
+    from numba.core.errors import NumbaIRAssumptionWarning
+
+    warnings.filterwarnings("ignore", message=r".*is not in scope", category=NumbaIRAssumptionWarning)
