@@ -130,19 +130,14 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
         tile_ids = np.flatnonzero(counts > 0).astype(np.int64)
         tile_ids = tile_ids[np.argsort(-counts[tile_ids], kind="stable")]
         run = bind(shade_tiles, prog.fragment)
+        args = (tile_ids, offsets, tile_tris, tiles_x, edges, bias, bbox, planes, front,
+                prog.interpolation, uniforms, textures, prog.n_outputs, c8, i8, b8, n8, cf, i_f, bf, nf,
+                state.blend_src, state.blend_dst, state.blend_equation,
+                d24, dfl, depth_kind, state.depth_test, state.depth_func, state.depth_mask, trace_buf,
+                True if prog.lanes else None)      # None: one fragment at a time (tiles.py)
         if prog.lanes:
-            _check_lanes(run, prog, (tile_ids, offsets, tile_tris, tiles_x, edges, bias,
-                         bbox, planes, front, prog.interpolation, uniforms, textures,
-                         prog.n_outputs, c8, i8, b8, n8, cf, i_f, bf, nf,
-                         state.blend_src, state.blend_dst, state.blend_equation,
-                         d24, dfl, depth_kind, state.depth_test, state.depth_func,
-                         state.depth_mask, trace_buf, True))
-        parallel_chunks(run, len(tile_ids), tile_ids, offsets, tile_tris, tiles_x, edges, bias,
-                        bbox, planes, front, prog.interpolation, uniforms, textures,
-                        prog.n_outputs, c8, i8, b8, n8, cf, i_f, bf, nf,
-                        state.blend_src, state.blend_dst, state.blend_equation,
-                        d24, dfl, depth_kind, state.depth_test, state.depth_func,
-                        state.depth_mask, trace_buf, True if prog.lanes else None)
+            _check_lanes(run, prog, args)
+        parallel_chunks(run, len(tile_ids), *args)
     if trace is None:
         return None
     return _trace_rows(trace_buf, src2, prim_id, instance)
