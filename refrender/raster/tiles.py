@@ -110,6 +110,8 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
     # was most of the time of small triangles).
     uniforms, planes, colors8, colorsf = borrowed(uniforms), borrowed(planes), borrowed(colors8), borrowed(colorsf)
     z_row = np.empty(TILE, np.float32)
+    z24_row = np.empty(TILE, np.uint32)        # the span's depths as stored: DEPTH24 ...
+    zf_row = np.empty(TILE, np.float32)        # ... or DEPTH32F (clamped), tested in pass 1
     oow_row = np.empty(TILE, np.float32)
     w_row = np.empty(TILE, np.float32)
     in_row = np.empty((n_in, TILE), np.float32)
@@ -172,8 +174,10 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
                         x = lo + i
                         zc = clamp01(z_row[i])
                         if depth_is_24:
-                            passed = depth_passes(depth_func, depth_to_unorm24(zc), depth24[y, x])
+                            z24_row[i] = depth_to_unorm24(zc)
+                            passed = depth_passes(depth_func, z24_row[i], depth24[y, x])
                         else:
+                            zf_row[i] = zc
                             passed = depth_passes(depth_func, zc, depthf[y, x])
                         if not passed:
                             keep_row[i] = 0
@@ -232,12 +236,11 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
                         if tracing:
                             trace_record(trace, t, z_row[i], TRACE_DISCARDED, F0, F0, F0, F0)
                         continue
-                    if write_depth:
-                        zc = clamp01(z_row[i])
+                    if write_depth:              # written only where tested: pass 1's values
                         if depth_is_24:
-                            depth24[y, x] = depth_to_unorm24(zc)
+                            depth24[y, x] = z24_row[i]
                         else:
-                            depthf[y, x] = zc
+                            depthf[y, x] = zf_row[i]
                     if tracing:
                         trace_record(trace, t, z_row[i], TRACE_WRITTEN,
                                      out_row[0, 0, i], out_row[0, 1, i], out_row[0, 2, i], out_row[0, 3, i])
