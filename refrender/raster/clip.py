@@ -7,9 +7,10 @@ Sutherland-Hodgman in homogeneous clip space and re-triangulated as a fan from
 the polygon's first vertex. There is no guard band and no division by w <= 0.
 
 Implementation-defined choices (docs/semantics.md):
-- clipping arithmetic is float32, in llvmpipe's form (draw_pipe_clip.c): a new
-  vertex is out + t (in - out) with t = d_out / (d_out - d_in), always from the
-  outside vertex, so two triangles sharing an edge get bit-identical new vertices;
+- clipping arithmetic is float32, in llvmpipe's form (draw_pipe_clip.c do_clip_tri):
+  a new vertex is A + t (B - A) with A the endpoint nearer the plane and
+  t = d_A / (d_A - d_B); the choice depends only on the two distances, so two
+  triangles sharing an edge get bit-identical new vertices;
 - new vertices interpolate positions and smooth/flat outputs with that clip-space
   t (perspective-correct); noperspective outputs use the t that is linear in
   screen space, computed from x_d (or y_d) of the three points, as llvmpipe does;
@@ -18,8 +19,10 @@ Implementation-defined choices (docs/semantics.md):
 - triangles with a non-finite position, or clipped polygons with a vertex at
   w_c <= 0 (possible only for the degenerate point x = y = z = w = 0), are dropped;
 - viewport: x_d = x_c * (1 / w_c) (the reciprocal, as llvmpipe), then
-  x_w = fma(x_d, p_x / 2, o_x) etc. in float32 with one rounding (llvmpipe's
-  fmuladd, fused on FMA CPUs; interpolate.fma32).
+  x_w = (p_x / 2) x_d + o_x etc. in float32, fused (one rounding, llvmpipe's fmuladd;
+  interpolate.fma32) for a vertex shader's own vertices, including the original
+  corners of a clipped polygon, and unfused (multiply, round, add) for vertices the
+  clipper makes and for every geometry-shader vertex, as llvmpipe (see _emit).
 """
 
 import numpy as np
@@ -83,8 +86,12 @@ def _new_vertex(dst, out_v, in_v, t, interp):
 
 
 @njit(cache=True, error_model="numpy")
-def _clip_polygon(poly, n, tmp, plane, interp):
-    """One Sutherland-Hodgman pass: clip poly[:n] against `plane` into tmp; returns the count."""
+def _clip_polygon(poly, origin, n, tmp, tmp_origin, plane, interp):
+    """One Sutherland-Hodgman pass: clip poly[:n] against `plane` into tmp; returns the count.
+
+    origin[i] is the input-triangle corner (0, 1, 2) that polygon vertex i is, or -1 for a
+    vertex the clipper made; tmp_origin receives the same for tmp (provenance, not values:
+    a vertex lying exactly on a plane is kept as it was, whatever its coordinates)."""
     m = 0
     for i in range(n):
         a = poly[i]
@@ -95,6 +102,7 @@ def _clip_polygon(poly, n, tmp, plane, interp):
         b_in = db >= F0
         if a_in:
             tmp[m, :] = a
+            tmp_origin[m] = origin[i]
             m += 1
         if a_in != b_in:
             # llvmpipe's do_clip_tri: start from the vertex nearer the plane; the
@@ -110,19 +118,26 @@ def _clip_polygon(poly, n, tmp, plane, interp):
                     _new_vertex(tmp[m], a, b, -da / denom, interp)
                 else:
                     _new_vertex(tmp[m], b, a, db / denom, interp)
+            tmp_origin[m] = -1
             m += 1
     return m
 
 
 @njit(cache=True, error_model="numpy")
-def _emit(poly, i0, i1, i2, vp, out_pos, out_var, k, fused):
+def _emit(poly, origin, i0, i1, i2, vp, out_pos, out_var, k, fused_originals):
     """Perspective divide and viewport transform of three polygon vertices into slot k.
 
-    fused: llvmpipe's vertex pipeline (draw_llvm.c) uses fmuladd; its clipper's
-    new vertices are transformed by C code with a separate multiply and add."""
+    llvmpipe transforms a vertex where it is made (docs/semantics.md, Viewport): the
+    vertex shader's outputs in the JIT vertex pipeline with fmuladd (draw_llvm.c
+    generate_viewport), a geometry shader's outputs in C with a separate multiply and add
+    (draw_cliptest_tmp.h), the clipper's new vertices in C likewise (draw_pipe_clip.c
+    interp()). A clipped polygon keeps its original corners' window positions. So a
+    vertex is fused when fused_originals (no geometry shader) and origin >= 0."""
     nv = out_var.shape[2]
     for j in range(3):
-        v = poly[(i0, i1, i2)[j]]
+        i = (i0, i1, i2)[j]
+        v = poly[i]
+        fused = fused_originals and origin[i] >= 0
         oow = F1 / v[3]
         for c in range(3):
             if fused:
@@ -135,12 +150,14 @@ def _emit(poly, i0, i1, i2, vp, out_pos, out_var, k, fused):
 
 
 @njit(cache=True, error_model="numpy")
-def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
+def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_vertex_shader):
     """Clip every triangle and map the survivors to window coordinates.
 
     verts: float32 (N, 4 + nv) clip-space vertices; tris: int64 (T, 3);
     provoking: int64 (T,) vertex rows; interp: int32 (nv,) qualifiers;
-    vp: float32[6] = (p_x/2, o_x, p_y/2, o_y, (f-n)/2, (n+f)/2).
+    vp: float32[6] = (p_x/2, o_x, p_y/2, o_y, (f-n)/2, (n+f)/2);
+    from_vertex_shader: True when verts are vertex-shader outputs (their viewport
+    transform is fused), False for geometry-shader outputs (never fused; see _emit).
     Returns (pos float32 (K, 3, 4) = x_w, y_w, z_w, 1/w_c; var float32 (K, 3, nv);
     src int64 (K,) = the input triangle each output comes from), in input order.
     """
@@ -166,7 +183,10 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
     src = np.empty(capacity, np.int64)
     poly_mem = np.empty((MAX_POLY, stride), np.float32)
     tmp_mem = np.empty((MAX_POLY, stride), np.float32)
+    origin_mem = np.empty(MAX_POLY, np.int64)
+    tmp_origin_mem = np.empty(MAX_POLY, np.int64)
     poly, tmp = borrowed(poly_mem), borrowed(tmp_mem)
+    origin, tmp_origin = borrowed(origin_mem), borrowed(tmp_origin_mem)
     pos_out, var_out = borrowed(out_pos), borrowed(out_var)
     k = 0
     for t in range(n_tris):
@@ -175,6 +195,7 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
             continue                      # trivially outside one plane
         for j in range(3):
             poly[j, :] = verts[tris[t, j]]
+            origin[j] = j
         pv = verts[provoking[t]]
         for c in range(nv):
             if interp[c] == FLAT:
@@ -188,7 +209,7 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
         if not finite:
             continue
         if (c0 | c1 | c2) == 0:
-            _emit(poly, 0, 1, 2, vp, pos_out, var_out, k, True)
+            _emit(poly, origin, 0, 1, 2, vp, pos_out, var_out, k, from_vertex_shader)
             src[k] = t
             k += 1
             continue
@@ -201,8 +222,9 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
             continue
         for plane in range(6):
             if ((c0 | c1 | c2) >> plane) & 1:
-                n = _clip_polygon(poly, n, tmp, plane, interp)
+                n = _clip_polygon(poly, origin, n, tmp, tmp_origin, plane, interp)
                 poly[:n, :] = tmp[:n, :]
+                origin[:n] = tmp_origin[:n]
                 if n < 3:
                     break
         if n < 3:
@@ -216,10 +238,10 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention):
         for j in range(2, n):
             # llvmpipe's emit_poly: the polygon's first vertex stays the provoking one
             if last_convention:
-                _emit(poly, j - 1, j, 0, vp, pos_out, var_out, k, False)
+                _emit(poly, origin, j - 1, j, 0, vp, pos_out, var_out, k, from_vertex_shader)
             else:
-                _emit(poly, 0, j - 1, j, vp, pos_out, var_out, k, False)
+                _emit(poly, origin, 0, j - 1, j, vp, pos_out, var_out, k, from_vertex_shader)
             src[k] = t
             k += 1
-    keep_alive(poly_mem, tmp_mem)
+    keep_alive(poly_mem, tmp_mem, origin_mem, tmp_origin_mem)
     return out_pos[:k], out_var[:k], src[:k]

@@ -107,7 +107,8 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
         tris, provoking, prim_id, instance = assemble_instances(mode, local, n_shaded,
                                                                 instance_count, last)
     vp, bounds = _viewport(fb, state)
-    pos, var, src = clip_and_project(verts, tris, provoking, prog.interpolation, vp, last)
+    pos, var, src = clip_and_project(verts, tris, provoking, prog.interpolation, vp, last,
+                                     prog.geometry is None)
     cull_front, cull_back, front_is_ccw = cull_flags(state)
     edges, bias, bbox, area, planes, src2, front = setup_triangles(
         pos, var, src, prog.interpolation, cull_front, cull_back, front_is_ccw, bounds, last)

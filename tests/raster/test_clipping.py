@@ -97,3 +97,47 @@ def test_clipped_depth_stays_in_range():
     drawn = fb.color[0][..., 3] != 0
     assert drawn.any() and (depth[drawn] >= 0).all() and (depth[drawn] <= 1).all()
     assert (depth[~drawn] == 1.0).all()
+
+
+def _window_fused(c, w, half, centre):
+    """x_w = fma(x_c * (1/w), half, centre) with one rounding (float64 product, exact)."""
+    f32 = np.float32
+    xd = f32(c) * (f32(1) / f32(w))
+    return f32(np.float64(xd) * np.float64(half) + np.float64(centre))
+
+
+def _window_unfused(c, w, half, centre):
+    f32 = np.float32
+    return f32(f32(c) * (f32(1) / f32(w)) * f32(half)) + f32(centre)
+
+
+def test_clipped_polygon_keeps_original_corners_fused_and_new_vertices_unfused():
+    """§13.6.1's x_w = (p_x/2) x_d + o_x, rounded as llvmpipe does (docs/semantics.md): a
+    vertex shader's own vertices with one rounding (fmuladd), the clipper's new vertices with
+    two. The polygon's original corners are recognised by provenance: corner 1 lies exactly
+    on the left plane (x = -w), so a test by value could not tell it from a new vertex."""
+    from refrender.raster.clip import clip_and_project
+
+    size = 48                                   # p_x / 2 = 24: not a power of two
+    half, centre = np.float32(24.0), np.float32(24.0)
+    verts = np.array([[0.23077023, -0.41, 0.1, 1.0755163],
+                      [-0.77, 0.24999997, 0.2, 0.77],   # x = -w: on the left plane, inside
+                      [2.9, 0.13, 0.3, 1.1]],            # x > w: beyond the right plane
+                     np.float32)
+    tris = np.array([[0, 1, 2]], np.int64)
+    vp = np.array([half, centre, half, centre, 0.5, 0.5], np.float32)
+    for from_vs in (True, False):
+        pos, _, src = clip_and_project(verts, tris, np.array([2], np.int64), np.zeros(0, np.int32),
+                                       vp, True, from_vs)
+        assert len(pos) == 2 and list(src) == [0, 0]     # a quad: two fan triangles
+        emitted = {(float(v[0]), float(v[1])) for v in pos.reshape(-1, 4)}
+        window = _window_fused if from_vs else _window_unfused
+        for corner in (0, 1):
+            x, y, _, w = verts[corner]
+            assert (float(window(x, w, half, centre)), float(window(y, w, half, centre))) in emitted
+        assert len(emitted) == 4                 # the two corners and two new vertices
+    # the two forms do differ for these corners at this size, so the test can fail
+    assert _window_fused(verts[0, 0], verts[0, 3], half, centre) != \
+        _window_unfused(verts[0, 0], verts[0, 3], half, centre)
+    assert _window_fused(verts[1, 1], verts[1, 3], half, centre) != \
+        _window_unfused(verts[1, 1], verts[1, 3], half, centre)
