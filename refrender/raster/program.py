@@ -5,7 +5,8 @@
 Shaders are numba @njit functions with the signatures of docs/architecture.md.
 `interpolation` gives one qualifier (SMOOTH, FLAT, NOPERSPECTIVE) per float the
 fragment shader receives: the vertex outputs, or the geometry outputs when there
-is a geometry shader.
+is a geometry shader. A program may instead take a declared `interface`
+(raster/interface.py), from which the counts and qualifiers are derived.
 """
 
 import numpy as np
@@ -28,7 +29,15 @@ class Program:
     """A linked program (§7.3). Attributes mirror the constructor's keywords."""
 
     def __init__(self, vertex, fragment, geometry=None, n_vs_out=0, n_gs_out=0,
-                 gs_max_vertices=0, interpolation=None, n_outputs=1, lanes=False):
+                 gs_max_vertices=0, interpolation=None, n_outputs=1, lanes=False, interface=None):
+        self.interface = interface
+        if interface is not None:
+            if n_vs_out or n_gs_out or gs_max_vertices or interpolation is not None or n_outputs != 1:
+                raise UserError("raster Program: give either interface= or the counts "
+                                "(n_vs_out, n_gs_out, gs_max_vertices, interpolation, n_outputs), not both")
+            n_vs_out, n_gs_out = interface.n_vs_out, interface.n_gs_out
+            gs_max_vertices, n_outputs = interface.geometry_max_vertices, interface.n_outputs
+            interpolation = interface.interpolation
         self.vertex = _check_shader(vertex, "vertex", True)
         self.fragment = _check_shader(fragment, "fragment", True)
         self.geometry = _check_shader(geometry, "geometry", False)
