@@ -8,6 +8,8 @@ import os
 import sys
 from pathlib import Path
 
+import pytest
+
 pytest_plugins = ["refrender.golden.pytest_plugin"]
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -16,3 +18,20 @@ if str(ROOT / "tools") not in sys.path:
     sys.path.insert(0, str(ROOT / "tools"))
 
 REQUIRE_LLVMPIPE = os.environ.get("REFRENDER_REQUIRE_LLVMPIPE") == "1"
+
+
+@pytest.fixture(scope="session")
+def twin():
+    """One GLTwin (an EGL OpenGL 4.3 context) shared by every cross-check in the session; the
+    cross-checks skip with the reason when there is none, except under
+    REFRENDER_REQUIRE_LLVMPIPE=1, where that is a failure."""
+    from refrender.port.twin import GLTwin, GLUnavailable
+
+    try:
+        gl_twin = GLTwin()
+    except GLUnavailable as exc:
+        if REQUIRE_LLVMPIPE:
+            pytest.fail(f"llvmpipe cross-check required but unavailable: {exc}")
+        pytest.skip(str(exc))
+    print(f"\nOpenGL twin: {gl_twin.renderer}, {gl_twin.version}")
+    return gl_twin

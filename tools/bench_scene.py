@@ -68,12 +68,12 @@ def main(argv=None) -> int:
     statics, finals, animated = [], [], []
     for _ in range(args.repeat):
         t = time.perf_counter()
-        g = passes.gbuffer_pass(scene, args.size)
+        g, _ = passes.gbuffer_pass(scene, args.size)
         statics.append(time.perf_counter() - t)
     g = scene.gbuffer()
     for k in range(args.repeat):
         t = time.perf_counter()
-        fb = passes.final_pass(scene, g, 10 + k, 0.0, -10.0, args.size)
+        fb, _ = passes.final_pass(scene, g, 10 + k, 0.0, -10.0, args.size)
         t1 = time.perf_counter()
         passes.animated_pass(scene, fb, g, 10 + k, 0.0, -10.0)
         t2 = time.perf_counter()

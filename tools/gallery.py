@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from refrender.scene import shaders_final as SF
+from refrender.scene.shaders import final as SF
 from refrender.scene.config import load_config
 from refrender.scene.gbuffer_export import previews
 from refrender.scene.output import save_png

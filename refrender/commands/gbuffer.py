@@ -14,7 +14,9 @@ Render the static scene (sea, sand, rocks) into the cube-map G-buffer and write
 each attachment as an unfolded cube cross (color.png, normal.png, position.png,
 depth.png: the original's figure of the position, colour and normal textures)
 and all of them exactly as gbuffer.npz: arrays (6, N, N, ...) in GL face order
-+X, -X, +Y, -Y, +Z, -Z, row 0 = t 0, as a GPU port reads them back.
++X, -X, +Y, -Y, +Z, -Z, row 0 = t 0, as a GPU port reads them back. gbuffer.json
+records how to reproduce them (the full config, size, refrender version, source
+digest).
 In the crosses each face is in texture layout (s to the right, t downward) and
 neighbouring faces share their edges.
 """
@@ -32,6 +34,7 @@ def run(args) -> int:
     from pathlib import Path
 
     from refrender.errors import UserError
+    from refrender.provenance import provenance
     from refrender.scene.gbuffer_export import export_gbuffer
     from refrender.scene.render import Scene
 
@@ -45,6 +48,7 @@ def run(args) -> int:
         g = scene.gbuffer()
         bar.advance(note="G-buffer")
     out.mkdir(parents=True, exist_ok=True)
-    for path in export_gbuffer(g, out):
+    for path in export_gbuffer(g, out, provenance(cfg, size=g.size,
+                                                  command=f"refrender gbuffer --size {g.size}")):
         print(path)
     return 0

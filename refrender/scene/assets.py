@@ -28,7 +28,9 @@ from refrender.errors import UserError
 from refrender.scene import geometry, particles, textures, voronoi
 from refrender.scene.noise import make_permutation
 
-BUNDLE_VERSION = 1
+BUNDLE_VERSION = 2
+# The final pass's full-screen quad: two counter-clockwise triangles in clip space.
+FULL_SCREEN_QUAD = np.array([[-1, -1], [1, -1], [1, 1], [-1, -1], [1, 1], [-1, 1]], np.float32)
 
 STREAMS = (
     "sand_height", "rock_mesh", "rock_offsets", "sand_tex_tone", "sand_tex_grain",
@@ -107,20 +109,27 @@ def _array_info(array: np.ndarray) -> dict:
 GL_TYPE = {"|u1": "UNSIGNED_BYTE", "<u4": "UNSIGNED_INT", "<f4": "FLOAT"}  # glTexImage / attribute types
 VERTEX8 = ("position_x", "position_y", "position_z", "normal_x", "normal_y", "normal_z", "u", "v")
 BUFFER_COLUMNS = {
+    "sea_vertices": VERTEX8,
     "sand_vertices": VERTEX8,
     "rock_vertices": VERTEX8,
     "seaweed_vertices": ("position_x", "position_y", "position_z", "u", "v", "top"),
+    "full_screen_quad": ("x", "y"),
     "bubble_generators": ("x", "y", "z"),
     "bubble_start": particles.BUBBLE_COLUMNS,
     "ray_start": particles.RAY_COLUMNS,
 }
 BUFFER_MEANING = {
+    "sea_vertices": "the sea cube's 8 corners, world space (normal and uv are 0)",
+    "sea_indices": "the sea cube's 12 triangles (GL_TRIANGLES), counter-clockwise seen from "
+                   "outside (back faces for the viewer; culling is off)",
     "sand_vertices": "sand grid vertices, world space",
     "sand_indices": "sand triangles (GL_TRIANGLES), counter-clockwise seen from +y",
     "rock_vertices": "rock template mesh, object space; world = scale * p + offset (rock_offsets)",
     "rock_indices": "rock template triangles (GL_TRIANGLES), counter-clockwise seen from +y",
     "seaweed_vertices": "every seaweed bundle's quads, world space; top = 1 on the swaying vertices",
-    "seaweed_indices": "seaweed triangles (GL_TRIANGLES), draw without culling",
+    "seaweed_indices": "seaweed triangles (GL_TRIANGLES) in draw order, far to near (docs/scene.md); "
+                       "draw without culling",
+    "full_screen_quad": "the final pass's two triangles in clip space (GL_TRIANGLES, no indices)",
     "bubble_generators": "world position of each bubble generator (one instance each)",
     "bubble_start": "bubble particle set at frame 0, offsets relative to the generator",
     "ray_start": "sun-ray particles at frame 0",
@@ -172,6 +181,7 @@ def build_assets(cfg) -> Assets:
     assets = Assets(config=cfg, textures=build_textures(cfg))
     sand = geometry.SandSurface(cfg, perm(seed, "sand_height"))
     b = assets.buffers
+    b["sea_vertices"], b["sea_indices"] = geometry.sea_cube()
     b["sand_vertices"], b["sand_indices"] = sand.mesh(float(cfg.sandTexRepeat))
     b["rock_vertices"], b["rock_indices"] = geometry.rock_template(cfg, perm(seed, "rock_mesh"))
     offsets = geometry.rock_offsets(cfg, stream(seed, "rock_offsets"), sand, b["rock_vertices"])
@@ -180,8 +190,10 @@ def build_assets(cfg) -> Assets:
     assets.textures["rock_offsets"] = _texture(
         "rock_offsets", "2D", texels, "NEAREST", ("CLAMP_TO_EDGE",) * 3,
         "texel (gl_InstanceID, 0): xyz = rock offset, w = uniform scale", fmt="RGBA32F")
-    b["seaweed_vertices"], b["seaweed_indices"] = geometry.seaweed_layout(
+    b["seaweed_vertices"], layout_order = geometry.seaweed_layout(
         cfg, stream(seed, "seaweed_layout"), sand, offsets, geometry.rock_footprint(b["rock_vertices"]))
+    b["seaweed_indices"] = geometry.back_to_front(layout_order, b["seaweed_vertices"])
+    b["full_screen_quad"] = FULL_SCREEN_QUAD
     b["bubble_generators"] = geometry.bubble_generators(cfg, stream(seed, "bubble_generators"))
     b["bubble_start"] = particles.bubble_start(cfg, stream(seed, "bubble_start"))
     b["ray_start"] = particles.ray_start(cfg, stream(seed, "ray_start"))
@@ -232,9 +244,15 @@ def bundle_files(assets: Assets) -> dict:
     """file name -> bytes of everything export_assets writes."""
     arrays = {f"texture_{n}": t.data for n, t in assets.textures.items()}
     arrays.update({f"buffer_{n}": a for n, a in assets.buffers.items()})
+    from refrender.provenance import provenance
+    from refrender.scene.passes import draw_table, program_table
+
     manifest = assets.manifest()
     for entry in manifest["arrays"]:
         entry["npz_key"] = f"{entry['kind']}_{entry['name']}"
+    manifest["draws"] = draw_table(assets.config)
+    manifest["programs"] = program_table()
+    manifest["provenance"] = {k: v for k, v in provenance().items()}
     files = {f"{n}.png": _png_bytes(t) for n, t in assets.textures.items()}
     files["assets.npz"] = _npz_bytes(arrays)
     files["assets.json"] = (json.dumps(manifest, indent=2) + "\n").encode("utf-8")

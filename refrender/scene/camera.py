@@ -13,8 +13,10 @@ lookAt(0, dir_i, up_i) and a 90-degree projection so that window +x runs along
 s_c and window +y along t_c; a later texture(cube, d) then returns what was
 rendered in direction d (GL43.md §7).
 
-All matrices are float32, column vectors (``clip = P @ V @ x``), built from
-``math`` (libm) so they are the same on every run.
+All matrices are built in float64, column vectors (``clip = P @ V @ x``), from
+``math`` (libm) so they are the same on every run; products of matrices are taken in
+float64 too, and each uniform is rounded to float32 once, when it is packed
+(docs/scene.md, "Camera and cube faces").
 """
 
 from __future__ import annotations
@@ -55,16 +57,15 @@ def model_view(yaw_deg: float = 0.0, pitch_deg: float = 0.0) -> np.ndarray:
     """The original's ModelView: rotate(angleX about y) * rotate(angleY about x).
 
     yaw > 0 turns the view to the left (counter-clockwise seen from above),
-    pitch > 0 looks up. Returned as float32 4x4.
+    pitch > 0 looks up. Returned as float64 4x4.
     """
-    mv = rotate(math.radians(yaw_deg), (0.0, 1.0, 0.0)) @ rotate(math.radians(pitch_deg), (1.0, 0.0, 0.0))
-    return mv.astype(np.float32)
+    return rotate(math.radians(yaw_deg), (0.0, 1.0, 0.0)) @ rotate(math.radians(pitch_deg), (1.0, 0.0, 0.0))
 
 
 def view_from_model_view(mv: np.ndarray) -> np.ndarray:
     """World-to-eye matrix of the camera whose orientation is ``mv`` (a rotation: its transpose)."""
-    v = np.identity(4, dtype=np.float32)
-    v[:3, :3] = mv[:3, :3].T
+    v = np.identity(4)
+    v[:3, :3] = np.asarray(mv, np.float64)[:3, :3].T
     return v
 
 
@@ -79,7 +80,7 @@ def look_at(eye, center, up) -> np.ndarray:
     m = np.identity(4)
     m[0, :3], m[1, :3], m[2, :3] = s, u, -f
     m[:3, 3] = [-(s @ eye), -(u @ eye), f @ eye]
-    return m.astype(np.float32)
+    return m
 
 
 def perspective(fovy_deg: float = 90.0, aspect: float = 1.0, near: float = NEAR, far: float = FAR) -> np.ndarray:
@@ -91,7 +92,7 @@ def perspective(fovy_deg: float = 90.0, aspect: float = 1.0, near: float = NEAR,
     m[2, 2] = (far + near) / (near - far)
     m[2, 3] = 2.0 * far * near / (near - far)
     m[3, 2] = -1.0
-    return m.astype(np.float32)
+    return m
 
 
 def cube_face_view(face: int) -> np.ndarray:

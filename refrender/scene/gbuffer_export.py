@@ -1,8 +1,10 @@
-"""The G-buffer as files: cube-cross previews for people, one npz of exact arrays for ports."""
+"""The G-buffer as files: cube-cross previews for people, one npz of exact arrays for ports,
+and gbuffer.json saying how to reproduce them (docs/assets.md, "The G-buffer export")."""
 
 from __future__ import annotations
 
 import io
+import json
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +14,7 @@ from refrender.scene.output import _atomic_write, cube_cross, save_png
 
 def previews(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """uint8 cube crosses of each attachment. Position: xyz / max |xyz| * 0.5 + 0.5 (the scale is
-    in gbuffer.npz's 'position_scale'); depth: k / (2^24 - 1) as grey."""
+    gbuffer.json's "position_preview_scale"); depth: k / (2^24 - 1) as grey."""
     out = {"color": cube_cross(arrays["color"]), "normal": cube_cross(arrays["normal"])}
     pos = arrays["position"]
     scale = float(np.abs(pos[..., :3]).max()) or 1.0
@@ -25,14 +27,23 @@ def previews(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return out
 
 
-def export_gbuffer(gbuffer, outdir: Path) -> list[Path]:
+def export_gbuffer(gbuffer, outdir: Path, info: dict | None = None) -> list[Path]:
+    """Write the previews, gbuffer.npz (exactly the four attachments: color, normal, position,
+    depth) and gbuffer.json (``info``, normally refrender.provenance.provenance(cfg, size=...),
+    plus the layout and the preview scale)."""
     arrays = gbuffer.arrays()
     written = []
     for name, img in previews(arrays).items():
         written.append(save_png(outdir / f"{name}.png", img))
-    scale = np.float32(np.abs(arrays["position"][..., :3]).max())
     buf = io.BytesIO()
-    np.savez(buf, **arrays, position_scale=scale)
+    np.savez(buf, **arrays)
     data = buf.getvalue()
     written.append(_atomic_write(outdir / "gbuffer.npz", lambda tmp: Path(tmp).write_bytes(data)))
+    meta = dict(info or {})
+    meta["arrays"] = {name: {"dtype": a.dtype.str, "shape": list(a.shape)} for name, a in arrays.items()}
+    meta["layout"] = ("(face, row, column, ...): faces +X, -X, +Y, -Y, +Z, -Z (GL order); row 0 is t = 0; "
+                      "depth is the DEPTH24 integer k of k / (2^24 - 1)")
+    meta["position_preview_scale"] = float(np.abs(arrays["position"][..., :3]).max())
+    text = json.dumps(meta, indent=1, sort_keys=True) + "\n"
+    written.append(_atomic_write(outdir / "gbuffer.json", lambda tmp: Path(tmp).write_text(text, encoding="utf-8")))
     return written

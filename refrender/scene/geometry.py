@@ -263,3 +263,31 @@ def bubble_generators(cfg, rng: np.random.Generator) -> np.ndarray:
         x, z = _polar(rng, PLACE_MIN * float(cfg.srFog), PLACE_MAX * float(cfg.srFog))
         rows.append((x, -float(cfg.bDepth), z))
     return np.array(rows, dtype=np.float32).reshape(-1, 3)
+
+
+SEA_HALF_SIZE = 1000.0
+# The sea cube's faces as corner quads (a, b, c, d), each split into (a, b, c) and (a, c, d);
+# corner i is (x, y, z) = (+-h, +-h, +-h) with x from bit 2, y from bit 1, z from bit 0
+# (0 = -h). Every triangle is counter-clockwise seen from outside the cube, i.e. a back face
+# for the viewer at the centre (culling is off, so it is drawn all the same).
+SEA_QUADS = ((0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3))
+
+
+def sea_cube(half: float = SEA_HALF_SIZE) -> tuple[np.ndarray, np.ndarray]:
+    """The sea: a cube of half-size `half` around the viewer, in the sand's vertex layout
+    (position, normal = 0, uv = 0): (8, 8) float32 corners and (36,) uint32 indices."""
+    h = np.float32(half)
+    vertices = np.zeros((8, 8), np.float32)
+    vertices[:, 0:3] = [[x, y, z] for x in (-h, h) for y in (-h, h) for z in (-h, h)]
+    indices = [i for a, b, c, d in SEA_QUADS for i in (a, b, c, a, c, d)]
+    return vertices, np.array(indices, np.uint32)
+
+
+def back_to_front(indices: np.ndarray, vertices: np.ndarray) -> np.ndarray:
+    """Triangles reordered far to near from the origin, the blending order of transparent
+    seaweed: the key is the float64 squared distance of the mean of each triangle's three
+    (unswayed) positions, sorted descending and stable (equal keys keep their order)."""
+    tris = indices.reshape(-1, 3)
+    centre = vertices[tris, 0:3].astype(np.float64).mean(axis=1)
+    order = np.argsort(-(centre ** 2).sum(axis=1), kind="stable")
+    return np.ascontiguousarray(tris[order].reshape(-1))

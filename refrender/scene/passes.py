@@ -1,4 +1,4 @@
-"""The skybox's passes on refrender.raster (SCENE.md sections 4 and 5).
+"""The skybox's passes on refrender.raster (docs/scene.md).
 
     gbuffer_pass   sea, sand and rocks into the six faces of the cube-map G-buffer
                    (albedo RGBA8, normal RGBA8, position RGBA32F, depth DEPTH24, LEQUAL)
@@ -6,49 +6,83 @@
                    caustics, water surface, fog
     animated_pass  seaweed, bubbles, sun rays, blended (SRC_ALPHA, ONE_MINUS_SRC_ALPHA)
 
-Each returns numpy arrays (through raster.Framebuffer / raster.Texture), so every
-pass can be looked at, tested and diffed against a GPU port on its own.
+Every draw of a frame is a row of DRAWS (pass, object, program, mesh, mode, instances,
+GL state, textures): the passes below issue exactly these, and the asset bundle exports
+the same table, so a GPU port can be data-driven (docs/assets.md, "Draws"). Each pass
+returns numpy arrays (through raster.Framebuffer / raster.Texture), so every pass can be
+looked at, tested and diffed against a GPU port on its own.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from refrender import raster as gl
-from refrender.scene import shaders_animated as SA
-from refrender.scene import shaders_final as SF
-from refrender.scene import shaders_static as SS
 from refrender.scene.camera import cube_face_view, model_view, perspective, view_from_model_view
-from refrender.scene.glsl import pack_mat4
-
-# --- programs (built once; numba specialises the pipeline for each) ------------------------
-
-_STATIC_INTERP = (gl.SMOOTH,) * SS.N_VARYINGS
-SEA_PROGRAM = gl.Program(SS.terrain_vertex, SS.sea_fragment, n_vs_out=SS.N_VARYINGS,
-                         interpolation=_STATIC_INTERP, n_outputs=3)
-SAND_PROGRAM = gl.Program(SS.terrain_vertex, SS.sand_fragment, n_vs_out=SS.N_VARYINGS,
-                          interpolation=_STATIC_INTERP, n_outputs=3)
-ROCK_PROGRAM = gl.Program(SS.rock_vertex, SS.rock_fragment, n_vs_out=SS.N_VARYINGS,
-                          interpolation=_STATIC_INTERP, n_outputs=3)
-FINAL_PROGRAM = gl.Program(SF.final_vertex, SF.final_fragment, n_vs_out=0, n_outputs=1)
-SEAWEED_PROGRAM = gl.Program(SA.seaweed_vertex, SA.seaweed_fragment, n_vs_out=5, n_outputs=1)
-BUBBLE_PROGRAM = gl.Program(SA.bubble_vertex, SA.bubble_fragment, geometry=SA.bubble_geometry,
-                            n_vs_out=4, n_gs_out=5, gs_max_vertices=4,
-                            interpolation=(gl.SMOOTH, gl.SMOOTH, gl.FLAT, gl.FLAT, gl.FLAT),
-                            n_outputs=1)
-RAY_PROGRAM = gl.Program(SA.ray_vertex, SA.ray_fragment, geometry=SA.ray_geometry,
-                         n_vs_out=1, n_gs_out=6, gs_max_vertices=4, n_outputs=1)
-
-GBUFFER_STATE = gl.State(depth_test=True, depth_func=gl.LEQUAL)
-FINAL_STATE = gl.State()
-BLEND_STATE = gl.State(blend=True, blend_src=gl.SRC_ALPHA, blend_dst=gl.ONE_MINUS_SRC_ALPHA)
+from refrender.scene.shaders import final as SF
+from refrender.scene.shaders.programs import BLEND_STATE, FINAL_STATE, GBUFFER_STATE, SCENE_PROGRAMS
 
 
-def _face_uniforms(face: int, sea) -> np.ndarray:
-    u = np.zeros(SS.N_UNIFORMS, np.float32)
-    u[SS.U_VP:SS.U_VP + 16] = pack_mat4(perspective() @ cube_face_view(face))
-    u[SS.U_SEA:SS.U_SEA + 3] = sea
-    return u
+@dataclass(frozen=True)
+class Draw:
+    """One draw call of a frame. `vertices` / `indices` name a buffer of the asset bundle
+    (or, for 'frame:...', of the frame's animation state); `instances` is 1 or the config
+    keyword that gives the count; `textures` name bundle textures or G-buffer attachments
+    ('gbuffer:color' ...), in the program's sampler order."""
+    pass_name: str
+    object: str
+    program: str
+    mode: int
+    vertices: str
+    indices: str | None
+    instances: object
+    state: gl.State
+    textures: tuple
+
+
+STATIC_TEXTURES = ("sand", "green", "rock", "rock_offsets")
+DRAWS = (
+    Draw("static", "sea", "sea", gl.TRIANGLES, "sea_vertices", "sea_indices", 1, GBUFFER_STATE, STATIC_TEXTURES),
+    Draw("static", "sand", "sand", gl.TRIANGLES, "sand_vertices", "sand_indices", 1, GBUFFER_STATE,
+         STATIC_TEXTURES),
+    Draw("static", "rocks", "rock", gl.TRIANGLES, "rock_vertices", "rock_indices", "rocksNum", GBUFFER_STATE,
+         STATIC_TEXTURES),
+    Draw("final", "final", "final", gl.TRIANGLES, "full_screen_quad", None, 1, FINAL_STATE,
+         ("gbuffer:color", "gbuffer:normal", "gbuffer:position", "caustics")),
+    Draw("animated", "seaweed", "seaweed", gl.TRIANGLES, "seaweed_vertices", "seaweed_indices", 1,
+         BLEND_STATE, ("seaweed", "gbuffer:position")),
+    Draw("animated", "bubbles", "bubble", gl.POINTS, "frame:bubbles", None, "bGenNum", BLEND_STATE,
+         ("bubble", "gbuffer:position")),
+    Draw("animated", "rays", "ray", gl.POINTS, "frame:rays", None, 1, BLEND_STATE, ("ray", "gbuffer:position")),
+)
+PROGRAMS = {name: p.program() for name, p in SCENE_PROGRAMS.items()}
+
+
+def draws(pass_name: str) -> list[Draw]:
+    return [d for d in DRAWS if d.pass_name == pass_name]
+
+
+def instance_count(draw: Draw, cfg) -> int:
+    return draw.instances if isinstance(draw.instances, int) else int(getattr(cfg, draw.instances))
+
+
+def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trace):
+    """One draw call (glDrawArrays/ElementsInstanced) of a DRAWS row."""
+    prog = PROGRAMS[draw.program]
+    if indices is None:
+        return gl.draw_arrays(fb, draw.state, prog, draw.mode, 0, len(attribs), attribs=attribs,
+                              uniforms=uniforms, textures=textures, instance_count=instances, trace=trace)
+    return gl.draw_elements(fb, draw.state, prog, draw.mode, indices, attribs=attribs, uniforms=uniforms,
+                            textures=textures, instance_count=instances, trace=trace)
+
+
+# --- static pass ----------------------------------------------------------------------------
+
+def face_uniforms(face: int, cfg) -> dict:
+    """The static programs' uniforms for one cube face: vp = f32(P @ V_face) (float64 product)."""
+    return {"vp": perspective() @ cube_face_view(face), "seaColor": cfg.seaColor}
 
 
 class GBuffer:
@@ -71,129 +105,175 @@ class GBuffer:
         return {"color": self.color.storage, "normal": self.normal.storage,
                 "position": self.position.storage, "depth": self.depth}
 
+    def handle(self, name: str):
+        return getattr(self, name).handle()
 
-def gbuffer_pass(scene, size: int, trace=None) -> GBuffer:
+
+def _textures(scene, names, gbuffer=None):
+    return tuple(gbuffer.handle(n.split(":")[1]) if n.startswith("gbuffer:") else scene.textures[n].handle()
+                 for n in names)
+
+
+def gbuffer_pass(scene, size: int, trace=None) -> tuple[GBuffer, list]:
     """Render sea, sand and rocks into the six faces (glFramebufferTexture2D per face).
 
-    trace=(face, x, y) records every fragment that reached that texel, per draw, in
-    ``g.history`` (a list of (draw, fragments), raster's pixel-trace records)."""
+    Returns (G-buffer, records): with trace=(face, x, y), records lists (object, fragments)
+    per static draw, raster's pixel-trace records of that texel; else it is empty."""
     g = GBuffer(size)
-    g.history = []
-    a = scene.assets.buffers
-    tex = scene.textures
-    textures = (tex["sand"].handle(), tex["green"].handle(), tex["rock"].handle(),
-                tex["rock_offsets"].handle())
-    sea = scene.cfg.seaColor
-    sea_cube = SS.sea_cube()
+    records = []
+    buffers = scene.assets.buffers
     for face in range(6):
         fb = gl.Framebuffer(size, size, colors=[g.color.storage[face], g.normal.storage[face],
                                                 g.position.storage[face]], depth=g.depth[face])
         fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
-        u = _face_uniforms(face, sea)
+        u = SCENE_PROGRAMS["sea"].interface.pack_uniforms(face_uniforms(face, scene.cfg))
         t = tuple(trace[1:]) if trace is not None and trace[0] == face else None
-        records = [("sea", gl.draw_arrays(fb, GBUFFER_STATE, SEA_PROGRAM, gl.TRIANGLES, 0, len(sea_cube),
-                                          attribs=sea_cube, uniforms=u, textures=textures, trace=t)),
-                   ("sand", gl.draw_elements(fb, GBUFFER_STATE, SAND_PROGRAM, gl.TRIANGLES, a["sand_indices"],
-                                             attribs=a["sand_vertices"], uniforms=u, textures=textures,
-                                             trace=t))]
-        if scene.cfg.rocksNum > 0:  # (the offsets texture keeps 1 texel when rocksNum is 0)
-            records.append(("rocks", gl.draw_elements(
-                fb, GBUFFER_STATE, ROCK_PROGRAM, gl.TRIANGLES, a["rock_indices"], attribs=a["rock_vertices"],
-                uniforms=u, textures=textures, instance_count=scene.cfg.rocksNum, trace=t)))
-        if t is not None:
-            g.history = records
-    return g
+        for draw in draws("static"):
+            n = instance_count(draw, scene.cfg)
+            if n == 0:
+                continue   # no rocks (the offsets texture still has 1 texel)
+            rows = _issue(fb, draw, buffers[draw.vertices], buffers[draw.indices], u,
+                          _textures(scene, draw.textures), n, t)
+            if t is not None:
+                records.append((draw.object, rows))
+    return g, records
 
+
+# --- final pass ------------------------------------------------------------------------------
 
 def light_direction(cfg) -> np.ndarray:
-    """normalize(lightDir), toward the sun (float64; uniforms round it to float32)."""
+    """normalize(lightDir), toward the sun, in float64 (uniforms round it to float32)."""
     light = np.asarray(cfg.lightDir, np.float64)
     return light / np.sqrt(light @ light)
 
 
-def final_uniforms(scene, frame: int, yaw: float, pitch: float, size: int, terms: int) -> np.ndarray:
+def caustics_time(scene, frame: int) -> np.float32:
+    """T = f32(frame * timeStep) * f32(causticSpeed): the product of the two float32 values."""
+    return np.float32(scene.time(frame)) * np.float32(scene.cfg.causticSpeed)
+
+
+def final_uniform_values(scene, frame: int, yaw: float, pitch: float, size: int, terms: int) -> dict:
     cfg = scene.cfg
-    u = np.zeros(SF.N_UNIFORMS, np.float32)
-    u[SF.U_MV:SF.U_MV + 16] = pack_mat4(model_view(yaw, pitch))
-    u[SF.U_SIZE:SF.U_SIZE + 2] = size
-    u[SF.U_LIGHT_DIR:SF.U_LIGHT_DIR + 3] = light_direction(cfg)
-    u[SF.U_LIGHT_COLOR:SF.U_LIGHT_COLOR + 3] = cfg.lightColor
-    u[SF.U_SEA:SF.U_SEA + 3] = cfg.seaColor
-    u[SF.U_AMBIENT] = cfg.ambient
-    u[SF.U_STRETCH] = cfg.stretch
-    u[SF.U_TIME] = np.float32(scene.time(frame)) * np.float32(cfg.causticSpeed)
-    u[SF.U_FOG] = cfg.srFog
-    u[SF.U_WATER] = cfg.wLvlHeight
-    u[SF.U_SURFACE_LIMIT] = cfg.surfaceLimit
-    u[SF.U_CAUSTICS] = cfg.causticStrength
-    u[SF.U_SURFACE_COLOR:SF.U_SURFACE_COLOR + 3] = cfg.surfaceColor
-    u[SF.U_SURFACE_STRETCH] = cfg.surfaceStretch
-    u[SF.U_FLAGS] = terms
-    return u
+    return {"mv": model_view(yaw, pitch), "size": (size, size), "lightDir": light_direction(cfg),
+            "lightColor": cfg.lightColor, "seaColor": cfg.seaColor, "ambient": cfg.ambient,
+            "stretch": cfg.stretch, "time": caustics_time(scene, frame), "fogDistance": cfg.srFog,
+            "waterLevel": cfg.wLvlHeight, "surfaceLimit": cfg.surfaceLimit,
+            "causticStrength": cfg.causticStrength, "surfaceColor": cfg.surfaceColor,
+            "surfaceStretch": cfg.surfaceStretch, "terms": terms}
+
+
+def final_uniforms(scene, frame: int, yaw: float, pitch: float, size: int, terms: int) -> np.ndarray:
+    return SF.INTERFACE.pack_uniforms(final_uniform_values(scene, frame, yaw, pitch, size, terms))
 
 
 def final_pass(scene, gbuffer: GBuffer, frame: int, yaw: float, pitch: float, size: int,
-               terms: int = SF.ALL_TERMS, trace=None) -> gl.Framebuffer:
+               terms: int = SF.ALL_TERMS, trace=None) -> tuple[gl.Framebuffer, list]:
     """The lighting pass into a size x size RGBA8 framebuffer (no depth buffer).
-    trace=(x, y): the fragments of that pixel go to ``fb.history``."""
+    Returns (framebuffer, records): with trace=(x, y), [("final", fragments)]."""
     fb = gl.Framebuffer(size, size, colors=[gl.RGBA8], depth=None)
-    textures = (gbuffer.color.handle(), gbuffer.normal.handle(), gbuffer.position.handle(),
-                scene.textures["caustics"].handle())
+    (draw,) = draws("final")
     u = final_uniforms(scene, frame, yaw, pitch, size, terms)
-    fb.history = [("final", gl.draw_arrays(fb, FINAL_STATE, FINAL_PROGRAM, gl.TRIANGLES, 0, 6,
-                                           attribs=SF.FULL_SCREEN_QUAD, uniforms=u, textures=textures,
-                                           trace=trace))]
-    return fb
+    rows = _issue(fb, draw, scene.assets.buffers[draw.vertices], None, u, _textures(scene, draw.textures, gbuffer), 1, trace)
+    return fb, ([("final", rows)] if trace is not None else [])
 
+
+# --- animated pass ---------------------------------------------------------------------------
 
 ANIMATED_OBJECTS = ("seaweed", "bubbles", "rays")
 
 
-def animated_uniforms(scene, frame: int, yaw: float, pitch: float) -> np.ndarray:
+def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_distance: float) -> dict:
+    """vp, view, projection, mv in float64, each rounded once; light = view @ (normalize(lightDir)
+    * rayLength, 0) in float64."""
     cfg = scene.cfg
-    gens = scene.assets.buffers["bubble_generators"]
-    u = np.zeros(SA.N_FIXED_UNIFORMS + 3 * len(gens), np.float32)
     mv = model_view(yaw, pitch)
     view = view_from_model_view(mv)
     proj = perspective()
-    u[SA.U_VP:SA.U_VP + 16] = pack_mat4(proj @ view)
-    u[SA.U_V:SA.U_V + 16] = pack_mat4(view)
-    u[SA.U_P:SA.U_P + 16] = pack_mat4(proj)
-    u[SA.U_MV:SA.U_MV + 16] = pack_mat4(mv)
-    u[SA.U_SEA:SA.U_SEA + 3] = cfg.seaColor
-    light = light_direction(cfg) * cfg.rayLength
-    u[SA.U_LIGHT:SA.U_LIGHT + 4] = view.astype(np.float64) @ np.array([*light, 0.0])
-    u[SA.U_GENERATORS:] = gens.reshape(-1)
-    return u
+    light = light_direction(cfg) * float(cfg.rayLength)
+    return {"vp": proj @ view, "view": view, "projection": proj, "mv": mv, "seaColor": cfg.seaColor,
+            "fogDistance": fog_distance, "sway": frame_state.sway, "light": view @ np.array([*light, 0.0]),
+            "generators": scene.assets.buffers["bubble_generators"]}
+
+
+FOG_KEYWORD = {"seaweed": "swFogPos", "bubbles": "srFog", "rays": "srFog"}
 
 
 def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: float,
-                  pitch: float, objects=ANIMATED_OBJECTS, trace=None) -> gl.Framebuffer:
+                  pitch: float, objects=ANIMATED_OBJECTS, trace=None) -> list:
     """Seaweed, then bubbles, then rays, each back to front, blended over ``fb`` (docs/scene.md).
-    trace=(x, y): each draw's fragments of that pixel are appended to ``fb.history``."""
-    if not hasattr(fb, "history"):
-        fb.history = []
+    Returns the records: with trace=(x, y), (object, fragments) per draw issued."""
     cfg = scene.cfg
     state = scene.animation.at(frame)
-    u = animated_uniforms(scene, frame, yaw, pitch)
-    gpos = gbuffer.position.handle()
-    tex = scene.textures
-    a = scene.assets.buffers
-    if "seaweed" in objects and len(scene.seaweed_indices):
-        u[SA.U_FOG] = cfg.swFogPos
-        u[SA.U_SWAY:SA.U_SWAY + 2] = state.sway
-        fb.history.append(("seaweed", gl.draw_elements(
-            fb, BLEND_STATE, SEAWEED_PROGRAM, gl.TRIANGLES, scene.seaweed_indices,
-            attribs=a["seaweed_vertices"], uniforms=u, textures=(tex["seaweed"].handle(), gpos),
-            trace=trace)))
-    if "bubbles" in objects and len(state.bubbles) and cfg.bGenNum > 0:
-        u[SA.U_FOG] = cfg.srFog
-        fb.history.append(("bubbles", gl.draw_arrays(
-            fb, BLEND_STATE, BUBBLE_PROGRAM, gl.POINTS, 0, len(state.bubbles), attribs=state.bubbles,
-            uniforms=u, textures=(tex["bubble"].handle(), gpos), instance_count=cfg.bGenNum,
-            trace=trace)))
-    if "rays" in objects and len(state.rays):
-        fb.history.append(("rays", gl.draw_arrays(
-            fb, BLEND_STATE, RAY_PROGRAM, gl.POINTS, 0, len(state.rays), attribs=state.rays,
-            uniforms=u, textures=(tex["ray"].handle(), gpos), trace=trace)))
-    return fb
+    frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
+    records = []
+    for draw in draws("animated"):
+        if draw.object not in objects:
+            continue
+        attribs = frame_buffers.get(draw.vertices, scene.assets.buffers.get(draw.vertices))
+        indices = scene.assets.buffers[draw.indices] if draw.indices else None
+        n = instance_count(draw, cfg)
+        if n == 0 or len(attribs) == 0 or (indices is not None and len(indices) == 0):
+            continue
+        values = animated_uniform_values(scene, state, yaw, pitch, float(getattr(cfg, FOG_KEYWORD[draw.object])))
+        u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
+        rows = _issue(fb, draw, attribs, indices, u, _textures(scene, draw.textures, gbuffer), n, trace)
+        if trace is not None:
+            records.append((draw.object, rows))
+    return records
+
+
+# --- the draw table as data (the asset bundle's "draws", docs/assets.md) -------------------
+
+_ENUM_NAMES = {
+    "mode": {gl.TRIANGLES: "TRIANGLES", gl.POINTS: "POINTS"},
+    "depth_func": {v: n for n in ("NEVER", "LESS", "EQUAL", "LEQUAL", "GREATER", "NOTEQUAL", "GEQUAL", "ALWAYS")
+                   for v in (getattr(gl, n),)},
+    "factor": {v: n for n in ("ZERO", "ONE", "SRC_COLOR", "ONE_MINUS_SRC_COLOR", "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA",
+                              "DST_ALPHA", "ONE_MINUS_DST_ALPHA", "DST_COLOR", "ONE_MINUS_DST_COLOR")
+               for v in (getattr(gl, n),)},
+    "equation": {v: n for n in ("FUNC_ADD", "FUNC_SUBTRACT", "FUNC_REVERSE_SUBTRACT", "MIN", "MAX")
+                 for v in (getattr(gl, n),)},
+}
+
+
+def state_dict(state: gl.State) -> dict:
+    """The GL state of a draw with GL's enum names (every field, defaults included)."""
+    return {"depth_test": state.depth_test, "depth_func": _ENUM_NAMES["depth_func"][state.depth_func],
+            "depth_mask": state.depth_mask, "cull_face": state.cull_face,
+            "blend": state.blend, "blend_src": _ENUM_NAMES["factor"][state.blend_src],
+            "blend_dst": _ENUM_NAMES["factor"][state.blend_dst],
+            "blend_equation": _ENUM_NAMES["equation"][state.blend_equation],
+            "front_face": "CCW" if state.front_face == gl.CCW else "CW",
+            "provoking_vertex": "LAST_VERTEX_CONVENTION"
+            if state.provoking_vertex == gl.LAST_VERTEX_CONVENTION else "FIRST_VERTEX_CONVENTION"}
+
+
+def draw_table(cfg) -> list[dict]:
+    """DRAWS as JSON-able rows, in submission order, with the instance counts of `cfg`."""
+    rows = []
+    for d in DRAWS:
+        rows.append({"pass": d.pass_name, "object": d.object, "program": d.program,
+                     "mode": _ENUM_NAMES["mode"][d.mode], "vertices": d.vertices, "indices": d.indices,
+                     "instances": instance_count(d, cfg),
+                     "instances_from": d.instances if isinstance(d.instances, str) else None,
+                     "state": state_dict(d.state), "textures": list(d.textures),
+                     "per_face": d.pass_name == "static"})
+    return rows
+
+
+def program_table() -> dict:
+    """Per program: its GLSL files and its declared interface (names, types, qualifiers)."""
+    from refrender.raster.interface import QUALIFIER_GLSL
+
+    def variables(vs, varying=False):
+        return [{"name": v.name, "type": v.type, "count": v.count, **(
+            {"qualifier": QUALIFIER_GLSL[v.qualifier]} if varying else {})} for v in vs]
+    out = {}
+    for name, p in SCENE_PROGRAMS.items():
+        i = p.interface
+        out[name] = {"glsl": {stage: list(files) for stage, files in p.glsl.items()},
+                     "attributes": variables(i.attributes), "uniforms": variables(i.uniforms),
+                     "samplers": variables(i.samplers), "vertex_out": variables(i.vertex_out, True),
+                     "geometry_out": variables(i.geometry_out, True), "outputs": variables(i.outputs),
+                     "geometry_max_vertices": i.geometry_max_vertices}
+    return out

@@ -14,9 +14,9 @@ import numpy as np
 
 from refrender import raster as gl
 from refrender.scene import passes
-from refrender.scene import shaders_final as SF
 from refrender.scene.animation import Animation
 from refrender.scene.assets import build_assets
+from refrender.scene.shaders import final as SF
 
 _ENUMS = {"2D": gl.TEXTURE_2D, "3D": gl.TEXTURE_3D}
 _FORMATS = {"RGBA8": gl.RGBA8, "RGBA32F": gl.RGBA32F, "R8": gl.R8, "R32F": gl.R32F}
@@ -34,14 +34,6 @@ def upload_texture(asset) -> gl.Texture:
     return tex
 
 
-def back_to_front(indices: np.ndarray, vertices: np.ndarray) -> np.ndarray:
-    """Triangles reordered far to near from the origin (stable: ties keep their order)."""
-    tris = indices.reshape(-1, 3)
-    centre = vertices[tris, 0:3].astype(np.float64).mean(axis=1)
-    order = np.argsort(-(centre ** 2).sum(axis=1), kind="stable")
-    return np.ascontiguousarray(tris[order].reshape(-1))
-
-
 def to_image(color: np.ndarray) -> np.ndarray:
     """A framebuffer attachment (row 0 = bottom) as an image (row 0 = top)."""
     return np.ascontiguousarray(color[::-1])
@@ -55,8 +47,6 @@ class Scene:
         self.assets = assets if assets is not None else build_assets(cfg)
         self.textures = {name: upload_texture(a) for name, a in self.assets.textures.items()}
         self.animation = Animation(cfg, self.assets)
-        b = self.assets.buffers
-        self.seaweed_indices = back_to_front(b["seaweed_indices"], b["seaweed_vertices"])
         self._gbuffers = {}
 
     def time(self, frame: int) -> float:
@@ -66,14 +56,14 @@ class Scene:
     def gbuffer(self, size: int | None = None) -> passes.GBuffer:
         size = int(size or self.cfg.winSize)
         if size not in self._gbuffers:
-            self._gbuffers[size] = passes.gbuffer_pass(self, size)
+            self._gbuffers[size] = passes.gbuffer_pass(self, size)[0]
         return self._gbuffers[size]
 
     def render_framebuffer(self, frame=0, yaw=0.0, pitch=0.0, size=None, terms=SF.ALL_TERMS,
                            objects=passes.ANIMATED_OBJECTS) -> gl.Framebuffer:
         size = int(size or self.cfg.winSize)
         g = self.gbuffer(size)
-        fb = passes.final_pass(self, g, frame, yaw, pitch, size, terms)
+        fb, _ = passes.final_pass(self, g, frame, yaw, pitch, size, terms)
         if objects:
             passes.animated_pass(self, fb, g, frame, yaw, pitch, objects)
         return fb
@@ -104,12 +94,12 @@ class Scene:
         face, s, t = cube_face_st(*d)
         i = min(max(int(np.floor(np.float32(s) * np.float32(size))), 0), size - 1)
         j = min(max(int(np.floor(np.float32(t) * np.float32(size))), 0), size - 1)
-        g = passes.gbuffer_pass(self, size, trace=(face, i, j))
-        fb = passes.final_pass(self, g, frame, yaw, pitch, size, trace=(x, y))
-        passes.animated_pass(self, fb, g, frame, yaw, pitch, trace=(x, y))
+        g, static = passes.gbuffer_pass(self, size, trace=(face, i, j))
+        fb, final = passes.final_pass(self, g, frame, yaw, pitch, size, trace=(x, y))
+        animated = passes.animated_pass(self, fb, g, frame, yaw, pitch, trace=(x, y))
         texel = {k: v[face, j, i].tolist() for k, v in g.arrays().items()}
         return {"direction": [float(c) for c in d], "face": int(face), "texel": (i, j),
-                "gbuffer": texel, "static": g.history, "passes": fb.history,
+                "gbuffer": texel, "static": static, "passes": final + animated,
                 "color": fb.color[0][y, x].tolist()}
 
     def stages(self, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict[str, np.ndarray]:

@@ -65,6 +65,7 @@ def test_every_buffer_as_the_contract_says(default):
     cfg = default.config
     b = default.buffers
     shapes = {
+        "sea_vertices": (8, 8), "sea_indices": (36,), "full_screen_quad": (6, 2),
         "sand_vertices": ((cfg.sandGrid + 1) ** 2, 8), "sand_indices": (6 * cfg.sandGrid ** 2,),
         "rock_vertices": ((cfg.rockGrid + 1) ** 2, 8), "rock_indices": (6 * cfg.rockGrid ** 2,),
         "seaweed_vertices": (12 * cfg.sClustersNum * cfg.swNum, 6),
@@ -75,8 +76,31 @@ def test_every_buffer_as_the_contract_says(default):
     for name, shape in shapes.items():
         assert b[name].shape == shape, name
         assert b[name].dtype == (np.uint32 if name.endswith("indices") else np.float32), name
-    for mesh in ("sand", "rock", "seaweed"):
+    for mesh in ("sea", "sand", "rock", "seaweed"):
         assert b[f"{mesh}_indices"].max() < len(b[f"{mesh}_vertices"])
+
+
+def test_seaweed_triangles_are_in_blending_order(default):
+    """seaweed_indices is the draw order: far to near by the squared distance of each
+    triangle's mean position (docs/scene.md), every triangle of every bundle once."""
+    b = default.buffers
+    tris = b["seaweed_indices"].reshape(-1, 3)
+    centre = b["seaweed_vertices"][tris, 0:3].astype(np.float64).mean(axis=1)
+    d = (centre ** 2).sum(axis=1)
+    assert (np.diff(d) <= 0).all()
+    per_bundle = 6  # three crossed quads: two triangles each
+    assert len(tris) == per_bundle * default.config.sClustersNum * default.config.swNum
+    assert len({tuple(sorted(t)) for t in tris.tolist()}) == len(tris)
+
+
+def test_sea_cube_winding(default):
+    """Every sea-cube triangle is counter-clockwise seen from outside the cube, so clockwise
+    (a back face) seen from the viewer at the origin: harmless, since culling is off, but it
+    fixes the vertex order the rasterizer's set-up sees (docs/assets.md)."""
+    v = default.buffers["sea_vertices"][:, :3].astype(np.float64)
+    for a, b_, c in default.buffers["sea_indices"].reshape(-1, 3):
+        normal = np.cross(v[b_] - v[a], v[c] - v[a])
+        assert normal @ (-v[a]) < 0          # the normal points away from the origin
 
 
 def test_two_builds_are_byte_identical(small):
@@ -100,12 +124,14 @@ def test_changing_one_setting_leaves_unrelated_assets_alone(small):
     before = digests(small)
     after = digests(build_assets(Config().replace(**{**SMALL, "rocksNum": 5})))
     changed = {k for k in before if before[k] != after[k]}
-    assert changed <= {"texture:rock_offsets", "buffer:seaweed_vertices"}  # seaweed keeps clear of rocks
+    # seaweed keeps clear of rocks, and its draw order follows its positions
+    assert changed <= {"texture:rock_offsets", "buffer:seaweed_vertices", "buffer:seaweed_indices"}
     assert "texture:rock_offsets" in changed
     after = digests(build_assets(Config().replace(**{**SMALL, "swObj": 3})))
     assert {k for k in before if before[k] != after[k]} == {"texture:seaweed"}
     after = digests(build_assets(Config().replace(**{**SMALL, "seed": 2})))
-    fixed = {"texture:bubble", "texture:ray"} | {k for k in before if k.endswith("_indices")}
+    fixed = {"texture:bubble", "texture:ray", "buffer:sea_vertices", "buffer:full_screen_quad",
+             "buffer:sea_indices", "buffer:sand_indices", "buffer:rock_indices"}
     assert {k for k in before if before[k] == after[k]} == fixed  # everything random follows the seed
 
 

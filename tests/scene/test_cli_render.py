@@ -1,5 +1,6 @@
 """`refrender render | animate | gbuffer` (issue 4 deliverable 4): outputs, options, clean errors."""
 
+import json
 import subprocess
 import sys
 
@@ -80,6 +81,10 @@ def test_gbuffer_export(tmp_path):
     data = np.load(g / "gbuffer.npz")
     assert data["color"].shape == (6, 16, 16, 4) and data["color"].dtype == np.uint8
     assert data["position"].dtype == np.float32 and data["depth"].dtype == np.uint32
+    assert sorted(data.files) == ["color", "depth", "normal", "position"]
+    meta = json.loads((g / "gbuffer.json").read_text())
+    assert meta["size"] == 16 and meta["config"]["winSize"] == 16     # the effective config
+    assert len(meta["source_digest"]) == 64 and meta["arrays"]["depth"]["shape"] == [6, 16, 16]
 
 
 def test_help_reads_well():

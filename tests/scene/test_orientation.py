@@ -46,7 +46,7 @@ def test_every_gbuffer_texel_is_written(small_scene):
 
 def test_sea_probe(small_scene):
     """piglit-style probe: looking up (no surface term, no objects) shows exactly the sea colour."""
-    from refrender.scene import shaders_final as SF
+    from refrender.scene.shaders import final as SF
 
     img = small_scene.render(frame=0, yaw=0.0, pitch=89.0, terms=SF.LIGHT | SF.FOG, objects=())
     sea = np.array(small_scene.cfg.seaColor, np.float32)

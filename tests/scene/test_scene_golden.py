@@ -8,7 +8,7 @@ and review every changed image.
 import numpy as np
 import pytest
 
-from refrender.scene import shaders_final as SF
+from refrender.scene.shaders import final as SF
 from refrender.scene.output import cube_cross
 GOLDEN_SIZE = 48  # as tests/scene/conftest.py
 
@@ -17,7 +17,11 @@ FRAMES = [0, 30]
 
 
 def _params(scene, **kw):
-    return {"size": GOLDEN_SIZE, "seed": scene.cfg.seed, "config": scene.cfg.digest()[:16], **kw}
+    """How to reproduce the case: the full effective config and every render parameter
+    (Scene(Config(**config)).render(size=..., frame=..., yaw=..., pitch=..., ...))."""
+    from refrender.provenance import config_dict
+
+    return {"size": GOLDEN_SIZE, "config": config_dict(scene.cfg), "config_digest": scene.cfg.digest(), **kw}
 
 
 def test_gbuffer_attachments(golden, small_scene):

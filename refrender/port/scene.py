@@ -1,0 +1,250 @@
+"""The reference GLSL 4.30 port of the scene: the same draws as refrender.scene.passes,
+issued to a real OpenGL 4.3 context (moderngl, the `gl` extra).
+
+It is data-driven, as a port in any language would be: the meshes, textures and the draw
+table (passes.DRAWS: program, mesh, mode, instances, GL state, textures per draw) come
+from the asset bundle's contents; the GLSL comes from refrender/scene/shaders (each
+program composed by programs.SceneProgram.glsl_source); the uniforms are the values the
+original computes on the CPU (camera, light, time), packed by each program's declared
+Interface; the particle buffers of a frame come from the CPU simulation
+(refrender.scene.animation), as in the original, which updates them on the CPU.
+
+    port = ScenePort(assets)
+    g = port.static_pass(48)                 # {"color", "normal", "position", "depth"}: (6, n, n, ...)
+    img = port.frame(g, frame=10, yaw=0, pitch=-15)   # (n, n, 4) uint8, row 0 = window y 0
+
+Everything read back has refrender's layout (row 0 = window y 0, cube faces in GL order),
+so refrender's arrays and the port's compare directly.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from refrender import raster as gl
+from refrender.errors import UserError
+from refrender.scene import passes
+from refrender.scene.animation import Animation
+from refrender.scene.shaders import final as SF
+from refrender.scene.shaders.programs import SCENE_PROGRAMS, STAGES
+
+_TARGETS = {"2D": gl.TEXTURE_2D, "3D": gl.TEXTURE_3D}
+_MODES = {gl.TRIANGLES: 0x0004, gl.POINTS: 0x0000}
+
+
+class ShaderCompileError(UserError):
+    """A GLSL stage that the driver refused, with its log mapped to file and line."""
+
+
+def _compile_error(program, stage, source, log):
+    """'program: file line N: message' for each error line of the driver's log (Mesa writes
+    '0:LINE(COLUMN): error: ...'); lines of the composed source map back to its files."""
+    starts = [(i, line[8:]) for i, line in enumerate(source.splitlines(), 1) if line.startswith("// ---- ")]
+
+    def where(n):
+        for first, name in reversed(starts):
+            if n > first:
+                return f"{name} line {n - first}"
+        return f"generated declarations line {n}"
+    out = []
+    for m in re.finditer(r"\d+:(\d+)\(\d+\): (error: .*)", log):
+        out.append(f"{where(int(m.group(1)))}: {m.group(2)}")
+    detail = "; ".join(out) or log.strip().splitlines()[-1]
+    return ShaderCompileError(f"refrender/scene/shaders: program {program.name!r}, {stage} shader does not "
+                              f"compile on this GL: {detail}")
+
+
+def uniform_bytes(interface, values: dict) -> dict:
+    """name -> bytes for glUniform*: mat4 column-major float32, int as int32, the rest float32."""
+    out = {}
+    for u in interface.uniforms:
+        value = values[u.name]
+        if u.type == "mat4":
+            data = np.asarray(value, np.float32).reshape(-1, 4, 4).transpose(0, 2, 1)
+        elif u.type == "int":
+            data = np.asarray(value, np.int32)
+        else:
+            data = np.asarray(value, np.float32)
+        if u.count is None and data.size == 0:
+            data = np.zeros(u.floats, np.float32)    # GLSL has no zero-length arrays
+        out[u.name] = np.ascontiguousarray(data).tobytes()
+    return out
+
+
+class ScenePort:
+    """The scene's three passes on a GL 4.3 context (module doc)."""
+
+    def __init__(self, assets, twin=None):
+        from refrender.port.twin import GLTwin
+
+        self.twin = twin if twin is not None else GLTwin()
+        self.assets = assets
+        self.cfg = assets.config
+        self.animation = Animation(self.cfg, assets)
+        self.textures = {name: self._upload(t) for name, t in assets.textures.items()}
+        self._programs = {}
+        self._vertex_arrays = {}
+
+    # the CPU side of the original, as refrender computes it (passes.py reads these)
+    def time(self, frame: int) -> float:
+        return frame * float(self.cfg.timeStep)
+
+    def _upload(self, asset):
+        target = _TARGETS[asset.target]
+        storage = asset.data
+        tex = self.twin.texture(target, storage)
+        tex.set_parameters(min_filter=getattr(gl, asset.min_filter), mag_filter=getattr(gl, asset.mag_filter),
+                           wrap_s=getattr(gl, asset.wrap_s), wrap_t=getattr(gl, asset.wrap_t),
+                           wrap_r=getattr(gl, asset.wrap_r), border_color=asset.border_color)
+        return tex
+
+    def program(self, name: str):
+        """The compiled twin of SCENE_PROGRAMS[name] (clear error with file and line on failure)."""
+        if name not in self._programs:
+            import moderngl
+
+            p = SCENE_PROGRAMS[name]
+            sizes = {"generators": max(len(self.assets.buffers["bubble_generators"]), 1)}
+            sources = {stage: p.glsl_source(stage, sizes) for stage in STAGES if stage in p.glsl}
+            try:
+                self._programs[name] = self.twin.ctx.program(
+                    vertex_shader=sources["vertex"], fragment_shader=sources["fragment"],
+                    geometry_shader=sources.get("geometry"))
+            except moderngl.Error as exc:
+                for stage, source in sources.items():       # which stage: compile each alone
+                    try:
+                        self.twin.ctx.program(**_single_stage(stage, source))
+                    except moderngl.Error as stage_exc:
+                        if "Compiler failed" in str(stage_exc):
+                            raise _compile_error(p, stage, source, str(stage_exc)) from None
+                raise ShaderCompileError(f"refrender/scene/shaders: program {name!r} does not link on this "
+                                         f"GL: {str(exc).strip().splitlines()[-1]}") from None
+        return self._programs[name]
+
+    def _vertex_array(self, program_name, key, rows, indices):
+        """A VAO with the rows bound by the program's declared attributes (location i = attribute
+        i, in its columns), kept for reuse while the buffer is the same object."""
+        from refrender.port.twin import PreparedVertexArray
+
+        cache_key = (program_name, key, id(rows), None if indices is None else id(indices))
+        if cache_key not in self._vertex_arrays:
+            prog = self.program(program_name)
+            iface = SCENE_PROGRAMS[program_name].interface
+            rows = np.ascontiguousarray(rows, np.float32)
+            fmt = " ".join(f"{a.floats}f" for a in iface.attributes)
+            pad = rows.shape[1] - iface.n_attribute_floats
+            if pad:
+                fmt += f" {4 * pad}x"
+            vbo = self.twin.ctx.buffer(rows.tobytes())
+            ibo = None if indices is None else self.twin.ctx.buffer(np.asarray(indices, np.uint32).tobytes())
+            vao = self.twin.ctx.vertex_array(prog, [(vbo, fmt, *[a.name for a in iface.attributes])],
+                                             index_buffer=ibo, index_element_size=4, skip_errors=True)
+            self._vertex_arrays[cache_key] = (PreparedVertexArray(vao, [b for b in (vbo, ibo) if b]), rows, indices)
+        return self._vertex_arrays[cache_key][0]
+
+    def _draw(self, fb, draw, rows, indices, values, textures, key):
+        if len(rows) == 0:
+            return
+        n = passes.instance_count(draw, self.cfg)
+        if n == 0 or (indices is not None and len(indices) == 0):
+            return
+        prog = self.program(draw.program)
+        vao = self._vertex_array(draw.program, key, rows, indices)
+        count = len(rows) if indices is None else len(indices)
+        ubytes = uniform_bytes(SCENE_PROGRAMS[draw.program].interface, values)
+        self.twin.draw_arrays(fb, draw.state, prog, _MODES[draw.mode], 0, count, attribs=vao,
+                              uniforms=ubytes, textures=textures, instance_count=n)
+
+    def _textures(self, names, gbuffer=None):
+        return tuple(gbuffer[n.split(":")[1]] if n.startswith("gbuffer:") else self.textures[n] for n in names)
+
+    # --- the passes ---------------------------------------------------------------------
+    def static_pass(self, size: int) -> dict:
+        """The G-buffer: three cube maps rendered face by face (glFramebufferTexture2D), each
+        face with its own DEPTH24 buffer. Returns the read-back arrays and keeps the cube
+        maps (NEAREST, CLAMP_TO_EDGE) in the result's "textures" for the final pass."""
+        n = int(size)
+        cubes = {}
+        for name, dtype in (("color", np.uint8), ("normal", np.uint8), ("position", np.float32)):
+            cube = self.twin.texture(gl.TEXTURE_CUBE_MAP, np.zeros((6, n, n, 4), dtype))
+            cube.set_parameters(min_filter=gl.NEAREST, mag_filter=gl.NEAREST, wrap_s=gl.CLAMP_TO_EDGE,
+                                wrap_t=gl.CLAMP_TO_EDGE)
+            cubes[name] = cube
+        depth = np.zeros((6, n, n), np.uint32)
+        faces = {k: [] for k in ("color", "normal", "position")}
+        for face in range(6):
+            fb = self.twin.framebuffer(n, n, colors=[(cubes[k], face) for k in ("color", "normal", "position")],
+                                       depth=gl.DEPTH_COMPONENT24)
+            fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
+            values = passes.face_uniforms(face, self.cfg)
+            for draw in passes.draws("static"):
+                buffers = self.assets.buffers
+                self._draw(fb, draw, buffers[draw.vertices], buffers[draw.indices], values,
+                           self._textures(draw.textures), draw.vertices)
+            for i, k in enumerate(("color", "normal", "position")):
+                faces[k].append(fb.read_color(i))
+            depth[face] = fb.depth
+        out = {k: np.stack(v) for k, v in faces.items()}
+        out["depth"] = depth
+        out["textures"] = cubes
+        return out
+
+    def final_pass(self, gbuffer: dict, frame: int, yaw: float, pitch: float, size: int,
+                   terms: int = SF.ALL_TERMS):
+        """The lighting pass into a new RGBA8 framebuffer; returns the twin framebuffer."""
+        fb = self.twin.framebuffer(int(size), int(size), colors=[gl.RGBA8], depth=None)
+        fb.clear(color=(0.0, 0.0, 0.0, 0.0))
+        (draw,) = passes.draws("final")
+        values = passes.final_uniform_values(self, frame, yaw, pitch, int(size), terms)
+        self._draw(fb, draw, self.assets.buffers[draw.vertices], None, values,
+                   self._textures(draw.textures, gbuffer["textures"]), draw.vertices)
+        return fb
+
+    def animated_pass(self, fb, gbuffer: dict, frame: int, yaw: float, pitch: float,
+                      objects=passes.ANIMATED_OBJECTS):
+        """Seaweed, bubbles and rays blended over fb (the final pass's framebuffer)."""
+        state = self.animation.at(frame)
+        frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
+        for draw in passes.draws("animated"):
+            if draw.object not in objects:
+                continue
+            rows = frame_buffers.get(draw.vertices, self.assets.buffers.get(draw.vertices))
+            indices = self.assets.buffers[draw.indices] if draw.indices else None
+            fog = float(getattr(self.cfg, passes.FOG_KEYWORD[draw.object]))
+            values = passes.animated_uniform_values(self, state, yaw, pitch, fog)
+            key = f"{draw.vertices}@{frame}" if draw.vertices.startswith("frame:") else draw.vertices
+            self._draw(fb, draw, rows, indices, values, self._textures(draw.textures, gbuffer["textures"]), key)
+            if draw.vertices.startswith("frame:"):
+                self._release(key)
+        return fb
+
+    def frame(self, gbuffer: dict, frame: int = 0, yaw: float = 0.0, pitch: float = 0.0, size=None,
+              terms: int = SF.ALL_TERMS, objects=passes.ANIMATED_OBJECTS) -> np.ndarray:
+        """One frame (final pass, then the animated objects) as RGBA8, row 0 = window y 0."""
+        size = int(size or gbuffer["depth"].shape[1])
+        fb = self.final_pass(gbuffer, frame, yaw, pitch, size, terms)
+        if objects:
+            self.animated_pass(fb, gbuffer, frame, yaw, pitch, objects)
+        return fb.read_color(0)
+
+    def _release(self, key):
+        for cache_key in [k for k in self._vertex_arrays if k[1] == key]:
+            prepared = self._vertex_arrays.pop(cache_key)[0]
+            prepared.vao.release()
+            for b in prepared.buffers:
+                b.release()
+
+
+_PASS_VERTEX = "#version 430 core\nvoid main() { gl_Position = vec4(0.0); }\n"
+_PASS_FRAGMENT = "#version 430 core\nout vec4 o;\nvoid main() { o = vec4(0.0); }\n"
+
+
+def _single_stage(stage, source):
+    """Keywords for ctx.program that compile `source` as `stage` with trivial partners."""
+    if stage == "vertex":
+        return {"vertex_shader": source, "fragment_shader": _PASS_FRAGMENT}
+    if stage == "fragment":
+        return {"vertex_shader": _PASS_VERTEX, "fragment_shader": source}
+    return {"vertex_shader": _PASS_VERTEX, "geometry_shader": source, "fragment_shader": _PASS_FRAGMENT}

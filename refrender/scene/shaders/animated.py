@@ -1,0 +1,184 @@
+"""The animated pass's shaders: seaweed, bubbles and sun rays, blended over the final image
+(docs/scene.md, "Animated pass"). GLSL twins: seaweed.*, bubble.*, ray.* and animated.glsl
+(with fog.glsl) in this folder.
+
+The three programs share one uniform block and one pair of samplers, and test
+visibility against the static scene the same way: the cube-map G-buffer holds, per
+direction from the viewer, the position of the nearest static surface; a fragment at
+world position X is hidden when that surface is nearer than X (``occluded``). Since the
+viewer sits at the cube map's centre this is exact up to the G-buffer's resolution, and
+needs no depth buffer in the camera's view.
+"""
+
+from __future__ import annotations
+
+from refrender import raster as gl
+from refrender.raster import constants as C
+from refrender.raster.interface import Var
+from refrender.raster.sampling import texture_2d, texture_cube
+from refrender.scene.shaders.common import fog
+from refrender.scene.shaders.glsl import F0, F05, F1, dot3, glsl_function, length3, mat4_vec4, normalize4
+
+UNIFORMS = (
+    Var("vp", "mat4", comment="projection * view"),
+    Var("view", "mat4", comment="world to eye"),
+    Var("projection", "mat4"),
+    Var("mv", "mat4", comment="the camera's orientation (eye to world)"),
+    Var("seaColor", "vec3"),
+    Var("fogDistance", "float", comment="swFogPos for seaweed, srFog for bubbles"),
+    Var("sway", "vec2", comment="(dx, dz) of the seaweed's top vertices this frame"),
+    Var("light", "vec4", comment="view * vec4(normalize(lightDir) * rayLength, 0): the light in eye space"),
+    Var("generators", "vec3", count=None, comment="bubble generators, one per instance"),
+)
+SAMPLERS = (Var("objectTex", "sampler2D"), Var("gPosition", "samplerCube"))
+OUTPUTS = (Var("fragColor", "vec4"),)
+
+SEAWEED = gl.Interface(
+    attributes=[Var("position", "vec3"), Var("uv", "vec2"), Var("top", "float")],
+    uniforms=UNIFORMS, samplers=SAMPLERS, outputs=OUTPUTS,
+    vertex_out=[Var("vPosition", "vec3", comment="world position"), Var("vUV", "vec2")])
+BUBBLE = gl.Interface(
+    attributes=[Var("offset", "vec3", comment="from the generator"), Var("radius", "float")],
+    uniforms=UNIFORMS, samplers=SAMPLERS, outputs=OUTPUTS,
+    vertex_out=[Var("vSize", "float"), Var("vCentre", "vec3", comment="world position of the centre")],
+    geometry_out=[Var("gUV", "vec2"), Var("gCentre", "vec3", C.FLAT)], geometry_max_vertices=4)
+RAY = gl.Interface(
+    attributes=[Var("position", "vec3"), Var("visibility", "float")],
+    uniforms=UNIFORMS, samplers=SAMPLERS, outputs=OUTPUTS,
+    vertex_out=[Var("vVisibility", "float")],
+    geometry_out=[Var("gUV", "vec2", comment="s across the ray, t along it"), Var("gVisibility", "float"),
+                  Var("gEye", "vec3", comment="eye-space corner / w, for the occlusion test")],
+    geometry_max_vertices=4)
+
+U = {v.name: SEAWEED.uniform(v.name) for v in UNIFORMS}
+U_VP, U_V, U_P, U_MV = U["vp"], U["view"], U["projection"], U["mv"]
+U_SEA, U_FOG, U_SWAY, U_LIGHT, U_GENERATORS = U["seaColor"], U["fogDistance"], U["sway"], U["light"], U["generators"]
+T_OBJECT, T_POSITION = SEAWEED.unit("objectTex"), SEAWEED.unit("gPosition")
+
+
+@glsl_function
+def occluded(gpos, x, y, z):
+    """True where the static scene in direction (x, y, z) is nearer than the point (x, y, z):
+    p.w > 0 && dot(p.xyz, p.xyz) < dot(X, X)."""
+    px, py, pz, pw = texture_cube(gpos, x, y, z)
+    return pw > F0 and dot3((px, py, pz), (px, py, pz)) < dot3((x, y, z), (x, y, z))
+
+
+@glsl_function
+def _textured_fogged(u, textures, s, t, x, y, z, out):
+    """fragColor = texture(objectTex, st) fogged by the distance of X = (x, y, z); discard
+    where the texel's alpha is 0 or X is behind the static scene (animated.glsl)."""
+    r, g, b, a = texture_2d(textures[T_OBJECT], s, t)
+    if a == F0 or occluded(textures[T_POSITION], x, y, z):
+        return False  # discard
+    r, g, b = fog(r, g, b, length3((x, y, z)), u[U_FOG], u[U_SEA], u[U_SEA + 1], u[U_SEA + 2])
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, a
+    return True
+
+
+# --- seaweed: crossed quads whose top vertices sway --------------------------------------
+
+@glsl_function
+def seaweed_vertex(attribs, vertex_id, instance_id, u, textures, out):
+    """P = (position.x + top * sway.x, position.y, position.z + top * sway.y); gl_Position = vp * vec4(P, 1)."""
+    a = attribs[vertex_id]
+    x = a[0] + a[5] * u[U_SWAY]
+    z = a[2] + a[5] * u[U_SWAY + 1]
+    out[0], out[1], out[2], out[3] = mat4_vec4(u, U_VP, x, a[1], z, F1)
+    out[4], out[5], out[6] = x, a[1], z
+    out[7], out[8] = a[3], a[4]
+
+
+@glsl_function
+def seaweed_fragment(frag_coord, inputs, front_facing, u, textures, out):
+    """inputs: vPosition (3), vUV (2)."""
+    return _textured_fogged(u, textures, inputs[3], inputs[4], inputs[0], inputs[1], inputs[2], out)
+
+
+# --- bubbles: points, instanced per generator, expanded into billboards -------------------
+
+@glsl_function
+def bubble_vertex(attribs, vertex_id, instance_id, u, textures, out):
+    """X = generators[gl_InstanceID] + offset; gl_Position = view * vec4(X, 1) (eye space,
+    for the GS); vSize = radius; vCentre = X."""
+    a = attribs[vertex_id]
+    g = U_GENERATORS + 3 * instance_id
+    x, y, z = u[g] + a[0], u[g + 1] + a[1], u[g + 2] + a[2]
+    out[0], out[1], out[2], out[3] = mat4_vec4(u, U_V, x, y, z, F1)
+    out[4] = a[3]
+    out[5], out[6], out[7] = x, y, z
+
+
+@glsl_function
+def bubble_geometry(inp, u, textures, out, ends):
+    """gl_Position = projection * (gl_in[0].gl_Position + vec4(+-vSize, +-vSize, 0, 0)), corners
+    BL, BR, TL, TR (a strip of two counter-clockwise triangles); gUV from the corner; gCentre flat."""
+    size = inp[4]
+    k = 0
+    for cy in (-F1, F1):
+        for cx in (-F1, F1):
+            out[k, 0], out[k, 1], out[k, 2], out[k, 3] = mat4_vec4(
+                u, U_P, inp[0] + cx * size, inp[1] + cy * size, inp[2], inp[3])
+            out[k, 4] = (cx + F1) * F05
+            out[k, 5] = (cy + F1) * F05
+            out[k, 6], out[k, 7], out[k, 8] = inp[5], inp[6], inp[7]
+            ends[k] = False
+            k += 1
+    ends[3] = True
+    return 4
+
+
+@glsl_function
+def bubble_fragment(frag_coord, inputs, front_facing, u, textures, out):
+    """inputs: gUV (2), gCentre (3, flat): the discard test and the fog use the bubble's centre."""
+    return _textured_fogged(u, textures, inputs[0], inputs[1], inputs[2], inputs[3], inputs[4], out)
+
+
+# --- sun rays: points on the surface, expanded into quads pointing away from the sun ------
+
+@glsl_function
+def ray_vertex(attribs, vertex_id, instance_id, u, textures, out):
+    """gl_Position = view * vec4(position, 1) (eye space, for the GS); vVisibility = visibility."""
+    a = attribs[vertex_id]
+    out[0], out[1], out[2], out[3] = mat4_vec4(u, U_V, a[0], a[1], a[2], F1)
+    out[4] = a[3]
+
+
+@glsl_function
+def ray_geometry(inp, u, textures, out, ends):
+    """d = P - light; k = vec2(-1, 1) * normalize(d).yx; emit projection * (d + vec4(+-k, 0, 0)),
+    then projection * (P + vec4(+-k, 0, 0)): far end first, +k before -k."""
+    px, py, pz, pw = inp[0], inp[1], inp[2], inp[3]
+    l = U_LIGHT
+    dx, dy, dz, dw = px - u[l], py - u[l + 1], pz - u[l + 2], pw - u[l + 3]
+    n = normalize4((dx, dy, dz, dw))
+    kx, ky = -n[1], n[0]
+    k = 0
+    for along in (0, 1):  # 0: the far end P - l, 1: the surface end P
+        bx, by, bz, bw = (dx, dy, dz, dw) if along == 0 else (px, py, pz, pw)
+        for side in (F1, -F1):
+            ex, ey = bx + side * kx, by + side * ky
+            out[k, 0], out[k, 1], out[k, 2], out[k, 3] = mat4_vec4(u, U_P, ex, ey, bz, bw)
+            out[k, 4] = (F1 - side) * F05  # s across the ray
+            out[k, 5] = F0 if along == 0 else F1  # t along it
+            out[k, 6] = inp[4]  # visibility
+            out[k, 7], out[k, 8], out[k, 9] = ex / bw, ey / bw, bz / bw
+            ends[k] = False
+            k += 1
+    ends[3] = True
+    return 4
+
+
+@glsl_function
+def ray_fragment(frag_coord, inputs, front_facing, u, textures, out):
+    """alpha = texture(objectTex, gUV).a * gVisibility; discard where 0 or behind the static scene."""
+    r, g, b, a = texture_2d(textures[T_OBJECT], inputs[0], inputs[1])
+    a = a * inputs[2]
+    if a == F0:
+        return False
+    # eye -> world direction with the camera's orientation (a rotation: lengths are kept)
+    x, y, z, w = mat4_vec4(u, U_MV, inputs[3], inputs[4], inputs[5], F0)
+    if occluded(textures[T_POSITION], x, y, z):
+        return False
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, a
+    return True

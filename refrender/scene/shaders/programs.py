@@ -1,0 +1,74 @@
+"""The scene's seven programs, each a numba shader set with its GLSL 4.30 twin, and the GL
+state of the draws that use them.
+
+A GLSL twin is composed from files in this folder: ``#version 430``, the declarations the
+program's Interface generates (raster/interface.py: the same names, types, qualifiers,
+locations and bindings as the numba side reads), the shared libraries, then the stage's
+own file. ``refrender port shaders -o DIR`` writes the composed sources for reading.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+
+from refrender import raster as gl
+from refrender.scene.shaders import animated as SA
+from refrender.scene.shaders import final as SF
+from refrender.scene.shaders import static as SS
+
+GLSL_VERSION = "#version 430 core"
+STAGES = ("vertex", "geometry", "fragment")
+
+
+@dataclass(frozen=True)
+class SceneProgram:
+    """One program: numba shaders, interface, and the GLSL files of its twin per stage
+    (libraries first, the stage's own file last)."""
+    name: str
+    interface: gl.Interface
+    vertex: object
+    fragment: object
+    glsl: dict = field(default_factory=dict)
+    geometry: object = None
+
+    def program(self) -> gl.Program:
+        return gl.Program(self.vertex, self.fragment, geometry=self.geometry, interface=self.interface)
+
+    def glsl_source(self, stage: str, array_sizes=None) -> str:
+        """The complete GLSL 4.30 source of one stage of the twin."""
+        parts = [GLSL_VERSION, f"// refrender program '{self.name}', {stage} shader: declarations "
+                               "generated from its Interface", self.interface.glsl_declarations(stage, array_sizes)]
+        for name in self.glsl[stage]:
+            parts.append(f"// ---- {name}")
+            parts.append(resources.files(__package__).joinpath(name).read_text(encoding="utf-8"))
+        return "\n".join(parts)
+
+
+STATIC_FRAGMENT_LIBS = ("gbuffer.glsl",)
+ANIMATED_FRAGMENT_LIBS = ("fog.glsl", "animated.glsl")
+
+SEA = SceneProgram("sea", SS.INTERFACE, SS.terrain_vertex, SS.sea_fragment,
+                   {"vertex": ("terrain.vert",), "fragment": STATIC_FRAGMENT_LIBS + ("sea.frag",)})
+SAND = SceneProgram("sand", SS.INTERFACE, SS.terrain_vertex, SS.sand_fragment,
+                    {"vertex": ("terrain.vert",), "fragment": STATIC_FRAGMENT_LIBS + ("sand.frag",)})
+ROCK = SceneProgram("rock", SS.INTERFACE, SS.rock_vertex, SS.rock_fragment,
+                    {"vertex": ("rock.vert",), "fragment": STATIC_FRAGMENT_LIBS + ("rock.frag",)})
+FINAL = SceneProgram("final", SF.INTERFACE, SF.final_vertex, SF.final_fragment,
+                     {"vertex": ("final.vert",), "fragment": ("fog.glsl", "final.frag")})
+SEAWEED = SceneProgram("seaweed", SA.SEAWEED, SA.seaweed_vertex, SA.seaweed_fragment,
+                       {"vertex": ("seaweed.vert",), "fragment": ANIMATED_FRAGMENT_LIBS + ("seaweed.frag",)})
+BUBBLE = SceneProgram("bubble", SA.BUBBLE, SA.bubble_vertex, SA.bubble_fragment,
+                      {"vertex": ("bubble.vert",), "geometry": ("bubble.geom",),
+                       "fragment": ANIMATED_FRAGMENT_LIBS + ("bubble.frag",)}, geometry=SA.bubble_geometry)
+RAY = SceneProgram("ray", SA.RAY, SA.ray_vertex, SA.ray_fragment,
+                   {"vertex": ("ray.vert",), "geometry": ("ray.geom",),
+                    "fragment": ANIMATED_FRAGMENT_LIBS + ("ray.frag",)}, geometry=SA.ray_geometry)
+
+SCENE_PROGRAMS = {p.name: p for p in (SEA, SAND, ROCK, FINAL, SEAWEED, BUBBLE, RAY)}
+
+# GL state of the three passes' draws (§17.3.6 depth, §17.3.8 blending); culling is off
+# everywhere (GL's initial state), so winding never removes a triangle.
+GBUFFER_STATE = gl.State(depth_test=True, depth_func=gl.LEQUAL)
+FINAL_STATE = gl.State()
+BLEND_STATE = gl.State(blend=True, blend_src=gl.SRC_ALPHA, blend_dst=gl.ONE_MINUS_SRC_ALPHA)

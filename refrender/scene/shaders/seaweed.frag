@@ -1,0 +1,7 @@
+// Seaweed (twin of animated.seaweed_fragment).
+void main() {
+    vec4 c;
+    if (!texturedFogged(vUV, vPosition, c))
+        discard;
+    fragColor = c;
+}

@@ -1,0 +1,90 @@
+"""The scene against its own GLSL 4.30 port on Mesa llvmpipe, stage by stage: bit-identical.
+
+The reference port (refrender/port/scene.py with the GLSL twins in refrender/scene/shaders)
+issues the same draws (passes.DRAWS) to a real OpenGL 4.3 context: the static pass into
+the six cube faces with instancing and texelFetch(gl_InstanceID), the final pass, the
+animated pass with geometry shaders and blending. Every G-buffer attachment of every
+face, every final-pass term, every animated object and whole frames must be identical
+byte for byte, at 48 px (the goldens' size) and 80 px (neither a power of two, so the
+viewport's rounding rules matter: docs/semantics.md), for two frames and two cameras.
+"""
+
+import numpy as np
+import pytest
+
+from refrender.scene.shaders import final as SF
+
+pytestmark = pytest.mark.llvmpipe
+
+SIZES = [48, 80]
+VIEWS = [(10, 0.0, -10.0), (30, 120.0, 0.0)]         # (frame, yaw, pitch): every object in view
+FACES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
+TERMS = {"albedo": 0, "lit": SF.LIGHT, "caustics": SF.LIGHT | SF.CAUSTICS, "surface": SF.SURFACE,
+         "fog": SF.LIGHT | SF.FOG, "all": SF.ALL_TERMS}
+
+
+@pytest.fixture(scope="module")
+def port(twin, small_scene):
+    from refrender.port.scene import ScenePort
+
+    return ScenePort(small_scene.assets, twin)
+
+
+@pytest.fixture(scope="module")
+def port_gbuffers(port):
+    return {size: port.static_pass(size) for size in SIZES}
+
+
+def identical_share(ours, theirs):
+    ours, theirs = np.ascontiguousarray(ours), np.ascontiguousarray(theirs)
+    assert ours.shape == theirs.shape and ours.dtype == theirs.dtype
+    a = ours.view(np.uint8).reshape(ours.shape[:2] + (-1,)) if ours.ndim >= 2 else ours
+    b = theirs.view(np.uint8).reshape(theirs.shape[:2] + (-1,)) if theirs.ndim >= 2 else theirs
+    same = (a == b).all(axis=-1)
+    return float(same.mean()), same
+
+
+def assert_identical(label, ours, theirs):
+    share, same = identical_share(ours, theirs)
+    print(f"{label}: {100 * share:.3f}% bit-identical")
+    if share < 1.0:
+        y, x = np.argwhere(~same)[0]
+        pytest.fail(f"{label}: {int((~same).sum())} of {same.size} differ; first at (x={x}, y={y}): "
+                    f"refrender {ours[y, x]!r}, GLSL port on llvmpipe {theirs[y, x]!r}")
+
+
+@pytest.mark.parametrize("size", SIZES)
+@pytest.mark.parametrize("attachment", ["color", "normal", "position", "depth"])
+def test_static_pass_identical(small_scene, port_gbuffers, size, attachment):
+    ours = small_scene.gbuffer(size).arrays()[attachment]
+    theirs = port_gbuffers[size][attachment]
+    for face in range(6):
+        assert_identical(f"{size} px static {attachment} {FACES[face]}", ours[face], theirs[face])
+
+
+@pytest.mark.parametrize("size", SIZES)
+@pytest.mark.parametrize("view", VIEWS, ids=[f"frame{f}-yaw{int(y)}-pitch{int(p)}" for f, y, p in VIEWS])
+def test_final_and_animated_passes_identical(small_scene, port, port_gbuffers, size, view):
+    frame, yaw, pitch = view
+    g = port_gbuffers[size]
+    for name, terms in TERMS.items():
+        ours = small_scene.render_framebuffer(frame, yaw, pitch, size, terms=terms, objects=()).color[0]
+        assert_identical(f"{size} px final {name} {view}", ours, port.frame(g, frame, yaw, pitch, size, terms, ()))
+    for obj in ("seaweed", "bubbles", "rays"):
+        ours = small_scene.render_framebuffer(frame, yaw, pitch, size, objects=(obj,)).color[0]
+        assert_identical(f"{size} px animated {obj} {view}", ours,
+                         port.frame(g, frame, yaw, pitch, size, objects=(obj,)))
+    ours = small_scene.render_framebuffer(frame, yaw, pitch, size).color[0]
+    assert_identical(f"{size} px frame {view}", ours, port.frame(g, frame, yaw, pitch, size))
+
+
+def test_the_compared_views_show_every_object(small_scene):
+    """The comparisons above would pass trivially for an object that is not in view: each
+    animated object must change some pixels of the compared views."""
+    for obj in ("seaweed", "bubbles", "rays"):
+        changed = 0
+        for frame, yaw, pitch in VIEWS:
+            base = small_scene.render(frame, yaw, pitch, 48, objects=())
+            changed += int((small_scene.render(frame, yaw, pitch, 48, objects=(obj,)) != base).any(-1).sum())
+        print(f"{obj}: {changed} pixels changed over the compared views at 48 px")
+        assert changed > 0, obj
