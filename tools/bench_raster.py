@@ -5,7 +5,7 @@
 Cases (GL 4.3 features exercised in brackets):
   (a) a full-screen quad whose fragment shader samples a cube map and makes three
       trilinear 3D-texture lookups [§8.13 cube maps, §8.14.2 LINEAR on TEXTURE_3D]; the shader
-      runs on eight fragments at once (Program(lanes=True), raster/lanes.py); the same draw one
+      runs on eight fragments at once (Program(lanes=True), raster/engine/lanes.py); the same draw one
       fragment at a time is timed too and must give the same bytes;
   (b) a 255 x 255-quad grid (130,050 triangles) wrapped round the camera, drawn into
       the 6 faces of a size x size cube map with three colour attachments (RGBA8,
@@ -119,7 +119,7 @@ def case_a(twin, size, rng):
     vol = gl.Texture(gl.TEXTURE_3D, 32, 32, depth=32, data=vol_data)
     vol.set_parameters(**linear)
     textures = (cube.handle(), vol.handle())
-    # sky_fs has no branch on a value, so it can shade eight fragments at once (raster/lanes.py,
+    # sky_fs has no branch on a value, so it can shade eight fragments at once (raster/engine/lanes.py,
     # bit-identical to one at a time): the timed run uses lanes, the scalar run is reported too.
     prog = gl.Program(vertex=quad_vs, fragment=sky_fs, n_vs_out=2, lanes=True)
     prog_scalar = gl.Program(vertex=quad_vs, fragment=sky_fs, n_vs_out=2)

@@ -28,7 +28,7 @@ Implementation-defined choices (docs/semantics.md):
 import numpy as np
 from numba import njit
 
-from refrender.raster.borrow import borrowed, keep_alive
+from refrender.raster.engine.borrow import borrowed, keep_alive
 from refrender.raster.interpolate import fma32
 
 F0 = np.float32(0.0)

@@ -20,8 +20,8 @@ from refrender.raster.clip import clip_and_project
 from refrender.raster.fragment_ops import DEPTH_FLOAT32, DEPTH_NONE, DEPTH_UNORM24
 from refrender.raster.geometry import run_geometry
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
-from refrender.raster.specialize import bind
-from refrender.raster.threads import parallel_chunks
+from refrender.raster.engine.specialize import bind
+from refrender.raster.engine.threads import parallel_chunks
 from refrender.raster.tiles import TRACE_RECORD, shade_tiles
 from refrender.raster.vertex import as_attribs, as_uniforms, fetch_indices, shade_vertices
 
@@ -146,7 +146,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
 
 def _check_lanes(run, prog, args):
     """Compile the lanes kernel (an empty call); a shader that cannot shade eight fragments at
-    once is the user's mistake, reported as one (raster/lanes.py says what a lanes shader may use)."""
+    once is the user's mistake, reported as one (raster/engine/lanes.py says what a lanes shader may use)."""
     try:
         run(0, 0, *args)
     except numba.core.errors.TypingError as exc:
@@ -156,7 +156,7 @@ def _check_lanes(run, prog, args):
         raise UserError(f"raster Program(lanes=True): fragment shader {name!r} does not compile for eight "
                         f"fragments at once ({detail or 'a typing error'}); a lanes shader may use "
                         "float32 arithmetic, texture lookups and outputs, but no branch on a value "
-                        "(see refrender/raster/lanes.py); use lanes=False") from None
+                        "(see refrender/raster/engine/lanes.py); use lanes=False") from None
 
 
 _RESULTS = ("depth_fail", "discarded", "written")

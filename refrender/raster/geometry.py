@@ -14,9 +14,9 @@ import numpy as np
 from numba import njit
 
 from refrender.errors import UserError
-from refrender.raster.borrow import borrowed
-from refrender.raster.specialize import bind
-from refrender.raster.threads import parallel_chunks
+from refrender.raster.engine.borrow import borrowed
+from refrender.raster.engine.specialize import bind
+from refrender.raster.engine.threads import parallel_chunks
 
 
 # Takes the user's shader: run through specialize.bind (disk-cached) on chunks [lo, hi)

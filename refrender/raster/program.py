@@ -45,7 +45,7 @@ class Program:
         self.n_gs_out = int(n_gs_out)
         self.gs_max_vertices = int(gs_max_vertices)
         self.n_outputs = int(n_outputs)
-        self.lanes = bool(lanes)     # shade 8 fragments at once (raster/lanes.py)
+        self.lanes = bool(lanes)     # shade 8 fragments at once (raster/engine/lanes.py)
         if self.n_vs_out < 0 or self.n_gs_out < 0 or self.n_outputs < 1:
             raise UserError("raster Program: n_vs_out and n_gs_out must be >= 0 and "
                             f"n_outputs >= 1 (got {n_vs_out}, {n_gs_out}, {n_outputs})")

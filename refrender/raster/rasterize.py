@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from refrender.raster import constants as C
-from refrender.raster.borrow import borrowed, keep_alive
+from refrender.raster.engine.borrow import borrowed, keep_alive
 from refrender.raster.interpolate import triangle_planes
 
 TILE = 64

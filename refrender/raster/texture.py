@@ -4,7 +4,7 @@
     tex.storage              # (layers, height, width, channels) uint8 / float32, row j = 0 is t = 0
     tex.set_parameters(min_filter=..., mag_filter=..., wrap_s=..., wrap_t=..., wrap_r=...,
                        border_color=(r, g, b, a))
-    tex.handle()             # what a draw's `textures` tuple holds; see sampling.py
+    tex.handle()             # what a draw's `textures` tuple holds; see sampling/handle.py
 
 Formats (table 8.12/8.13): RGBA8 and R8 are UNORM8 (uint8 storage, c/255 on sampling),
 RGBA32F and R32F store float32 as given. One-channel textures have storage (..., 1) and

@@ -2,7 +2,7 @@
 per-fragment operations (GL 4.3 §14.6.1 coverage, §15 fragment shaders, §17.3).
 
 Tiles (64x64) are independent, so chunks of them run on several threads
-(refrender/raster/threads.py); inside a tile the triangles are walked in
+(refrender/raster/engine/threads.py); inside a tile the triangles are walked in
 submission order, so each pixel sees its fragments in primitive order and the
 bytes do not depend on the thread count (§2.1, §17).
 
@@ -25,11 +25,11 @@ so helpers take and return scalars only.
 import numpy as np
 from numba import njit
 
-from refrender.raster.borrow import borrowed, keep_alive
+from refrender.raster.engine.borrow import borrowed, keep_alive
 from refrender.raster.fragment_ops import (DEPTH_UNORM24, blend, blend_unorm8, clamp01, depth_passes,
                                            depth_to_unorm24, float_to_unorm8)
 from refrender.raster.interpolate import FLAT, SMOOTH, evaluate
-from refrender.raster.lanes import WIDTH, lanes_out, lanes_rows
+from refrender.raster.engine.lanes import WIDTH, lanes_out, lanes_rows
 from refrender.raster.rasterize import TILE
 
 F0 = np.float32(0.0)

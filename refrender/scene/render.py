@@ -86,14 +86,12 @@ class Scene:
         - final, then one entry per animated draw: the fragments at the pixel;
         - color: the pixel's final RGBA8 value.
         """
-        from refrender.raster.sampling import cube_face_st
+        from refrender.raster.sampling import nearest_cube_texel
 
         size = int(size or self.cfg.winSize)
         u = passes.final_uniforms(self, frame, yaw, pitch, size, SF.ALL_TERMS)
         d = SF.compute_vector(u, np.float32(x + 0.5), np.float32(y + 0.5))
-        face, s, t = cube_face_st(*d)
-        i = min(max(int(np.floor(np.float32(s) * np.float32(size))), 0), size - 1)
-        j = min(max(int(np.floor(np.float32(t) * np.float32(size))), 0), size - 1)
+        face, i, j = (int(v) for v in nearest_cube_texel(d[0], d[1], d[2], size))
         g, static = passes.gbuffer_pass(self, size, trace=(face, i, j))
         fb, final = passes.final_pass(self, g, frame, yaw, pitch, size, trace=(x, y))
         animated = passes.animated_pass(self, fb, g, frame, yaw, pitch, trace=(x, y))

@@ -89,7 +89,7 @@ def fs_textures(frag_coord, inputs, front_facing, uniforms, textures, out):
 
 @njit(cache=True)
 def fs_lanes_mix(frag_coord, inputs, front_facing, uniforms, textures, out):
-    """Everything a lanes shader may use (raster/lanes.py): inputs, gl_FragCoord, a uniform,
+    """Everything a lanes shader may use (raster/engine/lanes.py): inputs, gl_FragCoord, a uniform,
     cube / 3D / 2D lookups, two outputs, and discard of back faces (return front_facing)."""
     x, y, z = inputs[0], inputs[1], inputs[2]
     k = uniforms[0]

@@ -52,7 +52,7 @@ def render_hash():
                            border_color=(0.5, 0.25, 1.0, 0.75))
     gl.draw_arrays(fb, state, program(4, fs_textures, n_outputs=2), gl.TRIANGLES, 0, 3 * n,
                    attribs=attribs, textures=(cube.handle(), vol.handle(), flat.handle()))
-    # and a third through lanes shading (eight fragments at once, raster/lanes.py)
+    # and a third through lanes shading (eight fragments at once, raster/engine/lanes.py)
     gl.draw_arrays(fb, state, program(4, fs_lanes_mix, n_outputs=2, lanes=True), gl.TRIANGLES, 0, 3 * n,
                    attribs=attribs[::-1].copy(), uniforms=np.array([0.75], np.float32),
                    textures=(cube.handle(), vol.handle(), flat.handle()))

@@ -1,4 +1,4 @@
-"""Lanes (refrender/raster/lanes.py): shading eight fragments at once must give, lane by lane,
+"""Lanes (refrender/raster/engine/lanes.py): shading eight fragments at once must give, lane by lane,
 the bits that shading one fragment at a time gives. The expected values here are the scalar
 path's, which the rest of the suite checks against the spec and against llvmpipe; what these
 tests establish is that the SIMD form is the same function, bit for bit, including NaN,
@@ -11,7 +11,7 @@ from numba import njit
 
 from refrender import raster as gl
 from refrender.errors import UserError
-from refrender.raster import lanes as L
+from refrender.raster.engine import lanes as L
 from shaders_for_tests import fs_lanes_mix, fs_value_branch, program
 
 SPECIAL = np.array([np.nan, np.inf, -np.inf, 0.0, -0.0, 1e-42, -1e-42, 1e30, -1e30, 0.5, 1.0, -2.5,

@@ -1,5 +1,5 @@
-"""The per-program kernel cache (refrender/raster/specialize.py) and the thread pool
-(refrender/raster/threads.py): same results as calling the kernel directly, disk-cached
+"""The per-program kernel cache (refrender/raster/engine/specialize.py) and the thread pool
+(refrender/raster/engine/threads.py): same results as calling the kernel directly, disk-cached
 across processes, and every item run exactly once whatever the thread count."""
 
 import subprocess
@@ -13,8 +13,8 @@ import pytest
 from numba import njit
 
 import kernels_for_tests as K
-from refrender.raster.specialize import bind
-from refrender.raster.threads import parallel_chunks
+from refrender.raster.engine.specialize import bind
+from refrender.raster.engine.threads import parallel_chunks
 
 HERE = Path(__file__).resolve().parent
 
@@ -43,7 +43,7 @@ def test_second_process_loads_the_program_from_the_disk_cache(tmp_path):
         import sys, numpy as np
         sys.path.insert(0, {str(HERE)!r})
         import kernels_for_tests as K
-        from refrender.raster.specialize import bind
+        from refrender.raster.engine.specialize import bind
         run = bind(K.scale_rows, K.triple)
         out = np.zeros(4, np.float32)
         run(0, 4, np.arange(4, dtype=np.float32), out)

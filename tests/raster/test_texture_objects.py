@@ -8,7 +8,7 @@ from numba import njit
 
 from refrender import raster as gl
 from refrender.errors import UserError
-from refrender.raster.threads import parallel_chunks
+from refrender.raster.engine.threads import parallel_chunks
 
 
 def test_storage_layout_and_initial_state():

@@ -5,7 +5,7 @@ independent items (vertices, points, 64x64 tiles: disjoint outputs, §2.1 order
 kept within each) and run ``kernel(lo, hi, ...)`` over chunks of items on a pool
 of Python threads; the kernels are numba ``nogil`` functions, so the threads run
 in parallel. Unlike numba's ``prange`` this lets the kernels be disk-cached
-(refrender/raster/specialize.py) and compiles several times faster. The thread
+(refrender/raster/engine/specialize.py) and compiles several times faster. The thread
 count is numba's (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``).
 """
 

@@ -1,24 +1,24 @@
-"""Texture lookups for eight fragments at once (lanes.py): the 8.8 fixed-point LINEAR path on
-8-bit textures, lane by lane the same integers as sampling.py and fixed_filter.py
+"""Texture lookups for eight fragments at once (engine/lanes.py): the 8.8 fixed-point LINEAR path on
+8-bit textures, lane by lane the same integers as the scalar path (rules.py, engine/fixed_filter.py)
 (GL 4.3 §8.13 table 8.18, §8.14.2 eq. 8.8-8.10, table 8.19).
 
     fixed_cube8(address, kind, x, y, z, size, wrap_s, wrap_t, scale)
     fixed_grid8(address, kind, coords, sizes, wraps, scale)      # 2D (s, t) or 3D (s, t, r)
 
 Each returns four f32x8 (r, g, b, a). Every step is the scalar path's, per lane:
-- cube face and (s, t): sampling.cube_face_st (ties Z, Y, X; s = s_c * (0.5/|m_a|) + 0.5;
+- cube face and (s, t): rules.cube_face_st (ties Z, Y, X; s = s_c * (0.5/|m_a|) + 0.5;
   direction (0, 0, 0) -> +Z's centre);
-- coordinates: sampling._fixed_coord (clamp to +-2^30 with NaN -> -2^30 before the integer
+- coordinates: rules.fixed_coord (clamp to +-2^30 with NaN -> -2^30 before the integer
   conversion, round to nearest even, -128, >> 8 and & 255, the wrap of the integer pair; for
   REPEAT on other sizes fract(s) first, 0 for |s| >= 2^30 and NaN);
 - texels read as 32-bit words (R8 as (r, 0, 0, 255)), widened to 16-bit lanes, lerped
   (a * (256 - w) + b * w + 128) >> 8 in s, then t, then r (every value below 2^16, exact),
   converted k * scale.
 The other paths (NEAREST, float formats, CLAMP_TO_BORDER, MIRRORED_REPEAT) run lane by lane
-through the scalar functions (sampling.py).
+through the scalar functions (scalar.py).
 
 texture_2d_lanes / texture_3d_lanes / texture_cube_lanes at the end are the lanes forms of the
-shader-facing texture functions; sampling.py picks them when a coordinate is an f32x8.
+shader-facing texture functions; the package picks them when a coordinate is an f32x8.
 """
 
 import numpy as np
@@ -27,9 +27,13 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from refrender.raster import sampling as S
 from refrender.raster.constants import REPEAT
-from refrender.raster.lanes import WIDTH, as_lanes, f32x8, lane, splat, with_lane
+from refrender.raster.engine.lanes import WIDTH, as_lanes, f32x8, lane, splat, with_lane
+from refrender.raster.sampling.handle import FILTER_INCOMPLETE
+from refrender.raster.sampling.scalar import texture_2d_scalar, texture_3d_scalar, texture_cube_scalar
+
+F0 = np.float32(0.0)
+F1 = np.float32(1.0)
 
 F32, I8, I16, I32, I64 = ir.FloatType(), ir.IntType(8), ir.IntType(16), ir.IntType(32), ir.IntType(64)
 VF = ir.VectorType(F32, WIDTH)
@@ -64,13 +68,13 @@ def _select_max(builder, a, b):
 
 
 def _sanitize(builder, x):
-    """sampling._sanitize per lane: clamp to [-2^30, 2^30], NaN -> -2^30."""
+    """rules.sanitize per lane: clamp to [-2^30, 2^30], NaN -> -2^30."""
     x = builder.select(builder.fcmp_ordered(">=", x, _vf(-LIMIT)), x, _vf(-LIMIT))
     return builder.select(builder.fcmp_ordered("<=", x, _vf(LIMIT)), x, _vf(LIMIT))
 
 
 def _axis(builder, s, size, mode):
-    """sampling._fixed_coord per lane: (i0, i1, weight) as <8 x i32>; size, mode int64 scalars."""
+    """rules.fixed_coord per lane: (i0, i1, weight) as <8 x i32>; size, mode int64 scalars."""
     size32 = builder.trunc(size, I32)
     last = _splat_i(builder, builder.sub(size32, ir.Constant(I32, 1)))
     size_v = _splat_i(builder, size32)
@@ -172,7 +176,7 @@ def _bilinear(builder, address, kind, layer, s, t, width, height, wrap_s, wrap_t
 
 
 def _face(builder, x, y, z):
-    """sampling.cube_face_st per lane: (face <8 x i32>, s, t)."""
+    """rules.cube_face_st per lane: (face <8 x i32>, s, t)."""
     ax, ay, az = (_call(builder, "llvm.fabs.v8f32", v) for v in (x, y, z))
     zero = _vf(0.0)
     use_z = builder.and_(builder.fcmp_ordered(">=", az, ax), builder.fcmp_ordered(">=", az, ay))
@@ -242,20 +246,20 @@ def fixed_grid8(typingctx, address, kind, coords, sizes, wraps, scale):
     return ret(address, kind, coords, sizes, wraps, scale), codegen
 
 
-# ---- the lanes forms of texture_2d / texture_3d / texture_cube (sampling.py chooses them when
+# ---- the lanes forms of texture_2d / texture_3d / texture_cube (the package chooses them when
 # a coordinate is f32x8; plain Python functions that numba compiles into the caller) ----
 
 def texture_2d_lanes(h, s, t):
     s, t = as_lanes(s), as_lanes(t)
-    if h.filter == S.FILTER_INCOMPLETE:
-        return as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F1)
+    if h.filter == FILTER_INCOMPLETE:
+        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
     if h.fixed:
         if h.channels == 1:
             return fixed_grid8(h.address, np.uint8(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
         return fixed_grid8(h.address, np.uint32(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
-    red = green = blue = alpha = as_lanes(S.F0)
+    red = green = blue = alpha = as_lanes(F0)
     for k in range(WIDTH):       # the other paths, lane by lane
-        c = S._texture_2d(h, lane(s, k), lane(t, k))
+        c = texture_2d_scalar(h, lane(s, k), lane(t, k))
         red, green = with_lane(red, k, c[0]), with_lane(green, k, c[1])
         blue, alpha = with_lane(blue, k, c[2]), with_lane(alpha, k, c[3])
     return red, green, blue, alpha
@@ -263,16 +267,16 @@ def texture_2d_lanes(h, s, t):
 
 def texture_3d_lanes(h, s, t, r):
     s, t, q = as_lanes(s), as_lanes(t), as_lanes(r)
-    if h.filter == S.FILTER_INCOMPLETE:
-        return as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F1)
+    if h.filter == FILTER_INCOMPLETE:
+        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
     if h.fixed:
         sizes, wraps = (h.width, h.height, h.layers), (h.wrap_s, h.wrap_t, h.wrap_r)
         if h.channels == 1:
             return fixed_grid8(h.address, np.uint8(0), (s, t, q), sizes, wraps, h.scale)
         return fixed_grid8(h.address, np.uint32(0), (s, t, q), sizes, wraps, h.scale)
-    red = green = blue = alpha = as_lanes(S.F0)
+    red = green = blue = alpha = as_lanes(F0)
     for k in range(WIDTH):
-        c = S._texture_3d(h, lane(s, k), lane(t, k), lane(q, k))
+        c = texture_3d_scalar(h, lane(s, k), lane(t, k), lane(q, k))
         red, green = with_lane(red, k, c[0]), with_lane(green, k, c[1])
         blue, alpha = with_lane(blue, k, c[2]), with_lane(alpha, k, c[3])
     return red, green, blue, alpha
@@ -280,15 +284,15 @@ def texture_3d_lanes(h, s, t, r):
 
 def texture_cube_lanes(h, x, y, z):
     x, y, z = as_lanes(x), as_lanes(y), as_lanes(z)
-    if h.filter == S.FILTER_INCOMPLETE:
-        return as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F0), as_lanes(S.F1)
+    if h.filter == FILTER_INCOMPLETE:
+        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
     if h.fixed:
         if h.channels == 1:
             return fixed_cube8(h.address, np.uint8(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
         return fixed_cube8(h.address, np.uint32(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
-    red = green = blue = alpha = as_lanes(S.F0)
+    red = green = blue = alpha = as_lanes(F0)
     for k in range(WIDTH):
-        c = S._texture_cube(h, lane(x, k), lane(y, k), lane(z, k))
+        c = texture_cube_scalar(h, lane(x, k), lane(y, k), lane(z, k))
         red, green = with_lane(red, k, c[0]), with_lane(green, k, c[1])
         blue, alpha = with_lane(blue, k, c[2]), with_lane(alpha, k, c[3])
     return red, green, blue, alpha

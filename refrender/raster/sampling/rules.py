@@ -1,0 +1,150 @@
+"""The addressing rules every sampling path shares, written once (GL 4.3 §8.13 table 8.18
+cube-map face selection, §8.14.2 eq. 8.7-8.8 texel coordinates, table 8.19 wrap modes).
+
+The float path (float_path.py) and the fixed-point path (fixed_path.py) call these
+functions; the lanes path (lanes_path.py) emits the same operations as LLVM vector
+instructions, each helper there naming the function here it mirrors, and
+tests/raster/test_lanes.py checks them lane by lane against these.
+"""
+
+import numpy as np
+from numba import njit
+
+from refrender.raster.constants import CLAMP_TO_BORDER, CLAMP_TO_EDGE, REPEAT
+
+F0 = np.float32(0.0)
+F05 = np.float32(0.5)
+F256 = np.float32(256.0)
+# Coordinates are clamped to +-2^30 before the float -> int conversion: converting NaN,
+# infinities or huge values to an integer is undefined in LLVM (and differs between
+# CPUs). NaN is treated as -2^30.
+COORD_LIMIT = np.float32(2.0**30)
+
+
+@njit(cache=True)
+def sanitize(u):
+    """u clamped to [-2^30, 2^30]; NaN becomes -2^30 (any fixed value keeps us deterministic)."""
+    if u >= -COORD_LIMIT:
+        if u <= COORD_LIMIT:
+            return u
+        return COORD_LIMIT
+    return -COORD_LIMIT
+
+
+@njit(cache=True)
+def floor_int(x):
+    """floor(x) as an int64 for a sanitized x, without a libm call (faster than math.floor)."""
+    i = np.int64(x)  # truncation toward zero
+    if np.float32(i) > x:
+        i -= 1
+    return i
+
+
+@njit(cache=True)
+def repeat(i, size):
+    """fmod(i, size) of table 8.19 for an integer i: always in [0, size)."""
+    if (size & (size - 1)) == 0:
+        return i & (size - 1)  # two's complement AND is the floored modulo for powers of two
+    return i % size  # numba follows Python: the result has the sign of size
+
+
+@njit(cache=True)
+def mirror(i, size):
+    """MIRRORED_REPEAT of table 8.19: (size-1) - mirror(fmod(i, 2*size) - size)."""
+    a = i % (2 * size) - size
+    if a < 0:
+        a = -(1 + a)
+    return size - 1 - a
+
+
+@njit(cache=True)
+def wrap(i, size, mode):
+    """wrap(i) of table 8.19 for one texel index (NEAREST)."""
+    if mode == REPEAT:
+        return repeat(i, size)
+    if mode == CLAMP_TO_EDGE:
+        return min(max(i, 0), size - 1)
+    if mode == CLAMP_TO_BORDER:
+        return min(max(i, -1), size)  # -1 and size mean "border colour"
+    return mirror(i, size)
+
+
+@njit(cache=True)
+def wrap_pair(i0, size, mode):
+    """(wrap(i0), wrap(i0 + 1)) for LINEAR, with one modulo instead of two for REPEAT."""
+    if mode == REPEAT:
+        a = repeat(i0, size)
+        b = a + 1
+        if b == size:
+            b = 0
+        return a, b
+    if mode == CLAMP_TO_EDGE:
+        return min(max(i0, 0), size - 1), min(max(i0 + 1, 0), size - 1)
+    if mode == CLAMP_TO_BORDER:
+        return min(max(i0, -1), size), min(max(i0 + 1, -1), size)
+    return mirror(i0, size), mirror(i0 + 1, size)
+
+
+# ---- the 8.8 fixed-point coordinates of llvmpipe's AoS path (lp_bld_sample_aos.c) ----
+
+@njit(cache=True, inline="always")
+def fixed_coord(s, size, mode):
+    """(i0, i1, weight): texel pair and 8-bit weight for LINEAR along one axis (REPEAT or CLAMP_TO_EDGE).
+
+    c = round_to_nearest_even(s * size * 256) - 128 (the -1/2 of eq. 8.8), i0 = c >> 8,
+    weight = c & 255, then table 8.19's wrap on the integer texel pair. Non-power-of-two REPEAT
+    wraps first in float: c from fract(s) * size * 256, then i0 = -1 becomes size - 1. Every index
+    returned is in [0, size) whatever s is (NaN and infinities included).
+    """
+    if mode == REPEAT and (size & (size - 1)) != 0:
+        # fract(s) in [0, 1]: exact for |s| < 2^30, 0 beyond (float32 values >= 2^24 are integers)
+        # and for NaN and infinities, so that every index below is in range
+        f = s - np.float32(floor_int(s)) if abs(s) < COORD_LIMIT else F0
+        c = np.int64(np.rint(sanitize(f * np.float32(size) * F256))) - 128
+        i0 = c >> 8
+        if i0 < 0:
+            i0 = size - 1
+        i1 = i0 + 1
+        if i1 == size:
+            i1 = 0
+        return i0, i1, c & 255
+    c = np.int64(np.rint(sanitize(s * np.float32(size * 256)))) - 128
+    i0 = c >> 8
+    if mode == REPEAT:
+        return i0 & (size - 1), (i0 + 1) & (size - 1), c & 255
+    return min(max(i0, 0), size - 1), min(max(i0 + 1, 0), size - 1), c & 255
+
+
+
+@njit(cache=True, inline="always")
+def cube_face_st(x, y, z):
+    """(face, s, t) for direction (x, y, z) by table 8.18.
+
+    Ties go to Z, then Y, then X (llvmpipe's lp_build_cube_lookup: Z if |z| >= max(|x|, |y|),
+    else X if |x| > |y|, else Y); the sign of the major axis picks + or - (0 counts as +).
+    s = s_c * (0.5/|m_a|) + 0.5, llvmpipe's rounding of the spec's (s_c/|m_a| + 1)/2.
+    """
+    ax = abs(x)
+    ay = abs(y)
+    az = abs(z)
+    if az >= ax and az >= ay:
+        if z >= F0:
+            face, sc, tc, ma = 4, x, -y, az
+        else:
+            face, sc, tc, ma = 5, -x, -y, az
+    elif ax > ay:
+        if x >= F0:
+            face, sc, tc, ma = 0, -z, -y, ax
+        else:
+            face, sc, tc, ma = 1, z, -y, ax
+    else:
+        if y >= F0:
+            face, sc, tc, ma = 2, x, z, ay
+        else:
+            face, sc, tc, ma = 3, x, -z, ay
+    if ma == F0:  # the direction (0, 0, 0): undefined in GL; the centre of +Z, not a division by 0
+        return face, F05, F05
+    ima = F05 / ma
+    return face, sc * ima + F05, tc * ima + F05
+
+
