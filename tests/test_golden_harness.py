@@ -455,3 +455,43 @@ def test_plugin_gpu_port_run_uses_expectations(pytester):
     run(pytester).assert_outcomes(passed=1, failed=1)  # the CPU run stays exact
     refused = run(pytester, "--golden-expectations=expect.toml", "--update-goldens=failed")
     assert refused.ret == pytest.ExitCode.USAGE_ERROR
+
+
+# -- the package's shape -------------------------------------------------------------------
+def _golden_imports() -> dict:
+    """module -> the refrender.golden modules it imports anywhere (top level or in a function)."""
+    import ast
+    from pathlib import Path
+
+    import refrender.golden
+
+    folder = Path(refrender.golden.__file__).parent
+    graph = {}
+    for path in sorted(folder.glob("*.py")):
+        name = "refrender.golden" if path.stem == "__init__" else f"refrender.golden.{path.stem}"
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("refrender.golden"):
+                targets.add(node.module)
+            elif isinstance(node, ast.Import):
+                targets |= {a.name for a in node.names if a.name.startswith("refrender.golden")}
+        graph[name] = targets - {name}
+    return graph
+
+
+def test_golden_modules_import_no_cycle():
+    graph = _golden_imports()
+    assert graph["refrender.golden.compare"] and graph["refrender.golden.fuzzy"]  # the walk sees imports
+
+    def cycle_from(start, node, path):
+        for nxt in sorted(graph.get(node, ())):
+            if nxt == start:
+                return path + [nxt]
+            if nxt not in path:
+                found = cycle_from(start, nxt, path + [nxt])
+                if found:
+                    return found
+        return None
+
+    cycles = [c for c in (cycle_from(m, m, [m]) for m in graph) if c]
+    assert not cycles, " -> ".join(cycles[0])

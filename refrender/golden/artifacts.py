@@ -20,28 +20,15 @@ from pathlib import Path
 
 import numpy as np
 
-from refrender.golden.compare import EXACT, FAILED, LENIENT, WITHIN
 from refrender.golden.encoding import write_npy, write_png
+from refrender.golden.mask import mask_image
 
 DIFF_GAIN = 16
-MASK_COLOURS = {
-    EXACT: (0, 255, 0),
-    WITHIN: (0, 128, 0),
-    LENIENT: (255, 255, 0),
-    FAILED: (255, 0, 0),
-}
 
 
 def diff_image(expected: np.ndarray, actual: np.ndarray, channels: slice) -> np.ndarray:
     delta = np.abs(expected[..., channels].astype(np.int32) - actual[..., channels].astype(np.int32))
     return np.clip(delta * DIFF_GAIN, 0, 255).astype(np.uint8)
-
-
-def mask_image(mask: np.ndarray) -> np.ndarray:
-    palette = np.zeros((len(MASK_COLOURS), 3), np.uint8)
-    for state, colour in MASK_COLOURS.items():
-        palette[state] = colour
-    return palette[mask]
 
 
 def case_results_dir(results_dir, case: str) -> Path:

@@ -17,9 +17,9 @@
 - ``compare_arrays(expected, actual, ulps=0)``: bits, or at most ``ulps`` units in
   the last place (dEQP floatUlpThresholdCompare: denormals flushed, NaN == NaN).
 
-Every image comparison returns a per-pixel mask with four states: EXACT, WITHIN
-(threshold), LENIENT (passed only through position deviation or the fuzzy
-neighbourhood search) and FAILED; artifacts.py colours it for mask.png.
+Every image comparison returns a per-pixel mask with four states (mask.py): EXACT,
+WITHIN (threshold), LENIENT (passed only through position deviation or the fuzzy
+neighbourhood search) and FAILED.
 All arithmetic is integer (or, in fuzzy.py, float32 like dEQP), so verdicts are
 deterministic.
 """
@@ -30,7 +30,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-EXACT, WITHIN, LENIENT, FAILED = 0, 1, 2, 3
+from refrender.golden.fuzzy import fuzzy_compare
+from refrender.golden.mask import EXACT, FAILED, LENIENT, WITHIN
+
 CHANNEL_NAMES = "RGBA"
 
 
@@ -158,8 +160,6 @@ def compare_images(expected: np.ndarray, actual: np.ndarray, profile=None) -> Co
     elif isinstance(profile, Threshold):
         result = _threshold(expected, actual, profile)
     elif isinstance(profile, Fuzzy):
-        from refrender.golden.fuzzy import fuzzy_compare
-
         score, mask = fuzzy_compare(expected, actual)
         result = Comparison(score <= profile.threshold, mask, {"fuzzy_score": score})
     else:

@@ -27,7 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
-from refrender.golden.compare import EXACT, FAILED, LENIENT
+from refrender.golden.mask import EXACT, FAILED, LENIENT
 
 DEAD_ZONE = 4
 SEED = 667
