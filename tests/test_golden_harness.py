@@ -495,3 +495,41 @@ def test_golden_modules_import_no_cycle():
 
     cycles = [c for c in (cycle_from(m, m, [m]) for m in graph) if c]
     assert not cycles, " -> ".join(cycles[0])
+
+
+def test_integer_array_bound():
+    # DEPTH24 values: k for k / (2^24 - 1); a port off by up to 2 units.
+    top = 2 ** 24 - 1
+    golden = np.array([[0, 100], [top, 7]], np.uint32)
+    port = np.array([[2, 99], [top - 2, 7]], np.uint32)
+    assert not compare_arrays(golden, port).passed
+    loose = compare_arrays(golden, port, int_max_abs=1)
+    assert not loose.passed and loose.stats["max_int_diff"] == 2 and loose.stats["failing_values"] == 2
+    assert compare_arrays(golden, port, int_max_abs=2).passed
+    assert not compare_arrays(golden, port, ulps=5).passed  # a float bound says nothing of integers
+    # The distance is exact at the ends of the type, where a plain subtraction wraps:
+    # 0 and 2^32 - 1 are 4294967295 apart (not 1), -128 and 127 are 255 apart.
+    wide = compare_arrays(np.array([0], np.uint32), np.array([2 ** 32 - 1], np.uint32), int_max_abs=1)
+    assert not wide.passed and wide.stats["max_int_diff"] == 2 ** 32 - 1
+    small = compare_arrays(np.array([-128], np.int8), np.array([127], np.int8), int_max_abs=254)
+    assert not small.passed and small.stats["max_int_diff"] == 255
+    assert compare_arrays(np.array([-128], np.int8), np.array([127], np.int8), int_max_abs=255).passed
+    one_ulp = np.nextafter(np.float32(1), np.float32(2))
+    assert not compare_arrays(np.array([1.0], np.float32), np.array([one_ulp]), int_max_abs=5).passed
+
+
+def test_depth24_port_within_the_integer_bound(tmp_path):
+    from refrender.golden.expectations import Expectations
+
+    depth = np.array([[1000, 2000], [3000, 2 ** 24 - 1]], np.uint32)
+    store(tmp_path, "missing").check("bufs/depth24", arrays={"depth": depth}, nodeid=NODE)
+    (tmp_path / "port.toml").write_text('default_profile = "port"\n[profiles.port]\nmode = "threshold"\n'
+                                        "array_int_max_abs = 2\n")
+    profile = Expectations(tmp_path / "port.toml").profile_for("bufs/depth24")
+    near, far = depth.copy(), depth.copy()
+    near[0, 0] += 2
+    far[0, 0] += 3
+    assert store(tmp_path).check("bufs/depth24", arrays={"depth": near}, compare=profile,
+                                 nodeid=NODE) == "passed-within-tolerance"
+    with pytest.raises(GoldenFailure, match=r"1 values exceed the profile's bound \(worst \|Δ\| 3\)"):
+        store(tmp_path).check("bufs/depth24", arrays={"depth": far}, compare=profile, nodeid=NODE)

@@ -3,7 +3,7 @@
 - ``Exact()``: the default and the only mode for the CPU reference: decoded pixels
   identical, float arrays identical by bits (NaN == NaN when the bits agree).
 - ``Threshold(channel=1, position_deviation=0, max_failing_pixels=0, window=None,
-  array_ulps=0)``:
+  array_ulps=0, array_int_max_abs=0)``:
   for GPU ports. A pixel passes when every channel's |Δ| <= channel (dEQP
   intThresholdCompare; 1 = 2^(8-8), dEQP's getColorThreshold for 8-bit targets).
   With position_deviation=d it may instead pass when a pixel within ±d px in the
@@ -14,8 +14,10 @@
   max_failing_pixels fail (dEQP ...ErrorThresholdCompare) and, with window=(W, M),
   at most M fail in any W x W window (Skia Gold sample_area, pixelmatch windowSize).
 - ``Fuzzy(threshold=0.05)``: a port of dEQP fuzzyCompare, see fuzzy.py.
-- ``compare_arrays(expected, actual, ulps=0)``: bits, or at most ``ulps`` units in
-  the last place (dEQP floatUlpThresholdCompare: denormals flushed, NaN == NaN).
+- ``compare_arrays(expected, actual, ulps=0, int_max_abs=0)``: bits, or for float
+  arrays at most ``ulps`` units in the last place (dEQP floatUlpThresholdCompare:
+  denormals flushed, NaN == NaN), for integer arrays (DEPTH24 values, ids) at most
+  ``int_max_abs`` apart (dEQP's integer threshold compares).
 
 Every image comparison returns a per-pixel mask with four states (mask.py): EXACT,
 WITHIN (threshold), LENIENT (passed only through position deviation or the fuzzy
@@ -49,6 +51,7 @@ class Threshold:
     window: tuple | None = None  # (size W, max failing M in any W x W window)
     accept_out_of_bounds: bool = False
     array_ulps: int = 0  # float arrays: within this many ULPs (0 = bit-exact)
+    array_int_max_abs: int = 0  # integer arrays (DEPTH24 ...): |Δ| at most this (0 = exact)
     mode = "threshold"
 
 
@@ -177,8 +180,18 @@ def _ordered_float_bits(values: np.ndarray) -> np.ndarray:
     return np.where(bits < 0, np.int64(np.iinfo(int_type).min) - bits, bits)
 
 
-def compare_arrays(expected: np.ndarray, actual: np.ndarray, ulps: int = 0) -> Comparison:
-    """Bit-exact array comparison (or within ``ulps`` for float arrays)."""
+def _int_distance(expected: np.ndarray, actual: np.ndarray) -> np.ndarray:
+    """|expected - actual| of two integer arrays, exact for every value of their dtype.
+
+    Both are viewed as the unsigned type of their width: the larger minus the smaller,
+    taken modulo 2^bits, is the true distance (it always fits), with no overflow."""
+    unsigned = np.dtype(f"u{expected.dtype.itemsize}")
+    e, a = expected.astype(unsigned), actual.astype(unsigned)
+    return np.where(expected >= actual, e - a, a - e)
+
+
+def compare_arrays(expected: np.ndarray, actual: np.ndarray, ulps: int = 0, int_max_abs: int = 0) -> Comparison:
+    """Bit-exact array comparison (or within ``ulps`` for float arrays, ``int_max_abs`` for integer ones)."""
     if expected.dtype != actual.dtype or expected.shape != actual.shape:
         return Comparison(False, None, {"dtype_or_shape_mismatch": {
             "expected": [expected.dtype.name, list(expected.shape)],
@@ -205,5 +218,10 @@ def compare_arrays(expected: np.ndarray, actual: np.ndarray, ulps: int = 0) -> C
         ok = (e_nan & a_nan) | (~e_nan & ~a_nan & (distance <= ulps))
         stats["max_ulps"] = int(distance[~e_nan & ~a_nan].max()) if (~e_nan & ~a_nan).any() else 0
         stats["failing_values"] = int((~ok).sum())
+        passed = stats["failing_values"] == 0
+    if int_max_abs and expected.dtype.kind in "iu" and count:
+        distance = _int_distance(expected, actual)
+        stats["max_int_diff"] = int(distance.max())
+        stats["failing_values"] = int((distance > int_max_abs).sum())
         passed = stats["failing_values"] == 0
     return Comparison(passed, None, stats)

@@ -14,6 +14,7 @@ tests/golden/expectations/gl43-mesa.toml, and passed to pytest with
     max_failing_pixels = 20
     window = [16, 8]                     # at most 8 failing in any 16 x 16 window
     array_ulps = 2                       # float arrays within 2 ULPs
+    array_int_max_abs = 4                # integer arrays (DEPTH24 values) within 4
 
     [profiles.soft]
     mode = "fuzzy"

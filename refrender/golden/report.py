@@ -43,7 +43,11 @@ def _array_lines(name: str, stats: dict, record: dict | None) -> list[str]:
     line = (f"  array {name} {record['dtype']} {_shape(record)}: {stats['differing_values']} values "
             f"differ by bits ({stats['differing_percent']} %), max |Δ| {stats['max_abs_diff']:.6g}")
     first = stats["first_difference"]
-    return [line, f"    first at {first['index']}: expected {first['expected']!r}, actual {first['actual']!r}"]
+    lines = [line, f"    first at {first['index']}: expected {first['expected']!r}, actual {first['actual']!r}"]
+    if "failing_values" in stats:  # compared under a profile's ULP or integer bound
+        worst = f"{stats['max_ulps']} ULPs" if "max_ulps" in stats else f"|Δ| {stats['max_int_diff']}"
+        lines.append(f"    {stats['failing_values']} values exceed the profile's bound (worst {worst})")
+    return lines
 
 
 def provenance_line(golden: dict | None, now: dict) -> str:

@@ -268,7 +268,8 @@ class GoldenStore:
                 problems.append(f"array {name!r} was given but is not in the golden")
             else:
                 array_cmps[name] = compare_arrays(golden_arrays[name], arrays[name],
-                                                  getattr(profile, "array_ulps", 0))
+                                                  getattr(profile, "array_ulps", 0),
+                                                  getattr(profile, "array_int_max_abs", 0))
         return image_cmp, array_cmps
 
     def _fail(self, case, verdict, nodeid, image, arrays, golden_image, array_cmps, entry, now,
