@@ -157,6 +157,21 @@ def test_update_refused_under_ci():
     assert resolve_update_mode({ENV_VAR: "all"}, option="missing") == "missing"
 
 
+def test_update_refusal_names_what_the_user_gave():
+    with pytest.raises(UserError, match=r"^--update-goldens=missing refused: .*CI='true'"):
+        resolve_update_mode({"CI": "true"}, option="missing")
+    with pytest.raises(UserError, match=rf"^{ENV_VAR}=failed refused"):
+        resolve_update_mode({"CI": "true", ENV_VAR: "failed"})
+    with pytest.raises(UserError, match=r"^--update-goldens: got 'everything'"):
+        resolve_update_mode({}, option="everything")
+
+
+@pytest.mark.parametrize("value", ["false", "False", "0", "no", "off", ""])
+def test_ci_false_is_not_ci(value):
+    # CI=false is how a developer says "not CI" (GitHub sets CI=true); only a real CI refuses.
+    assert resolve_update_mode({"CI": value}, option="missing") == "missing"
+
+
 @pytest.mark.parametrize("change, same", [
     (lambda d: d, True),
     (lambda d: np.where(d == 0.25, np.float32(-0.0) * 0 + np.float32(0.25), d), True),

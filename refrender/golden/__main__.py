@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -26,7 +25,7 @@ from refrender.errors import UserError
 from refrender.golden.artifacts import case_results_dir, clear_case_results
 from refrender.golden.encoding import array_sha256, read_npz, read_png
 from refrender.golden.html_report import write_html_report
-from refrender.golden.store import GoldenStore, resolve_update_mode, validate_case
+from refrender.golden.store import GoldenStore, refuse_under_ci, validate_case
 
 
 def _store(args, update=None) -> GoldenStore:
@@ -99,7 +98,7 @@ def _accepted_output(results: Path, case: str):
 
 
 def cmd_accept(args) -> int:
-    resolve_update_mode(os.environ, "failed")  # the same CI guard as the test switch
+    refuse_under_ci("accept")  # the same guard as the test switch
     store = _store(args)
     cases = list(args.cases)
     if args.all:
@@ -120,7 +119,7 @@ def cmd_accept(args) -> int:
 
 
 def cmd_remove(args) -> int:
-    resolve_update_mode(os.environ, "all")
+    refuse_under_ci("remove")
     store = _store(args)
     for case in args.cases:
         if case not in store.manifest:

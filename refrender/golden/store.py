@@ -50,18 +50,33 @@ class GoldenWarning(UserWarning):
     """Something about a golden worth a look that does not fail the test."""
 
 
+CI_OFF = ("", "0", "false", "no", "off")  # CI=false means "not CI", as for most CI-detection tools
+
+
+def running_under_ci(environ=os.environ) -> bool:
+    """True when $CI is set to anything but empty, 0, false, no or off (any case)."""
+    return environ.get("CI", "").strip().lower() not in CI_OFF
+
+
+def refuse_under_ci(what: str, environ=os.environ) -> None:
+    """Goldens are written on a developer machine and reviewed, never by CI."""
+    if running_under_ci(environ):
+        raise UserError(f"{what} refused: the environment variable CI is set (CI={environ['CI']!r}); "
+                        "goldens are written on a developer machine and reviewed, never by CI "
+                        "(CI=false or CI=0 counts as not CI)")
+
+
 def resolve_update_mode(environ=os.environ, option: str | None = None) -> str | None:
     """The update mode from --update-goldens (wins) or $REFRENDER_UPDATE_GOLDENS; refused under CI."""
-    mode = option if option is not None else environ.get(ENV_VAR) or None
+    if option is not None:
+        mode, source = option, "--update-goldens"
+    else:
+        mode, source = environ.get(ENV_VAR) or None, ENV_VAR
     if mode is None:
         return None
     if mode not in UPDATE_MODES:
-        raise UserError(f"{ENV_VAR} / --update-goldens: got {mode!r}, expected one of "
-                        f"{', '.join(UPDATE_MODES)}")
-    if environ.get("CI"):
-        raise UserError(f"{ENV_VAR}={mode} refused: the environment variable CI is set "
-                        f"(CI={environ['CI']!r}); goldens are regenerated on a developer machine "
-                        "and reviewed, never by CI")
+        raise UserError(f"{source}: got {mode!r}, expected one of {', '.join(UPDATE_MODES)}")
+    refuse_under_ci(f"{source}={mode}", environ)
     return mode
 
 
