@@ -11,8 +11,10 @@ from pathlib import Path
 pytest_plugins = ["refrender.golden.pytest_plugin"]
 
 ROOT = Path(__file__).resolve().parents[1]
-# tools/ holds the moderngl twin used by the cross-check tests.
-if str(ROOT / "tools") not in sys.path:
-    sys.path.insert(0, str(ROOT / "tools"))
+# tools/ holds the moderngl twin used by the cross-check tests; tests/ the helpers
+# that test files share (golden_helpers.py, browser.py).
+for folder in (ROOT / "tools", ROOT / "tests"):
+    if str(folder) not in sys.path:
+        sys.path.insert(0, str(folder))
 
 REQUIRE_LLVMPIPE = os.environ.get("REFRENDER_REQUIRE_LLVMPIPE") == "1"

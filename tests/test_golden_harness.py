@@ -1,4 +1,4 @@
-"""Self-tests of the golden-image harness (refrender.golden; GOLDEN.md §4.10).
+"""Self-tests of the golden-image harness (refrender.golden).
 
 Synthetic images only, built in each test; expected values by hand or from the
 formulas in the modules' docstrings (sha256 layout, x16 diff gain, mask colours),
@@ -20,36 +20,9 @@ from refrender.golden.encoding import (array_sha256, npz_bytes, png_bytes, png_c
                                        read_png, write_npz)
 from refrender.golden.store import make_case_id, resolve_update_mode
 
+from golden_helpers import NODE, TEST_MODULE, make_project, no_update_env, run, scene, store  # noqa: F401
+
 pytest_plugins = ["pytester"]
-
-NODE = "tests/scene/test_frames.py::test_frame[0]"
-
-
-@pytest.fixture(autouse=True)
-def no_update_env(monkeypatch):
-    # The suite may run under CI=true or with the switch set: each test chooses its own.
-    monkeypatch.delenv("CI", raising=False)
-    monkeypatch.delenv(ENV_VAR, raising=False)
-
-
-def scene(size=48, disc=True, edge_x=30, tint=0):
-    """A gradient background, a hard vertical edge at edge_x and a disc: RGBA8, row 0 = top."""
-    y, x = np.mgrid[0:size, 0:size]
-    img = np.zeros((size, size, 4), np.uint8)
-    img[..., 0] = 40 + x  # 1 per px: a 1-px shift stays within a threshold of 1
-    img[..., 1] = 60 + y
-    img[..., 2] = 90
-    img[..., 3] = 255
-    img[x >= edge_x, :3] = (230, 200, 30)
-    if disc:
-        img[(x - 14) ** 2 + (y - 16) ** 2 <= 36, :3] = (250, 250, 250)
-    img[..., :3] = np.clip(img[..., :3].astype(int) + tint, 0, 255)
-    return img
-
-
-def store(tmp_path, update=None):
-    return GoldenStore(tmp_path / "golden", tmp_path / "results", update=update, root=tmp_path)
-
 
 # -- canonical encoding ---------------------------------------------------------------
 def test_sha256_is_header_plus_bytes():
@@ -253,7 +226,7 @@ def test_accept_copies_the_failed_output(tmp_path, capsys):
     assert "frames/f0  image 48x48x4" in capsys.readouterr().out
 
 
-# -- comparison modes: mutation self-tests (GOLDEN.md §4.10) ---------------------------
+# -- comparison modes: mutation self-tests (known mutations, each profile's verdict) --
 def lsb_noise(img):
     rng = np.random.default_rng(7)
     noise = rng.integers(-1, 2, size=img.shape[:2] + (3,))
@@ -331,35 +304,6 @@ def test_array_ulp_mode():
 
 
 # -- the pytest plugin -----------------------------------------------------------------
-TEST_MODULE = """
-import numpy as np
-
-def image(value):
-    img = np.zeros((8, 8, 4), np.uint8)
-    img[...] = value
-    return img
-
-def test_one(golden):
-    golden.check("demo/one", image=image({one}), params={{"v": {one}}})
-
-def test_two(golden):
-    golden.check("demo/two", image=image(2))
-"""
-
-
-def make_project(pytester, one=1):
-    pytester.makeini("[pytest]\n")
-    pytester.makepyfile(test_demo=TEST_MODULE.format(one=one))
-
-
-# Other installed plugins are blocked: they only cost time (hypothesis' summary ~2 s a run).
-QUIET = ("-p", "no:cacheprovider", "-p", "no:hypothesispytest", "-p", "no:benchmark", "-p", "no:xdist")
-
-
-def run(pytester, *args):
-    return pytester.runpytest("-p", "refrender.golden.pytest_plugin", *QUIET, *args)
-
-
 def test_plugin_missing_then_update_then_pass(pytester):
     make_project(pytester)
     result = run(pytester)
@@ -383,7 +327,7 @@ def test_plugin_failure_and_rewrite(pytester):
     assert (pytester.path / "results/golden/demo/one/diff.png").exists()
     report = (pytester.path / "results/golden/report.html").read_text()
     assert "demo/one" in report and 'src="demo/one/diff.png"' in report
-    result.stdout.fnmatch_lines(["*1 golden case(s) failed; side by side:*report.html"])
+    result.stdout.fnmatch_lines(["*1 golden case(s) failed; the run*s summary, images side by side:*report.html"])
     result = run(pytester, "--update-goldens")  # no value: failed
     result.assert_outcomes(passed=2)
     result.stdout.fnmatch_lines(["*goldens rewritten (1)*", "*demo/one*"])

@@ -1,15 +1,22 @@
-"""``python -m refrender.golden``: list, verify, accept and remove goldens (GOLDEN.md §4.7).
+"""python -m refrender.golden: list, verify, accept, remove and review goldens.
 
-The review flow: a failing run leaves results/golden/<suite>/<case>/
-(actual.png, expected.png, diff.png, mask.png, stats.json) and results/golden/report.html
-showing them side by side (``report`` rewrites it); look at them, then
+After a pytest run, results/golden/report.html summarises every case the run
+checked (summary.json beside it), and each failed case has its artifacts in
+results/golden/<suite>/<case_id>/ (actual.png, expected.png, diff.png, mask.png,
+crops around the first difference, stats.json). Look at them, then
 
     python -m refrender.golden accept skybox/frame-0120      # this one case
     python -m refrender.golden accept --all                  # every case with results
 
-copies the run's exact output (actual.png, actual.<name>.npy) into tests/golden and
-updates the manifest with the params and provenance of that run. Run from the
-repository root (or give --golden-dir / --results-dir).
+copies the run's exact output into tests/golden and updates the manifest with the
+params and provenance of that run. Only an exact run of the CPU reference can be
+accepted, never a GPU port's run under tolerance profiles. Before committing,
+
+    python -m refrender.golden diff HEAD
+
+writes results/golden/review.html: every golden that differs from HEAD, old against
+new. Run from the project's root, or give --golden-dir and --results-dir (pytest's
+failure messages print the command with the folders the run used).
 """
 
 from __future__ import annotations
@@ -22,14 +29,23 @@ from pathlib import Path
 import numpy as np
 
 from refrender.errors import UserError
-from refrender.golden.artifacts import case_results_dir, clear_case_results
+from refrender.golden.artifacts import artifact_cases, case_results_dir, clear_case_results
+from refrender.golden.commands import DEFAULT_GOLDEN_DIR, DEFAULT_RESULTS_DIR, Commands
 from refrender.golden.encoding import array_sha256, read_npz, read_png
-from refrender.golden.html_report import write_html_report
+from refrender.golden.review import diff_revision
 from refrender.golden.store import GoldenStore, refuse_under_ci, validate_case
+from refrender.golden.summary import REPORT, SUMMARY, mark_accepted, render
 
 
-def _store(args, update=None) -> GoldenStore:
-    return GoldenStore(args.golden_dir, args.results_dir, update=update, root=Path.cwd())
+def _store(args, need_goldens=True) -> GoldenStore:
+    commands = Commands(args.golden_dir, args.results_dir)
+    if need_goldens and not args.golden_dir.is_dir():
+        raise UserError(f"no golden folder: {commands.path(args.golden_dir)} does not exist (run from the "
+                        "project's root, or give --golden-dir)")
+    if need_goldens and not (args.golden_dir / "manifest.json").exists():
+        raise UserError(f"{commands.path(args.golden_dir)}: no manifest.json, so not a golden folder "
+                        "(goldens are created by REFRENDER_UPDATE_GOLDENS=missing python -m pytest)")
+    return GoldenStore(args.golden_dir, args.results_dir, root=Path.cwd(), commands=commands)
 
 
 def cmd_list(args) -> int:
@@ -80,10 +96,19 @@ def cmd_verify(args) -> int:
 
 
 def _accepted_output(results: Path, case: str):
+    """The output a failed run left for ``case``, checked against its stats.json."""
     stats_path = results / "stats.json"
     if not stats_path.exists():
         raise UserError(f"{case}: no {stats_path}; run the failing test first")
     stats = json.loads(stats_path.read_text(encoding="utf-8"))
+    run = stats.get("run") or {"reference": (stats.get("image") or {}).get("profile", {}).get("mode") in
+                               (None, "exact"), "profile": (stats.get("image") or {}).get("profile", {})}
+    if not run["reference"]:
+        how = f"the {run['profile'].get('mode')} comparison" + \
+            (f" of {run['expectations']}" if run.get("expectations") else "")
+        raise UserError(f"{stats_path}: refused: this output comes from a run under {how}, a GPU port's "
+                        "run; goldens come only from exact runs of the CPU reference (run the test "
+                        "without --golden-expectations, then accept)")
     image = read_png(results / "actual.png") if "actual.png" in stats["files"] else None
     arrays = {name[len("actual."):-len(".npy")]: np.load(results / name, allow_pickle=False)
               for name in stats["files"] if name.startswith("actual.") and name.endswith(".npy")}
@@ -98,23 +123,27 @@ def _accepted_output(results: Path, case: str):
 
 
 def cmd_accept(args) -> int:
-    refuse_under_ci("accept")  # the same guard as the test switch
-    store = _store(args)
+    refuse_under_ci("accept")
+    store = _store(args, need_goldens=False)
     cases = list(args.cases)
     if args.all:
-        cases += sorted(f"{p.parent.parent.name}/{p.parent.name}" for p in store.results_dir.glob("*/*/stats.json"))
+        cases += artifact_cases(store.results_dir)
+        if not cases:
+            raise UserError(f"accept --all: no case has results under {store.commands.path(store.results_dir)} "
+                            "(a failing golden test leaves them there); nothing to accept")
     if not cases:
         raise UserError("accept: name the cases (suite/case_id) or give --all")
-    for case in cases:
+    outputs = {}
+    for case in dict.fromkeys(cases):  # every case checked before any golden is written
         validate_case(case)
-        results = case_results_dir(store.results_dir, case)
-        image, arrays, params, provenance = _accepted_output(results, case)
+        outputs[case] = _accepted_output(case_results_dir(store.results_dir, case), case)
+    for case, (image, arrays, params, provenance) in outputs.items():
         verb = "rewrote" if case in store.manifest else "created"
         store.write_golden(case, image, arrays, params, provenance)
         clear_case_results(store.results_dir, case)
-        print(f"{verb} {case} from {results}")
-    write_html_report(store.results_dir)  # drop the accepted cases from the page
-    print("review: git diff tests/golden (and git status tests/golden for new files)")
+        print(f"{verb} {case} from {store.commands.path(case_results_dir(store.results_dir, case))}")
+    mark_accepted(store.results_dir, set(outputs))
+    print(f"review: {store.commands.review()}, or {store.commands.cli('diff', 'HEAD')} (old against new)")
     return 0
 
 
@@ -130,27 +159,48 @@ def cmd_remove(args) -> int:
 
 
 def cmd_report(args) -> int:
-    report = write_html_report(args.results_dir)
-    print(report if report else f"no artifacts under {args.results_dir}: nothing failed")
+    path = args.results_dir / SUMMARY
+    summary = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+    if summary.get("status") != "complete":
+        raise UserError(f"{path}: no complete run summary there (run the golden tests first)")
+    (args.results_dir / REPORT).write_text(render(args.results_dir, summary), encoding="utf-8")
+    print(args.results_dir / REPORT)
+    return 0
+
+
+def cmd_diff(args) -> int:
+    store = _store(args)
+    page, changes = diff_revision(store.golden_dir, store.results_dir, args.rev, store.commands)
+    for case, change in changes:
+        print(f"{change:9} {case}")
+    if page is None:
+        print(f"no golden differs from {args.rev}")
+    else:
+        print(f"{len(changes)} golden(s) differ from {args.rev}; old against new: {store.commands.path(page)}")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m refrender.golden", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--golden-dir", default="tests/golden", type=Path)
-    parser.add_argument("--results-dir", default="results/golden", type=Path)
+    parser.add_argument("--golden-dir", default=DEFAULT_GOLDEN_DIR, type=Path,
+                        help="the goldens and manifest.json (default: %(default)s)")
+    parser.add_argument("--results-dir", default=DEFAULT_RESULTS_DIR, type=Path,
+                        help="the run's summary and artifacts (default: %(default)s)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     p = sub.add_parser("list", help="the cases in the manifest")
     p.add_argument("--suite")
     p.set_defaults(run=cmd_list)
     p = sub.add_parser("verify", help="check every golden file against the manifest; find orphans")
     p.set_defaults(run=cmd_verify)
-    p = sub.add_parser("accept", help="make a failed run's output (results/golden) the golden")
+    p = sub.add_parser("accept", help="make a failed run's output (from the results folder) the golden")
     p.add_argument("cases", nargs="*", metavar="CASE")
     p.add_argument("--all", action="store_true", help="every case that has results")
     p.set_defaults(run=cmd_accept)
-    p = sub.add_parser("report", help="write results/golden/report.html from the artifacts")
+    p = sub.add_parser("diff", help="review.html: the goldens at a git revision against the working tree")
+    p.add_argument("rev", metavar="REV", help="a git revision, e.g. HEAD or main")
+    p.set_defaults(run=cmd_diff)
+    p = sub.add_parser("report", help="rewrite report.html from the last run's summary.json")
     p.set_defaults(run=cmd_report)
     p = sub.add_parser("remove", help="delete goldens and their manifest entries")
     p.add_argument("cases", nargs="+", metavar="CASE")

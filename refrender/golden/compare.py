@@ -1,4 +1,4 @@
-"""Image and array comparison modes (GOLDEN.md §4.4), after dEQP's tcuImageCompare.
+"""Image and array comparison modes, after dEQP's tcuImageCompare (VK-GL-CTS).
 
 - ``Exact()``: the default and the only mode for the CPU reference: decoded pixels
   identical, float arrays identical by bits (NaN == NaN when the bits agree).

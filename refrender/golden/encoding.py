@@ -1,4 +1,4 @@
-"""Canonical encoding of golden images and arrays (GOLDEN.md §4.2).
+"""Canonical encoding of golden images and arrays.
 
 Goldens are compared as *decoded pixels*, never as file bytes, and identified by
 the sha256 of a canonical buffer:

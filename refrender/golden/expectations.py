@@ -1,4 +1,4 @@
-"""Per-backend tolerance profiles for GPU ports (GOLDEN.md §4.4, §4.9).
+"""Per-backend tolerance profiles for GPU ports.
 
 The CPU reference is always compared exactly. A GPU port is compared with the CPU
 goldens through named profiles kept in one reviewed file per backend, e.g.
@@ -26,7 +26,9 @@ tests/golden/expectations/gl43-mesa.toml, and passed to pytest with
     reason = "point-sprite rasterisation differs (issue #NN)"
 
 Tolerances live here, not in test code, so that loosening one is a reviewed diff
-with a reason (GOLDEN.md §3, lesson 4).
+with a reason: tolerances spread through test code only grow (matplotlib's
+per-architecture tolerance dicts are the cautionary tale; WPT keeps fuzz in
+per-implementation metadata for the same reason).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The golden manifest, tests/golden/manifest.json (GOLDEN.md §4.2), and provenance.
+"""The golden manifest, tests/golden/manifest.json and provenance.
 
 One entry per case, keyed "suite/case_id":
 
@@ -42,6 +42,26 @@ def _one_line(match) -> str:
     return "[" + ", ".join(n.strip() for n in match.group(1).split(",")) + "]"
 
 
+def parse_manifest(text: str, where) -> dict:
+    """The cases of a manifest's text (``where`` names it in messages: a path, REV:path)."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise UserError(f"{where}, line {exc.lineno}: not valid JSON ({exc.msg})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("cases"), dict):
+        raise UserError(f"{where}: expected an object with keys 'format' and 'cases'")
+    if data.get("format") != MANIFEST_FORMAT:
+        raise UserError(f"{where}: keyword 'format' is {data.get('format')!r}, expected {MANIFEST_FORMAT}")
+    return data["cases"]
+
+
+def entry_hashes(entry: dict | None) -> tuple:
+    """What a case's content is: the image's sha256 and each array's."""
+    entry = entry or {}
+    image = (entry.get("image") or {}).get("sha256")
+    return image, {name: r["sha256"] for name, r in (entry.get("arrays") or {}).items()}
+
+
 class Manifest:
     """The manifest file, loaded once, updated entry by entry."""
 
@@ -52,18 +72,7 @@ class Manifest:
     def _read(self) -> dict:
         if not self.path.exists():
             return {}
-        text = self.path.read_text(encoding="utf-8")
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise UserError(f"{self.path}, line {exc.lineno}: not valid JSON ({exc.msg})") from None
-        if not isinstance(data, dict) or not isinstance(data.get("cases"), dict):
-            raise UserError(f"{self.path}: expected an object with keys 'format' and 'cases'")
-        if data.get("format") != MANIFEST_FORMAT:
-            raise UserError(
-                f"{self.path}: keyword 'format' is {data.get('format')!r}, expected {MANIFEST_FORMAT}"
-            )
-        return data["cases"]
+        return parse_manifest(self.path.read_text(encoding="utf-8"), self.path)
 
     def get(self, case: str) -> dict | None:
         return self.entries.get(case)

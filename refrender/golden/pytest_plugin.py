@@ -1,23 +1,29 @@
-"""pytest plugin: the ``golden`` fixture and the regenerate switch (GOLDEN.md §4.3, §4.5).
+"""pytest plugin: the ``golden`` fixture and the regenerate switch.
 
-Enabled for the project by ``pytest_plugins = ["refrender.golden.pytest_plugin"]``
-in tests/conftest.py (elsewhere: ``-p refrender.golden.pytest_plugin``).
+Enabled for this project by ``pytest_plugins = ["refrender.golden.pytest_plugin"]``
+in tests/conftest.py; elsewhere by ``-p refrender.golden.pytest_plugin`` or the ini
+key ``refrender_golden = true`` (the installed ``pytest11`` entry point, package
+refrender_pytest, reads it; it loads nothing else into a pytest run).
 
     def test_frame(golden):
         golden.check("skybox/frame-0120__yaw-30", image=rgba8_top_row_first,
                      arrays={"depth": depth}, params={"frame": 120, "yaw": 30})
 
 Options: ``--update-goldens[=MODE]`` (MODE missing, failed (the default) or all;
-the same as REFRENDER_UPDATE_GOLDENS=MODE, refused when $CI is set) and
+the same as REFRENDER_UPDATE_GOLDENS=MODE, refused under CI),
 ``--strict-goldens`` (unused manifest entries fail a full run instead of warning)
 and ``--golden-expectations=FILE`` (a GPU port's tolerance profiles, expectations.py).
 ini keys ``golden_dir`` (default tests/golden) and ``golden_results_dir``
 (default results/golden), relative to the rootdir.
 
+Every session that checks a golden case leaves results/golden/report.html and
+summary.json (summary.py); an update run also leaves review.html (review.py).
+
 No state lives in this module: everything hangs off the config, so in-process
 pytester runs and xdist workers each get their own store. Under xdist the
-manifest writes are merged under a file lock (manifest.py); the unused-golden
-check is skipped on workers, which each see only part of the run.
+manifest writes are merged under a file lock (manifest.py), the workers' records
+are merged into one summary by the controller, and the unused-golden check is
+skipped on workers, which each see only part of the run.
 """
 
 from __future__ import annotations
@@ -27,8 +33,9 @@ import os
 import pytest
 
 from refrender.errors import UserError
+from refrender.golden import review, summary
+from refrender.golden.commands import Commands
 from refrender.golden.expectations import Expectations
-from refrender.golden.html_report import write_html_report
 from refrender.golden.report import session_summary
 from refrender.golden.store import UPDATE_MODES, GoldenFailure, GoldenStore, make_case_id, resolve_update_mode
 
@@ -64,11 +71,20 @@ def pytest_configure(config):
         raise pytest.UsageError("--golden-expectations with an update mode: goldens are written only "
                                 "by the CPU reference, never from a GPU port's run")
     root = config.rootpath
-    config.stash[STORE] = GoldenStore(root / config.getini("golden_dir"),
-                                      root / config.getini("golden_results_dir"),
-                                      update=mode, root=root)
+    golden_dir, results_dir = root / config.getini("golden_dir"), root / config.getini("golden_results_dir")
+    commands = Commands(golden_dir, results_dir, rootdir=root, cwd=config.invocation_params.dir)
+    config.stash[STORE] = GoldenStore(golden_dir, results_dir, update=mode, root=root, commands=commands,
+                                      expectations=expectations_file)
     config.stash[EXPECTATIONS] = expectations
     config.stash[RUN] = {"deselected": 0, "finished": 0}
+    if not _is_worker():
+        summary.start_run(results_dir)
+        if mode:
+            review.clear_review(results_dir)
+
+
+def _is_worker() -> bool:
+    return bool(os.environ.get("PYTEST_XDIST_WORKER"))
 
 
 class GoldenFixture:
@@ -94,8 +110,11 @@ class GoldenFixture:
         try:
             return self._store.check(case, image=image, arrays=arrays, params=params,
                                      compare=compare, nodeid=self.nodeid)
-        except GoldenFailure as failure:
-            pytest.fail(str(failure), pytrace=False)
+        except GoldenFailure as exc:
+            failure = str(exc)
+        # Outside the except block: inside it pytest would print the failure twice
+        # ("During handling of the above exception, another exception occurred").
+        pytest.fail(failure, pytrace=False)
 
 
 @pytest.fixture
@@ -120,7 +139,7 @@ def _is_full_run(session) -> bool:
     """Every collected test ran, nothing was deselected, the arguments name the whole suite."""
     config = session.config
     run = config.stash[RUN]
-    if os.environ.get("PYTEST_XDIST_WORKER") or run["deselected"] or config.option.keyword \
+    if _is_worker() or run["deselected"] or config.option.keyword \
             or config.option.markexpr or session.shouldstop or session.shouldfail:
         return False
     if run["finished"] != len(session.items) or not session.items:
@@ -146,18 +165,30 @@ def pytest_sessionfinish(session, exitstatus):
         elif unused and config.getoption("strict_goldens") and session.exitstatus == 0:
             session.exitstatus = pytest.ExitCode.TESTS_FAILED
     config.stash[RUN]["unused"] = unused
-    if store.failed:
-        config.stash[RUN]["report"] = write_html_report(store.results_dir)
+    if _is_worker():
+        summary.write_fragment(store.results_dir, os.environ["PYTEST_XDIST_WORKER"], store.records)
+        return
+    records = summary.collect_records(store.results_dir, store.records)
+    config.stash[RUN]["failed"] = sum(r["outcome"] == "failed" for r in records)
+    page = review.write_review_page(store.results_dir, f"this update run ({store.update})", store.commands) \
+        if store.update else None
+    config.stash[RUN]["review"] = page
+    if records or store.removed or (store.results_dir / summary.REPORT).exists():
+        built = summary.build_summary(store, records, unused, review=page is not None)
+        config.stash[RUN]["report"] = summary.write_summary(store.results_dir, built)
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
     store = config.stash.get(STORE, None)
     if store is None:
         return
-    lines = session_summary(store, config.stash[RUN].get("unused", []), config.getoption("strict_goldens"))
-    report = config.stash[RUN].get("report")
-    if report is not None:
-        lines.append(("red", f"{len(store.failed)} golden case(s) failed; side by side: {report}"))
+    run = config.stash[RUN]
+    lines = session_summary(store, run.get("unused", []), config.getoption("strict_goldens"))
+    if run.get("failed"):
+        lines.append(("red", f"{run['failed']} golden case(s) failed; the run's summary, images side by side: "
+                             f"{store.commands.path(run['report'])}"))
+    if run.get("review"):
+        lines.append(("yellow", f"old against new, for review: {store.commands.path(run['review'])}"))
     if lines:
         terminalreporter.section("golden images", sep="=", yellow=True)
         for colour, line in lines:

@@ -1,9 +1,10 @@
 """Text the harness prints: a failing case's message and the end-of-session summary.
 
-GOLDEN.md §4.5 and §4.6: the failure message lists the artifact paths, the key
-numbers (max |Δ| per channel, how many pixels differ, the first one), how the
-golden's provenance differs from this run's, and ends with the commands that
-regenerate or accept the case.
+The failure message lists the artifact paths, the key numbers (max |Δ| per
+channel, how many pixels differ, the first one), how the golden's provenance
+differs from this run's, and ends with the commands that regenerate or accept the
+case (commands.py writes them for the user's folder). A GPU port's run (a tolerance
+profile) gets no such commands: its output never becomes a golden.
 """
 
 from __future__ import annotations
@@ -57,19 +58,22 @@ def provenance_line(golden: dict | None, now: dict) -> str:
     return "  provenance (golden -> now): " + ("; ".join(changed) if changed else "unchanged")
 
 
-def failure_message(stats: dict, out_dir: str, regenerate_command, nodeid) -> str:
+PORT_RUN = ("  this output comes from a run under a tolerance profile (a GPU port's run): fix the port, "
+            "or the profile with a reason; goldens come only from exact runs of the CPU reference")
+
+
+def failure_message(stats: dict, out_dir: str, commands, nodeid) -> str:
     case, golden, now = stats["case"], stats["golden"] or {}, stats["now"]
     files = "  ".join(stats["files"])
-    accept = f"python -m refrender.golden accept {case}"
+    reference = stats["run"]["reference"]
+    accept = commands.cli("accept", case)
     if stats["verdict"] == "missing":
-        return "\n".join([
-            f"golden case {case} is MISSING (no manifest entry or no golden file)",
-            f"  create it:   {regenerate_command('missing', nodeid)}",
-            f"  this run's output, to look at first: {out_dir}/  ({files})",
-            f"  or accept exactly that output: {accept}",
-        ])
-    lines = [f"golden case {case} differs from its golden "
-             f"({(stats['image'] or {}).get('profile', {}).get('mode', 'exact')} comparison):"]
+        lines = [f"golden case {case} is MISSING (no manifest entry or no golden file)",
+                 f"  create it from the CPU reference: {commands.pytest('missing', nodeid)}",
+                 f"  this run's output, to look at first: {out_dir}/  ({files})"]
+        lines.append(f"  or accept exactly that output: {accept}" if reference else PORT_RUN)
+        return "\n".join(lines)
+    lines = [f"golden case {case} differs from its golden ({stats['run']['profile']['mode']} comparison):"]
     lines += [f"  {problem}" for problem in stats["problems"]]
     if stats["image"] is not None:
         lines += _image_lines(stats["image"], golden.get("image"))
@@ -78,13 +82,14 @@ def failure_message(stats: dict, out_dir: str, regenerate_command, nodeid) -> st
     if golden.get("params") != now["params"]:
         lines.append(f"  params: golden {golden.get('params')}, now {now['params']}")
     lines.append(provenance_line(golden.get("provenance"), now["provenance"]))
-    lines += [
-        f"  artifacts: {out_dir}/  ({files})",
-        f"  if the change is intended, regenerate: {regenerate_command('failed', nodeid)}",
+    lines.append(f"  artifacts: {out_dir}/  ({files})")
+    if not reference:
+        return "\n".join(lines + [PORT_RUN])
+    return "\n".join(lines + [
+        f"  if the change is intended, regenerate: {commands.pytest('failed', nodeid)}",
         f"  or accept this run's output: {accept}",
-        "  then review: git diff tests/golden",
-    ]
-    return "\n".join(lines)
+        f"  then review: {commands.review()}",
+    ])
 
 
 def session_summary(store, unused: list[str], strict: bool) -> list[tuple[str, str]]:
@@ -97,14 +102,13 @@ def session_summary(store, unused: list[str], strict: bool) -> list[tuple[str, s
             lines.append(("yellow", f"goldens {title} ({len(cases)}):"))
             lines += [("yellow", f"  {case}") for case in cases]
     if store.created or store.rewritten or store.removed:
-        lines.append(("yellow", "review them before committing: git diff tests/golden "
-                                "(and git status tests/golden for new files)"))
+        lines.append(("yellow", f"review them before committing: {store.commands.review()}"))
     if unused:
         colour = "red" if strict else "yellow"
         verdict = "FAILED (--strict-goldens)" if strict else "warning"
         lines.append((colour, f"{verdict}: {len(unused)} golden(s) in the manifest were not checked "
                               "by any test in this full run:"))
         lines += [(colour, f"  {case}") for case in unused]
-        lines.append((colour, "  remove them with REFRENDER_UPDATE_GOLDENS=all python -m pytest "
-                              "(a full run), or python -m refrender.golden remove CASE"))
+        lines.append((colour, f"  remove them with {store.commands.pytest('all')} (a full run), "
+                              f"or {store.commands.cli('remove', 'CASE')}"))
     return lines

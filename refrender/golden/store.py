@@ -1,6 +1,6 @@
 """The golden store: check a rendered case against tests/golden, or (re)write it.
 
-GOLDEN.md §4.3 to §4.6. ``GoldenStore.check`` is what the pytest fixture calls;
+``GoldenStore.check`` is what the pytest fixture calls;
 it knows nothing of pytest, so the CLI and the self-tests use it directly.
 
 A check, in order:
@@ -21,23 +21,24 @@ that differ) < all (also, at the end of a full run, remove unused ones).
 
 from __future__ import annotations
 
-import os
 import re
-import shlex
 import warnings
 from pathlib import Path
 
 import numpy as np
 
 from refrender.errors import UserError
-from refrender.golden.artifacts import clear_case_results, write_artifacts
-from refrender.golden.compare import Exact, compare_arrays, compare_images
+from refrender.golden.artifacts import REVIEW_DIR, clear_case_results, write_artifacts
+from refrender.golden.commands import ENV_VAR, Commands, shown
+from refrender.golden.compare import Exact, compare_arrays, compare_images, profile_description
 from refrender.golden.encoding import (array_sha256, canonical_array, canonical_image, describe,
                                        read_npz, read_png, write_npz, write_png)
-from refrender.golden.manifest import Manifest, current_provenance, jsonable
+from refrender.golden.manifest import Manifest, current_provenance, entry_hashes, jsonable
+from refrender.golden.switch import UPDATE_MODES, refuse_under_ci, resolve_update_mode
 
-ENV_VAR = "REFRENDER_UPDATE_GOLDENS"
-UPDATE_MODES = ("missing", "failed", "all")
+__all__ = ["ENV_VAR", "UPDATE_MODES", "GoldenFailure", "GoldenStore", "GoldenWarning", "make_case_id",
+           "refuse_under_ci", "resolve_update_mode", "validate_case"]
+
 NAME = re.compile(r"[A-Za-z0-9_.-]+")
 ARRAY_NAME = re.compile(r"[A-Za-z0-9_]+")
 
@@ -50,41 +51,14 @@ class GoldenWarning(UserWarning):
     """Something about a golden worth a look that does not fail the test."""
 
 
-CI_OFF = ("", "0", "false", "no", "off")  # CI=false means "not CI", as for most CI-detection tools
-
-
-def running_under_ci(environ=os.environ) -> bool:
-    """True when $CI is set to anything but empty, 0, false, no or off (any case)."""
-    return environ.get("CI", "").strip().lower() not in CI_OFF
-
-
-def refuse_under_ci(what: str, environ=os.environ) -> None:
-    """Goldens are written on a developer machine and reviewed, never by CI."""
-    if running_under_ci(environ):
-        raise UserError(f"{what} refused: the environment variable CI is set (CI={environ['CI']!r}); "
-                        "goldens are written on a developer machine and reviewed, never by CI "
-                        "(CI=false or CI=0 counts as not CI)")
-
-
-def resolve_update_mode(environ=os.environ, option: str | None = None) -> str | None:
-    """The update mode from --update-goldens (wins) or $REFRENDER_UPDATE_GOLDENS; refused under CI."""
-    if option is not None:
-        mode, source = option, "--update-goldens"
-    else:
-        mode, source = environ.get(ENV_VAR) or None, ENV_VAR
-    if mode is None:
-        return None
-    if mode not in UPDATE_MODES:
-        raise UserError(f"{source}: got {mode!r}, expected one of {', '.join(UPDATE_MODES)}")
-    refuse_under_ci(f"{source}={mode}", environ)
-    return mode
-
-
 def validate_case(case: str) -> tuple[str, str]:
     parts = case.split("/") if isinstance(case, str) else []
     if len(parts) != 2 or not all(NAME.fullmatch(p) and not p.startswith(".") for p in parts):
         raise UserError(f"golden case {case!r}: expected 'suite/case_id' with both parts made of "
                         "[A-Za-z0-9_.-] (not starting with '.')")
+    if parts[0] == REVIEW_DIR:
+        raise UserError(f"golden case {case!r}: the suite name {REVIEW_DIR!r} is reserved "
+                        f"(the results folder's {REVIEW_DIR}/ holds the review of changed goldens)")
     return parts[0], parts[1]
 
 
@@ -107,37 +81,37 @@ def make_case_id(suite: str, name: str | None = None, **params) -> str:
     return case
 
 
-def regenerate_command(mode: str, nodeid: str | None) -> str:
-    target = shlex.quote(nodeid) if nodeid else "<the test that checks this case>"
-    return f"{ENV_VAR}={mode} python -m pytest {target}"
-
-
-def _shown(path: Path) -> str:
-    """A path relative to the working directory when it is below it."""
-    try:
-        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
-    except ValueError:
-        return str(path)
-
-
 class GoldenStore:
-    """tests/golden (manifest, PNGs, .npz) plus results/golden, for one session."""
+    """tests/golden (manifest, PNGs, .npz) plus results/golden, for one session.
 
-    def __init__(self, golden_dir, results_dir, update: str | None = None, root=None):
+    ``commands`` writes the printed commands for the user's folder (commands.py);
+    ``expectations`` names the tolerance-profile file of a GPU port's run, whose
+    output never becomes a golden. ``records`` lists every check of the session,
+    in order, for the run summary (summary.py)."""
+
+    def __init__(self, golden_dir, results_dir, update: str | None = None, root=None,
+                 commands: Commands | None = None, expectations=None):
         if update is not None and update not in UPDATE_MODES:
             raise UserError(f"update mode {update!r}: expected one of {', '.join(UPDATE_MODES)}")
         self.golden_dir = Path(golden_dir)
         self.results_dir = Path(results_dir)
         self.update = update
         self.root = Path(root) if root else self.golden_dir
+        self.commands = commands or Commands(self.golden_dir, self.results_dir)
+        self.expectations = None if expectations is None else str(expectations)
         self._manifest = None
         self._provenance = None
         self.touched: dict[str, str | None] = {}  # case -> node id of the test that checked it
-        self.created: list[str] = []
-        self.rewritten: list[str] = []
+        self.records: list[dict] = []
         self.removed: list[str] = []
-        self.tolerated: list[str] = []  # differed, but passed under a tolerance profile
-        self.failed: list[str] = []
+
+    def _cases(self, outcome: str) -> list[str]:
+        return [r["case"] for r in self.records if r["outcome"] == outcome]
+
+    created = property(lambda self: self._cases("created"))
+    rewritten = property(lambda self: self._cases("rewritten"))
+    tolerated = property(lambda self: self._cases("passed-within-tolerance"))  # differ, pass a profile
+    failed = property(lambda self: self._cases("failed"))
 
     @property
     def manifest(self) -> Manifest:
@@ -178,6 +152,8 @@ class GoldenStore:
         return entry
 
     def remove_golden(self, case: str) -> None:
+        if self.update:  # an update run shows what it removed on its review page
+            self._review(case, "removed", self.manifest.get(case), None, None, (None, {}))
         for path in self.paths(case):
             if path.exists():
                 path.unlink()
@@ -214,29 +190,27 @@ class GoldenStore:
             or (bool(entry.get("arrays")) and not npz.exists())
         if missing:
             if self.update:
-                return self._write(case, image, arrays, params, self.created, "created")
-            return self._fail(case, "missing", nodeid, image, arrays, None, {}, entry, now, [])
+                return self._write(case, "created", nodeid, entry, (None, {}), image, arrays, params)
+            return self._fail(case, "missing", nodeid, profile, image, arrays, None, {}, entry, now, [])
         golden_image, golden_arrays, problems = self._load(case, entry)
-        same = not problems and _hashes(entry) == _hashes(now)
+        same = not problems and entry_hashes(entry) == entry_hashes(now)
         if same and params == entry.get("params"):
-            clear_case_results(self.results_dir, case)
-            return "passed"
+            return self._record(case, nodeid, "passed")
         if self.update in ("failed", "all"):
-            return self._write(case, image, arrays, params, self.rewritten, "rewritten")
+            return self._write(case, "rewritten", nodeid, entry, (golden_image, golden_arrays),
+                               image, arrays, params)
         if same:
             warnings.warn(GoldenWarning(
                 f"golden {case}: pixels match but the params differ (golden {entry.get('params')}, "
-                f"now {params}); refresh with {regenerate_command('failed', nodeid)}"), stacklevel=3)
-            clear_case_results(self.results_dir, case)
-            return "passed"
+                f"now {params}); refresh with {self.commands.pytest('failed', nodeid)}"), stacklevel=3)
+            return self._record(case, nodeid, "passed")
         image_cmp, array_cmps = self._compare(golden_image, image, golden_arrays, arrays, profile, problems)
         if not problems and (image_cmp is None or image_cmp.passed) \
                 and all(c.passed for c in array_cmps.values()):
-            self.tolerated.append(case)
-            return "passed-within-tolerance"
+            return self._record(case, nodeid, "passed-within-tolerance")
         verdict = "corrupt" if any("does not decode" in p for p in problems) else "mismatch"
-        return self._fail(case, verdict, nodeid, image, arrays, golden_image, array_cmps, entry, now,
-                          problems, image_cmp)
+        return self._fail(case, verdict, nodeid, profile, image, arrays, golden_image, array_cmps, entry,
+                          now, problems, image_cmp)
 
     def _touch(self, case, nodeid):
         first = self.touched.get(case, nodeid)
@@ -245,11 +219,23 @@ class GoldenStore:
                             "give each its own case id")
         self.touched[case] = nodeid
 
-    def _write(self, case, image, arrays, params, outcome_list, outcome) -> str:
-        self.write_golden(case, image, arrays, params)
-        outcome_list.append(case)
-        clear_case_results(self.results_dir, case)
+    def _record(self, case, nodeid, outcome, **more) -> str:
+        if outcome != "failed":
+            clear_case_results(self.results_dir, case)
+        self.records.append({"case": case, "test": nodeid, "outcome": outcome, **more})
         return outcome
+
+    def _write(self, case, outcome, nodeid, old_entry, old, image, arrays, params) -> str:
+        new_entry = self.write_golden(case, image, arrays, params)
+        self._review(case, outcome, old_entry, new_entry, old, (image, arrays), nodeid)
+        return self._record(case, nodeid, outcome, review=f"{REVIEW_DIR}/{case}")
+
+    def _review(self, case, change, old_entry, new_entry, old, new, nodeid=None):
+        from refrender.golden.review import write_review_case
+
+        if old is None:  # a removal: the golden's files are still there to read
+            old = self._load(case, old_entry)[:2]
+        write_review_case(self.results_dir, case, change, old_entry, new_entry, old, new, nodeid)
 
     def _load(self, case, entry):
         """Decode the golden's files; list every way they disagree with the manifest."""
@@ -258,13 +244,13 @@ class GoldenStore:
         if "image" in entry:
             golden_image = read_png(png)
             if array_sha256(golden_image) != entry["image"]["sha256"]:
-                problems.append(f"{_shown(png)} does not decode to the manifest's sha256 "
+                problems.append(f"{shown(png)} does not decode to the manifest's sha256 "
                                 "(the file or the manifest was changed by hand)")
         if entry.get("arrays"):
             golden_arrays = read_npz(npz)
             for name, record in entry["arrays"].items():
                 if name not in golden_arrays or array_sha256(golden_arrays[name]) != record["sha256"]:
-                    problems.append(f"{_shown(npz)}: array {name!r} does not decode to the manifest's sha256")
+                    problems.append(f"{shown(npz)}: array {name!r} does not decode to the manifest's sha256")
         return golden_image, golden_arrays, problems
 
     @staticmethod
@@ -287,19 +273,22 @@ class GoldenStore:
                                                   getattr(profile, "array_int_max_abs", 0))
         return image_cmp, array_cmps
 
-    def _fail(self, case, verdict, nodeid, image, arrays, golden_image, array_cmps, entry, now,
+    def _fail(self, case, verdict, nodeid, profile, image, arrays, golden_image, array_cmps, entry, now,
               problems, image_cmp=None):
+        from refrender.golden.report import failure_message
+
         now["provenance"] = self.provenance
-        self.failed.append(case)
-        stats = {"case": case, "test": nodeid, "verdict": verdict, "problems": problems,
+        # Only an exact run of the reference may become a golden (accept checks this record).
+        run = {"profile": profile_description(profile), "expectations": self.expectations,
+               "reference": isinstance(profile, Exact) and self.expectations is None}
+        stats = {"case": case, "test": nodeid, "verdict": verdict, "problems": problems, "run": run,
                  "image": None if image_cmp is None else image_cmp.stats,
                  "arrays": {name: c.stats for name, c in array_cmps.items()},
                  "golden": entry, "now": now}
         out = write_artifacts(self.results_dir, case, expected_image=golden_image, actual_image=image,
                               comparison=image_cmp, actual_arrays=arrays, stats=stats)
-        from refrender.golden.report import failure_message
-
-        raise GoldenFailure(failure_message(stats, _shown(out), regenerate_command, nodeid))
+        self._record(case, nodeid, "failed", verdict=verdict)
+        raise GoldenFailure(failure_message(stats, self.commands.path(out), self.commands, nodeid))
 
 
 def _canonical_arrays(case, arrays) -> dict:
@@ -311,8 +300,3 @@ def _canonical_arrays(case, arrays) -> dict:
         if not isinstance(name, str) or not ARRAY_NAME.fullmatch(name):
             raise UserError(f"golden case {case}: array name {name!r} must be made of [A-Za-z0-9_]")
     return {name: canonical_array(np.asarray(a)) for name, a in arrays.items()}
-
-
-def _hashes(record) -> tuple:
-    image = (record.get("image") or {}).get("sha256")
-    return image, {name: r["sha256"] for name, r in (record.get("arrays") or {}).items()}

@@ -1,0 +1,190 @@
+"""The run summary: results/golden/report.html, and summary.json beside it.
+
+Like pytest-mpl's ``--mpl-generate-summary=html,json`` and Blender's render report:
+every case the run checked, passed ones too, failures first; the counts; the run's
+provenance and switches; a banner with the command that regenerates the failures
+(or, for a GPU port's run, why there is none); links to each failure's artifacts
+(images, stats.json, arrays) and to the review page of the goldens the run wrote.
+
+Each run leaves a summary of *that* run. At the start of a session an earlier
+summary is replaced by a placeholder ("in progress"), so an interrupted run never
+leaves the previous run's page behind with its images gone. A session that checks
+no golden case writes none, unless it replaced one. Under pytest-xdist each worker
+writes its records to results/golden/.run/, and the controller merges them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+from refrender.golden.artifacts import artifact_cases
+from refrender.golden.pages import array_numbers, case_figures, esc, image_numbers, lines_html, page
+
+REPORT, SUMMARY, FRAGMENTS, REVIEW_PAGE = "report.html", "summary.json", ".run", "review.html"
+ORDER = ("failed", "passed-within-tolerance", "created", "rewritten", "accepted", "passed")
+FORMAT = 1
+
+
+def _write(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def start_run(results_dir) -> None:
+    """Replace an earlier run's summary by a placeholder; forget stale worker records."""
+    results_dir = Path(results_dir)
+    shutil.rmtree(results_dir / FRAGMENTS, ignore_errors=True)
+    if (results_dir / REPORT).exists() or (results_dir / SUMMARY).exists():
+        _write(results_dir / SUMMARY, json.dumps({"format": FORMAT, "status": "in progress"}) + "\n")
+        _write(results_dir / REPORT, page("refrender golden images: run in progress", (
+            "<h1>Golden images: a run is in progress</h1><p>This page is replaced when the pytest "
+            "session ends. If it stays, the session was interrupted: run it again.</p>")))
+
+
+def write_fragment(results_dir, worker: str, records: list) -> None:
+    _write(Path(results_dir) / FRAGMENTS / f"{worker}.json", json.dumps(records) + "\n")
+
+
+def collect_records(results_dir, records: list) -> list:
+    """This process's records and every worker's, in a fixed order."""
+    folder = Path(results_dir) / FRAGMENTS
+    merged = list(records)
+    for path in sorted(folder.glob("*.json")):
+        merged += json.loads(path.read_text(encoding="utf-8"))
+    shutil.rmtree(folder, ignore_errors=True)
+    return merged
+
+
+def _rel(path: Path, results_dir: Path) -> str:
+    return Path(os.path.relpath(path, results_dir)).as_posix()
+
+
+def build_summary(store, records: list, unused=(), review=False) -> dict:
+    """The summary.json object for one run of ``store``."""
+    results_dir, commands = store.results_dir, store.commands
+    reference = store.expectations is None
+    cases = []
+    for record in sorted(records, key=lambda r: (ORDER.index(r["outcome"]), r["case"])):
+        entry = dict(record)
+        entry["golden"] = [_rel(p, results_dir) for p in store.paths(record["case"]) if p.exists()]
+        if record["outcome"] == "failed":
+            entry["artifacts"] = record["case"]
+            if reference:
+                entry["accept"] = commands.cli("accept", record["case"])
+        cases.append(entry)
+    failed = [c for c in cases if c["outcome"] == "failed"]
+    summary = {
+        "format": FORMAT, "status": "complete",
+        "counts": {"cases": len(cases), **{o: sum(c["outcome"] == o for c in cases) for o in ORDER},
+                   "removed": len(store.removed), "unused": len(unused)},
+        "run": {"update_mode": store.update, "expectations": store.expectations, "reference": reference,
+                "golden_dir": commands.path(store.golden_dir), "provenance": store.provenance},
+        "commands": {}, "review": REVIEW_PAGE if review else None, "cases": cases,
+        "removed": list(store.removed), "unused": list(unused),
+        "earlier": [c for c in artifact_cases(results_dir) if c not in {r["case"] for r in records}],
+    }
+    if failed and reference:
+        summary["commands"] = {"regenerate": commands.pytest("failed", [c["test"] for c in failed]),
+                               "accept": commands.cli("accept", "--all"), "review": commands.review()}
+    return summary
+
+
+def write_summary(results_dir, summary: dict) -> Path:
+    results_dir = Path(results_dir)
+    _write(results_dir / SUMMARY, json.dumps(summary, indent=1, sort_keys=True) + "\n")
+    _write(results_dir / REPORT, render(results_dir, summary))
+    return results_dir / REPORT
+
+
+def mark_accepted(results_dir, accepted) -> None:
+    """After ``accept``: those cases' artifacts are gone; the summary says they were accepted."""
+    path = Path(results_dir) / SUMMARY
+    summary = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+    if summary.get("status") != "complete":
+        return
+    for case in summary["cases"]:
+        if case["case"] in accepted and case["outcome"] == "failed":
+            case.update(outcome="accepted", artifacts=None)
+            case.pop("accept", None)
+    summary["cases"].sort(key=lambda c: (ORDER.index(c["outcome"]), c["case"]))
+    summary["counts"].update({o: sum(c["outcome"] == o for c in summary["cases"]) for o in ORDER})
+    summary["earlier"] = [c for c in summary["earlier"] if c not in accepted]
+    if not summary["counts"]["failed"]:
+        summary["commands"] = {}
+    write_summary(results_dir, summary)
+
+
+def _banner(summary: dict) -> str:
+    counts, commands = summary["counts"], summary["commands"]
+    if counts["failed"]:
+        text = f"<strong>{counts['failed']} of {counts['cases']} golden case(s) failed.</strong>"
+        if commands:
+            text += ("<br>If the change is intended, regenerate them:"
+                     f"<span class=\"cmd\">{esc(commands['regenerate'])}</span>"
+                     f"or accept this run's output:<span class=\"cmd\">{esc(commands['accept'])}</span>"
+                     f"then review: <code>{esc(commands['review'])}</code>")
+        else:
+            text += ("<br>This was a GPU port's run (tolerance profiles): fix the port, or a profile with "
+                     "a reason. Goldens come only from exact runs of the CPU reference.")
+        return f'<div class="banner">{text}</div>'
+    text = f"<strong>All {counts['cases']} golden case(s) passed.</strong>"
+    if summary["review"]:
+        text += f' Goldens were written: <a href="{REVIEW_PAGE}">review them, old against new</a>.'
+    return f'<div class="banner ok">{text}</div>'
+
+
+def _section(results_dir: Path, case: dict) -> str:
+    title = f"<h2>{esc(case['case'])}</h2><p>{esc(case['outcome'])}" + \
+        (f" ({esc(case['verdict'])})" if case.get("verdict") else "") + f" · test {esc(case.get('test'))}</p>"
+    body = ""
+    stats_path = results_dir / (case.get("artifacts") or "-") / "stats.json"
+    if case.get("artifacts") and stats_path.exists():
+        stats = json.loads(stats_path.read_text(encoding="utf-8"))
+        numbers = image_numbers(stats.get("image")) + array_numbers(stats.get("arrays") or {}) + stats["problems"]
+        body = f"<p>{lines_html(numbers)}</p>" + case_figures(case["artifacts"], stats)
+        if case.get("accept"):
+            body += f"<p>accept this case: <code>{esc(case['accept'])}</code></p>"
+    if case.get("review"):
+        body += f'<p><a href="{REVIEW_PAGE}#{esc(case["case"])}">old against new on the review page</a></p>'
+    return f'<section class="{esc(case["outcome"])}">{title}{body}</section>'
+
+
+def _passed_list(cases: list) -> str:
+    items = "".join(f"<li>{esc(c['case'])} · {esc(c.get('test'))} · "
+                    + " ".join(f'<a href="{esc(g)}">{esc(Path(g).name)}</a>' for g in c["golden"]) + "</li>"
+                    for c in cases)
+    return f"<h2>Passed ({len(cases)})</h2><ul class=\"cases\">{items}</ul>" if cases else ""
+
+
+def render(results_dir: Path, summary: dict) -> str:
+    run, counts = summary["run"], summary["counts"]
+    facts = [f"{o}: {counts[o]}" for o in ORDER if counts[o]] + \
+        [f"{k}: {counts[k]}" for k in ("removed", "unused") if counts[k]]
+    switches = [f"update mode: {run['update_mode'] or 'none (compare only)'}",
+                f"expectations: {run['expectations'] or 'none (exact, the CPU reference)'}",
+                f"goldens: {run['golden_dir']}"]
+    provenance = [f"{k}: {v}" for k, v in sorted(run["provenance"].items())]
+    shown = [c for c in summary["cases"] if c["outcome"] != "passed"]
+    extra = "".join(f"<h2>{title} ({len(cases)})</h2><ul class=\"cases\">"
+                    + "".join(f"<li>{esc(c)}</li>" for c in cases) + "</ul>"
+                    for title, cases in (("Removed (unused)", summary["removed"]),
+                                         ("Unused (checked by no test of this full run)", summary["unused"]))
+                    if cases)
+    if summary["earlier"]:
+        extra += "<h2>Results left by earlier runs</h2><ul class=\"cases\">" + "".join(
+            f'<li><a href="{esc(c)}/stats.json">{esc(c)}</a></li>' for c in summary["earlier"]) + "</ul>"
+    body = (f"<h1>Golden images: {counts['cases']} case(s) checked</h1>{_banner(summary)}"
+            f"<p>{lines_html(facts)}</p><p>{lines_html(switches)}</p>"
+            f"<details><summary>provenance of this run</summary><p>{lines_html(provenance)}</p></details>"
+            f'<p>machine-readable: <a href="{SUMMARY}">{SUMMARY}</a>'
+            + (f' · <a href="{REVIEW_PAGE}">review of the goldens written</a>' if summary["review"] else "")
+            + "</p><p>mask colours: green = exact, dark green = within threshold, yellow = passed by "
+              "position deviation or fuzzy search, red = failed.</p>"
+            + "".join(_section(results_dir, c) for c in shown)
+            + _passed_list([c for c in summary["cases"] if c["outcome"] == "passed"]) + extra)
+    return page(f"refrender golden images: {counts['failed']} failed of {counts['cases']}", body)
