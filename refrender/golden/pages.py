@@ -4,8 +4,9 @@
 Every page links its images by relative path, so the results folder can be taken
 from CI as it is and opened offline. A case's figures: the two images stacked
 with a flip control (a checkbox, so it works from the keyboard: Tab to it, Space
-flips; hovering flips too), each image alone, |Δ| x16, the mask, and the pixels
-around the first difference magnified; every image links its full-size file.
+flips; hovering flips too), the second image alone, |Δ| x16, the mask, and the
+pixels around the first difference magnified; every image links its full-size
+file.
 Images are zoomed with pixelated rendering and shrink to the page on narrow
 screens.
 """
@@ -38,12 +39,13 @@ img.crop { width: 192px; }
 .stack { position: relative; display: block; width: 256px; max-width: 100%; }
 .stack img { width: 100%; }
 .stack img.over { position: absolute; left: 0; top: 0; height: 100%; opacity: 0; }
-.flip input:checked ~ .stack img.over, .stack:hover img.over { opacity: 1; }
-.flip input:focus-visible ~ .stack { outline: 3px solid #06c; outline-offset: 2px; }
-.flip .state::before { content: attr(data-off); }
-.flip input:checked ~ .stack .state::before, .stack:hover .state::before { content: attr(data-on); }
+.flip:has(input:checked) img.over, .stack:hover img.over { opacity: 1; }
+.flip:has(input:focus-visible) .stack { outline: 3px solid #06c; outline-offset: 2px; }
 .state { position: absolute; left: 0; bottom: 0; background: rgba(0,0,0,.65); color: white;
          font-size: 12px; padding: 0 4px; }
+.state::before { content: attr(data-off); }
+.flip:has(input:checked) .state::before, .stack:hover .state::before { content: attr(data-on); }
+h3 { font-size: 1em; margin: .6em 0 .2em; }
 ul.cases { padding-left: 1.2em; }
 """
 
@@ -67,14 +69,14 @@ def _figure(src: str, alt: str, caption: str, css: str = "") -> str:
 
 
 def flip(rel: str, before: str, after: str) -> str:
-    """expected.png under actual.png; the checkbox (or hovering) shows the actual one."""
+    """expected.png under actual.png; ticking the box (Tab to it, Space) or hovering shows actual."""
     box = "flip-" + re.sub(r"[^A-Za-z0-9_-]", "_", rel)  # one case folder per page: unique
-    return (f'<figure class="flip"><input type="checkbox" id="{box}">'
-            f'<label for="{box}"> flip: show {esc(after)} (Space)</label>'
-            f'<span class="stack"><img src="{esc(rel)}/expected.png" alt="{esc(before)}">'
+    return (f'<figure class="flip"><span class="stack"><img src="{esc(rel)}/expected.png" alt="{esc(before)}">'
             f'<img class="over" src="{esc(rel)}/actual.png" alt="{esc(after)}">'
             f'<span class="state" data-off="{esc(before)}" data-on="{esc(after)}"></span></span>'
-            f"<figcaption>hover or tick to flip</figcaption></figure>")
+            f'<figcaption><input type="checkbox" id="{box}"><label for="{box}">flip to {esc(after)} '
+            f'(Space; or hover)</label><br>full size: <a href="{esc(rel)}/expected.png">{esc(before)}</a>'
+            f"</figcaption></figure>")
 
 
 def case_figures(rel: str, stats: dict, before: str = "expected", after: str = "actual") -> str:
@@ -82,20 +84,23 @@ def case_figures(rel: str, stats: dict, before: str = "expected", after: str = "
     files = set(stats.get("files", []))
     figures = []
     if {"expected.png", "actual.png"} <= files:
-        figures.append(flip(rel, before, after))
-    for name, caption in (("expected.png", before), ("actual.png", after), ("diff.png", "|Δ| ×16"),
+        figures.append(flip(rel, before, after))  # shows the expected image: not repeated alone
+    elif "expected.png" in files:
+        figures.append(_figure(f"{rel}/expected.png", before, f"{before} (click: full size)"))
+    for name, caption in (("actual.png", after), ("diff.png", "|Δ| ×16"),
                           ("diff_alpha.png", "alpha |Δ| ×16"), ("mask.png", "mask")):
         if name in files:
-            figures.append(_figure(f"{rel}/{name}", caption, f"{caption} (full size: click)"))
+            figures.append(_figure(f"{rel}/{name}", caption, f"{caption} (click: full size)"))
+    out = f'<div class="figures">{"".join(figures)}</div>'
     crop = stats.get("crop")
     if crop:
-        where = f"{crop['width']}×{crop['height']} px from x={crop['x']}, row {crop['row_from_top']}"
-        for name, caption in (("expected", before), ("actual", after), ("mask", "mask")):
-            figures.append(_figure(f"{rel}/crop.{name}.png", f"{caption}, first difference",
-                                   f"{caption} around the first difference ({where})", "crop"))
+        out += (f"<h3>Around the first difference: {crop['width']}×{crop['height']} px from x={crop['x']}, "
+                f"row {crop['row_from_top']}, magnified</h3><div class=\"figures\">" + "".join(
+                    _figure(f"{rel}/crop.{name}.png", f"{caption} around the first difference", caption, "crop")
+                    for name, caption in (("expected", before), ("actual", after), ("mask", "mask"))) + "</div>")
     links = " · ".join(f'<a href="{esc(rel)}/{esc(n)}">{esc(n)}</a>' for n in stats.get("files", [])
                        if not n.endswith(".png"))
-    return f'<div class="figures">{"".join(figures)}</div>' + (f"<p>files: {links}</p>" if links else "")
+    return out + (f"<p>files: {links}</p>" if links else "")
 
 
 def image_numbers(stats: dict | None) -> list[str]:
