@@ -51,11 +51,11 @@ def _array_lines(name: str, stats: dict, record: dict | None) -> list[str]:
     return lines
 
 
-def provenance_line(golden: dict | None, now: dict) -> str:
-    golden = golden or {}
+def provenance_line(golden: dict | None, now: dict, label: str = "golden -> now") -> str:
+    golden, now = golden or {}, now or {}
     changed = [f"{key} {golden.get(key)} -> {now.get(key)}" for key in sorted(now)
                if golden.get(key) != now.get(key)]
-    return "  provenance (golden -> now): " + ("; ".join(changed) if changed else "unchanged")
+    return f"  provenance ({label}): " + ("; ".join(changed) if changed else "unchanged")
 
 
 PORT_RUN = ("  this output comes from a run under a tolerance profile (a GPU port's run): fix the port, "

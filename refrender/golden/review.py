@@ -63,7 +63,7 @@ def _numbers(stats: dict) -> list[str]:
     if old and new:
         if old.get("params") != new.get("params"):
             lines.append(f"params: {old.get('params')} → {new.get('params')}")
-        lines.append(provenance_line(old.get("provenance"), new.get("provenance")).strip())
+        lines.append(provenance_line(old.get("provenance"), new.get("provenance"), "old -> new").strip())
     return lines
 
 
