@@ -35,14 +35,16 @@ def store(tmp_path, update=None):
     return GoldenStore(tmp_path / "golden", tmp_path / "results", update=update, root=tmp_path)
 
 
-TEST_MODULE = """
+# The head of every generated test module: image(v) is an 8x8 RGBA image of value v.
+MODULE_HEAD = """
 import numpy as np
 
 def image(value):
     img = np.zeros((8, 8, 4), np.uint8)
     img[...] = value
     return img
-
+"""
+TEST_MODULE = MODULE_HEAD + """
 def test_one(golden):
     golden.check("demo/one", image=image({one}), params={{"v": {one}}})
 
@@ -76,3 +78,19 @@ def page_links(page) -> list:
 
 def broken_links(page) -> list:
     return [str(p) for p in page_links(page) if not p.exists()]
+
+
+def cli(*args):
+    """Run ``python -m refrender.golden ARGS`` in-process: (exit status, stdout, stderr)."""
+    import contextlib
+    import io
+
+    from refrender.golden import __main__ as golden_cli
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = golden_cli.main(list(args))
+        except SystemExit as exc:
+            rc = exc.code
+    return rc, out.getvalue(), err.getvalue()

@@ -12,21 +12,13 @@ import subprocess
 import numpy as np
 import pytest
 
-from golden_helpers import broken_links, no_update_env, run, store  # noqa: F401 (fixture)
-from test_golden_workflow import cli
+from golden_helpers import MODULE_HEAD, broken_links, cli, no_update_env, run, store  # noqa: F401 (fixture)
 
 from refrender.golden.encoding import read_png
 
 pytest_plugins = ["pytester"]
 
-THREE_CASES = """
-import numpy as np
-
-def image(value):
-    img = np.zeros((8, 8, 4), np.uint8)
-    img[...] = value
-    return img
-
+THREE_CASES = MODULE_HEAD + """
 def test_a(golden):
     golden.check("demo/a", image=image({a}))
 

@@ -19,26 +19,12 @@ from refrender.golden import GoldenFailure, Threshold
 from refrender.golden import __main__ as golden_cli
 from refrender.golden.encoding import read_png
 
-from golden_helpers import (TEST_MODULE, broken_links, make_project, no_update_env, run,  # noqa: F401
+from golden_helpers import (TEST_MODULE, broken_links, cli, make_project, no_update_env, run,  # noqa: F401
                             scene, store)
 
 pytest_plugins = ["pytester"]
 
 PORT_PROFILE = '[profiles.port]\nmode = "threshold"\nchannel = 1\n\n[[cases]]\nmatch = "*"\nprofile = "port"\n'
-
-
-def cli(*args, cwd=None, monkeypatch=None):
-    """Run ``python -m refrender.golden`` in-process; (rc, stdout, stderr) via capsys-free capture."""
-    import contextlib
-    import io
-
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = golden_cli.main(list(args))
-        except SystemExit as exc:
-            rc = exc.code
-    return rc, out.getvalue(), err.getvalue()
 
 
 # -- defect 1: a port's output never becomes a golden -----------------------------------------
