@@ -160,3 +160,41 @@ def test_the_review_suite_name_is_reserved(tmp_path):
 
     with pytest.raises(UserError, match="suite name 'review' is reserved"):
         store(tmp_path).check("review/x", image=np.zeros((2, 2, 3), np.uint8))
+
+
+def test_pytest_help_leaves_the_summary_alone(pytester):
+    project(pytester)
+    run(pytester, "--update-goldens=missing")
+    results = pytester.path / "results/golden"
+    before = (results / "report.html").read_text()
+    assert run(pytester, "--help").ret == 0
+    assert (results / "report.html").read_text() == before  # --help runs no session
+
+
+def test_workers_records_are_merged(tmp_path):
+    from refrender.golden import summary
+
+    summary.write_fragment(tmp_path, "gw1", [{"case": "b/two", "test": "t.py::b", "outcome": "passed"}])
+    summary.write_fragment(tmp_path, "gw0", [{"case": "a/one", "test": "t.py::a", "outcome": "failed"}])
+    merged = summary.collect_records(tmp_path, [])
+    assert [r["case"] for r in merged] == ["a/one", "b/two"]  # by worker name: a fixed order
+    assert not (tmp_path / ".run").exists()
+
+
+def test_report_command_and_earlier_results(pytester, monkeypatch):
+    project(pytester)
+    run(pytester, "--update-goldens=missing")
+    project(pytester, a=9)
+    run(pytester).assert_outcomes(passed=2, failed=1)
+    run(pytester, "-k", "test_c").assert_outcomes(passed=1)  # demo/a's results stay from the run before
+    results = pytester.path / "results/golden"
+    summary = json.loads((results / "summary.json").read_text())
+    assert summary["earlier"] == ["demo/a"] and summary["counts"]["cases"] == 1
+    assert 'href="demo/a/stats.json"' in (results / "report.html").read_text()
+    monkeypatch.chdir(pytester.path)
+    (results / "report.html").unlink()
+    rc, out, _ = cli("report")
+    assert rc == 0 and (results / "report.html").exists()
+    (results / "summary.json").unlink()
+    rc, _, err = cli("report")
+    assert rc == 2 and "no complete run summary" in err

@@ -183,9 +183,9 @@ def cmd_diff(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m refrender.golden", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--golden-dir", default=DEFAULT_GOLDEN_DIR, type=Path,
+    parser.add_argument("--golden-dir", default=DEFAULT_GOLDEN_DIR, type=Path, metavar="DIR",
                         help="the goldens and manifest.json (default: %(default)s)")
-    parser.add_argument("--results-dir", default=DEFAULT_RESULTS_DIR, type=Path,
+    parser.add_argument("--results-dir", default=DEFAULT_RESULTS_DIR, type=Path, metavar="DIR",
                         help="the run's summary and artifacts (default: %(default)s)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     p = sub.add_parser("list", help="the cases in the manifest")

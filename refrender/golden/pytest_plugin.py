@@ -77,10 +77,16 @@ def pytest_configure(config):
                                       expectations=expectations_file)
     config.stash[EXPECTATIONS] = expectations
     config.stash[RUN] = {"deselected": 0, "finished": 0}
-    if not _is_worker():
-        summary.start_run(results_dir)
-        if mode:
-            review.clear_review(results_dir)
+
+
+@pytest.hookimpl(tryfirst=True)  # before xdist starts its workers
+def pytest_sessionstart(session):
+    store = session.config.stash.get(STORE, None)
+    if store is None or _is_worker():
+        return
+    summary.start_run(store.results_dir)  # not at configure: pytest --help runs no session
+    if store.update:
+        review.clear_review(store.results_dir)
 
 
 def _is_worker() -> bool:
