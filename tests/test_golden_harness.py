@@ -1,4 +1,4 @@
-"""Self-tests of the golden-image harness (refrender.golden; GOLDEN.md §4.10).
+"""Self-tests of the golden-image harness (refrender.golden).
 
 Synthetic images only, built in each test; expected values by hand or from the
 formulas in the modules' docstrings (sha256 layout, x16 diff gain, mask colours),
@@ -20,36 +20,9 @@ from refrender.golden.encoding import (array_sha256, npz_bytes, png_bytes, png_c
                                        read_png, write_npz)
 from refrender.golden.store import make_case_id, resolve_update_mode
 
+from golden_helpers import NODE, TEST_MODULE, make_project, no_update_env, run, scene, store  # noqa: F401
+
 pytest_plugins = ["pytester"]
-
-NODE = "tests/scene/test_frames.py::test_frame[0]"
-
-
-@pytest.fixture(autouse=True)
-def no_update_env(monkeypatch):
-    # The suite may run under CI=true or with the switch set: each test chooses its own.
-    monkeypatch.delenv("CI", raising=False)
-    monkeypatch.delenv(ENV_VAR, raising=False)
-
-
-def scene(size=48, disc=True, edge_x=30, tint=0):
-    """A gradient background, a hard vertical edge at edge_x and a disc: RGBA8, row 0 = top."""
-    y, x = np.mgrid[0:size, 0:size]
-    img = np.zeros((size, size, 4), np.uint8)
-    img[..., 0] = 40 + x  # 1 per px: a 1-px shift stays within a threshold of 1
-    img[..., 1] = 60 + y
-    img[..., 2] = 90
-    img[..., 3] = 255
-    img[x >= edge_x, :3] = (230, 200, 30)
-    if disc:
-        img[(x - 14) ** 2 + (y - 16) ** 2 <= 36, :3] = (250, 250, 250)
-    img[..., :3] = np.clip(img[..., :3].astype(int) + tint, 0, 255)
-    return img
-
-
-def store(tmp_path, update=None):
-    return GoldenStore(tmp_path / "golden", tmp_path / "results", update=update, root=tmp_path)
-
 
 # -- canonical encoding ---------------------------------------------------------------
 def test_sha256_is_header_plus_bytes():
@@ -157,6 +130,21 @@ def test_update_refused_under_ci():
     assert resolve_update_mode({ENV_VAR: "all"}, option="missing") == "missing"
 
 
+def test_update_refusal_names_what_the_user_gave():
+    with pytest.raises(UserError, match=r"^--update-goldens=missing refused: .*CI='true'"):
+        resolve_update_mode({"CI": "true"}, option="missing")
+    with pytest.raises(UserError, match=rf"^{ENV_VAR}=failed refused"):
+        resolve_update_mode({"CI": "true", ENV_VAR: "failed"})
+    with pytest.raises(UserError, match=r"^--update-goldens: got 'everything'"):
+        resolve_update_mode({}, option="everything")
+
+
+@pytest.mark.parametrize("value", ["false", "False", "0", "no", "off", ""])
+def test_ci_false_is_not_ci(value):
+    # CI=false is how a developer says "not CI" (GitHub sets CI=true); only a real CI refuses.
+    assert resolve_update_mode({"CI": value}, option="missing") == "missing"
+
+
 @pytest.mark.parametrize("change, same", [
     (lambda d: d, True),
     (lambda d: np.where(d == 0.25, np.float32(-0.0) * 0 + np.float32(0.25), d), True),
@@ -238,7 +226,7 @@ def test_accept_copies_the_failed_output(tmp_path, capsys):
     assert "frames/f0  image 48x48x4" in capsys.readouterr().out
 
 
-# -- comparison modes: mutation self-tests (GOLDEN.md §4.10) ---------------------------
+# -- comparison modes: mutation self-tests (known mutations, each profile's verdict) --
 def lsb_noise(img):
     rng = np.random.default_rng(7)
     noise = rng.integers(-1, 2, size=img.shape[:2] + (3,))
@@ -316,35 +304,6 @@ def test_array_ulp_mode():
 
 
 # -- the pytest plugin -----------------------------------------------------------------
-TEST_MODULE = """
-import numpy as np
-
-def image(value):
-    img = np.zeros((8, 8, 4), np.uint8)
-    img[...] = value
-    return img
-
-def test_one(golden):
-    golden.check("demo/one", image=image({one}), params={{"v": {one}}})
-
-def test_two(golden):
-    golden.check("demo/two", image=image(2))
-"""
-
-
-def make_project(pytester, one=1):
-    pytester.makeini("[pytest]\n")
-    pytester.makepyfile(test_demo=TEST_MODULE.format(one=one))
-
-
-# Other installed plugins are blocked: they only cost time (hypothesis' summary ~2 s a run).
-QUIET = ("-p", "no:cacheprovider", "-p", "no:hypothesispytest", "-p", "no:benchmark", "-p", "no:xdist")
-
-
-def run(pytester, *args):
-    return pytester.runpytest("-p", "refrender.golden.pytest_plugin", *QUIET, *args)
-
-
 def test_plugin_missing_then_update_then_pass(pytester):
     make_project(pytester)
     result = run(pytester)
@@ -368,7 +327,7 @@ def test_plugin_failure_and_rewrite(pytester):
     assert (pytester.path / "results/golden/demo/one/diff.png").exists()
     report = (pytester.path / "results/golden/report.html").read_text()
     assert "demo/one" in report and 'src="demo/one/diff.png"' in report
-    result.stdout.fnmatch_lines(["*1 golden case(s) failed; side by side:*report.html"])
+    result.stdout.fnmatch_lines(["*1 golden case(s) failed; the run*s summary, images side by side:*report.html"])
     result = run(pytester, "--update-goldens")  # no value: failed
     result.assert_outcomes(passed=2)
     result.stdout.fnmatch_lines(["*goldens rewritten (1)*", "*demo/one*"])
@@ -455,3 +414,81 @@ def test_plugin_gpu_port_run_uses_expectations(pytester):
     run(pytester).assert_outcomes(passed=1, failed=1)  # the CPU run stays exact
     refused = run(pytester, "--golden-expectations=expect.toml", "--update-goldens=failed")
     assert refused.ret == pytest.ExitCode.USAGE_ERROR
+
+
+# -- the package's shape -------------------------------------------------------------------
+def _golden_imports() -> dict:
+    """module -> the refrender.golden modules it imports anywhere (top level or in a function)."""
+    import ast
+    from pathlib import Path
+
+    import refrender.golden
+
+    folder = Path(refrender.golden.__file__).parent
+    graph = {}
+    for path in sorted(folder.glob("*.py")):
+        name = "refrender.golden" if path.stem == "__init__" else f"refrender.golden.{path.stem}"
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("refrender.golden"):
+                targets.add(node.module)
+            elif isinstance(node, ast.Import):
+                targets |= {a.name for a in node.names if a.name.startswith("refrender.golden")}
+        graph[name] = targets - {name}
+    return graph
+
+
+def test_golden_modules_import_no_cycle():
+    graph = _golden_imports()
+    assert graph["refrender.golden.compare"] and graph["refrender.golden.fuzzy"]  # the walk sees imports
+
+    def cycle_from(start, node, path):
+        for nxt in sorted(graph.get(node, ())):
+            if nxt == start:
+                return path + [nxt]
+            if nxt not in path:
+                found = cycle_from(start, nxt, path + [nxt])
+                if found:
+                    return found
+        return None
+
+    cycles = [c for c in (cycle_from(m, m, [m]) for m in graph) if c]
+    assert not cycles, " -> ".join(cycles[0])
+
+
+def test_integer_array_bound():
+    # DEPTH24 values: k for k / (2^24 - 1); a port off by up to 2 units.
+    top = 2 ** 24 - 1
+    golden = np.array([[0, 100], [top, 7]], np.uint32)
+    port = np.array([[2, 99], [top - 2, 7]], np.uint32)
+    assert not compare_arrays(golden, port).passed
+    loose = compare_arrays(golden, port, int_max_abs=1)
+    assert not loose.passed and loose.stats["max_int_diff"] == 2 and loose.stats["failing_values"] == 2
+    assert compare_arrays(golden, port, int_max_abs=2).passed
+    assert not compare_arrays(golden, port, ulps=5).passed  # a float bound says nothing of integers
+    # The distance is exact at the ends of the type, where a plain subtraction wraps:
+    # 0 and 2^32 - 1 are 4294967295 apart (not 1), -128 and 127 are 255 apart.
+    wide = compare_arrays(np.array([0], np.uint32), np.array([2 ** 32 - 1], np.uint32), int_max_abs=1)
+    assert not wide.passed and wide.stats["max_int_diff"] == 2 ** 32 - 1
+    small = compare_arrays(np.array([-128], np.int8), np.array([127], np.int8), int_max_abs=254)
+    assert not small.passed and small.stats["max_int_diff"] == 255
+    assert compare_arrays(np.array([-128], np.int8), np.array([127], np.int8), int_max_abs=255).passed
+    one_ulp = np.nextafter(np.float32(1), np.float32(2))
+    assert not compare_arrays(np.array([1.0], np.float32), np.array([one_ulp]), int_max_abs=5).passed
+
+
+def test_depth24_port_within_the_integer_bound(tmp_path):
+    from refrender.golden.expectations import Expectations
+
+    depth = np.array([[1000, 2000], [3000, 2 ** 24 - 1]], np.uint32)
+    store(tmp_path, "missing").check("bufs/depth24", arrays={"depth": depth}, nodeid=NODE)
+    (tmp_path / "port.toml").write_text('default_profile = "port"\n[profiles.port]\nmode = "threshold"\n'
+                                        "array_int_max_abs = 2\n")
+    profile = Expectations(tmp_path / "port.toml").profile_for("bufs/depth24")
+    near, far = depth.copy(), depth.copy()
+    near[0, 0] += 2
+    far[0, 0] += 3
+    assert store(tmp_path).check("bufs/depth24", arrays={"depth": near}, compare=profile,
+                                 nodeid=NODE) == "passed-within-tolerance"
+    with pytest.raises(GoldenFailure, match=r"1 values exceed the profile's bound \(worst \|Δ\| 3\)"):
+        store(tmp_path).check("bufs/depth24", arrays={"depth": far}, compare=profile, nodeid=NODE)
