@@ -10,25 +10,26 @@ points, so POINTS without a geometry shader raise UserError rather than drawing
 something that does not match GL.
 """
 
-import numba
 import numpy as np
+from numba.core.errors import TypingError
 
 from refrender.errors import UserError
 from refrender.raster import constants as C
 from refrender.raster.assembly import assemble_instances
 from refrender.raster.clip import clip_and_project
-from refrender.raster.fragment_ops import DEPTH_FLOAT32, DEPTH_NONE, DEPTH_UNORM24
-from refrender.raster.geometry import run_geometry
-from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
 from refrender.raster.engine.specialize import bind
 from refrender.raster.engine.threads import parallel_chunks
-from refrender.raster.tiles import TRACE_RECORD, shade_tiles
+from refrender.raster.fragment_ops import fragment_ops
+from refrender.raster.geometry import run_geometry
+from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
+from refrender.raster.tiles import TRACE_RECORD, Bins, RenderTargets, SetUpTriangles, TileVariant, shade_tiles
 from refrender.raster.vertex import as_attribs, as_uniforms, fetch_indices, shade_vertices
 
 _DUMMY8 = np.zeros((1, 1, 4), np.uint8)
 _DUMMYF = np.zeros((1, 1, 4), np.float32)
 _DUMMY_DEPTH24 = np.zeros((1, 1), np.uint32)
 _DUMMY_DEPTHF = np.zeros((1, 1), np.float32)
+_UNORM8 = (C.RGBA8, C.R8)
 
 
 def draw_arrays(fb, state, prog, mode, first, count, attribs=None, uniforms=None,
@@ -65,18 +66,21 @@ def _viewport(fb, state):
     return vp, bounds
 
 
-def _attachments(fb, state, prog):
-    """Split the colour attachments into UNORM8 and float32 tuples for the kernel."""
-    att8, attf = [], []
-    for i, arr in enumerate(fb.color):
-        (att8 if arr.dtype == np.uint8 else attf).append((i, arr))
+def render_targets(fb, state) -> RenderTargets:
+    """The draw's attachments as the tile kernel takes them, split by format (§17.4.1: colour
+    attachment i receives fragment output i; blending per draw buffer, glEnablei)."""
+    groups = {True: [], False: []}
+    for i, (array, fmt) in enumerate(zip(fb.color, fb.color_formats)):
+        groups[fmt in _UNORM8].append((i, array))
 
     def pack(items, dummy):
         arrays = tuple(a for _, a in items) or (dummy,)
-        index = np.array([i for i, _ in items] or [0], np.int64)
-        blend = np.array([state.blend_enabled(i) for i, _ in items] or [0], np.uint8)
-        return arrays, index, blend, len(items)
-    return pack(att8, _DUMMY8), pack(attf, _DUMMYF)
+        outputs = np.array([i for i, _ in items], np.int64)
+        blend = np.array([state.blend_enabled(i) for i, _ in items], np.uint8)
+        return arrays, outputs, blend
+    d24 = fb.depth if fb.depth_format == C.DEPTH_COMPONENT24 else _DUMMY_DEPTH24
+    dfl = fb.depth if fb.depth_format == C.DEPTH_COMPONENT32F else _DUMMY_DEPTHF
+    return RenderTargets(*pack(groups[True], _DUMMY8), *pack(groups[False], _DUMMYF), d24, dfl)
 
 
 def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
@@ -113,13 +117,6 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     edges, bias, bbox, area, planes, src2, front = setup_triangles(
         pos, var, src, prog.interpolation, cull_front, cull_back, front_is_ccw, bounds, last)
     offsets, tile_tris, tiles_x = bin_triangles(bbox, fb.width, fb.height)
-    (c8, i8, b8, n8), (cf, i_f, bf, nf) = _attachments(fb, state, prog)
-    if fb.depth is None:
-        depth_kind, d24, dfl = DEPTH_NONE, _DUMMY_DEPTH24, _DUMMY_DEPTHF
-    elif fb.depth.dtype == np.uint32:
-        depth_kind, d24, dfl = DEPTH_UNORM24, fb.depth, _DUMMY_DEPTHF
-    else:
-        depth_kind, d24, dfl = DEPTH_FLOAT32, _DUMMY_DEPTH24, fb.depth
     trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
     trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(edges):
@@ -130,12 +127,12 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
         counts = offsets[1:] - offsets[:-1]
         tile_ids = np.flatnonzero(counts > 0).astype(np.int64)
         tile_ids = tile_ids[np.argsort(-counts[tile_ids], kind="stable")]
-        run = bind(shade_tiles, prog.fragment)
-        args = (tile_ids, offsets, tile_tris, tiles_x, edges, bias, bbox, planes, front,
-                prog.interpolation, uniforms, textures, prog.n_outputs, c8, i8, b8, n8, cf, i_f, bf, nf,
-                state.blend_src, state.blend_dst, state.blend_equation,
-                d24, dfl, depth_kind, state.depth_test, state.depth_func, state.depth_mask, trace_buf,
-                True if prog.lanes else None)      # None: one fragment at a time (tiles.py)
+        depth_format = fb.depth_format if state.depth_test and fb.depth is not None else 0
+        variant = TileVariant(lanes=prog.lanes, depth_format=depth_format or 0)
+        run = bind(shade_tiles, prog.fragment, constants=variant.constants())
+        args = (Bins(tile_ids, offsets, tile_tris, tiles_x), SetUpTriangles(edges, bias, bbox, planes, front),
+                prog.interpolation, uniforms, textures, prog.n_outputs, fragment_ops(state),
+                render_targets(fb, state), trace_buf)
         if prog.lanes:
             _check_lanes(run, prog, args)
         parallel_chunks(run, len(tile_ids), *args)
@@ -146,17 +143,15 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
 
 def _check_lanes(run, prog, args):
     """Compile the lanes kernel (an empty call); a shader that cannot shade eight fragments at
-    once is the user's mistake, reported as one (raster/engine/lanes.py says what a lanes shader may use)."""
+    once is the user's mistake, reported as one (engine/lanes.py says what a lanes shader may use)."""
     try:
         run(0, 0, *args)
-    except numba.core.errors.TypingError as exc:
+    except TypingError:
         name = getattr(prog.fragment, "__name__", "the fragment shader")
-        detail = next((line.strip() for line in str(exc).splitlines()
-                       if "No implementation" in line or "Cannot" in line or "Invalid use" in line), "")
         raise UserError(f"raster Program(lanes=True): fragment shader {name!r} does not compile for eight "
-                        f"fragments at once ({detail or 'a typing error'}); a lanes shader may use "
-                        "float32 arithmetic, texture lookups and outputs, but no branch on a value "
-                        "(see refrender/raster/engine/lanes.py); use lanes=False") from None
+                        "fragments at once; a lanes shader may use float32 arithmetic, texture lookups and "
+                        "outputs, but no branch on a value (see refrender/raster/engine/lanes.py); use "
+                        "lanes=False") from None
 
 
 _RESULTS = ("depth_fail", "discarded", "written")

@@ -16,6 +16,8 @@ Implementation-defined choices (docs/semantics.md):
   llvmpipe by up to one step per layer. RGBA32F targets blend in float32, unclamped.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -26,15 +28,27 @@ F1 = np.float32(1.0)
 F255 = np.float32(255.0)
 F2P24M1 = np.float32(16777215.0)
 
-# Depth buffer kinds passed to the kernels
-DEPTH_NONE = 0
-DEPTH_UNORM24 = 1
-DEPTH_FLOAT32 = 2
+
+
+class FragmentOps(NamedTuple):
+    """The per-fragment operation state of a draw (§17.3; dEQP's FragmentOperationState),
+    as the tile kernel reads it. Blending is enabled per draw buffer (RenderTargets)."""
+    depth_func: int
+    depth_mask: bool
+    blend_equation: int
+    blend_src: int
+    blend_dst: int
+
+
+def fragment_ops(state) -> FragmentOps:
+    """The bundle of a raster.State (GL's initial values where the State has them)."""
+    return FragmentOps(int(state.depth_func), bool(state.depth_mask), int(state.blend_equation),
+                       int(state.blend_src), int(state.blend_dst))
 
 
 @njit(cache=True, error_model="numpy")
 def clamp01(x):
-    """clamp(x, 0, 1) with NaN -> 0 (GL43.md §13 pitfall 11: define clamp(NaN))."""
+    """clamp(x, 0, 1) with NaN -> 0 (GL leaves clamp(NaN) undefined; llvmpipe's conversions give 0)."""
     if not (x > F0):        # also catches NaN
         return F0
     if x > F1:

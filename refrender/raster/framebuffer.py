@@ -16,6 +16,9 @@ from refrender.raster.fragment_ops import clamp01, depth_to_unorm24, float_to_un
 COLOR_FORMATS = {C.RGBA8: (np.uint8, 4), C.RGBA32F: (np.float32, 4),
                  C.R8: (np.uint8, 1), C.R32F: (np.float32, 1)}
 DEPTH_FORMATS = {C.DEPTH_COMPONENT24: np.uint32, C.DEPTH_COMPONENT32F: np.float32}
+# The one format each storage layout holds (an attached array's format, §9.2.8)
+_COLOR_FORMAT_OF = {(np.dtype(d), n): f for f, (d, n) in COLOR_FORMATS.items()}
+_DEPTH_FORMAT_OF = {np.dtype(d): f for f, d in DEPTH_FORMATS.items()}
 _DEPTH24_MAX = 16777215.0
 
 
@@ -28,30 +31,31 @@ def _color_attachment(i, entry, width, height):
         if not entry.flags.c_contiguous or not entry.flags.writeable:
             raise UserError(f"raster Framebuffer: colors[{i}] must be a writeable C-contiguous "
                             "array (e.g. tex.storage[face])")
-        return entry
+        return entry, _COLOR_FORMAT_OF[(entry.dtype, entry.shape[2])]
     if entry not in COLOR_FORMATS:
         raise UserError(f"raster Framebuffer: colors[{i}]={entry!r}; expected RGBA8, RGBA32F, "
                         "R8, R32F or an ndarray")
     dtype, channels = COLOR_FORMATS[entry]
-    return np.zeros((height, width, channels), dtype)
+    return np.zeros((height, width, channels), dtype), entry
 
 
 def _depth_attachment(entry, width, height):
+    """(array, format) of the depth attachment, (None, None) without one."""
     if entry is None:
-        return None
+        return None, None
     if isinstance(entry, np.ndarray):
         if (entry.shape != (height, width) or entry.dtype not in (np.uint32, np.float32)
                 or not entry.flags.c_contiguous):
             raise UserError(f"raster Framebuffer: depth has shape {entry.shape} dtype {entry.dtype}; "
                             f"expected a C-contiguous ({height}, {width}) uint32 (DEPTH24) or float32")
-        return entry
+        return entry, _DEPTH_FORMAT_OF[entry.dtype]
     if entry not in DEPTH_FORMATS:
         raise UserError(f"raster Framebuffer: depth={entry!r}; expected DEPTH_COMPONENT24, "
                         "DEPTH_COMPONENT32F, None or an ndarray")
     # The initial contents are undefined in GL; start at the clear value 1.0.
     if entry == C.DEPTH_COMPONENT24:
-        return np.full((height, width), int(_DEPTH24_MAX), np.uint32)
-    return np.ones((height, width), np.float32)
+        return np.full((height, width), int(_DEPTH24_MAX), np.uint32), entry
+    return np.ones((height, width), np.float32), entry
 
 
 def _fill(target, value):
@@ -70,19 +74,21 @@ def _fill(target, value):
 
 
 class Framebuffer:
-    """A framebuffer object with colour attachments (draw buffers 0..n-1) and a depth buffer."""
+    """A framebuffer object with colour attachments (draw buffers 0..n-1) and a depth buffer.
+
+    color[i] and depth are the attachments' arrays; color_formats[i] and depth_format their
+    internal formats (an attached array has the one format its layout holds: uint8 with 4
+    channels is RGBA8, a uint32 depth array DEPTH_COMPONENT24, ...)."""
 
     def __init__(self, width, height, colors=(C.RGBA8,), depth=C.DEPTH_COMPONENT24):
         width, height = int(width), int(height)
         if width <= 0 or height <= 0:
             raise UserError(f"raster Framebuffer: size {width}x{height}; expected positive")
         self.width, self.height = width, height
-        self.color = [_color_attachment(i, e, width, height) for i, e in enumerate(colors)]
-        self.depth = _depth_attachment(depth, width, height)
-
-    @property
-    def depth_is_float(self):
-        return self.depth is not None and self.depth.dtype == np.float32
+        attached = [_color_attachment(i, e, width, height) for i, e in enumerate(colors)]
+        self.color = [a for a, _ in attached]
+        self.color_formats = [f for _, f in attached]
+        self.depth, self.depth_format = _depth_attachment(depth, width, height)
 
     def clear(self, color=(0.0, 0.0, 0.0, 0.0), depth=1.0, buffers=None):
         """§17.4.3: clear the colour attachments listed in `buffers` (None = all) and
@@ -103,7 +109,7 @@ class Framebuffer:
                 value = np.array(color[:nc], np.float32)
             _fill(target, value)
         if depth is not None and self.depth is not None:
-            if self.depth.dtype == np.uint32:
+            if self.depth_format == C.DEPTH_COMPONENT24:
                 self.depth[...] = depth_to_unorm24(np.float32(depth))
             else:
                 self.depth[...] = clamp01(np.float32(depth))
@@ -112,6 +118,6 @@ class Framebuffer:
         """The depth buffer as float64 values in [0, 1] (k / (2^24 - 1) for DEPTH24)."""
         if self.depth is None:
             raise UserError("raster Framebuffer.read_depth: the framebuffer has no depth buffer")
-        if self.depth.dtype == np.uint32:
+        if self.depth_format == C.DEPTH_COMPONENT24:
             return self.depth.astype(np.float64) / _DEPTH24_MAX
         return self.depth.astype(np.float64)

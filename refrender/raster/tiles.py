@@ -2,34 +2,42 @@
 per-fragment operations (GL 4.3 §14.6.1 coverage, §15 fragment shaders, §17.3).
 
 Tiles (64x64) are independent, so chunks of them run on several threads
-(refrender/raster/engine/threads.py); inside a tile the triangles are walked in
-submission order, so each pixel sees its fragments in primitive order and the
-bytes do not depend on the thread count (§2.1, §17).
+(engine/threads.py); inside a tile the triangles are walked in submission order, so
+each pixel sees its fragments in primitive order and the bytes do not depend on the
+thread count (§2.1, §17).
 
-For each row of a triangle's bounding box the covered span is solved exactly
-from the three integer edge functions (E + bias >= 0 is linear in x), or walked
-when the row is short. The span is then handled in three passes: interpolation
-(simple loops that vectorize), depth test and fragment shader per pixel (the
-outputs stashed per pixel), and the colour writes of the kept fragments. Each
-pixel occurs once in a span, so the passes keep GL's per-pixel order.
+For each row of a triangle's bounding box the covered span is solved exactly from the
+three integer edge functions, then handled in named steps, one spec rule each:
+
+    interpolate_span   eq. 14.9 / 14.10 for every input of the span
+    depth_test_span    §17.3.6 against the stored depth (before the shader, see below)
+    (shading)          the fragment shader, one fragment at a time or eight (lanes)
+    depth_write_span   §17.3.6's write for the fragments the shader kept
+    write_unorm8_span  eq. 2.3 and §17.3.8 (8-bit integer blending) per UNORM8 target
+    write_float_span   unclamped float targets (§17.3.8 in float32)
 
 Depth is tested before the fragment shader runs and written after it keeps the
 fragment. Shaders have no side effects and cannot write gl_FragDepth here, so this
-gives exactly the late-test result of §17.3.6 (the "as if" rule), only faster.
+gives exactly the late-test result of §17.3.6 (the "as if" rule), only faster. Each
+pixel occurs once in a span, so doing a span step by step keeps GL's per-pixel order.
 
-The hot loop is written out in one function on purpose: numba passes arrays to
-helper functions with reference counting, which costs more than the work here,
-so helpers take and return scalars only.
+The steps are inlined into the kernel (numba IR inlining: no call, and the arrays they
+take are borrowed views, engine/borrow.py, so no reference counting). The kernel is
+specialised per program by engine/specialize.bind with the compile-time key LANES and
+DEPTH_FORMAT (the variant key, as llvmpipe's lp_fragment_shader_variant_key), whose
+defaults are below.
 """
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from refrender.raster import constants as C
 from refrender.raster.engine.borrow import borrowed, keep_alive
-from refrender.raster.fragment_ops import (DEPTH_UNORM24, blend, blend_unorm8, clamp01, depth_passes,
-                                           depth_to_unorm24, float_to_unorm8)
-from refrender.raster.interpolate import FLAT, SMOOTH, evaluate
 from refrender.raster.engine.lanes import WIDTH, lanes_out, lanes_rows
+from refrender.raster.fragment_ops import blend, blend_unorm8, clamp01, depth_passes, depth_to_unorm24, float_to_unorm8
+from refrender.raster.interpolate import FLAT, SMOOTH, evaluate
 from refrender.raster.rasterize import TILE
 
 F0 = np.float32(0.0)
@@ -38,7 +46,56 @@ F05 = np.float32(0.5)
 TRACE_RECORD = 8       # floats per traced fragment
 NARROW = 24            # rows narrower than this are walked, wider ones solved
 TRACE_DEPTH_FAIL, TRACE_DISCARDED, TRACE_WRITTEN = 0, 1, 2
+KEPT, DEPTH_FAILED, DISCARDED = 1, 0, 2          # a fragment's fate in the span's keep row
 
+# The variant key's defaults (engine/specialize.bind writes the program's values).
+LANES = False          # True: the shader runs on eight fragments at once (engine/lanes.py)
+DEPTH_FORMAT = 0       # 0 (no depth test or no buffer), DEPTH_COMPONENT24 or DEPTH_COMPONENT32F
+
+
+class TileVariant(NamedTuple):
+    """The compile-time key of a tile kernel: one compiled kernel per program and key."""
+    lanes: bool
+    depth_format: int
+
+    def constants(self) -> dict:
+        return {"LANES": bool(self.lanes), "DEPTH_FORMAT": int(self.depth_format)}
+
+
+class Bins(NamedTuple):
+    """The binned triangles (rasterize.bin_triangles): the tiles to shade, busiest first, and
+    each tile's triangles in submission order, tris[offsets[tile]:offsets[tile + 1]]."""
+    tile_ids: np.ndarray
+    offsets: np.ndarray
+    tris: np.ndarray
+    tiles_x: int
+
+
+class SetUpTriangles(NamedTuple):
+    """What rasterize.setup_triangles gives each kept triangle: edge functions, tie biases,
+    bounding box, plane equations (z_w, 1/w_c, inputs) and facing."""
+    edges: np.ndarray
+    bias: np.ndarray
+    bbox: np.ndarray
+    planes: np.ndarray
+    front: np.ndarray
+
+
+class RenderTargets(NamedTuple):
+    """The draw's attachments, split by storage: UNORM8 targets (RGBA8, R8) and float targets
+    (RGBA32F, R32F), each with the fragment output it receives (§17.4.1) and whether it blends
+    (glEnablei), and the depth buffer of the key's DEPTH_FORMAT (the other one a dummy)."""
+    colors8: tuple
+    outputs8: np.ndarray
+    blend8: np.ndarray
+    colorsf: tuple
+    outputsf: np.ndarray
+    blendf: np.ndarray
+    depth24: np.ndarray
+    depthf: np.ndarray
+
+
+# --- coverage ----------------------------------------------------------------------------
 
 @njit(cache=True, error_model="numpy")
 def edge_span(a, r, k, lo, hi):
@@ -73,10 +130,124 @@ def scan_span(a0, r0, k0, a1, r1, k1, a2, r2, k2, lo, hi):
     return first, x - 1
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def covered_span(e0, e1, e2, y, x_lo, x_hi):
+    """§14.6.1: the pixels [lo, hi] of row y inside all three edges, E + bias >= 0; each e is an
+    edge's (A * 256, B * 256, C, bias)."""
+    r0, r1, r2 = e0[1] * y + e0[2], e1[1] * y + e1[2], e2[1] * y + e2[2]
+    if x_hi - x_lo < NARROW:
+        return scan_span(e0[0], r0, e0[3], e1[0], r1, e1[3], e2[0], r2, e2[3], x_lo, x_hi)
+    lo, hi = edge_span(e0[0], r0, e0[3], x_lo, x_hi)
+    lo, hi = edge_span(e1[0], r1, e1[3], lo, hi)
+    return edge_span(e2[0], r2, e2[3], lo, hi)
+
+
+# --- the steps of a span ---------------------------------------------------------------------
+
+@njit(cache=True, error_model="numpy", inline="always")
+def interpolate_span(pl, interp, lo, n_span, fy, z_row, oow_row, w_row, in_row):
+    """z_w (eq. 14.10), 1/w_c and every fragment input of the span: noperspective and z from
+    their planes, smooth ones as plane(a/w) * (1 / plane(1/w)) (eq. 14.9), flat constant.
+    Simple loops that LLVM vectorizes."""
+    for i in range(n_span):
+        fx = np.float32(lo + i)
+        z_row[i] = evaluate(pl[0, 0], pl[0, 1], pl[0, 2], fx, fy)
+        oow = evaluate(pl[1, 0], pl[1, 1], pl[1, 2], fx, fy)
+        oow_row[i] = oow
+        w_row[i] = F1 / oow
+    for c in range(in_row.shape[0]):
+        q = interp[c]
+        p0, p1, p2 = pl[2 + c, 0], pl[2 + c, 1], pl[2 + c, 2]
+        if q == FLAT:
+            for i in range(n_span):
+                in_row[c, i] = p0
+        elif q == SMOOTH:
+            for i in range(n_span):
+                in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy) * w_row[i]
+        else:
+            for i in range(n_span):
+                in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def depth_test_span(depth_format, depth_func, depth24, depthf, y, lo, n_span, z_row, z24_row, zf_row,
+                    keep_row):
+    """§17.3.6: keep_row[i] = KEPT where the fragment's depth passes against the stored one, else
+    DEPTH_FAILED. The depth is converted once, as stored (DEPTH24: RNE(clamp(z) * (2^24 - 1))
+    into z24_row; DEPTH32F: clamp(z) into zf_row), and depth_write_span writes that value.
+    Without a depth test every fragment is kept."""
+    for i in range(n_span):
+        keep_row[i] = KEPT
+        if depth_format == C.DEPTH_COMPONENT24:
+            z24_row[i] = depth_to_unorm24(clamp01(z_row[i]))
+            if not depth_passes(depth_func, z24_row[i], depth24[y, lo + i]):
+                keep_row[i] = DEPTH_FAILED
+        elif depth_format == C.DEPTH_COMPONENT32F:
+            zf_row[i] = clamp01(z_row[i])
+            if not depth_passes(depth_func, zf_row[i], depthf[y, lo + i]):
+                keep_row[i] = DEPTH_FAILED
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def depth_write_span(depth_format, depth_mask, depth24, depthf, y, lo, n_span, z24_row, zf_row, keep_row):
+    """§17.3.6: the kept fragments' depths (as depth_test_span converted them) go to the buffer
+    when depth writes are on (and the test is on: DEPTH_FORMAT is 0 without a test)."""
+    if not depth_mask:
+        return
+    for i in range(n_span):
+        if keep_row[i] == KEPT:
+            if depth_format == C.DEPTH_COMPONENT24:
+                depth24[y, lo + i] = z24_row[i]
+            elif depth_format == C.DEPTH_COMPONENT32F:
+                depthf[y, lo + i] = zf_row[i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def write_unorm8_span(target, o, blending, ops, y, lo, n_span, out_row, keep_row):
+    """A UNORM8 target: eq. 2.3's conversion, then §17.3.8 blending in 8-bit integers
+    (fragment_ops.blend_unorm8) when blending is on for it."""
+    nc = target.shape[2]
+    if not blending:
+        for j in range(n_span):
+            if keep_row[j] == KEPT:
+                for c in range(nc):
+                    target[y, lo + j, c] = float_to_unorm8(out_row[o, c, j])
+        return
+    for j in range(n_span):
+        if keep_row[j] == KEPT:
+            x = lo + j
+            s_a = np.int64(float_to_unorm8(out_row[o, 3, j]))
+            d_a = np.int64(target[y, x, 3]) if nc == 4 else np.int64(255)
+            for c in range(nc):
+                s_c = np.int64(float_to_unorm8(out_row[o, c, j]))
+                target[y, x, c] = blend_unorm8(ops.blend_equation, ops.blend_src, ops.blend_dst, s_c, s_a,
+                                               np.int64(target[y, x, c]), d_a)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def write_float_span(target, o, blending, ops, y, lo, n_span, out_row, keep_row):
+    """A float target: the output unclamped, or §17.3.8 blending in float32."""
+    nc = target.shape[2]
+    if not blending:
+        for j in range(n_span):
+            if keep_row[j] == KEPT:
+                for c in range(nc):
+                    target[y, lo + j, c] = out_row[o, c, j]
+        return
+    for j in range(n_span):
+        if keep_row[j] == KEPT:
+            x = lo + j
+            s_a = out_row[o, 3, j]
+            d_a = target[y, x, 3] if nc == 4 else F1
+            for c in range(nc):
+                target[y, x, c] = blend(ops.blend_equation, ops.blend_src, ops.blend_dst, out_row[o, c, j], s_a,
+                                        target[y, x, c], d_a)
+
+
 @njit(cache=True, error_model="numpy")
 def trace_record(trace, t, z, result, r, g, b, a):
     """Append one fragment to the trace buffer: [x, y, count, records...], each record
-    (triangle, z_w, result, r, g, b, a, 0) with the pixel's first attachment after it."""
+    (triangle, z_w, result, r, g, b, a, 0)."""
     n = int(trace[2])
     at = 3 + TRACE_RECORD * n
     if at + TRACE_RECORD <= trace.shape[0]:
@@ -85,131 +256,78 @@ def trace_record(trace, t, z, result, r, g, b, a):
         trace[2] = n + 1
 
 
-# Takes the user's fragment shader; draw.py runs it through specialize.bind (disk-cached)
-# on chunks [lo, hi) of the non-empty tiles `tile_ids`, one thread per chunk.
+@njit(cache=True, error_model="numpy", inline="always")
+def trace_span(trace, t, y, lo, n_span, z_row, out_row, keep_row):
+    """The pixel trace (docs/semantics.md): the traced pixel's fragment of this span, if any."""
+    i = np.int64(trace[0]) - lo
+    if np.int64(trace[1]) != y or i < 0 or i >= n_span:
+        return
+    if keep_row[i] == KEPT:
+        trace_record(trace, t, z_row[i], TRACE_WRITTEN, out_row[0, 0, i], out_row[0, 1, i], out_row[0, 2, i],
+                     out_row[0, 3, i])
+    else:
+        result = TRACE_DEPTH_FAIL if keep_row[i] == DEPTH_FAILED else TRACE_DISCARDED
+        trace_record(trace, t, z_row[i], result, F0, F0, F0, F0)
+
+
+# --- the kernel ------------------------------------------------------------------------------
+
+# Takes the user's fragment shader; draw.py runs it through specialize.bind (disk-cached, with
+# the program's TileVariant) on chunks [lo, hi) of the non-empty tiles, one thread per chunk.
 @njit(nogil=True, error_model="numpy")
-def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edges, bias, bbox, planes, front,
-                interp, uniforms, textures, n_outputs,
-                colors8, attach8, blend8, n8, colorsf, attachf, blendf, nf,
-                blend_src, blend_dst, blend_eq,
-                depth24, depthf, depth_kind, depth_test, depth_func, depth_mask, trace, lanes):
-    n_attr = planes.shape[1]
-    n_in = n_attr - 2
-    test_depth = depth_test and depth_kind != 0
-    write_depth = test_depth and depth_mask
-    depth_is_24 = depth_kind == DEPTH_UNORM24
-    trace_x, trace_y = np.int64(trace[0]), np.int64(trace[1])
-    # Scratch reused for every fragment. What the shader gets is borrowed (borrow.py): no
-    # reference count, so no atomic operation per fragment; the owners live to keep_alive.
+def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_outputs, ops, targets, trace):
+    n_in = tris.planes.shape[1] - 2
+    # The caller's arrays, alive for the whole call, as borrowed views (engine/borrow.py): taking
+    # a triangle's rows or an attachment costs no atomic reference counting.
+    tile_ids, offsets, tile_tris = borrowed(bins.tile_ids), borrowed(bins.offsets), borrowed(bins.tris)
+    edges, bias, bbox = borrowed(tris.edges), borrowed(tris.bias), borrowed(tris.bbox)
+    planes, front, uniforms = borrowed(tris.planes), borrowed(tris.front), borrowed(uniforms)
+    colors8, colorsf = borrowed(targets.colors8), borrowed(targets.colorsf)
+    outputs8, blend8 = borrowed(targets.outputs8), borrowed(targets.blend8)
+    outputsf, blendf = borrowed(targets.outputsf), borrowed(targets.blendf)
+    depth24, depthf = borrowed(targets.depth24), borrowed(targets.depthf)
+    interp, trace = borrowed(interp), borrowed(trace)
+    # Scratch reused for every span and fragment, borrowed as well: the steps below are inlined,
+    # and an array handed to one that numba reference-counts would cost atomic operations per
+    # row. The owners (*_mem) live to the keep_alive at the end.
     frag_coord_mem = np.empty(4, np.float32)
     inputs_mem = np.empty(n_in, np.float32)
     out_mem = np.empty((n_outputs, 4), np.float32)
+    rows_mem = np.empty((4, TILE + WIDTH), np.float32)          # z_w, 1/w_c, w_c, and DEPTH32F as stored
+    z24_mem = np.empty(TILE + WIDTH, np.uint32)                 # DEPTH24 as stored
+    in_mem = np.empty((n_in, TILE + WIDTH), np.float32)
+    out_row_mem = np.zeros((n_outputs, 4, TILE + WIDTH), np.float32)
+    keep_mem = np.zeros(TILE + WIDTH, np.uint8)
+    fc_mem = np.empty((4, TILE + WIDTH), np.float32)            # gl_FragCoord of the span, for lanes
     frag_coord, inputs, out = borrowed(frag_coord_mem), borrowed(inputs_mem), borrowed(out_mem)
-    # The caller's arrays, alive for the whole call: borrowed, so that taking a triangle's
-    # planes or an attachment out of its tuple costs no atomic operation (per row, that
-    # was most of the time of small triangles).
-    uniforms, planes, colors8, colorsf = borrowed(uniforms), borrowed(planes), borrowed(colors8), borrowed(colorsf)
-    z_row = np.empty(TILE, np.float32)
-    z24_row = np.empty(TILE, np.uint32)        # the span's depths as stored: DEPTH24 ...
-    zf_row = np.empty(TILE, np.float32)        # ... or DEPTH32F (clamped), tested in pass 1
-    oow_row = np.empty(TILE, np.float32)
-    w_row = np.empty(TILE, np.float32)
-    in_row = np.empty((n_in, TILE), np.float32)
-    out_row = np.empty((n_outputs, 4, TILE), np.float32)
-    keep_row = np.zeros(TILE, np.uint8)
-    fc_row = np.empty((4, TILE), np.float32)     # frag_coord of the span, for lanes shading
+    rows, z24_row, in_row = borrowed(rows_mem), borrowed(z24_mem), borrowed(in_mem)
+    out_row, keep_row, fc_row = borrowed(out_row_mem), borrowed(keep_mem), borrowed(fc_mem)
+    z_row, oow_row, w_row, zf_row = rows[0], rows[1], rows[2], rows[3]
     for k in range(lo_tile, hi_tile):
         ti = tile_ids[k]
-        first, last = offsets[ti], offsets[ti + 1]
-        tx0 = (ti % tiles_x) * TILE
-        ty0 = (ti // tiles_x) * TILE
-        for j in range(first, last):
+        tx0, ty0 = (ti % bins.tiles_x) * TILE, (ti // bins.tiles_x) * TILE
+        for j in range(offsets[ti], offsets[ti + 1]):
             t = tile_tris[j]
-            x_lo = max(bbox[t, 0], tx0)
-            y_lo = max(bbox[t, 1], ty0)
-            x_hi = min(bbox[t, 2], tx0 + TILE - 1)
-            y_hi = min(bbox[t, 3], ty0 + TILE - 1)
-            a0, b0, c0 = edges[t, 0, 0] * 256, edges[t, 0, 1] * 256, edges[t, 0, 2]
-            a1, b1, c1 = edges[t, 1, 0] * 256, edges[t, 1, 1] * 256, edges[t, 1, 2]
-            a2, b2, c2 = edges[t, 2, 0] * 256, edges[t, 2, 1] * 256, edges[t, 2, 2]
-            k0, k1, k2 = bias[t, 0], bias[t, 1], bias[t, 2]
-            pl = planes[t]
-            is_front = front[t] != 0
+            x_lo, y_lo = max(bbox[t, 0], tx0), max(bbox[t, 1], ty0)
+            x_hi, y_hi = min(bbox[t, 2], tx0 + TILE - 1), min(bbox[t, 3], ty0 + TILE - 1)
+            e0 = (edges[t, 0, 0] * 256, edges[t, 0, 1] * 256, edges[t, 0, 2], bias[t, 0])
+            e1 = (edges[t, 1, 0] * 256, edges[t, 1, 1] * 256, edges[t, 1, 2], bias[t, 1])
+            e2 = (edges[t, 2, 0] * 256, edges[t, 2, 1] * 256, edges[t, 2, 2], bias[t, 2])
+            pl, is_front = planes[t], front[t] != 0
             for y in range(y_lo, y_hi + 1):
-                r0, r1, r2 = b0 * y + c0, b1 * y + c1, b2 * y + c2
-                if x_hi - x_lo < NARROW:
-                    lo, hi = scan_span(a0, r0, k0, a1, r1, k1, a2, r2, k2, x_lo, x_hi)
-                else:
-                    lo, hi = edge_span(a0, r0, k0, x_lo, x_hi)
-                    lo, hi = edge_span(a1, r1, k1, lo, hi)
-                    lo, hi = edge_span(a2, r2, k2, lo, hi)
-                fy = np.float32(y)
-                # Interpolate the whole span first: simple loops that LLVM vectorizes.
+                lo, hi = covered_span(e0, e1, e2, y, x_lo, x_hi)
                 n_span = hi - lo + 1
                 if n_span <= 0:          # the row misses the triangle
                     continue
-                for i in range(n_span):
-                    fx = np.float32(lo + i)
-                    z_row[i] = evaluate(pl[0, 0], pl[0, 1], pl[0, 2], fx, fy)        # eq. 14.10
-                    oow = evaluate(pl[1, 0], pl[1, 1], pl[1, 2], fx, fy)
-                    oow_row[i] = oow
-                    w_row[i] = F1 / oow
-                for c in range(n_in):
-                    q = interp[c]
-                    p0, p1, p2 = pl[2 + c, 0], pl[2 + c, 1], pl[2 + c, 2]
-                    if q == FLAT:
-                        for i in range(n_span):
-                            in_row[c, i] = p0
-                    elif q == SMOOTH:                                       # eq. 14.9
-                        for i in range(n_span):
-                            in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy) * w_row[i]
-                    else:
-                        for i in range(n_span):
-                            in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy)
-                # 1. Depth test of the span (before shading: see the module docstring):
-                #    keep_row[i] = 1 when the fragment passed, 0 when it failed.
-                for i in range(n_span):
-                    keep_row[i] = 1
-                    if test_depth:
-                        x = lo + i
-                        zc = clamp01(z_row[i])
-                        if depth_is_24:
-                            z24_row[i] = depth_to_unorm24(zc)
-                            passed = depth_passes(depth_func, z24_row[i], depth24[y, x])
-                        else:
-                            zf_row[i] = zc
-                            passed = depth_passes(depth_func, zc, depthf[y, x])
-                        if not passed:
-                            keep_row[i] = 0
-                            if x == trace_x and y == trace_y:
-                                trace_record(trace, t, z_row[i], TRACE_DEPTH_FAIL, F0, F0, F0, F0)
-                # 2. The fragment shader on the fragments that passed (keep_row 2: discarded).
-                if lanes is None:          # one fragment at a time
+                fy = np.float32(y)
+                interpolate_span(pl, interp, lo, n_span, fy, z_row, oow_row, w_row, in_row)
+                depth_test_span(DEPTH_FORMAT, ops.depth_func, depth24, depthf, y, lo, n_span, z_row, z24_row,
+                                zf_row, keep_row)
+                if LANES:                # eight at a time (engine/lanes.py), the same bits per lane
                     for i in range(n_span):
-                        if keep_row[i] == 0:
-                            continue
-                        frag_coord[0] = np.float32(lo + i) + F05
-                        frag_coord[1] = fy + F05
-                        frag_coord[2] = z_row[i]
-                        frag_coord[3] = oow_row[i]
-                        for c in range(n_in):
-                            inputs[c] = in_row[c, i]
-                        for o in range(n_outputs):
-                            for c in range(4):
-                                out[o, c] = F0
-                        if fs(frag_coord, inputs, is_front, uniforms, textures, out):
-                            for o in range(n_outputs):
-                                for c in range(4):
-                                    out_row[o, c, i] = out[o, c]
-                        else:
-                            keep_row[i] = 2
-                else:                      # eight at a time (lanes.py), the same bits per lane
-                    for i in range(n_span):
-                        fc_row[0, i] = np.float32(lo + i) + F05
-                        fc_row[1, i] = fy + F05
-                        fc_row[2, i] = z_row[i]
-                        fc_row[3, i] = oow_row[i]
-                    # the last group's spare lanes compute a copy of the last fragment, discarded
+                        fc_row[0, i], fc_row[1, i] = np.float32(lo + i) + F05, fy + F05
+                        fc_row[2, i], fc_row[3, i] = z_row[i], oow_row[i]
+                    # the last group's spare lanes compute a copy of the last fragment, dropped
                     for i in range(n_span, (n_span + WIDTH - 1) // WIDTH * WIDTH):
                         for c in range(4):
                             fc_row[c, i] = fc_row[c, n_span - 1]
@@ -223,67 +341,34 @@ def shade_tiles(fs, lo_tile, hi_tile, tile_ids, offsets, tile_tris, tiles_x, edg
                         if not fs(lanes_rows(fc_row, g), lanes_rows(in_row, g), is_front, uniforms, textures,
                                   lanes_out(out_row, g)):
                             for i in range(g, min(g + WIDTH, n_span)):
-                                if keep_row[i] == 1:
-                                    keep_row[i] = 2
-                # 3. Depth writes and the pixel trace of the fragments that reached the shader.
-                for i in range(n_span):
-                    if keep_row[i] == 0:
-                        continue
-                    x = lo + i
-                    tracing = x == trace_x and y == trace_y
-                    if keep_row[i] == 2:
-                        keep_row[i] = 0
-                        if tracing:
-                            trace_record(trace, t, z_row[i], TRACE_DISCARDED, F0, F0, F0, F0)
-                        continue
-                    if write_depth:              # written only where tested: pass 1's values
-                        if depth_is_24:
-                            depth24[y, x] = z24_row[i]
+                                if keep_row[i] == KEPT:
+                                    keep_row[i] = DISCARDED
+                else:                    # one fragment at a time
+                    for i in range(n_span):
+                        if keep_row[i] != KEPT:
+                            continue
+                        frag_coord[0], frag_coord[1] = np.float32(lo + i) + F05, fy + F05
+                        frag_coord[2], frag_coord[3] = z_row[i], oow_row[i]
+                        for c in range(n_in):
+                            inputs[c] = in_row[c, i]
+                        for o in range(n_outputs):
+                            for c in range(4):
+                                out[o, c] = F0
+                        if fs(frag_coord, inputs, is_front, uniforms, textures, out):
+                            for o in range(n_outputs):
+                                for c in range(4):
+                                    out_row[o, c, i] = out[o, c]
                         else:
-                            depthf[y, x] = zf_row[i]
-                    if tracing:
-                        trace_record(trace, t, z_row[i], TRACE_WRITTEN,
-                                     out_row[0, 0, i], out_row[0, 1, i], out_row[0, 2, i], out_row[0, 3, i])
-                # Colour writes for the span's kept fragments, in a loop without calls.
-                for i in range(n8):                   # UNORM8 attachments (§17.3.8, eq. 2.3)
-                    o = attach8[i]
-                    if o >= n_outputs:
-                        continue
-                    target = colors8[i]
-                    nc = target.shape[2]
-                    if blend8[i] == 0:
-                        for j in range(n_span):
-                            if keep_row[j]:
-                                for c in range(nc):
-                                    target[y, lo + j, c] = float_to_unorm8(out_row[o, c, j])
-                        continue
-                    for j in range(n_span):
-                        if keep_row[j]:
-                            x = lo + j
-                            s_a = np.int64(float_to_unorm8(out_row[o, 3, j]))
-                            d_a = np.int64(target[y, x, 3]) if nc == 4 else np.int64(255)
-                            for c in range(nc):
-                                s_c = np.int64(float_to_unorm8(out_row[o, c, j]))
-                                target[y, x, c] = blend_unorm8(blend_eq, blend_src, blend_dst, s_c,
-                                                               s_a, np.int64(target[y, x, c]), d_a)
-                for i in range(nf):                   # float attachments: unclamped
-                    o = attachf[i]
-                    if o >= n_outputs:
-                        continue
-                    target = colorsf[i]
-                    nc = target.shape[2]
-                    if blendf[i] == 0:
-                        for j in range(n_span):
-                            if keep_row[j]:
-                                for c in range(nc):
-                                    target[y, lo + j, c] = out_row[o, c, j]
-                        continue
-                    for j in range(n_span):
-                        if keep_row[j]:
-                            x = lo + j
-                            s_a = out_row[o, 3, j]
-                            d_a = target[y, x, 3] if nc == 4 else F1
-                            for c in range(nc):
-                                target[y, x, c] = blend(blend_eq, blend_src, blend_dst,
-                                                        out_row[o, c, j], s_a, target[y, x, c], d_a)
-    keep_alive(frag_coord_mem, inputs_mem, out_mem)
+                            keep_row[i] = DISCARDED
+                depth_write_span(DEPTH_FORMAT, ops.depth_mask, depth24, depthf, y, lo, n_span, z24_row, zf_row,
+                                 keep_row)
+                trace_span(trace, t, y, lo, n_span, z_row, out_row, keep_row)
+                for a in range(len(outputs8)):            # colour writes (§17.4.1 draw buffers)
+                    if outputs8[a] < n_outputs:
+                        write_unorm8_span(colors8[a], outputs8[a], blend8[a] != 0, ops, y, lo, n_span, out_row,
+                                          keep_row)
+                for a in range(len(outputsf)):
+                    if outputsf[a] < n_outputs:
+                        write_float_span(colorsf[a], outputsf[a], blendf[a] != 0, ops, y, lo, n_span, out_row,
+                                         keep_row)
+    keep_alive(frag_coord_mem, inputs_mem, out_mem, rows_mem, z24_mem, in_mem, out_row_mem, keep_mem, fc_mem)
