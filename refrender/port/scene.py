@@ -30,7 +30,6 @@ from refrender.scene.animation import Animation
 from refrender.scene.shaders import final as SF
 from refrender.scene.shaders.programs import SCENE_PROGRAMS, STAGES
 
-_TARGETS = {"2D": gl.TEXTURE_2D, "3D": gl.TEXTURE_3D}
 _MODES = {gl.TRIANGLES: 0x0004, gl.POINTS: 0x0000}
 
 
@@ -89,15 +88,12 @@ class ScenePort:
 
     # the CPU side of the original, as refrender computes it (passes.py reads these)
     def time(self, frame: int) -> float:
-        return frame * float(self.cfg.timeStep)
+        return frame * self.cfg.timeStep
 
     def _upload(self, asset):
-        target = _TARGETS[asset.target]
-        storage = asset.data
-        tex = self.twin.texture(target, storage)
-        tex.set_parameters(min_filter=getattr(gl, asset.min_filter), mag_filter=getattr(gl, asset.mag_filter),
-                           wrap_s=getattr(gl, asset.wrap_s), wrap_t=getattr(gl, asset.wrap_t),
-                           wrap_r=getattr(gl, asset.wrap_r), border_color=asset.border_color)
+        tex = self.twin.texture(asset.target, asset.data)
+        tex.set_parameters(min_filter=asset.min_filter, mag_filter=asset.mag_filter, wrap_s=asset.wrap_s,
+                           wrap_t=asset.wrap_t, wrap_r=asset.wrap_r, border_color=asset.border_color)
         return tex
 
     def program(self, name: str):
@@ -212,7 +208,7 @@ class ScenePort:
                 continue
             rows = frame_buffers.get(draw.vertices, self.assets.buffers.get(draw.vertices))
             indices = self.assets.buffers[draw.indices] if draw.indices else None
-            fog = float(getattr(self.cfg, passes.FOG_KEYWORD[draw.object]))
+            fog = getattr(self.cfg, passes.FOG_KEYWORD[draw.object])
             values = passes.animated_uniform_values(self, state, yaw, pitch, fog)
             key = f"{draw.vertices}@{frame}" if draw.vertices.startswith("frame:") else draw.vertices
             self._draw(fb, draw, rows, indices, values, self._textures(draw.textures, gbuffer["textures"]), key)

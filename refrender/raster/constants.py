@@ -80,3 +80,30 @@ MIRRORED_REPEAT = 0x8370
 
 # Cube-map faces, in GL's order (table 9.3): layer i of a cube texture is face i
 CUBE_FACES = ("POSITIVE_X", "NEGATIVE_X", "POSITIVE_Y", "NEGATIVE_Y", "POSITIVE_Z", "NEGATIVE_Z")
+
+# Names by kind, for messages and for files that name GL state (the asset bundle's draws)
+ENUM_NAMES = {
+    "mode": ("POINTS", "TRIANGLES", "TRIANGLE_STRIP", "TRIANGLE_FAN"),
+    "depth_func": ("NEVER", "LESS", "EQUAL", "LEQUAL", "GREATER", "NOTEQUAL", "GEQUAL", "ALWAYS"),
+    "blend_factor": ("ZERO", "ONE", "SRC_COLOR", "ONE_MINUS_SRC_COLOR", "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA",
+                     "DST_ALPHA", "ONE_MINUS_DST_ALPHA", "DST_COLOR", "ONE_MINUS_DST_COLOR"),
+    "blend_equation": ("FUNC_ADD", "FUNC_SUBTRACT", "FUNC_REVERSE_SUBTRACT", "MIN", "MAX"),
+    "face": ("FRONT", "BACK", "FRONT_AND_BACK"),
+    "winding": ("CW", "CCW"),
+    "provoking_vertex": ("FIRST_VERTEX_CONVENTION", "LAST_VERTEX_CONVENTION"),
+    "format": ("RGBA8", "RGBA32F", "R8", "R32F", "DEPTH_COMPONENT24", "DEPTH_COMPONENT32F"),
+    "target": ("TEXTURE_2D", "TEXTURE_3D", "TEXTURE_CUBE_MAP"),
+    "filter": ("NEAREST", "LINEAR", "NEAREST_MIPMAP_NEAREST", "LINEAR_MIPMAP_NEAREST", "NEAREST_MIPMAP_LINEAR",
+               "LINEAR_MIPMAP_LINEAR"),
+    "wrap": ("REPEAT", "CLAMP_TO_EDGE", "CLAMP_TO_BORDER", "MIRRORED_REPEAT"),
+}
+
+
+def enum_name(value, kind=None) -> str:
+    """GL's name of an enum value (of one kind, where values overlap: ONE = 1 = FLAT), or its
+    hex/repr when it is none of them."""
+    names = ENUM_NAMES[kind] if kind else [n for group in ENUM_NAMES.values() for n in group]
+    for name in names:
+        if globals()[name] == value and type(value) is int:
+            return name
+    return hex(value) if isinstance(value, int) else repr(value)

@@ -43,22 +43,15 @@ _WRAPS = (C.REPEAT, C.CLAMP_TO_EDGE, C.CLAMP_TO_BORDER, C.MIRRORED_REPEAT)
 _INV255 = np.float32(1.0 / 255.0)  # llvmpipe converts UNORM8 as c * (1/255), see docs/semantics.md (Textures and sampling)
 
 
-def _enum_name(value, names):
-    for name in names:
-        if getattr(C, name) == value:
-            return name
-    return hex(value) if isinstance(value, int) else repr(value)
-
-
 class Texture:
     """One texture object with a single level (level 0)."""
 
     def __init__(self, target, width, height, depth=1, internal_format=C.RGBA8, data=None):
         if target not in _TARGETS:
-            raise UserError(f"Texture: target {_enum_name(target, ())} is not TEXTURE_2D, TEXTURE_3D or TEXTURE_CUBE_MAP")
+            raise UserError(f"Texture: target {C.enum_name(target, 'target')} is not TEXTURE_2D, TEXTURE_3D or TEXTURE_CUBE_MAP")
         if internal_format not in _FORMATS:
             raise UserError(
-                f"Texture: internal_format {_enum_name(internal_format, ('DEPTH_COMPONENT24', 'DEPTH_COMPONENT32F'))} "
+                f"Texture: internal_format {C.enum_name(internal_format, 'format')} "
                 "is not one of RGBA8, RGBA32F, R8, R32F"
             )
         for name, value in (("width", width), ("height", height), ("depth", depth)):
@@ -108,17 +101,17 @@ class Texture:
         """glTexParameter: set any of the listed parameters, keep the others (§8.10)."""
         if min_filter is not None:
             if min_filter not in _PLAIN_FILTERS and min_filter not in _MIPMAP_FILTERS:
-                raise UserError(f"Texture.set_parameters: min_filter {_enum_name(min_filter, ())} is not a filter (table 8.16)")
+                raise UserError(f"Texture.set_parameters: min_filter {C.enum_name(min_filter, 'filter')} is not a filter (table 8.16)")
             self.min_filter = int(min_filter)
         if mag_filter is not None:
             if mag_filter not in _PLAIN_FILTERS:
-                raise UserError(f"Texture.set_parameters: mag_filter {_enum_name(mag_filter, ())} is not NEAREST or LINEAR")
+                raise UserError(f"Texture.set_parameters: mag_filter {C.enum_name(mag_filter, 'filter')} is not NEAREST or LINEAR")
             self.mag_filter = int(mag_filter)
         for name, value in (("wrap_s", wrap_s), ("wrap_t", wrap_t), ("wrap_r", wrap_r)):
             if value is not None:
                 if value not in _WRAPS:
                     raise UserError(
-                        f"Texture.set_parameters: {name} {_enum_name(value, ())} is not REPEAT, CLAMP_TO_EDGE, "
+                        f"Texture.set_parameters: {name} {C.enum_name(value, 'wrap')} is not REPEAT, CLAMP_TO_EDGE, "
                         "CLAMP_TO_BORDER or MIRRORED_REPEAT"
                     )
                 setattr(self, name, int(value))  # plain ints: one numba handle type
@@ -153,8 +146,8 @@ class Texture:
             filt = sampling.FILTER_INCOMPLETE
         elif self.min_filter != self.mag_filter:
             raise UserError(
-                f"Texture.handle: min_filter {_enum_name(self.min_filter, ('NEAREST', 'LINEAR'))} differs from "
-                f"mag_filter {_enum_name(self.mag_filter, ('NEAREST', 'LINEAR'))}; choosing between them needs "
+                f"Texture.handle: min_filter {C.enum_name(self.min_filter, 'filter')} differs from "
+                f"mag_filter {C.enum_name(self.mag_filter, 'filter')}; choosing between them needs "
                 "derivatives, which are not emulated: set both to the same filter"
             )
         else:

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from refrender import raster as gl
 from refrender.errors import UserError
 from refrender.scene import geometry, particles, textures, voronoi
 from refrender.scene.noise import make_permutation
@@ -52,16 +53,17 @@ def perm(seed: int, name: str) -> np.ndarray:
 @dataclass(frozen=True)
 class TextureAsset:
     """One texture as uploaded: data (layers, height, width, channels), row j = 0 is t = 0.
-    Filters and wraps are GL enum names ('LINEAR', 'REPEAT', ...)."""
+    Target, format, filters and wraps are GL enums (refrender.raster's constants); the
+    bundle's assets.json names them."""
     name: str
-    target: str  # '2D' | '3D'
-    internal_format: str  # 'RGBA8' | 'RGBA32F'
+    target: int  # TEXTURE_2D | TEXTURE_3D
+    internal_format: int  # RGBA8 | RGBA32F
     data: np.ndarray
-    min_filter: str
-    mag_filter: str
-    wrap_s: str
-    wrap_t: str
-    wrap_r: str
+    min_filter: int
+    mag_filter: int
+    wrap_s: int
+    wrap_t: int
+    wrap_r: int
     border_color: tuple = (0.0, 0.0, 0.0, 0.0)
     meaning: str = ""
 
@@ -76,13 +78,15 @@ class Assets:
         """The JSON-able description of every array (the bundle's assets.json)."""
         items = []
         for tex in self.textures.values():
+            name = gl.enum_name
             items.append({
-                "name": tex.name, "kind": "texture", "target": tex.target,
-                "internal_format": tex.internal_format, **_array_info(tex.data),
+                "name": tex.name, "kind": "texture", "target": TARGET_NAMES[tex.target],
+                "internal_format": name(tex.internal_format, "format"), **_array_info(tex.data),
                 "upload_format": "RGBA", "upload_type": GL_TYPE[tex.data.dtype.str],
                 "layout": "layers, height, width, channels; row 0 is t = 0",
-                "min_filter": tex.min_filter, "mag_filter": tex.mag_filter,
-                "wrap_s": tex.wrap_s, "wrap_t": tex.wrap_t, "wrap_r": tex.wrap_r,
+                "min_filter": name(tex.min_filter, "filter"), "mag_filter": name(tex.mag_filter, "filter"),
+                "wrap_s": name(tex.wrap_s, "wrap"), "wrap_t": name(tex.wrap_t, "wrap"),
+                "wrap_r": name(tex.wrap_r, "wrap"),
                 "border_color": [float(c) for c in tex.border_color], "meaning": tex.meaning,
             })
         for name, array in self.buffers.items():
@@ -106,6 +110,7 @@ def _array_info(array: np.ndarray) -> dict:
             "sha256": hashlib.sha256(data.tobytes()).hexdigest()}
 
 
+TARGET_NAMES = {gl.TEXTURE_2D: "2D", gl.TEXTURE_3D: "3D"}   # assets.json's names (docs/assets.md)
 GL_TYPE = {"|u1": "UNSIGNED_BYTE", "<u4": "UNSIGNED_INT", "<f4": "FLOAT"}  # glTexImage / attribute types
 VERTEX8 = ("position_x", "position_y", "position_z", "normal_x", "normal_y", "normal_z", "u", "v")
 BUFFER_COLUMNS = {
@@ -136,7 +141,7 @@ BUFFER_MEANING = {
 }
 
 
-def _texture(name, target, data, filt, wraps, meaning, fmt="RGBA8", border=(0.0, 0.0, 0.0, 0.0)):
+def _texture(name, target, data, filt, wraps, meaning, fmt=gl.RGBA8, border=(0.0, 0.0, 0.0, 0.0)):
     if data.ndim == 3:
         data = data[None]
     return TextureAsset(name, target, fmt, np.ascontiguousarray(data), filt, filt,
@@ -145,29 +150,29 @@ def _texture(name, target, data, filt, wraps, meaning, fmt="RGBA8", border=(0.0,
 
 def build_textures(cfg) -> dict:
     """Every texture, by name (docs/assets.md)."""
-    seed, size = cfg.seed, int(cfg.texSize)
-    rep, clamp = ("REPEAT",) * 3, ("CLAMP_TO_EDGE",) * 3
-    sw_height = max(int(cfg.swTexSize), int(np.ceil(cfg.sHeight)))
+    seed, size = cfg.seed, cfg.texSize
+    rep, clamp = (gl.REPEAT,) * 3, (gl.CLAMP_TO_EDGE,) * 3
+    sw_height = max(cfg.swTexSize, int(np.ceil(cfg.sHeight)))
     ray_border = textures.RAY_COLOR + (0.0,)
-    whd = int(cfg.textureWHD)
+    whd = cfg.textureWHD
     out = [
-        _texture("sand", "2D", textures.sand_texture(size, perm(seed, "sand_tex_tone"), perm(seed, "sand_tex_grain")),
-                 "LINEAR", rep, "sand colour, opaque"),
-        _texture("green", "2D", textures.green_texture(size, perm(seed, "green_tex_patch"),
+        _texture("sand", gl.TEXTURE_2D, textures.sand_texture(size, perm(seed, "sand_tex_tone"), perm(seed, "sand_tex_grain")),
+                 gl.LINEAR, rep, "sand colour, opaque"),
+        _texture("green", gl.TEXTURE_2D, textures.green_texture(size, perm(seed, "green_tex_patch"),
                                                        perm(seed, "green_tex_shade")),
-                 "LINEAR", rep, "dark green; alpha = patch coverage mixed over the sand"),
-        _texture("rock", "2D", textures.rock_texture(size, perm(seed, "rock_tex_brown"), perm(seed, "rock_tex_grey"),
+                 gl.LINEAR, rep, "dark green; alpha = patch coverage mixed over the sand"),
+        _texture("rock", gl.TEXTURE_2D, textures.rock_texture(size, perm(seed, "rock_tex_brown"), perm(seed, "rock_tex_grey"),
                                                      perm(seed, "rock_tex_green")),
-                 "LINEAR", rep, "rock: brown, grey and green layers already mixed, opaque"),
-        _texture("seaweed", "2D", textures.seaweed_texture(stream(seed, "seaweed_tex"), int(cfg.swTexSize), sw_height,
-                                                           int(cfg.swObj), float(cfg.sWidth), float(cfg.sHeight)),
-                 "LINEAR", clamp, "seaweed strands on transparent; u across a quad, v up"),
-        _texture("bubble", "2D", textures.bubble_texture(int(cfg.bubbleTexSize)), "LINEAR", clamp,
+                 gl.LINEAR, rep, "rock: brown, grey and green layers already mixed, opaque"),
+        _texture("seaweed", gl.TEXTURE_2D, textures.seaweed_texture(stream(seed, "seaweed_tex"), cfg.swTexSize, sw_height,
+                                                           cfg.swObj, cfg.sWidth, cfg.sHeight),
+                 gl.LINEAR, clamp, "seaweed strands on transparent; u across a quad, v up"),
+        _texture("bubble", gl.TEXTURE_2D, textures.bubble_texture(cfg.bubbleTexSize), gl.LINEAR, clamp,
                  "bubble disc, eq. 25 alpha"),
-        _texture("ray", "2D", textures.ray_texture(int(cfg.rayTexSize), int(cfg.rayTexSize)), "LINEAR",
-                 ("CLAMP_TO_BORDER",) * 3, "sun-ray strip: s across the ray, t along it", border=ray_border),
-        _texture("caustics", "3D", voronoi.caustics_texture(stream(seed, "caustics"), whd, int(cfg.pointsNum)),
-                 "LINEAR", rep, "Voronoi caustic intensity in alpha (RGB white); sample at P * stretch"),
+        _texture("ray", gl.TEXTURE_2D, textures.ray_texture(cfg.rayTexSize, cfg.rayTexSize), gl.LINEAR,
+                 (gl.CLAMP_TO_BORDER,) * 3, "sun-ray strip: s across the ray, t along it", border=ray_border),
+        _texture("caustics", gl.TEXTURE_3D, voronoi.caustics_texture(stream(seed, "caustics"), whd, cfg.pointsNum),
+                 gl.LINEAR, rep, "Voronoi caustic intensity in alpha (RGB white); sample at P * stretch"),
     ]
     return {t.name: t for t in out}
 
@@ -182,14 +187,14 @@ def build_assets(cfg) -> Assets:
     sand = geometry.SandSurface(cfg, perm(seed, "sand_height"))
     b = assets.buffers
     b["sea_vertices"], b["sea_indices"] = geometry.sea_cube()
-    b["sand_vertices"], b["sand_indices"] = sand.mesh(float(cfg.sandTexRepeat))
+    b["sand_vertices"], b["sand_indices"] = sand.mesh(cfg.sandTexRepeat)
     b["rock_vertices"], b["rock_indices"] = geometry.rock_template(cfg, perm(seed, "rock_mesh"))
     offsets = geometry.rock_offsets(cfg, stream(seed, "rock_offsets"), sand, b["rock_vertices"])
     texels = np.zeros((1, max(1, len(offsets)), 4), np.float32)  # GL has no 0-wide texture
     texels[0, :len(offsets)] = offsets
     assets.textures["rock_offsets"] = _texture(
-        "rock_offsets", "2D", texels, "NEAREST", ("CLAMP_TO_EDGE",) * 3,
-        "texel (gl_InstanceID, 0): xyz = rock offset, w = uniform scale", fmt="RGBA32F")
+        "rock_offsets", gl.TEXTURE_2D, texels, gl.NEAREST, (gl.CLAMP_TO_EDGE,) * 3,
+        "texel (gl_InstanceID, 0): xyz = rock offset, w = uniform scale", fmt=gl.RGBA32F)
     b["seaweed_vertices"], layout_order = geometry.seaweed_layout(
         cfg, stream(seed, "seaweed_layout"), sand, offsets, geometry.rock_footprint(b["rock_vertices"]))
     b["seaweed_indices"] = geometry.back_to_front(layout_order, b["seaweed_vertices"])
@@ -233,7 +238,7 @@ def _png_bytes(tex: TextureAsset) -> bytes:
     for k in range(layers):
         r, c = divmod(k, cols)
         mosaic[r * h:(r + 1) * h, c * w:(c + 1) * w] = data[k, ::-1]
-    if tex.target == "3D":  # the Voronoi is in alpha over white: show alpha as grey
+    if tex.target == gl.TEXTURE_3D:  # the Voronoi is in alpha over white: show alpha as grey
         mosaic = np.repeat(mosaic[..., 3:4], 3, axis=2)
     buf = io.BytesIO()
     Image.fromarray(np.ascontiguousarray(mosaic)).save(buf, format="PNG")

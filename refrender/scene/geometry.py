@@ -83,14 +83,14 @@ class SandSurface:
     """The sand grid's heights and the height of the drawn (triangulated) surface anywhere."""
 
     def __init__(self, cfg, perm: np.ndarray):
-        self.n = int(cfg.sandGrid)
-        self.extent = float(cfg.sandExtent)
+        self.n = cfg.sandGrid
+        self.extent = cfg.sandExtent
         self.coords = np.linspace(-self.extent, self.extent, self.n + 1)
-        u = self.coords / float(cfg.sandNoiseScale)
-        noise = fbm2_grid(u, u, perm, int(cfg.spOctaves), float(cfg.spPersist), float(cfg.spFreq),
-                          float(cfg.spAmpl), False, True)
+        u = self.coords / cfg.sandNoiseScale
+        noise = fbm2_grid(u, u, perm, cfg.spOctaves, cfg.spPersist, cfg.spFreq,
+                          cfg.spAmpl, False, True)
         # heights[j, i]: row j along z, column i along x; stored as it is uploaded (float32).
-        heights = -float(cfg.sDepth) + float(cfg.spHeighConst) * noise
+        heights = -cfg.sDepth + cfg.spHeighConst * noise
         _check_finite(cfg, heights, "sand", "sDepth, spHeighConst, spFreq, spPersist, spAmpl and sandNoiseScale")
         self.heights = heights.astype(np.float32)
 
@@ -120,7 +120,7 @@ class SandSurface:
 
 def rock_template(cfg, perm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The rock template mesh (vertices float32 (N, 8), indices uint32); see module doc."""
-    n = int(cfg.rockGrid)
+    n = cfg.rockGrid
     g = np.linspace(-1.0, 1.0, n + 1)
     u, v = np.meshgrid(g, g)  # u along +x (column i), v along +z (row j)
     # Square -> disc (elliptical grid mapping): the square's edge lands on the unit circle.
@@ -134,15 +134,15 @@ def rock_template(cfg, perm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     dome = np.array([math.cos(t) for t in theta]).reshape(rho.shape)
     scale = np.where(rho > 0.0, ring / np.where(rho > 0.0, rho, 1.0), 1.0)
     hx, hz = dx * scale, dz * scale  # unit hemisphere point (hx, dome, hz)
-    radius = float(cfg.rockSize)
+    radius = cfg.rockSize
     noise = fbm3_points((radius * hx).ravel(), (radius * dome).ravel(), (radius * hz).ravel(), perm,
-                        int(cfg.rpOctaves), float(cfg.rpPersist), float(cfg.rpFreq), float(cfg.rpAmpl),
+                        cfg.rpOctaves, cfg.rpPersist, cfg.rpFreq, cfg.rpAmpl,
                         True).reshape(rho.shape)
     bump = np.maximum(ROCK_MIN_BUMP, 1.0 + noise)  # radial displacement: lumps, an uneven outline
     edge = (np.abs(u) == 1.0) | (np.abs(v) == 1.0)
     x = radius * hx * bump
     z = radius * hz * bump
-    y = np.where(edge, 0.0, float(cfg.rpHeighConst) * dome * bump)  # the rim sits exactly at the base
+    y = np.where(edge, 0.0, cfg.rpHeighConst * dome * bump)  # the rim sits exactly at the base
     pos = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
     _check_finite(cfg, pos, "rock", "rockSize, rpHeighConst, rpFreq, rpPersist and rpAmpl")
     uv = np.stack([(u.ravel() + 1.0) / 2.0, (v.ravel() + 1.0) / 2.0], axis=1)
@@ -174,11 +174,11 @@ def rock_offsets(cfg, rng: np.random.Generator, sand: SandSurface, template: np.
     """rocksNum rows (x, y, z, scale), float32; see module doc. Raises UserError when the
     rocks cannot be placed without overlapping."""
     radius = rock_footprint(template)
-    r_min = PLACE_MIN * float(cfg.srFog) + ROCK_SCALE[1] * radius
-    r_max = max(r_min, PLACE_MAX * float(cfg.srFog))
-    rim = rock_rim(template, int(cfg.rockGrid))
+    r_min = PLACE_MIN * cfg.srFog + ROCK_SCALE[1] * radius
+    r_max = max(r_min, PLACE_MAX * cfg.srFog)
+    rim = rock_rim(template, cfg.rockGrid)
     rows = []
-    for _ in range(int(cfg.rocksNum)):
+    for _ in range(cfg.rocksNum):
         for _try in range(PLACE_TRIES):
             x, z = _polar(rng, r_min, r_max)
             s = rng.uniform(*ROCK_SCALE)
@@ -224,24 +224,24 @@ def seaweed_layout(cfg, rng: np.random.Generator, sand: SandSurface, rocks: np.n
     with a random turn and a height of 0.7..1.3 * swQuadHeight. A bundle whose quads would
     reach into a rock (rows x, y, z, scale of ``rocks``; footprint scale * rock_radius) is
     drawn again, up to PLACE_TRIES times (then it stays where the last try put it)."""
-    r_cluster = float(cfg.swClusterRadius)
-    r_min = PLACE_MIN * float(cfg.srFog) + r_cluster
-    r_max = max(r_min, PLACE_MAX * float(cfg.srFog) - r_cluster)
-    width = float(cfg.swQuadWidth)
+    r_cluster = cfg.swClusterRadius
+    r_min = PLACE_MIN * cfg.srFog + r_cluster
+    r_max = max(r_min, PLACE_MAX * cfg.srFog - r_cluster)
+    width = cfg.swQuadWidth
     rocks = np.zeros((0, 4)) if rocks is None else np.asarray(rocks, np.float64)
     verts, indices = [], []
-    for _ in range(int(cfg.sClustersNum)):
+    for _ in range(cfg.sClustersNum):
         for _try in range(PLACE_TRIES):  # a centre outside the rocks leaves room around it
             cx, cz = _polar(rng, r_min, r_max)
             if _clear_of_rocks(cx, cz, rocks, rock_radius, 0.5 * width):
                 break
-        for _ in range(int(cfg.swNum)):
+        for _ in range(cfg.swNum):
             for _try in range(PLACE_TRIES):
                 dx, dz = _polar(rng, 0.0, r_cluster)
                 if _clear_of_rocks(cx + dx, cz + dz, rocks, rock_radius, 0.5 * width):
                     break
             angle = rng.uniform(0.0, math.pi / 3.0)
-            height = rng.uniform(0.7, 1.3) * float(cfg.swQuadHeight)
+            height = rng.uniform(0.7, 1.3) * cfg.swQuadHeight
             bundle, idx = seaweed_bundle(height, width, angle)
             bundle[:, 0] += cx + dx
             bundle[:, 2] += cz + dz
@@ -259,9 +259,9 @@ def bubble_generators(cfg, rng: np.random.Generator) -> np.ndarray:
     """bGenNum world positions (float32 (bGenNum, 3)) at y = -bDepth, uniform by area at
     [0.1, 0.9] * srFog from the viewer."""
     rows = []
-    for _ in range(int(cfg.bGenNum)):
-        x, z = _polar(rng, PLACE_MIN * float(cfg.srFog), PLACE_MAX * float(cfg.srFog))
-        rows.append((x, -float(cfg.bDepth), z))
+    for _ in range(cfg.bGenNum):
+        x, z = _polar(rng, PLACE_MIN * cfg.srFog, PLACE_MAX * cfg.srFog)
+        rows.append((x, -cfg.bDepth, z))
     return np.array(rows, dtype=np.float32).reshape(-1, 3)
 
 

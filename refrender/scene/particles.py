@@ -33,7 +33,7 @@ RAY_COLUMNS = ("x", "y", "z", "lifetime", "visibility", "max_visibility", "step"
 
 def bubble_start(cfg, rng: np.random.Generator) -> np.ndarray:
     """float32 (bubblesPerGen, 9) in BUBBLE_COLUMNS order."""
-    n = int(cfg.bubblesPerGen)
+    n = cfg.bubblesPerGen
     # Offsets uniform in a ball: a direction (normalised Gaussian) times r = R u^(1/3).
     g = rng.normal(size=(n, 3))
     length = np.sqrt((g * g).sum(axis=1))
@@ -45,7 +45,7 @@ def bubble_start(cfg, rng: np.random.Generator) -> np.ndarray:
     radius = rng.uniform(*BUBBLE_RADIUS, size=n)
     # eq. 26, 27 with the effective density of a bubble (air plus the water it drags along):
     # air's own 1.2 kg/m^3 would give an acceleration of 8,000 m/s^2 (docs/scene.md)
-    mass = float(cfg.bubbleDensity) * (4.0 / 3.0) * math.pi * (radius * radius * radius)
+    mass = cfg.bubbleDensity * (4.0 / 3.0) * math.pi * (radius * radius * radius)
     phase = rng.uniform(0.0, 1.0, size=n)
     cols = [offset, velocity, radius[:, None], mass[:, None], phase[:, None]]
     return np.concatenate(cols, axis=1).astype(np.float32)
@@ -53,13 +53,13 @@ def bubble_start(cfg, rng: np.random.Generator) -> np.ndarray:
 
 def ray_start(cfg, rng: np.random.Generator) -> np.ndarray:
     """float32 (raysNum, 8) in RAY_COLUMNS order; x, z uniform by area within srFog."""
-    n = int(cfg.raysNum)
-    r = float(cfg.srFog) * np.sqrt(rng.uniform(size=n))
+    n = cfg.raysNum
+    r = cfg.srFog * np.sqrt(rng.uniform(size=n))
     a = rng.uniform(0.0, 2.0 * math.pi, size=n)
     x = r * np.array([math.cos(t) for t in a])
     z = r * np.array([math.sin(t) for t in a])
-    y = np.full(n, float(cfg.wLvlHeight))
-    lifetime = rng.integers(int(cfg.rayLifeMin), int(cfg.rayLifeMax) + 1, size=n).astype(np.float64)
+    y = np.full(n, cfg.wLvlHeight)
+    lifetime = rng.integers(cfg.rayLifeMin, cfg.rayLifeMax + 1, size=n).astype(np.float64)
     max_vis = rng.uniform(*RAY_VISIBILITY, size=n)
     visibility = rng.uniform(size=n) * max_vis
     step = max_vis / (lifetime * 2.0)  # eq. (21)

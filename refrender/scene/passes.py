@@ -65,7 +65,7 @@ def draws(pass_name: str) -> list[Draw]:
 
 
 def instance_count(draw: Draw, cfg) -> int:
-    return draw.instances if isinstance(draw.instances, int) else int(getattr(cfg, draw.instances))
+    return draw.instances if isinstance(draw.instances, int) else getattr(cfg, draw.instances)
 
 
 def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trace):
@@ -189,7 +189,7 @@ def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_di
     mv = model_view(yaw, pitch)
     view = view_from_model_view(mv)
     proj = perspective()
-    light = light_direction(cfg) * float(cfg.rayLength)
+    light = light_direction(cfg) * cfg.rayLength
     return {"vp": proj @ view, "view": view, "projection": proj, "mv": mv, "seaColor": cfg.seaColor,
             "fogDistance": fog_distance, "sway": frame_state.sway, "light": view @ np.array([*light, 0.0]),
             "generators": scene.assets.buffers["bubble_generators"]}
@@ -214,7 +214,7 @@ def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: 
         n = instance_count(draw, cfg)
         if n == 0 or len(attribs) == 0 or (indices is not None and len(indices) == 0):
             continue
-        values = animated_uniform_values(scene, state, yaw, pitch, float(getattr(cfg, FOG_KEYWORD[draw.object])))
+        values = animated_uniform_values(scene, state, yaw, pitch, getattr(cfg, FOG_KEYWORD[draw.object]))
         u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
         rows = _issue(fb, draw, attribs, indices, u, _textures(scene, draw.textures, gbuffer), n, trace)
         if trace is not None:
@@ -224,28 +224,16 @@ def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: 
 
 # --- the draw table as data (the asset bundle's "draws", docs/assets.md) -------------------
 
-_ENUM_NAMES = {
-    "mode": {gl.TRIANGLES: "TRIANGLES", gl.POINTS: "POINTS"},
-    "depth_func": {v: n for n in ("NEVER", "LESS", "EQUAL", "LEQUAL", "GREATER", "NOTEQUAL", "GEQUAL", "ALWAYS")
-                   for v in (getattr(gl, n),)},
-    "factor": {v: n for n in ("ZERO", "ONE", "SRC_COLOR", "ONE_MINUS_SRC_COLOR", "SRC_ALPHA", "ONE_MINUS_SRC_ALPHA",
-                              "DST_ALPHA", "ONE_MINUS_DST_ALPHA", "DST_COLOR", "ONE_MINUS_DST_COLOR")
-               for v in (getattr(gl, n),)},
-    "equation": {v: n for n in ("FUNC_ADD", "FUNC_SUBTRACT", "FUNC_REVERSE_SUBTRACT", "MIN", "MAX")
-                 for v in (getattr(gl, n),)},
-}
-
-
 def state_dict(state: gl.State) -> dict:
     """The GL state of a draw with GL's enum names (every field, defaults included)."""
-    return {"depth_test": state.depth_test, "depth_func": _ENUM_NAMES["depth_func"][state.depth_func],
-            "depth_mask": state.depth_mask, "cull_face": state.cull_face,
-            "blend": state.blend, "blend_src": _ENUM_NAMES["factor"][state.blend_src],
-            "blend_dst": _ENUM_NAMES["factor"][state.blend_dst],
-            "blend_equation": _ENUM_NAMES["equation"][state.blend_equation],
-            "front_face": "CCW" if state.front_face == gl.CCW else "CW",
-            "provoking_vertex": "LAST_VERTEX_CONVENTION"
-            if state.provoking_vertex == gl.LAST_VERTEX_CONVENTION else "FIRST_VERTEX_CONVENTION"}
+    name = gl.enum_name
+    return {"depth_test": state.depth_test, "depth_func": name(state.depth_func, "depth_func"),
+            "depth_mask": state.depth_mask, "cull_face": state.cull_face, "cull_mode": name(state.cull_mode, "face"),
+            "blend": state.blend, "blend_src": name(state.blend_src, "blend_factor"),
+            "blend_dst": name(state.blend_dst, "blend_factor"),
+            "blend_equation": name(state.blend_equation, "blend_equation"),
+            "front_face": name(state.front_face, "winding"),
+            "provoking_vertex": name(state.provoking_vertex, "provoking_vertex")}
 
 
 def draw_table(cfg) -> list[dict]:
@@ -253,7 +241,7 @@ def draw_table(cfg) -> list[dict]:
     rows = []
     for d in DRAWS:
         rows.append({"pass": d.pass_name, "object": d.object, "program": d.program,
-                     "mode": _ENUM_NAMES["mode"][d.mode], "vertices": d.vertices, "indices": d.indices,
+                     "mode": gl.enum_name(d.mode, "mode"), "vertices": d.vertices, "indices": d.indices,
                      "instances": instance_count(d, cfg),
                      "instances_from": d.instances if isinstance(d.instances, str) else None,
                      "state": state_dict(d.state), "textures": list(d.textures),

@@ -18,19 +18,15 @@ from refrender.scene.animation import Animation
 from refrender.scene.assets import build_assets
 from refrender.scene.shaders import final as SF
 
-_ENUMS = {"2D": gl.TEXTURE_2D, "3D": gl.TEXTURE_3D}
-_FORMATS = {"RGBA8": gl.RGBA8, "RGBA32F": gl.RGBA32F, "R8": gl.R8, "R32F": gl.R32F}
 
 
 def upload_texture(asset) -> gl.Texture:
     """glTexImage + glTexParameter of one TextureAsset."""
     layers, height, width, _ = asset.data.shape
-    target = _ENUMS[asset.target]
-    tex = gl.Texture(target, width, height, depth=layers if target == gl.TEXTURE_3D else 1,
-                     internal_format=_FORMATS[asset.internal_format], data=asset.data)
-    tex.set_parameters(min_filter=getattr(gl, asset.min_filter), mag_filter=getattr(gl, asset.mag_filter),
-                       wrap_s=getattr(gl, asset.wrap_s), wrap_t=getattr(gl, asset.wrap_t),
-                       wrap_r=getattr(gl, asset.wrap_r), border_color=asset.border_color)
+    tex = gl.Texture(asset.target, width, height, depth=layers if asset.target == gl.TEXTURE_3D else 1,
+                     internal_format=asset.internal_format, data=asset.data)
+    tex.set_parameters(min_filter=asset.min_filter, mag_filter=asset.mag_filter, wrap_s=asset.wrap_s,
+                       wrap_t=asset.wrap_t, wrap_r=asset.wrap_r, border_color=asset.border_color)
     return tex
 
 
@@ -51,7 +47,7 @@ class Scene:
 
     def time(self, frame: int) -> float:
         """Simulated seconds at a frame: frame-indexed, never the wall clock."""
-        return frame * float(self.cfg.timeStep)
+        return frame * self.cfg.timeStep
 
     def gbuffer(self, size: int | None = None) -> passes.GBuffer:
         size = int(size or self.cfg.winSize)

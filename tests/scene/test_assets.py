@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from refrender import raster as gl
 from refrender.cli import main
 from refrender.errors import UserError
 from refrender.scene.assets import build_assets, export_assets, load_bundle
@@ -21,7 +22,7 @@ from refrender.scene.config import Config
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = dict(textureWHD=16, texSize=32, sandGrid=24, rocksNum=8, sClustersNum=3, swNum=4, bGenNum=5,
              raysNum=40, swTexSize=32, sHeight=30.0, sWidth=4.0, bubbleTexSize=16, rayTexSize=8)
-FILTERS = {"LINEAR", "NEAREST"}
+FILTERS = {gl.LINEAR, gl.NEAREST}
 
 
 @pytest.fixture(scope="module")
@@ -45,20 +46,20 @@ def test_every_texture_as_the_contract_says(default):
     for name, tex in t.items():
         assert tex.name == name and tex.min_filter in FILTERS and tex.mag_filter in FILTERS
         assert tex.data.ndim == 4 and tex.data.flags.c_contiguous
-        want = (np.float32, "RGBA32F") if name == "rock_offsets" else (np.uint8, "RGBA8")
+        want = (np.float32, gl.RGBA32F) if name == "rock_offsets" else (np.uint8, gl.RGBA8)
         assert (tex.data.dtype, tex.internal_format) == want and tex.data.shape[3] == 4
-        assert tex.target == ("3D" if name == "caustics" else "2D")
-        if tex.target == "2D":
+        assert tex.target == (gl.TEXTURE_3D if name == "caustics" else gl.TEXTURE_2D)
+        if tex.target == gl.TEXTURE_2D:
             assert tex.data.shape[0] == 1
-    for name in ("sand", "green"):  # SCENE.md: REPEAT, LINEAR
-        assert (t[name].wrap_s, t[name].wrap_t, t[name].min_filter) == ("REPEAT", "REPEAT", "LINEAR")
+    for name in ("sand", "green"):  # the original's REPEAT, LINEAR
+        assert (t[name].wrap_s, t[name].wrap_t, t[name].min_filter) == (gl.REPEAT, gl.REPEAT, gl.LINEAR)
     assert t["caustics"].data.shape == (cfg.textureWHD,) * 3 + (4,)
-    assert {t["caustics"].wrap_s, t["caustics"].wrap_t, t["caustics"].wrap_r} == {"REPEAT"}
-    assert t["bubble"].wrap_s == t["bubble"].wrap_t == "CLAMP_TO_EDGE"
-    assert t["ray"].wrap_s == t["ray"].wrap_t == "CLAMP_TO_BORDER" and t["ray"].border_color[3] == 0.0
+    assert {t["caustics"].wrap_s, t["caustics"].wrap_t, t["caustics"].wrap_r} == {gl.REPEAT}
+    assert t["bubble"].wrap_s == t["bubble"].wrap_t == gl.CLAMP_TO_EDGE
+    assert t["ray"].wrap_s == t["ray"].wrap_t == gl.CLAMP_TO_BORDER and t["ray"].border_color[3] == 0.0
     offsets = t["rock_offsets"]
     assert offsets.data.shape == (1, 1, cfg.rocksNum, 4)
-    assert (offsets.min_filter, offsets.mag_filter, offsets.wrap_s) == ("NEAREST", "NEAREST", "CLAMP_TO_EDGE")
+    assert (offsets.min_filter, offsets.mag_filter, offsets.wrap_s) == (gl.NEAREST, gl.NEAREST, gl.CLAMP_TO_EDGE)
 
 
 def test_every_buffer_as_the_contract_says(default):
