@@ -20,6 +20,7 @@ so refrender's arrays and the port's compare directly.
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 
@@ -28,7 +29,7 @@ from refrender.errors import UserError
 from refrender.scene import passes
 from refrender.scene.animation import Animation
 from refrender.scene.shaders import final as SF
-from refrender.scene.shaders.programs import SCENE_PROGRAMS, STAGES
+from refrender.scene.shaders.programs import SCENE_PROGRAMS, STAGES, glsl_files, read_glsl
 
 _TARGETS = {"2D": gl.TEXTURE_2D, "3D": gl.TEXTURE_3D}
 _MODES = {gl.TRIANGLES: 0x0004, gl.POINTS: 0x0000}
@@ -38,22 +39,22 @@ class ShaderCompileError(UserError):
     """A GLSL stage that the driver refused, with its log mapped to file and line."""
 
 
-def _compile_error(program, stage, source, log):
-    """'program: file line N: message' for each error line of the driver's log (Mesa writes
-    '0:LINE(COLUMN): error: ...'); lines of the composed source map back to its files."""
+def _compile_error(program, stage, source, log, where):
+    """'FILE:LINE: error: ...' for each error line of the driver's log (Mesa writes
+    '0:LINE(COLUMN): error: ...', NVIDIA '0(LINE) : error C...'); lines of the composed
+    source map back to its files, named as `where(file)` gives them."""
     starts = [(i, line[8:]) for i, line in enumerate(source.splitlines(), 1) if line.startswith("// ---- ")]
 
-    def where(n):
+    def locate(n):
         for first, name in reversed(starts):
             if n > first:
-                return f"{name} line {n - first}"
-        return f"generated declarations line {n}"
+                return f"{where(name)}:{n - first}"
+        return f"(declarations generated from the program's Interface):{n}"
     out = []
-    for m in re.finditer(r"\d+:(\d+)\(\d+\): (error: .*)", log):
-        out.append(f"{where(int(m.group(1)))}: {m.group(2)}")
+    for m in re.finditer(r"^\s*\d+[:(](\d+)[^:]*: *((?:error|ERROR).*)$", log, re.M):
+        out.append(f"{locate(int(m.group(1)))}: {m.group(2).strip()}")
     detail = "; ".join(out) or log.strip().splitlines()[-1]
-    return ShaderCompileError(f"refrender/scene/shaders: program {program.name!r}, {stage} shader does not "
-                              f"compile on this GL: {detail}")
+    return ShaderCompileError(f"program {program.name!r}, {stage} shader does not compile on this GL: {detail}")
 
 
 def uniform_bytes(interface, values: dict) -> dict:
@@ -76,10 +77,13 @@ def uniform_bytes(interface, values: dict) -> dict:
 class ScenePort:
     """The scene's three passes on a GL 4.3 context (module doc)."""
 
-    def __init__(self, assets, twin=None):
+    def __init__(self, assets, twin=None, shaders=None):
+        """shaders: a folder of GLSL files read instead of the shipped ones (same names;
+        `refrender port shaders -o DIR` writes a copy to edit); None: the shipped port."""
         from refrender.port.twin import GLTwin
 
         self.twin = twin if twin is not None else GLTwin()
+        self.shaders = None if shaders is None else Path(shaders)
         self.assets = assets
         self.cfg = assets.config
         self.animation = Animation(self.cfg, assets)
@@ -107,7 +111,7 @@ class ScenePort:
 
             p = SCENE_PROGRAMS[name]
             sizes = {"generators": max(len(self.assets.buffers["bubble_generators"]), 1)}
-            sources = {stage: p.glsl_source(stage, sizes) for stage in STAGES if stage in p.glsl}
+            sources = {stage: p.glsl_source(stage, sizes, self._read) for stage in STAGES if stage in p.glsl}
             try:
                 self._programs[name] = self.twin.ctx.program(
                     vertex_shader=sources["vertex"], fragment_shader=sources["fragment"],
@@ -118,10 +122,24 @@ class ScenePort:
                         self.twin.ctx.program(**_single_stage(stage, source))
                     except moderngl.Error as stage_exc:
                         if "Compiler failed" in str(stage_exc):
-                            raise _compile_error(p, stage, source, str(stage_exc)) from None
-                raise ShaderCompileError(f"refrender/scene/shaders: program {name!r} does not link on this "
-                                         f"GL: {str(exc).strip().splitlines()[-1]}") from None
+                            raise _compile_error(p, stage, source, str(stage_exc), self._where) from None
+                raise ShaderCompileError(f"program {name!r} does not link on this GL: "
+                                         f"{str(exc).strip().splitlines()[-1]}") from None
         return self._programs[name]
+
+    def _read(self, name: str) -> str:
+        if self.shaders is None:
+            return read_glsl(name)
+        path = self.shaders / name
+        try:
+            return path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise UserError(f"{path}: no such GLSL file (the port needs {', '.join(glsl_files())})") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise UserError(f"{path}: cannot read it as UTF-8 text ({exc})") from None
+
+    def _where(self, name: str) -> str:
+        return f"refrender/scene/shaders/{name}" if self.shaders is None else str(self.shaders / name)
 
     def _vertex_array(self, program_name, key, rows, indices):
         """A VAO with the rows bound by the program's declared attributes (location i = attribute
@@ -161,10 +179,11 @@ class ScenePort:
         return tuple(gbuffer[n.split(":")[1]] if n.startswith("gbuffer:") else self.textures[n] for n in names)
 
     # --- the passes ---------------------------------------------------------------------
-    def static_pass(self, size: int) -> dict:
+    def static_pass(self, size: int, read_back: bool = True) -> dict:
         """The G-buffer: three cube maps rendered face by face (glFramebufferTexture2D), each
         face with its own DEPTH24 buffer. Returns the read-back arrays and keeps the cube
-        maps (NEAREST, CLAMP_TO_EDGE) in the result's "textures" for the final pass."""
+        maps (NEAREST, CLAMP_TO_EDGE) in the result's "textures" for the final pass.
+        read_back=False returns only "textures" (tools/bench_scene.py times the draws)."""
         n = int(size)
         cubes = {}
         for name, dtype in (("color", np.uint8), ("normal", np.uint8), ("position", np.float32)):
@@ -183,9 +202,13 @@ class ScenePort:
                 buffers = self.assets.buffers
                 self._draw(fb, draw, buffers[draw.vertices], buffers[draw.indices], values,
                            self._textures(draw.textures), draw.vertices)
+            if not read_back:
+                continue
             for i, k in enumerate(("color", "normal", "position")):
                 faces[k].append(fb.read_color(i))
             depth[face] = fb.depth
+        if not read_back:
+            return {"textures": cubes}
         out = {k: np.stack(v) for k, v in faces.items()}
         out["depth"] = depth
         out["textures"] = cubes

@@ -289,6 +289,8 @@ class GLTwin:
         self.ctx.gc_mode = "auto"
         self.renderer = self.ctx.info["GL_RENDERER"]
         self.version = self.ctx.info["GL_VERSION"]
+        self.vendor = self.ctx.info.get("GL_VENDOR")
+        self.subpixel_bits = self.ctx.info.get("GL_SUBPIXEL_BITS")
         # GL's initial DITHER is on; Mesa ignores it for 8-bit targets, refrender never
         # dithers (GL43.md §13 item 17): switch it off so nothing depends on it.
         self.raw.glDisable(GL_DITHER)

@@ -35,14 +35,27 @@ class SceneProgram:
     def program(self) -> gl.Program:
         return gl.Program(self.vertex, self.fragment, geometry=self.geometry, interface=self.interface)
 
-    def glsl_source(self, stage: str, array_sizes=None) -> str:
-        """The complete GLSL 4.30 source of one stage of the twin."""
+    def glsl_source(self, stage: str, array_sizes=None, read=None) -> str:
+        """The complete GLSL 4.30 source of one stage of the twin. read(name) -> text reads
+        one file (default: the shipped one, read_glsl); `refrender port run --shaders DIR`
+        passes a reader of DIR."""
+        read = read or read_glsl
         parts = [GLSL_VERSION, f"// refrender program '{self.name}', {stage} shader: declarations "
                                "generated from its Interface", self.interface.glsl_declarations(stage, array_sizes)]
         for name in self.glsl[stage]:
             parts.append(f"// ---- {name}")
-            parts.append(resources.files(__package__).joinpath(name).read_text(encoding="utf-8"))
+            parts.append(read(name))
         return "\n".join(parts)
+
+
+def read_glsl(name: str) -> str:
+    """The text of a shipped GLSL file of this folder (package data)."""
+    return resources.files(__package__).joinpath(name).read_text(encoding="utf-8")
+
+
+def glsl_files() -> list[str]:
+    """Every GLSL file the programs use, sorted."""
+    return sorted({name for p in SCENE_PROGRAMS.values() for files in p.glsl.values() for name in files})
 
 
 STATIC_FRAGMENT_LIBS = ("gbuffer.glsl",)
