@@ -10,7 +10,7 @@ from refrender import __version__
 from refrender.errors import UserError
 
 # (subcommand module, in the order --help lists them)
-COMMANDS = ["render", "animate", "gbuffer", "assets", "config"]
+COMMANDS = ["render", "animate", "gbuffer", "assets", "config", "port"]
 
 DESCRIPTION = """\
 refrender renders an animated underwater skybox (sand, rocks, seaweed, bubbles,
@@ -27,6 +27,7 @@ examples:
   refrender gbuffer -o gbuffer/            # the cube-map G-buffer, as images and arrays
   refrender assets -o assets/              # every generated texture and buffer
   refrender config show                    # the effective settings, as a config file
+  refrender port run -o run/ --size 48     # the shipped GLSL port on this machine's OpenGL
 
 Run 'refrender COMMAND --help' for the options of one command.
 """

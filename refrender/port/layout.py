@@ -1,0 +1,304 @@
+"""The exchange layout of a port's output (docs/porting.md, "The exchange layout").
+
+One folder per run: run.json (what was rendered, by which GL) and one file per stage:
+
+    gbuffer/<face>/color.png  normal.png  position.npy  depth.npy     faces posx negx posy negy posz negz
+    final/albedo.png  lit.png  caustics.png  surface.png  fog.png  all.png
+    animated/seaweed.png  bubbles.png  rays.png
+    frame.png
+
+8-bit stages are RGBA PNGs, position float32 (N, N, 4) .npy, depth the DEPTH24 integers
+(N, N) uint32 .npy. Cube faces are stored as read back (row 0 = t = 0, the first row
+glReadPixels returns); window images upright (row 0 = the top row, GL window y = N - 1).
+
+    write_run(folder, meta, arrays)   every stage, atomically (a temporary sibling, renamed)
+    read_run(folder, select=None)     -> Run; bad input raises UserError naming what is wrong
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import json
+import os
+import shutil
+import tempfile
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from refrender.errors import UserError
+from refrender.scene.shaders import final as SF
+
+FORMAT, VERSION = "refrender-port-run", 1
+FACES = ("posx", "negx", "posy", "negy", "posz", "negz")
+FACE_LABELS = dict(zip(FACES, ("+X", "-X", "+Y", "-Y", "+Z", "-Z")))
+ATTACHMENTS = ("color", "normal", "position", "depth")
+FINAL_TERMS = {"albedo": 0, "lit": SF.LIGHT, "caustics": SF.LIGHT | SF.CAUSTICS, "surface": SF.SURFACE,
+               "fog": SF.LIGHT | SF.FOG, "all": SF.ALL_TERMS}
+ANIMATED_OBJECTS = ("seaweed", "bubbles", "rays")
+# what each attachment holds: format, file suffix, dtype, channels (None: a 2D array)
+FORMATS = {"color": "unorm8", "normal": "unorm8", "position": "float32", "depth": "depth24"}
+SUFFIX = {"unorm8": ".png", "float32": ".npy", "depth24": ".npy"}
+DTYPE = {"unorm8": np.dtype("|u1"), "float32": np.dtype("<f4"), "depth24": np.dtype("<u4")}
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One stage: a G-buffer attachment of one face, or a window image of the final and
+    animated passes (terms: the final pass's `terms` uniform; objects: the animated draws)."""
+    name: str
+    fmt: str
+    face: int | None = None
+    attachment: str | None = None
+    terms: int = SF.ALL_TERMS
+    objects: tuple = ()
+
+    @property
+    def file(self) -> str:
+        return self.name + SUFFIX[self.fmt]
+
+    @property
+    def is_face(self) -> bool:
+        return self.face is not None
+
+    def shape(self, size: int) -> tuple:
+        return (size, size) if self.fmt == "depth24" else (size, size, 4)
+
+    def where(self, x: int, row: int, size: int) -> str:
+        """Words for the value at file column x, file row `row`."""
+        if self.is_face:
+            return f"face {FACE_LABELS[FACES[self.face]]} texel (s index {x}, t index {row})"
+        return f"pixel x={x}, row {row} from the top (GL window y={size - 1 - row})"
+
+
+def stages() -> list[Stage]:
+    """Every stage of a run, in the layout's order."""
+    out = [Stage(f"gbuffer/{face}/{a}", FORMATS[a], face=i, attachment=a)
+           for i, face in enumerate(FACES) for a in ATTACHMENTS]
+    out += [Stage(f"final/{name}", "unorm8", terms=terms) for name, terms in FINAL_TERMS.items()]
+    out += [Stage(f"animated/{obj}", "unorm8", objects=(obj,)) for obj in ANIMATED_OBJECTS]
+    out.append(Stage("frame", "unorm8", objects=ANIMATED_OBJECTS))
+    return out
+
+
+STAGES = {s.name: s for s in stages()}
+
+
+def select_stages(patterns=None) -> list[Stage]:
+    """The stages whose names match one of the fnmatch patterns (all for None)."""
+    if not patterns:
+        return stages()
+    chosen = [s for s in stages() if any(fnmatch.fnmatchcase(s.name, p) for p in patterns)]
+    if not chosen:
+        raise UserError(f"--stages {','.join(patterns)}: matches no stage; stages are named like "
+                        "gbuffer/posx/color, final/lit, animated/bubbles, frame (docs/porting.md)")
+    return chosen
+
+
+# ----------------------------------------------------------------------------- writing
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _save(path: Path, stage: Stage, array: np.ndarray) -> None:
+    array = np.ascontiguousarray(array)
+    if array.dtype != DTYPE[stage.fmt] or array.shape != stage.shape(array.shape[0]):
+        raise ValueError(f"{stage.name}: expected {DTYPE[stage.fmt]} {stage.shape(array.shape[0])}, "
+                         f"got {array.dtype} {array.shape}")
+    if stage.fmt == "unorm8":
+        Image.fromarray(array, "RGBA").save(path, format="PNG", compress_level=6)
+    else:
+        np.save(path, array, allow_pickle=False)
+
+
+def write_run(folder, meta: dict, arrays: dict) -> Path:
+    """Write run.json (meta) and every stage in `arrays` (name -> array in the layout's
+    orientation) atomically (atomic_folder)."""
+    with atomic_folder(folder, "run.json") as tmp:
+        for name, array in arrays.items():
+            stage = STAGES[name]
+            path = tmp / stage.file
+            path.parent.mkdir(parents=True, exist_ok=True)
+            _save(path, stage, array)
+        (tmp / "run.json").write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    return Path(folder)
+
+
+@contextmanager
+def atomic_folder(folder, marker: str):
+    """Yield a temporary sibling of `folder` to fill; on success it replaces `folder`, on
+    any error it is removed, so a failure leaves no partial output. An existing `folder`
+    is replaced only when it is empty or holds `marker` (an earlier output of the same
+    command). Folders and files follow the umask."""
+    folder = check_output(folder, marker)
+    parent = folder.parent
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".tmp", dir=parent))
+    except OSError as exc:
+        raise UserError(f"{folder}: cannot create a folder in {parent} ({exc.strerror})") from None
+    try:
+        os.chmod(tmp, 0o777 & ~_umask())
+        yield tmp
+        _replace_folder(tmp, folder)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def atomic_file_text(path, text: str) -> Path:
+    """Write a text file under a temporary name in its folder, then rename it (the umask applies)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise UserError(f"{path}: cannot write it ({exc.strerror})") from None
+    return path
+
+
+def check_output(folder, marker: str) -> Path:
+    """UserError unless `folder` can be written by atomic_folder (checked before long work)."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise UserError(f"{folder}: exists and is not a folder")
+    if folder.is_dir() and any(folder.iterdir()) and not (folder / marker).exists():
+        raise UserError(f"{folder}: exists, is not empty and has no {marker}: not an earlier output of "
+                        "this command; choose another -o")
+    if not folder.parent.is_dir():
+        raise UserError(f"{folder}: folder {folder.parent} does not exist")
+    return folder
+
+
+def _replace_folder(new: Path, folder: Path) -> None:
+    if not folder.exists():
+        os.rename(new, folder)
+        return
+    old = new.with_name(new.name[:-4] + ".old")
+    os.rename(folder, old)
+    os.rename(new, folder)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+# ----------------------------------------------------------------------------- reading
+
+@dataclass
+class Run:
+    folder: Path
+    meta: dict
+    cfg: object
+    size: int
+    frame: int
+    yaw: float
+    pitch: float
+    arrays: dict          # stage name -> array
+
+
+def _field(meta, path, key, kinds, what):
+    value = meta.get(key)
+    if value is None or isinstance(value, bool) or not isinstance(value, kinds):
+        raise UserError(f"{path}: \"{key}\": expected {what}, got {json.dumps(value)}")
+    return value
+
+
+def read_meta(folder) -> tuple[dict, object]:
+    """(run.json as a dict, its Config); UserError names the key and what was expected."""
+    folder = Path(folder)
+    path = folder / "run.json"
+    if not folder.is_dir():
+        raise UserError(f"{folder}: no such folder (expected a port run: docs/porting.md)")
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UserError(f"{path}: missing; a port run folder starts with run.json (docs/porting.md)") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        line = getattr(exc, "lineno", None)
+        raise UserError(f"{path}{f' line {line}' if line else ''}: not valid UTF-8 JSON ({exc})") from None
+    if not isinstance(meta, dict):
+        raise UserError(f"{path}: expected a JSON object")
+    if meta.get("format") != FORMAT or meta.get("version") != VERSION:
+        raise UserError(f"{path}: expected \"format\": \"{FORMAT}\", \"version\": {VERSION}; got "
+                        f"{json.dumps(meta.get('format'))}, {json.dumps(meta.get('version'))}")
+    size = _field(meta, path, "size", int, "the image and cube-face size in pixels, an integer 1 to 4096")
+    if not 1 <= size <= 4096:
+        raise UserError(f"{path}: \"size\": expected 1 to 4096 pixels, got {size}")
+    frame = _field(meta, path, "frame", int, "the animation frame, an integer >= 0")
+    if frame < 0:
+        raise UserError(f"{path}: \"frame\": expected an integer >= 0, got {frame}")
+    camera = _field(meta, path, "camera", dict, "{\"yaw\": degrees, \"pitch\": degrees}")
+    for key in ("yaw", "pitch"):
+        _field(camera, f"{path}: \"camera\"", key, (int, float), "a number of degrees")
+    gl = _field(meta, path, "gl", dict, "{\"GL_RENDERER\": ..., \"GL_VERSION\": ...}")
+    for key in ("GL_RENDERER", "GL_VERSION"):
+        _field(gl, f"{path}: \"gl\"", key, str, "the string glGetString returns")
+    bits = gl.get("GL_SUBPIXEL_BITS")
+    if bits is not None and (isinstance(bits, bool) or not isinstance(bits, int) or not 0 <= bits <= 16):
+        raise UserError(f"{path}: \"gl\": \"GL_SUBPIXEL_BITS\": expected glGetIntegerv's integer, got {bits!r}")
+    cfg = config_from_json(_field(meta, path, "config", dict, "every config keyword with its value"), path)
+    if cfg.winSize != size:
+        raise UserError(f"{path}: \"size\" {size} differs from \"config\" winSize {cfg.winSize}")
+    return meta, cfg
+
+
+def config_from_json(values: dict, path) -> object:
+    """A Config from run.json's "config": every keyword, each checked as a config file's."""
+    from refrender.scene.config import KEYWORDS, Config, check_value, lookup_keyword
+
+    named = {}
+    for name, value in values.items():
+        kw = lookup_keyword(name, f"{path}: \"config\"")
+        named[kw.name] = check_value(kw, value, f"{path}: \"config\"")
+    missing = [kw.name for kw in KEYWORDS if kw.name not in named]
+    if missing:
+        raise UserError(f"{path}: \"config\": missing keywords {', '.join(missing)} (the full effective "
+                        "config is required: 'refrender config show' lists it)")
+    return Config(**named)
+
+
+def read_stage(folder: Path, stage: Stage, size: int):
+    """The stage's array, or a string saying what is wrong with its file."""
+    path = folder / stage.file
+    if not path.is_file():
+        return "missing"
+    want = stage.shape(size)
+    if stage.fmt == "unorm8":
+        try:
+            with Image.open(path) as img:
+                if img.format != "PNG" or img.mode != "RGBA" or img.size != (size, size):
+                    return f"expected a {size}x{size} RGBA 8-bit PNG, got {img.format} {img.mode} {img.size[0]}x{img.size[1]}"
+                return np.asarray(img, np.uint8).copy()
+        except (OSError, SyntaxError) as exc:
+            return f"not a readable PNG ({exc})"
+    try:
+        array = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        return f"not a readable .npy file ({exc})"
+    if array.dtype != DTYPE[stage.fmt] or array.shape != want:
+        return f"expected {DTYPE[stage.fmt].str} {want}, got {array.dtype.str} {array.shape}"
+    return array
+
+
+def read_run(folder, select=None) -> Run:
+    """Read a run folder: run.json and the selected stages (all by default). Every stage
+    file that is missing or malformed is named in one UserError."""
+    folder = Path(folder)
+    meta, cfg = read_meta(folder)
+    size = meta["size"]
+    arrays, problems = {}, []
+    for stage in select or stages():
+        got = read_stage(folder, stage, size)
+        if isinstance(got, str):
+            problems.append(f"{stage.file} ({got})")
+        else:
+            arrays[stage.name] = got
+    if problems:
+        raise UserError(f"{folder}: {len(problems)} stage file(s) unusable: {'; '.join(problems)}")
+    camera = meta["camera"]
+    return Run(folder, meta, cfg, size, meta["frame"], float(camera["yaw"]), float(camera["pitch"]), arrays)

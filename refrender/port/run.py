@@ -1,0 +1,96 @@
+"""Every stage of the exchange layout, from the shipped GLSL port or from refrender.
+
+    arrays = port_stages(ScenePort(assets), size, frame, yaw, pitch)   # the GLSL port on this GL
+    arrays = reference_stages(Scene(cfg), size, frame, yaw, pitch)     # refrender
+    write_run(folder, run_meta(cfg, size, frame, yaw, pitch, port.twin), arrays)
+
+Both return {stage name: array} in the layout's orientation (refrender.port.layout):
+cube faces as read back (row 0 = t = 0), window images upright (row 0 = top).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from refrender.port import layout
+from refrender.scene import passes
+
+
+@lru_cache(maxsize=2)
+def scene_for(cfg):
+    """refrender's Scene for a config, kept for the next use of the same config in this
+    process (building the assets takes seconds; a Scene's outputs never change)."""
+    from refrender.scene.render import Scene
+
+    return Scene(cfg)
+
+
+def _upright(color: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(color[::-1])
+
+
+def port_stages(port, size: int, frame: int, yaw: float, pitch: float, select=None, advance=None) -> dict:
+    """The selected stages (all by default) rendered by a ScenePort; advance() after each pass."""
+    advance = advance or (lambda note="": None)
+    select = select or layout.stages()
+    g = port.static_pass(size)
+    advance("static pass")
+    out = {}
+    for stage in select:
+        if stage.is_face:
+            out[stage.name] = np.ascontiguousarray(g[stage.attachment][stage.face])
+        else:
+            out[stage.name] = _upright(port.frame(g, frame, yaw, pitch, size, stage.terms, stage.objects))
+            advance(stage.name)
+    return out
+
+
+def reference_image(scene, g, stage, size, frame, yaw, pitch, clip_offset=None) -> np.ndarray:
+    """One window stage by refrender from G-buffer g (clip_offset moves the animated objects'
+    geometry, passes.clip_shift)."""
+    fb, _ = passes.final_pass(scene, g, frame, yaw, pitch, size, stage.terms)
+    if stage.objects:
+        passes.animated_pass(scene, fb, g, frame, yaw, pitch, stage.objects, clip_offset=clip_offset)
+    return _upright(fb.color[0])
+
+
+def reference_stages(scene, size: int, frame: int, yaw: float, pitch: float, select=None, g=None,
+                     clip_offset=None, advance=None) -> dict:
+    """The selected stages rendered by refrender (G-buffer g, or the scene's own)."""
+    advance = advance or (lambda note="": None)
+    select = select or layout.stages()
+    if g is None:
+        g = scene.gbuffer(size) if clip_offset is None else passes.gbuffer_pass(scene, size, clip_offset=clip_offset)[0]
+    advance("static pass")
+    arrays = g.arrays()
+    out = {}
+    for stage in select:
+        if stage.is_face:
+            out[stage.name] = np.ascontiguousarray(arrays[stage.attachment][stage.face])
+        else:
+            out[stage.name] = reference_image(scene, g, stage, size, frame, yaw, pitch, clip_offset)
+            advance(stage.name)
+    return out
+
+
+def run_meta(cfg, size: int, frame: int, yaw: float, pitch: float, twin, port: str, command: str | None = None,
+             stage_names=None) -> dict:
+    """run.json of a run: what was rendered (the full config, size, frame, camera), by which
+    GL (glGetString / glGetIntegerv), by which port, and how to reproduce it."""
+    from refrender.provenance import config_dict, provenance
+
+    meta = {"format": layout.FORMAT, "version": layout.VERSION, "size": int(size), "frame": int(frame),
+            "camera": {"yaw": float(yaw), "pitch": float(pitch)}, "config": config_dict(cfg),
+            "gl": {"GL_RENDERER": twin.renderer, "GL_VERSION": twin.version},
+            "port": port, "provenance": provenance()}
+    if getattr(twin, "vendor", None):
+        meta["gl"]["GL_VENDOR"] = twin.vendor
+    if getattr(twin, "subpixel_bits", None) is not None:
+        meta["gl"]["GL_SUBPIXEL_BITS"] = int(twin.subpixel_bits)
+    if command:
+        meta["command"] = command
+    if stage_names is not None:
+        meta["stages"] = list(stage_names)
+    return meta
