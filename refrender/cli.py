@@ -10,7 +10,7 @@ from refrender import __version__
 from refrender.errors import UserError
 
 # (subcommand module, in the order --help lists them)
-COMMANDS = ["render", "animate", "gbuffer", "assets", "config", "port"]
+COMMANDS = ["render", "animate", "gbuffer", "assets", "config", "port", "compare"]
 
 DESCRIPTION = """\
 refrender renders an animated underwater skybox (sand, rocks, seaweed, bubbles,
@@ -28,6 +28,7 @@ examples:
   refrender assets -o assets/              # every generated texture and buffer
   refrender config show                    # the effective settings, as a config file
   refrender port run -o run/ --size 48     # the shipped GLSL port on this machine's OpenGL
+  refrender compare run/ --report r.html   # a port's output against refrender, stage by stage
 
 Run 'refrender COMMAND --help' for the options of one command.
 """

@@ -24,6 +24,7 @@ port in any language needs beside the asset bundle (docs/porting.md):
 EPILOG = """\
 examples:
   refrender port run -o run48/ --size 48 --frame 10 --pitch -15
+  refrender compare run48/
   refrender port shaders -o glsl/
   refrender port inputs -o inputs/ --frames 0:24
 """
@@ -35,7 +36,7 @@ final-pass term, each animated object, the whole frame) with the shipped GLSL 4.
 port on this machine's OpenGL 4.3 context (EGL, headless first), and write them in
 the exchange layout of docs/porting.md, with run.json naming the config, size,
 frame, camera and GL_RENDERER / GL_VERSION. The folder is written whole or not at
-all.
+all. Then: refrender compare DIR.
 """
 
 SHADERS_DESCRIPTION = """\

@@ -80,9 +80,21 @@ def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trac
 
 # --- static pass ----------------------------------------------------------------------------
 
-def face_uniforms(face: int, cfg) -> dict:
+def clip_shift(clip_offset) -> np.ndarray:
+    """The matrix that moves clip-space geometry by (dx, dy) window pixels of a size-N
+    viewport: x_clip += dx * 2/N * w (clip_offset = (dx * 2/N, dy * 2/N)). Identity for None.
+    Only refrender.port.variants uses it, to render the reference with its geometry
+    displaced by a sub-pixel distance (docs/porting.md, "The gpu profile")."""
+    m = np.eye(4)
+    if clip_offset is not None:
+        m[0, 3], m[1, 3] = clip_offset
+    return m
+
+
+def face_uniforms(face: int, cfg, clip_offset=None) -> dict:
     """The static programs' uniforms for one cube face: vp = f32(P @ V_face) (float64 product)."""
-    return {"vp": perspective() @ cube_face_view(face), "seaColor": cfg.seaColor}
+    vp = perspective() @ cube_face_view(face)
+    return {"vp": vp if clip_offset is None else clip_shift(clip_offset) @ vp, "seaColor": cfg.seaColor}
 
 
 class GBuffer:
@@ -114,11 +126,12 @@ def _textures(scene, names, gbuffer=None):
                  for n in names)
 
 
-def gbuffer_pass(scene, size: int, trace=None) -> tuple[GBuffer, list]:
+def gbuffer_pass(scene, size: int, trace=None, clip_offset=None) -> tuple[GBuffer, list]:
     """Render sea, sand and rocks into the six faces (glFramebufferTexture2D per face).
 
     Returns (G-buffer, records): with trace=(face, x, y), records lists (object, fragments)
-    per static draw, raster's pixel-trace records of that texel; else it is empty."""
+    per static draw, raster's pixel-trace records of that texel; else it is empty.
+    clip_offset: see clip_shift."""
     g = GBuffer(size)
     records = []
     buffers = scene.assets.buffers
@@ -126,7 +139,7 @@ def gbuffer_pass(scene, size: int, trace=None) -> tuple[GBuffer, list]:
         fb = gl.Framebuffer(size, size, colors=[g.color.storage[face], g.normal.storage[face],
                                                 g.position.storage[face]], depth=g.depth[face])
         fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
-        u = SCENE_PROGRAMS["sea"].interface.pack_uniforms(face_uniforms(face, scene.cfg))
+        u = SCENE_PROGRAMS["sea"].interface.pack_uniforms(face_uniforms(face, scene.cfg, clip_offset))
         t = tuple(trace[1:]) if trace is not None and trace[0] == face else None
         for draw in draws("static"):
             n = instance_count(draw, scene.cfg)
@@ -182,13 +195,14 @@ def final_pass(scene, gbuffer: GBuffer, frame: int, yaw: float, pitch: float, si
 ANIMATED_OBJECTS = ("seaweed", "bubbles", "rays")
 
 
-def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_distance: float) -> dict:
+def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_distance: float,
+                            clip_offset=None) -> dict:
     """vp, view, projection, mv in float64, each rounded once; light = view @ (normalize(lightDir)
-    * rayLength, 0) in float64."""
+    * rayLength, 0) in float64. clip_offset: see clip_shift (it moves vp and projection)."""
     cfg = scene.cfg
     mv = model_view(yaw, pitch)
     view = view_from_model_view(mv)
-    proj = perspective()
+    proj = perspective() if clip_offset is None else clip_shift(clip_offset) @ perspective()
     light = light_direction(cfg) * float(cfg.rayLength)
     return {"vp": proj @ view, "view": view, "projection": proj, "mv": mv, "seaColor": cfg.seaColor,
             "fogDistance": fog_distance, "sway": frame_state.sway, "light": view @ np.array([*light, 0.0]),
@@ -199,9 +213,10 @@ FOG_KEYWORD = {"seaweed": "swFogPos", "bubbles": "srFog", "rays": "srFog"}
 
 
 def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: float,
-                  pitch: float, objects=ANIMATED_OBJECTS, trace=None) -> list:
+                  pitch: float, objects=ANIMATED_OBJECTS, trace=None, clip_offset=None) -> list:
     """Seaweed, then bubbles, then rays, each back to front, blended over ``fb`` (docs/scene.md).
-    Returns the records: with trace=(x, y), (object, fragments) per draw issued."""
+    Returns the records: with trace=(x, y), (object, fragments) per draw issued.
+    clip_offset: see clip_shift."""
     cfg = scene.cfg
     state = scene.animation.at(frame)
     frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
@@ -214,7 +229,8 @@ def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: 
         n = instance_count(draw, cfg)
         if n == 0 or len(attribs) == 0 or (indices is not None and len(indices) == 0):
             continue
-        values = animated_uniform_values(scene, state, yaw, pitch, float(getattr(cfg, FOG_KEYWORD[draw.object])))
+        values = animated_uniform_values(scene, state, yaw, pitch, float(getattr(cfg, FOG_KEYWORD[draw.object])),
+                                         clip_offset)
         u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
         rows = _issue(fb, draw, attribs, indices, u, _textures(scene, draw.textures, gbuffer), n, trace)
         if trace is not None:

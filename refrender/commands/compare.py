@@ -1,0 +1,110 @@
+"""``refrender compare``: judge a port's run folder against refrender, stage by stage."""
+
+from __future__ import annotations
+
+import argparse
+
+HELP = "compare a port's output (the exchange layout) with refrender, stage by stage"
+
+DESCRIPTION = """\
+Read a port's run folder (the exchange layout of docs/porting.md: run.json and one file
+per stage), render the same stages with refrender from run.json's config, size, frame
+and camera, and judge each stage under a tolerance profile:
+
+  exact   bit-identical (the shipped port on Mesa llvmpipe meets it)
+  gpu     the freedoms GL 4.3 and GLSL 4.30 leave a conformant GPU (docs/porting.md)
+
+For each stage it prints the share of bit-identical values, the share within the
+profile, the largest difference per channel and the first failing pixel or texel.
+--report writes one self-contained HTML page (refrender, port, difference and mask
+side by side, a flip toggle, a magnified crop of the first difference) and a JSON
+summary beside it.
+
+Exit status: 0 every stage within the profile, 1 some stage is not, 2 bad input (the
+folder's layout, sizes or missing stages, named one by one).
+"""
+
+EPILOG = """\
+examples:
+  refrender compare run48/                              # the exact profile
+  refrender compare run48/ --profile gpu --report report.html
+  refrender compare run48/ --stages 'gbuffer/*'         # only the G-buffer
+  refrender compare run48/ --profile my-profile.toml    # a profile of your own (same form)
+"""
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("compare", help=HELP, description=DESCRIPTION, epilog=EPILOG,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("folder", metavar="DIR", help="the port's run folder")
+    p.add_argument("--profile", default="exact", metavar="NAME|FILE",
+                   help="exact (default), gpu, or a profile TOML file")
+    p.add_argument("--report", metavar="OUT.html", help="write the HTML report there and OUT.json beside it")
+    p.add_argument("--stages", metavar="PATTERNS", help="only the stages matching these comma-separated "
+                   "patterns (default: those run.json lists, else every stage)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no table: the verdict line only")
+    p.set_defaults(run=run)
+
+
+def _selection(args, folder):
+    from refrender.errors import UserError
+    from refrender.port import layout
+
+    if args.stages:
+        return layout.select_stages(args.stages.split(","))
+    meta, _ = layout.read_meta(folder)
+    listed = meta.get("stages")
+    if listed is None:
+        return layout.stages()
+    unknown = [n for n in listed if n not in layout.STAGES] if isinstance(listed, list) else [listed]
+    if unknown or not listed:
+        raise UserError(f"{folder}/run.json: \"stages\": expected a non-empty list of stage names "
+                        f"(docs/porting.md), got {unknown or listed}")
+    return [s for s in layout.stages() if s.name in listed]
+
+
+def _table(outcome) -> str:
+    lines = [f"{'stage':<26} {'identical':>9} {'within':>8}  max |diff| per channel   first failure"]
+    for r in outcome.results:
+        f = r.figures
+        diff = " ".join(f"{c}={v:.3g}" if isinstance(v, float) else f"{c}={v}" for c, v in f["max_abs_diff"].items())
+        first = f["first_failure"]["where"] if f["first_failure"] else "-"
+        lines.append(f"{r.stage.name:<26} {100 * f['identical_share']:8.3f}% {100 * f['within_share']:7.3f}%  "
+                     f"{diff:<24} {first}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from refrender.errors import UserError
+    from refrender.port.compare import compare_run, reproduce_commands, stage_work
+    from refrender.port.layout import read_run
+    from refrender.port.profiles import load_profile
+    from refrender.progress import Progress
+
+    profile = load_profile(args.profile)
+    if args.report and not args.report.endswith(".html"):
+        raise UserError(f"--report {args.report}: expected a file name ending in .html")
+    if args.report and not Path(args.report).resolve().parent.is_dir():
+        raise UserError(f"--report {args.report}: folder {Path(args.report).parent} does not exist")
+    select = _selection(args, args.folder)
+    run_folder = read_run(args.folder, select)
+    with Progress(stage_work(select, profile), "compare", enabled=False if args.quiet else None) as bar:
+        outcome = compare_run(run_folder, profile, select, advance=lambda note="": bar.advance(note=note))
+    outcome.commands = reproduce_commands(run_folder, args.profile, args.report,
+                                          args.stages.split(",") if args.stages else None)
+    if not args.quiet:
+        print(_table(outcome))
+    if args.report:
+        from refrender.port.report import write_report
+
+        html_path, json_path = write_report(args.report, outcome)
+        print(f"report: {html_path} (summary {json_path})")
+    n = len(outcome.results)
+    if outcome.passed:
+        print(f"PASS: {n} of {n} stages within profile '{profile.name}' ({run_folder.meta['gl']['GL_RENDERER']})")
+        return 0
+    bad = outcome.failing()
+    print(f"FAIL: {len(bad)} of {n} stages outside profile '{profile.name}': {', '.join(bad)}")
+    return 1

@@ -1,0 +1,87 @@
+"""`refrender compare`: a port's run folder against refrender, stage by stage.
+
+    run = read_run(folder)                                   # refrender.port.layout
+    outcome = compare_run(run, load_profile("gpu"))
+    outcome.passed, outcome.results, outcome.summary()       # summary(): the JSON beside the report
+
+refrender renders the same stages from run.json's config, size, frame and camera (its
+images are deterministic, so this is what the stored goldens hold where they match);
+with a profile's raster rule it also renders the variants of refrender.port.variants.
+"""
+
+from __future__ import annotations
+
+import shlex
+from dataclasses import dataclass, field
+
+from refrender.port import layout, variants
+from refrender.port.judge import judge
+from refrender.port.run import reference_stages, scene_for
+
+SUMMARY_FORMAT, SUMMARY_VERSION = "refrender-compare", 1
+
+
+@dataclass
+class Outcome:
+    run: object
+    profile: object
+    results: list
+    reference: dict
+    snap_shift_px: float | None
+    commands: dict = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(r.passed for r in self.results)
+
+    def failing(self) -> list[str]:
+        return [r.stage.name for r in self.results if not r.passed]
+
+    def summary(self) -> dict:
+        from refrender.provenance import provenance
+
+        run = self.run
+        return {"format": SUMMARY_FORMAT, "version": SUMMARY_VERSION, "verdict": "pass" if self.passed else "fail",
+                "failing_stages": self.failing(), "profile": self.profile.describe(),
+                "snap_shift_px": self.snap_shift_px,
+                "run": {"folder": str(run.folder), "size": run.size, "frame": run.frame,
+                        "camera": {"yaw": run.yaw, "pitch": run.pitch}, "gl": run.meta["gl"],
+                        "port": run.meta.get("port"), "command": run.meta.get("command"),
+                        "provenance": run.meta.get("provenance")},
+                "refrender": provenance(run.cfg, size=run.size, frame=run.frame, yaw=run.yaw, pitch=run.pitch),
+                "commands": self.commands,
+                "stages": [{"name": r.stage.name, "file": r.stage.file, "format": r.stage.fmt, "passed": r.passed,
+                            **r.figures} for r in self.results]}
+
+
+def compare_run(run, profile, select=None, advance=None) -> Outcome:
+    """Render refrender's side of every selected stage (and the raster variants the profile
+    asks for) and judge each stage of `run` against it."""
+    select = select or [layout.STAGES[name] for name in run.arrays]
+    scene = scene_for(run.cfg)
+    ref = reference_stages(scene, run.size, run.frame, run.yaw, run.pitch, select, advance=advance)
+    bits = run.meta["gl"].get("GL_SUBPIXEL_BITS")
+    cands = variants.candidates(scene, run.size, run.frame, run.yaw, run.pitch, select, profile, bits, advance)
+    shift = profile.snap_shift(bits) if profile.raster else None
+    reach = variants.reach(shift) if shift else 0.0
+    results = [judge(stage, ref[stage.name], run.arrays[stage.name], profile, cands.get(stage.name, ()), reach)
+               for stage in select]
+    return Outcome(run, profile, results, ref, shift)
+
+
+def reproduce_commands(run, profile_spec: str, report: str | None, stage_patterns=None) -> dict:
+    """The commands that make this comparison again: the port run (run.json's own command,
+    when it has one) and refrender compare."""
+    compare = ["refrender", "compare", str(run.folder), "--profile", profile_spec]
+    if stage_patterns:
+        compare += ["--stages", ",".join(stage_patterns)]
+    if report:
+        compare += ["--report", report]
+    return {"port": run.meta.get("command"), "compare": shlex.join(compare)}
+
+
+def stage_work(select, profile) -> int:
+    """How many progress steps compare_run makes (for refrender.progress.Progress)."""
+    images = sum(1 for s in select if not s.is_face)
+    renders = 1 + (4 + (4 if images else 0) if profile.raster else 0)
+    return renders * (1 + images)

@@ -1,0 +1,241 @@
+"""The comparison report: one self-contained HTML page (images inline as PNG data, no
+network) and the JSON summary beside it (docs/porting.md, "The report").
+
+Per stage: refrender, port, difference and mask at full resolution with a zoom, a flip
+view that toggles between refrender and the port (a button; key F flips every row), a
+magnified crop around the first failure (else the first difference), and the figures.
+The page starts with the verdict, the profile, the GL of the port, the commands that
+reproduce the comparison and the provenance of both sides.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from refrender.golden.artifacts import mask_image
+from refrender.port.layout import atomic_file_text
+
+CROP = 16          # texels around the first difference
+CROP_ZOOM = 8
+
+
+def _png(rgb: np.ndarray) -> str:
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgb)).save(buf, format="PNG", compress_level=6)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def views(stage, ref: np.ndarray, port: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """(refrender, port, difference) as RGB uint8 images, and what the difference shows."""
+    if stage.fmt == "unorm8":
+        diff = np.abs(ref[..., :3].astype(np.int32) - port[..., :3].astype(np.int32))
+        return ref[..., :3], port[..., :3], np.clip(diff * 16, 0, 255).astype(np.uint8), "RGB |diff| x 16"
+    if stage.fmt == "depth24":
+        lo, hi = int(ref.min()), int(ref.max())
+        span = max(hi - lo, 1)
+
+        def grey(k):
+            g = np.clip((k.astype(np.float64) - lo) / span * 255.0 + 0.5, 0, 255).astype(np.uint8)
+            return np.repeat(g[..., None], 3, axis=2)
+        diff = np.clip(np.abs(ref.astype(np.int64) - port.astype(np.int64)) * 16, 0, 255).astype(np.uint8)
+        return grey(ref), grey(port), np.repeat(diff[..., None], 3, axis=2), \
+            f"|dk| x 16 (grey: k from {lo} to {hi})"
+    scale = np.float32(np.abs(ref[..., :3]).max() or 1.0)
+
+    def colour(p):
+        return np.clip(np.rint((p[..., :3] / scale * 0.5 + 0.5) * 255), 0, 255).astype(np.uint8)
+    magnitude = np.spacing(np.abs(ref[..., :3]).max(axis=-1).astype(np.float32)).astype(np.float64)
+    ulps = np.abs(ref.astype(np.float64) - port).max(axis=-1) / magnitude
+    diff = np.clip(np.log2(1.0 + ulps) * 32.0, 0, 255).astype(np.uint8)
+    return colour(ref), colour(port), np.repeat(diff[..., None], 3, axis=2), \
+        f"32 log2(1 + |diff| in ulps of the magnitude); colour: xyz / {float(scale):g} * 0.5 + 0.5"
+
+
+def _crop_box(result, size):
+    first = result.figures["first_failure"] or result.figures["first_difference"]
+    if first is None:
+        return None
+    x0 = min(max(first["x"] - CROP // 2, 0), max(size - CROP, 0))
+    y0 = min(max(first["row"] - CROP // 2, 0), max(size - CROP, 0))
+    return slice(y0, y0 + CROP), slice(x0, x0 + CROP), first
+
+
+def _img(src, alt, width, cls=""):
+    return (f'<img class="{cls}" src="{src}" alt="{html.escape(alt)}" width="{width}" height="{width}" '
+            f'style="--n: {width}">')
+
+
+def _figures_html(result) -> str:
+    f = result.figures
+    c = f["counts"]
+    diff = ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in f["max_abs_diff"].items())
+    rows = [("bit-identical", f"{100 * f['identical_share']:.3f}% ({c['exact']} of {f['values']})"),
+            ("within the profile", f"{100 * f['within_share']:.3f}% (within {c['within']}, by the raster rule "
+                                   f"{c['lenient']}, failed {c['failed']})"),
+            ("max |difference|", diff + (f"; {f['max_ulps']} ulp" if "max_ulps" in f else ""))]
+    for key, label in (("first_failure", "first failure"), ("first_difference", "first difference")):
+        if f[key]:
+            rows.append((label, f"{f[key]['where']}: refrender {f[key]['refrender']}, port {f[key]['port']}"))
+    return "<table class=fig>" + "".join(f"<tr><th>{html.escape(a)}</th><td>{html.escape(b)}</td></tr>"
+                                          for a, b in rows) + "</table>"
+
+
+def _stage_html(result, ref, port, i) -> str:
+    stage, size = result.stage, ref.shape[0]
+    r, p, d, what = views(stage, ref, port)
+    m = mask_image(result.mask)
+    srcs = {"refrender": _png(r), "port": _png(p)}    # the flip view takes them by id (no copy)
+    cells = [f'<figure><figcaption>refrender</figcaption>{_img(srcs["refrender"], stage.name + " refrender", size, "z")}</figure>',
+             f'<figure><figcaption>port</figcaption>{_img(srcs["port"], stage.name + " port", size, "z")}</figure>',
+             f'<figure><figcaption>difference: {html.escape(what)}</figcaption>{_img(_png(d), stage.name + " difference", size, "z")}</figure>',
+             f'<figure><figcaption>mask</figcaption>{_img(_png(m), stage.name + " mask", size, "z mask")}</figure>',
+             f'<figure><figcaption><button type=button class=flip aria-pressed=false data-a="r{i}" '
+             f'data-b="p{i}" data-target="f{i}">flip: showing <b>refrender</b></button></figcaption>'
+             f'<img class="z flipview" id="f{i}" alt="{html.escape(stage.name)} flip view" width="{size}" '
+             f'height="{size}" style="--n: {size}"></figure>']
+    cells[0] = cells[0].replace("<img ", f"<img id=r{i} ", 1)
+    cells[1] = cells[1].replace("<img ", f"<img id=p{i} ", 1)
+    box = _crop_box(result, size)
+    crop = ""
+    if box is not None:
+        rows, cols, first = box
+        parts = [(name, _png(np.ascontiguousarray(a[rows, cols]))) for name, a in
+                 (("refrender", r), ("port", p), ("difference", d), ("mask", m))]
+        crop = ("<div class=crop><p>around the first " + ("failure" if result.figures["first_failure"] else "difference")
+                + f": {html.escape(first['where'])} (crop x {cols.start}..{cols.stop - 1}, rows {rows.start}.."
+                f"{rows.stop - 1}, x{CROP_ZOOM})</p>"
+                + "".join(f'<figure><figcaption>{name}</figcaption><img class=crop src="{src}" '
+                          f'alt="{html.escape(stage.name)} {name} crop" width="{(cols.stop - cols.start) * CROP_ZOOM}" '
+                          f'height="{(rows.stop - rows.start) * CROP_ZOOM}"></figure>' for name, src in parts)
+                + "</div>")
+    verdict = "pass" if result.passed else "fail"
+    return (f'<section class="{verdict}" id="s{i}"><h2>{html.escape(stage.name)} <span class=badge>{verdict.upper()}'
+            f'</span> <small>{html.escape(stage.file)}</small></h2>{_figures_html(result)}'
+            f'<div class=row>{"".join(cells)}</div>{crop}</section>')
+
+
+STYLE = """
+:root { --zoom: 1; }
+body { font: 14px system-ui, sans-serif; margin: 1em 2em; background: #f4f4f4; color: #111; }
+header, section { background: white; margin: 1em 0; padding: .5em 1em; border-left: 6px solid #2a2; }
+header.fail, section.fail { border-color: #c22; }
+body.failonly section.pass { display: none; }
+.badge { font-size: 12px; padding: 1px 6px; border-radius: 3px; background: #2a2; color: white; }
+section.fail .badge { background: #c22; }
+.row { display: flex; flex-wrap: wrap; gap: 1em; align-items: flex-start; }
+figure { margin: 0; }
+figcaption { font-size: 12px; color: #444; max-width: 32em; }
+img { image-rendering: pixelated; background: repeating-conic-gradient(#ccc 0 25%, #fff 0 50%) 0 0 / 16px 16px; }
+img.z { width: calc(var(--n) * var(--zoom) * 1px); height: auto; }
+.crop figure { display: inline-block; margin-right: 1em; }
+table.fig th { text-align: left; font-weight: normal; color: #555; padding-right: 1em; }
+table.stages td, table.stages th { padding: 0 .6em; text-align: left; }
+code, pre { background: #eee; padding: 1px 4px; }
+pre { padding: .5em; overflow-x: auto; }
+.controls button, button.flip { font: inherit; }
+button:focus-visible, input:focus-visible { outline: 3px solid #06c; }
+"""
+
+SCRIPT = """
+const root = document.documentElement;
+let zoom = ZOOM0;
+function setZoom(z) {
+  zoom = Math.max(1, Math.min(32, z));
+  root.style.setProperty('--zoom', zoom);
+  document.getElementById('zoomval').textContent = zoom + 'x';
+}
+function flip(button) {
+  const on = button.getAttribute('aria-pressed') !== 'true';
+  button.setAttribute('aria-pressed', on ? 'true' : 'false');
+  document.getElementById(button.dataset.target).src =
+    document.getElementById(on ? button.dataset.b : button.dataset.a).src;
+  button.querySelector('b').textContent = on ? 'port' : 'refrender';
+}
+function flipAll() { document.querySelectorAll('button.flip').forEach(flip); }
+document.querySelectorAll('button.flip').forEach(function (b) {
+  document.getElementById(b.dataset.target).src = document.getElementById(b.dataset.a).src;
+  b.addEventListener('click', function () { flip(b); });
+});
+document.getElementById('zin').addEventListener('click', function () { setZoom(zoom * 2); });
+document.getElementById('zout').addEventListener('click', function () { setZoom(zoom / 2); });
+document.getElementById('flipall').addEventListener('click', flipAll);
+document.getElementById('failonly').addEventListener('change', function (e) {
+  document.body.classList.toggle('failonly', e.target.checked);
+});
+document.addEventListener('keydown', function (e) {
+  if (e.altKey || e.ctrlKey || e.metaKey) return;
+  if (e.key === 'f' || e.key === 'F') flipAll();
+  else if (e.key === '+' || e.key === '=') setZoom(zoom * 2);
+  else if (e.key === '-') setZoom(zoom / 2);
+});
+setZoom(zoom);
+"""
+
+
+def _pre(value) -> str:
+    text = value if isinstance(value, str) else json.dumps(value, indent=1, sort_keys=True)
+    return f"<pre>{html.escape(text)}</pre>"
+
+
+def _header(outcome, summary) -> str:
+    from refrender.scene.config import format_config
+
+    run, prof = outcome.run, outcome.profile
+    n, bad = len(outcome.results), outcome.failing()
+    verdict = (f"PASS: {n} of {n} stages within profile '{prof.name}'" if not bad else
+               f"FAIL: {len(bad)} of {n} stages outside profile '{prof.name}'")
+    gl = run.meta["gl"]
+    cmds = summary["commands"]
+    lines = [f"<h1>refrender compare: {html.escape(verdict)}</h1>",
+             f"<p>Port: {html.escape(str(run.meta.get('port', 'unnamed')))} on <b>{html.escape(gl['GL_RENDERER'])}"
+             f"</b> ({html.escape(gl['GL_VERSION'])}); {run.size} px, frame {run.frame}, yaw {run.yaw:g}, "
+             f"pitch {run.pitch:g}; folder <code>{html.escape(str(run.folder))}</code>.</p>",
+             f"<p>Profile <b>{html.escape(prof.name)}</b> ({html.escape(prof.source)}): {html.escape(prof.summary)}"
+             + (f" Raster variants displaced by {outcome.snap_shift_px:g} px." if outcome.snap_shift_px else "")
+             + "</p>",
+             "<h3>Reproduce</h3>", _pre("\n".join(c for c in (cmds.get("port"), cmds["compare"]) if c)),
+             "<details><summary>the run's config (save as a file for --config)</summary>"
+             + _pre(format_config(run.cfg, comments=False)) + "</details>",
+             "<details><summary>profile bounds and their reasons</summary>" + _pre(prof.describe()) + "</details>",
+             "<details><summary>provenance: refrender</summary>" + _pre(summary["refrender"]) + "</details>",
+             "<details><summary>provenance: the port (run.json)</summary>"
+             + _pre({"gl": gl, "port": run.meta.get("port"), "provenance": run.meta.get("provenance")}) + "</details>",
+             '<p class=controls>zoom <button type=button id=zout aria-label="zoom out">-</button> '
+             '<span id=zoomval aria-live=polite></span> <button type=button id=zin aria-label="zoom in">+</button> '
+             '<button type=button id=flipall>flip every row (F)</button> '
+             '<label><input type=checkbox id=failonly> failing stages only</label> '
+             '<small>keys: F flips, + and - zoom</small></p>']
+    rows = "".join(f'<tr><td><a href="#s{i}">{html.escape(r.stage.name)}</a></td><td>{"pass" if r.passed else "FAIL"}'
+                   f'</td><td>{100 * r.figures["identical_share"]:.3f}%</td><td>{100 * r.figures["within_share"]:.3f}%'
+                   f'</td></tr>' for i, r in enumerate(outcome.results))
+    lines.append("<table class=stages><tr><th>stage</th><th>verdict</th><th>bit-identical</th><th>within</th></tr>"
+                 + rows + "</table>")
+    return f'<header class="{"fail" if bad else "pass"}">' + "".join(lines) + "</header>"
+
+
+def render_html(outcome, summary) -> str:
+    size = outcome.run.size
+    sections = [_stage_html(r, outcome.reference[r.stage.name], outcome.run.arrays[r.stage.name], i)
+                for i, r in enumerate(outcome.results)]
+    zoom = max(1, min(8, 256 // size))
+    return ("<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8><title>refrender compare: "
+            f"{html.escape(str(outcome.run.folder))}</title><style>{STYLE}</style></head><body>"
+            + _header(outcome, summary) + "".join(sections)
+            + f"<script>{SCRIPT.replace('ZOOM0', str(zoom))}</script></body></html>\n")
+
+
+def write_report(path, outcome) -> tuple[Path, Path]:
+    """OUT.html and OUT.json (the summary), each written whole or not at all."""
+    path = Path(path)
+    summary = outcome.summary()
+    json_path = path.with_suffix(".json")
+    atomic_file_text(path, render_html(outcome, summary))
+    atomic_file_text(json_path, json.dumps(summary, indent=1, sort_keys=True) + "\n")
+    return path, json_path
