@@ -7,11 +7,15 @@ Prints one JSON object:
   (NUMBA_CACHE_DIR in a temporary folder): JIT compilation included;
 - cli_warm_s: the same command again, with the cache the first run wrote;
 - cli_peak_rss_mib: the larger peak resident memory of those two processes;
-- static_pass_s: the G-buffer (six faces, sea + sand + rocks), in-process, after warm-up;
-- frame_s: one animated frame (final pass + rays + bubbles + seaweed), in-process,
-  after warm-up, the G-buffer already made (median of --repeat);
-- final_pass_s / animated_pass_s: the two parts of frame_s.
-Targets (issue 4, 2-core machine): frame_s <= 0.25, static_pass_s <= 1, cli_cold_s <= 30.
+- passes: per pass (static_pass_s: the G-buffer, six faces, sea + sand + rocks;
+  final_pass_s; animated_pass_s: rays + bubbles + seaweed; frame_s: final + animated,
+  the G-buffer already made), refrender's time (refrender_s), the shipped GLSL port's
+  time on this machine's GL (port_llvmpipe_s: refrender.port.scene.ScenePort, each pass
+  ended by glFinish, no read-back) and refrender_s / port_llvmpipe_s (ratio). Both sides
+  run the same frames, interleaved, after a warm-up; medians of --repeat;
+- gl_renderer, gl_version, numba_threads, llvmpipe_threads (LP_NUM_THREADS, else
+  llvmpipe's default, the CPU count), load_average_start / _end (1 minute).
+Targets (issue 4, 2-core machine), for refrender: frame_s <= 0.25, static_pass_s <= 1, cli_cold_s <= 30.
 """
 
 from __future__ import annotations
@@ -38,13 +42,77 @@ def _cli(size: int, cache_dir: str, out: str) -> tuple[float, float]:
     return elapsed, max(peak, before) / 1024.0
 
 
+def _median(xs):
+    return round(statistics.median(xs), 4)
+
+
+def _time(fn):
+    t = time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t, out
+
+
+def _refrender_passes(scene, size, frame):
+    """(static, final, animated) seconds of one refrender frame."""
+    from refrender.scene import passes
+
+    ts, (g, _) = _time(lambda: passes.gbuffer_pass(scene, size))
+    tf, (fb, _) = _time(lambda: passes.final_pass(scene, g, frame, 0.0, -10.0, size))
+    ta, _ = _time(lambda: passes.animated_pass(scene, fb, g, frame, 0.0, -10.0))
+    return ts, tf, ta
+
+
+def _port_passes(port, size, frame):
+    """(static, final, animated) seconds of one frame of the shipped GLSL port, each ended by
+    glFinish (the G-buffer stays in GL: no read-back is timed, as refrender's stays in memory)."""
+    finish = port.twin.finish
+    ts, g = _time(lambda: (port.static_pass(size, read_back=False), finish())[0])
+    tf, fb = _time(lambda: (port.final_pass(g, frame, 0.0, -10.0, size), finish())[0])
+    ta, _ = _time(lambda: (port.animated_pass(fb, g, frame, 0.0, -10.0), finish()))
+    return ts, tf, ta
+
+
+def passes_in_process(size: int, repeat: int) -> dict:
+    """refrender and the GLSL port on llvmpipe, the same passes interleaved, medians."""
+    import numba
+
+    from refrender.port.scene import ScenePort
+    from refrender.port.twin import GLTwin
+    from refrender.scene.config import load_config
+    from refrender.scene.render import Scene
+
+    cfg = load_config().replace(winSize=size)
+    t_assets, scene = _time(lambda: Scene(cfg))
+    twin = GLTwin()
+    port = ScenePort(scene.assets, twin)
+    scene.render(frame=0)                       # warm-up: numba compiles every program
+    port.frame(port.static_pass(size), 0)       # warm-up: GL compiles every program
+    times = {"refrender": [], "port": []}
+    for k in range(repeat):
+        times["refrender"].append(_refrender_passes(scene, size, 10 + k))
+        times["port"].append(_port_passes(port, size, 10 + k))
+    out = {"assets_s": round(t_assets, 3), "gl_renderer": twin.renderer, "gl_version": twin.version,
+           "numba_threads": numba.get_num_threads(), "llvmpipe_threads": os.environ.get("LP_NUM_THREADS",
+                                                                                         f"default ({os.cpu_count()})")}
+    table = {}
+    for side, rows in times.items():
+        static, final, animated = zip(*rows)
+        table[side] = {"static_pass_s": _median(static), "final_pass_s": _median(final),
+                       "animated_pass_s": _median(animated),
+                       "frame_s": _median([f + a for f, a in zip(final, animated)])}
+    out["passes"] = {name: {"refrender_s": table["refrender"][name], "port_llvmpipe_s": table["port"][name],
+                            "ratio": round(table["refrender"][name] / max(table["port"][name], 1e-9), 2)}
+                     for name in table["refrender"]}
+    return out
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--size", type=int, default=800)
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--skip-cli", action="store_true", help="only the in-process timings")
     args = p.parse_args(argv)
-    result = {"size": args.size, "numba_threads": None}
+    result = {"size": args.size, "repeat": args.repeat, "load_average_start": os.getloadavg()[0]}
     if not args.skip_cli:
         with tempfile.TemporaryDirectory() as tmp:
             out = os.path.join(tmp, "u.png")
@@ -52,39 +120,9 @@ def main(argv=None) -> int:
             warm, rss2 = _cli(args.size, os.path.join(tmp, "cache"), out)
         result.update(cli_cold_s=round(cold, 3), cli_warm_s=round(warm, 3),
                       cli_peak_rss_mib=round(max(rss1, rss2), 1))
-
-    import numba
-
-    from refrender.scene import passes
-    from refrender.scene.config import load_config
-    from refrender.scene.render import Scene
-
-    result["numba_threads"] = numba.get_num_threads()
-    cfg = load_config().replace(winSize=args.size)
-    t = time.perf_counter()
-    scene = Scene(cfg)
-    result["assets_s"] = round(time.perf_counter() - t, 3)
-    scene.render(frame=0)  # warm-up: compiles every program
-    statics, finals, animated = [], [], []
-    for _ in range(args.repeat):
-        t = time.perf_counter()
-        g, _ = passes.gbuffer_pass(scene, args.size)
-        statics.append(time.perf_counter() - t)
-    g = scene.gbuffer()
-    for k in range(args.repeat):
-        t = time.perf_counter()
-        fb, _ = passes.final_pass(scene, g, 10 + k, 0.0, -10.0, args.size)
-        t1 = time.perf_counter()
-        passes.animated_pass(scene, fb, g, 10 + k, 0.0, -10.0)
-        t2 = time.perf_counter()
-        finals.append(t1 - t)
-        animated.append(t2 - t1)
-    frames = [a + b for a, b in zip(finals, animated)]
-    result.update(static_pass_s=round(statistics.median(statics), 4),
-                  final_pass_s=round(statistics.median(finals), 4),
-                  animated_pass_s=round(statistics.median(animated), 4),
-                  frame_s=round(statistics.median(frames), 4),
-                  targets={"frame_s": 0.25, "static_pass_s": 1.0, "cli_cold_s": 30.0})
+    result.update(passes_in_process(args.size, args.repeat))
+    result["load_average_end"] = os.getloadavg()[0]
+    result["targets"] = {"frame_s": 0.25, "static_pass_s": 1.0, "cli_cold_s": 30.0}
     print(json.dumps(result, indent=1))
     return 0
 
