@@ -62,14 +62,23 @@ def _crop_box(result, size):
     first = result.figures["first_failure"] or result.figures["first_difference"]
     if first is None:
         return None
-    x0 = min(max(first["x"] - CROP // 2, 0), max(size - CROP, 0))
-    y0 = min(max(first["row"] - CROP // 2, 0), max(size - CROP, 0))
-    return slice(y0, y0 + CROP), slice(x0, x0 + CROP), first
+    n = min(CROP, size)
+    x0 = min(max(first["x"] - n // 2, 0), size - n)
+    y0 = min(max(first["row"] - n // 2, 0), size - n)
+    return slice(y0, y0 + n), slice(x0, x0 + n), first
 
 
-def _img(src, alt, width, cls=""):
-    return (f'<img class="{cls}" src="{src}" alt="{html.escape(alt)}" width="{width}" height="{width}" '
-            f'style="--n: {width}">')
+def _img(src, alt, size, cls="z", ident=None, zoom=None):
+    """An <img> at the page's zoom (class z: width = size x --zoom) or at a fixed zoom."""
+    ident = f' id="{ident}"' if ident else ""
+    src = f' src="{src}"' if src else ""
+    width = size * zoom if zoom else size
+    style = "" if zoom else f' style="--n: {size}"'
+    return f'<img class="{cls}"{ident}{src} alt="{html.escape(alt)}" width="{width}" height="{width}"{style}>'
+
+
+def _figure(caption, img) -> str:
+    return f"<figure><figcaption>{caption}</figcaption>{img}</figure>"
 
 
 def _figures_html(result) -> str:
@@ -87,34 +96,32 @@ def _figures_html(result) -> str:
                                           for a, b in rows) + "</table>"
 
 
+def _crop_html(result, name, images) -> str:
+    box = _crop_box(result, result.mask.shape[0])
+    if box is None:
+        return ""
+    rows, cols, first = box
+    what = "failure" if result.figures["first_failure"] else "difference"
+    figures = "".join(_figure(label, _img(_png(np.ascontiguousarray(a[rows, cols])), f"{name} {label} crop",
+                                          cols.stop - cols.start, "crop", zoom=CROP_ZOOM))
+                      for label, a in images)
+    return (f"<div class=crop><p>around the first {what}: {html.escape(first['where'])} (crop x {cols.start}.."
+            f"{cols.stop - 1}, rows {rows.start}..{rows.stop - 1}, x{CROP_ZOOM})</p>{figures}</div>")
+
+
 def _stage_html(result, ref, port, i) -> str:
     stage, size = result.stage, ref.shape[0]
     r, p, d, what = views(stage, ref, port)
     m = mask_image(result.mask)
-    srcs = {"refrender": _png(r), "port": _png(p)}    # the flip view takes them by id (no copy)
-    cells = [f'<figure><figcaption>refrender</figcaption>{_img(srcs["refrender"], stage.name + " refrender", size, "z")}</figure>',
-             f'<figure><figcaption>port</figcaption>{_img(srcs["port"], stage.name + " port", size, "z")}</figure>',
-             f'<figure><figcaption>difference: {html.escape(what)}</figcaption>{_img(_png(d), stage.name + " difference", size, "z")}</figure>',
-             f'<figure><figcaption>mask</figcaption>{_img(_png(m), stage.name + " mask", size, "z mask")}</figure>',
-             f'<figure><figcaption><button type=button class=flip aria-pressed=false data-a="r{i}" '
-             f'data-b="p{i}" data-target="f{i}">flip: showing <b>refrender</b></button></figcaption>'
-             f'<img class="z flipview" id="f{i}" alt="{html.escape(stage.name)} flip view" width="{size}" '
-             f'height="{size}" style="--n: {size}"></figure>']
-    cells[0] = cells[0].replace("<img ", f"<img id=r{i} ", 1)
-    cells[1] = cells[1].replace("<img ", f"<img id=p{i} ", 1)
-    box = _crop_box(result, size)
-    crop = ""
-    if box is not None:
-        rows, cols, first = box
-        parts = [(name, _png(np.ascontiguousarray(a[rows, cols]))) for name, a in
-                 (("refrender", r), ("port", p), ("difference", d), ("mask", m))]
-        crop = ("<div class=crop><p>around the first " + ("failure" if result.figures["first_failure"] else "difference")
-                + f": {html.escape(first['where'])} (crop x {cols.start}..{cols.stop - 1}, rows {rows.start}.."
-                f"{rows.stop - 1}, x{CROP_ZOOM})</p>"
-                + "".join(f'<figure><figcaption>{name}</figcaption><img class=crop src="{src}" '
-                          f'alt="{html.escape(stage.name)} {name} crop" width="{(cols.stop - cols.start) * CROP_ZOOM}" '
-                          f'height="{(rows.stop - rows.start) * CROP_ZOOM}"></figure>' for name, src in parts)
-                + "</div>")
+    flip = (f'<button type=button class=flip aria-pressed=false data-a="r{i}" data-b="p{i}" data-target="f{i}">'
+            f'flip: showing <b>refrender</b></button>')
+    cells = [_figure("refrender", _img(_png(r), f"{stage.name} refrender", size, ident=f"r{i}")),
+             _figure("port", _img(_png(p), f"{stage.name} port", size, ident=f"p{i}")),
+             _figure(f"difference: {html.escape(what)}", _img(_png(d), f"{stage.name} difference", size)),
+             _figure("mask", _img(_png(m), f"{stage.name} mask", size, "z mask")),
+             # the flip view takes its pixels from the two images above by id: no copy in the file
+             _figure(flip, _img(None, f"{stage.name} flip view", size, "z flipview", ident=f"f{i}"))]
+    crop = _crop_html(result, stage.name, (("refrender", r), ("port", p), ("difference", d), ("mask", m)))
     verdict = "pass" if result.passed else "fail"
     return (f'<section class="{verdict}" id="s{i}"><h2>{html.escape(stage.name)} <span class=badge>{verdict.upper()}'
             f'</span> <small>{html.escape(stage.file)}</small></h2>{_figures_html(result)}'
@@ -224,7 +231,7 @@ def render_html(outcome, summary) -> str:
     size = outcome.run.size
     sections = [_stage_html(r, outcome.reference[r.stage.name], outcome.run.arrays[r.stage.name], i)
                 for i, r in enumerate(outcome.results)]
-    zoom = max(1, min(8, 256 // size))
+    zoom = 1 << max(0, min(3, (256 // size).bit_length() - 1))   # a power of two: whole pixels on screen
     return ("<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8><title>refrender compare: "
             f"{html.escape(str(outcome.run.folder))}</title><style>{STYLE}</style></head><body>"
             + _header(outcome, summary) + "".join(sections)
