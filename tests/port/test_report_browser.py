@@ -8,7 +8,6 @@ import os
 import numpy as np
 from PIL import Image
 
-from tests.port.browser import chromium_page
 from tests.port.conftest import cli
 
 BLOCK = (slice(30, 38), slice(8, 16))      # rows, columns of the fog stage made wrong
@@ -33,9 +32,10 @@ def red(pixels):
     return (pixels[..., 0] > 200) & (pixels[..., 1] < 60) & (pixels[..., 2] < 60)
 
 
-def test_report_in_headless_chromium(capsys, run_copy, tmp_path):
+def test_report_in_headless_chromium(capsys, run_copy, tmp_path, browser_page):
     report = failing_report(capsys, run_copy, tmp_path)
-    with chromium_page() as page:
+    page = browser_page(width=1400, height=1000)
+    if True:
         errors = []
         page.on("pageerror", lambda e: errors.append(str(e)))
         page.goto(report.as_uri())
