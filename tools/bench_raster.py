@@ -181,7 +181,7 @@ def sphere_grid(quads=255, radius=10.0, rng=None):
 
 
 def cube_face_matrices():
-    """Column-major view-projection per face (GL43.md §7 table: dir, up), 90 degrees."""
+    """Column-major view-projection per face (docs/scene.md's cube-face table: dir, up), 90 degrees."""
     near, far = 0.1, 100.0
     proj = np.array([[1, 0, 0, 0], [0, 1, 0, 0],
                      [0, 0, -(far + near) / (far - near), -2 * far * near / (far - near)],

@@ -1,4 +1,4 @@
-"""Render the original's figure checklist (SCENE.md section 6) into docs/gallery/.
+"""Render the original's figure checklist (docs/original.md section 6) into docs/gallery/.
 
     python tools/gallery.py [--size 256] [--out docs/gallery]
 
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
     rows = build(args.size, out)
     lines = ["# Gallery: the original's figures, rendered by refrender", "",
              f"Made by `python tools/gallery.py --size {args.size}` from the default config "
-             "(SCENE.md section 6 lists the figures).", ""]
+             "(docs/original.md section 6 lists the figures).", ""]
     for name, caption in rows:
         lines += [f"## {caption}", "", f"![{caption}](gallery/{name}.png)", ""]
     (out.parent / "gallery.md").write_text("\n".join(lines), encoding="utf-8")

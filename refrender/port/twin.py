@@ -292,7 +292,7 @@ class GLTwin:
         self.vendor = self.ctx.info.get("GL_VENDOR")
         self.subpixel_bits = self.ctx.info.get("GL_SUBPIXEL_BITS")
         # GL's initial DITHER is on; Mesa ignores it for 8-bit targets, refrender never
-        # dithers (GL43.md §13 item 17): switch it off so nothing depends on it.
+        # dithers (Mesa has no dither code for them): switch it off so nothing depends on it.
         self.raw.glDisable(GL_DITHER)
         self.raw.glDisable(GL_TEXTURE_CUBE_MAP_SEAMLESS)
 

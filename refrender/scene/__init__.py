@@ -1,1 +1,1 @@
-"""refrender.scene: the animated underwater skybox (SCENE.md) drawn with refrender.raster."""
+"""refrender.scene: the animated underwater skybox (docs/original.md) drawn with refrender.raster."""

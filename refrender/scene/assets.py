@@ -1,6 +1,6 @@
 """Every generated buffer and texture of the scene, and the bundle a GPU port loads (issue 3).
 
-``build_assets(cfg)`` runs every generator (SCENE.md sections 3-5) and returns the
+``build_assets(cfg)`` runs every generator (docs/original.md sections 3-5) and returns the
 arrays exactly as the renderer uploads them; ``export_assets(assets, outdir)`` writes
 them as PNGs for people plus one bundle, ``assets.npz`` + ``assets.json``
 (docs/assets.md is the layout).

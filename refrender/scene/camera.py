@@ -1,6 +1,6 @@
 """Cameras of the skybox: the viewer's rotation, the cube-face views and the projection.
 
-SCENE.md section 1: ModelView = rotate(angleX about y) * rotate(angleY about x)
+docs/original.md section 1: ModelView = rotate(angleX about y) * rotate(angleY about x)
 (glm::rotate order, radians). refrender reads that matrix as the camera's
 orientation (camera-to-world): its columns are the camera's right, up and back
 axes in world space, which is exactly what the original's ComputeVector uses
@@ -11,7 +11,7 @@ the animated objects agree pixel for pixel (docs/scene.md).
 Cube faces (GL 4.3 §8.13, table 8.18): face i is rendered with
 lookAt(0, dir_i, up_i) and a 90-degree projection so that window +x runs along
 s_c and window +y along t_c; a later texture(cube, d) then returns what was
-rendered in direction d (GL43.md §7).
+rendered in direction d (docs/scene.md, "Camera and cube faces").
 
 All matrices are built in float64, column vectors (``clip = P @ V @ x``), from
 ``math`` (libm) so they are the same on every run; products of matrices are taken in
@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-# (direction, up) per cube face, GL face order +X, -X, +Y, -Y, +Z, -Z (GL43.md §7)
+# (direction, up) per cube face, GL face order +X, -X, +Y, -Y, +Z, -Z (docs/scene.md)
 CUBE_FACE_VIEWS = (
     ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0)),
     ((-1.0, 0.0, 0.0), (0.0, -1.0, 0.0)),

@@ -1,4 +1,4 @@
-"""Meshes and layouts of the static and animated objects (SCENE.md sections 4 and 5).
+"""Meshes and layouts of the static and animated objects (docs/original.md sections 4 and 5).
 
 - Sand: a (sandGrid+1)^2 vertex grid over [-sandExtent, sandExtent]^2 at y = -sDepth +
   spHeighConst * fbm_norm(x / sandNoiseScale, z / sandNoiseScale) (eq. 1, 2).

@@ -1,4 +1,4 @@
-"""Perlin gradient noise in 2D and 3D, summed over octaves (SCENE.md section 3, eq. 1 and 2).
+"""Perlin gradient noise in 2D and 3D, summed over octaves (docs/original.md section 3, eq. 1 and 2).
 
 The lattice noise is Ken Perlin's "improved noise" (2002): a seeded permutation of
 0..255 hashes each lattice corner to a gradient, the corner contributions
@@ -9,7 +9,7 @@ directions (four repeated to make sixteen). The noise is 0 at every lattice poin
 Its range is [-1, 1] in 2D (reached at cell centres with aligned gradients); in 3D
 it stays within about +-1.04.
 
-Octaves follow SCENE.md eq. (1) and (2) *as written*:
+Octaves follow docs/original.md eq. (1) and (2) *as written*:
 
     f_i = f_{i-1} / persistence,   a_i = a_{i-1} * persistence,   fbm = sum_i a_i noise(f_i x)
 

@@ -1,4 +1,4 @@
-"""The scene: assets uploaded as textures, the G-buffer cached, frames rendered (SCENE.md).
+"""The scene: assets uploaded as textures, the G-buffer cached, frames rendered (docs/original.md).
 
     scene = Scene(cfg)                      # builds every asset (issue 3) and uploads it
     img = scene.render(frame=0, yaw=30)     # (size, size, 4) uint8, row 0 = top

@@ -1,4 +1,4 @@
-"""The 2D textures of the scene (SCENE.md sections 4 and 5): sand, green patches, rock,
+"""The 2D textures of the scene (docs/original.md sections 4 and 5): sand, green patches, rock,
 seaweed strands, bubble disc (eq. 25) and sun-ray strip.
 
 Every function returns uint8 (height, width, 4) RGBA8 data with row j = 0 at t = 0

@@ -1,4 +1,4 @@
-"""Tileable 3D Voronoi distances and the caustics texture (SCENE.md section 3, eq. 3 and 4).
+"""Tileable 3D Voronoi distances and the caustics texture (docs/original.md section 3, eq. 3 and 4).
 
 Generators lie in the cube [0, whd)^3; a texel (i, j, k) stands for its centre
 (i + 0.5, j + 0.5, k + 0.5). Distances wrap in every axis (eq. 4):
@@ -19,7 +19,7 @@ Two constructions give the same bytes:
   texel (tests and the benchmark only).
 Both evaluate eq. 4 with the same arithmetic, so F1 and F2 agree to the bit.
 
-Caustic intensity (a **choose** of SCENE.md; docs/scene-choices.md): real
+Caustic intensity (a **choice** of docs/original.md; docs/scene-choices.md): real
 caustics are bright thin lines around darker cells, and F2 - F1 is 0 exactly on
 a cell boundary. With ``s = whd / pointsNum^(1/3)`` the mean generator spacing,
 

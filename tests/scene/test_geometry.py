@@ -1,4 +1,4 @@
-"""Geometry invariants (SCENE.md sections 4, 5): sand grid, rock template and instances,
+"""Geometry invariants (docs/original.md sections 4, 5): sand grid, rock template and instances,
 seaweed bundles, bubble generators."""
 
 import math

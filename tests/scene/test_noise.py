@@ -1,4 +1,4 @@
-"""Perlin noise (SCENE.md section 3): against an independent reference implementation,
+"""Perlin noise (docs/original.md section 3): against an independent reference implementation,
 zero on the lattice, continuity, range, tiling, and the octave recurrences eq. (1), (2)."""
 
 import math

@@ -1,4 +1,4 @@
-"""Particle start states (SCENE.md sections 3, 5): bubbles (eq. 26, 27) and sun rays (eq. 21)."""
+"""Particle start states (docs/original.md sections 3, 5): bubbles (eq. 26, 27) and sun rays (eq. 21)."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""2D textures (SCENE.md sections 4, 5): each matches its formula at chosen texels;
+"""2D textures (docs/original.md sections 4, 5): each matches its formula at chosen texels;
 bubble eq. (25) exactly on every texel."""
 
 import math

@@ -1,4 +1,4 @@
-"""Tileable Voronoi (SCENE.md eq. 4): k-d tree = brute force = an independent numpy
+"""Tileable Voronoi (docs/original.md eq. 4): k-d tree = brute force = an independent numpy
 evaluation, seamless tiling, and the caustic mapping at chosen texels."""
 
 import numpy as np

@@ -31,8 +31,7 @@ class TextureHandle(_HandleFields):
 
     A plain (named) tuple of numbers on purpose. numba reference-counts every array it takes
     out of a tuple or a structure, with atomic operations that cost more than a bilinear
-    lookup (measured: 37 ns a lookup through a StructRef handle in the draw's `textures`
-    tuple, 18.5 ns through this one) and make threads sharing a handle stall each other. The
+    lookup (docs/performance.md has the figures) and make threads sharing a handle stall each other. The
     samplers rebuild a view of the storage from `address` and the shape (`_view`, borrow.array_at):
     a numba array without a reference count, so a lookup does no atomic operation at all.
 
