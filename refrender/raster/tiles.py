@@ -130,7 +130,7 @@ def scan_span(a0, r0, k0, a1, r1, k1, a2, r2, k2, lo, hi):
     return first, x - 1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def covered_span(e0, e1, e2, y, x_lo, x_hi):
     """§14.6.1: the pixels [lo, hi] of row y inside all three edges, E + bias >= 0; each e is an
     edge's (A * 256, B * 256, C, bias)."""
@@ -144,7 +144,7 @@ def covered_span(e0, e1, e2, y, x_lo, x_hi):
 
 # --- the steps of a span ---------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def interpolate_span(pl, interp, lo, n_span, fy, z_row, oow_row, w_row, in_row):
     """z_w (eq. 14.10), 1/w_c and every fragment input of the span: noperspective and z from
     their planes, smooth ones as plane(a/w) * (1 / plane(1/w)) (eq. 14.9), flat constant.
@@ -169,7 +169,7 @@ def interpolate_span(pl, interp, lo, n_span, fy, z_row, oow_row, w_row, in_row):
                 in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def depth_test_span(depth_format, depth_func, depth24, depthf, y, lo, n_span, z_row, z24_row, zf_row,
                     keep_row):
     """§17.3.6: keep_row[i] = KEPT where the fragment's depth passes against the stored one, else
@@ -188,7 +188,7 @@ def depth_test_span(depth_format, depth_func, depth24, depthf, y, lo, n_span, z_
                 keep_row[i] = DEPTH_FAILED
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def depth_write_span(depth_format, depth_mask, depth24, depthf, y, lo, n_span, z24_row, zf_row, keep_row):
     """§17.3.6: the kept fragments' depths (as depth_test_span converted them) go to the buffer
     when depth writes are on (and the test is on: DEPTH_FORMAT is 0 without a test)."""
@@ -202,7 +202,7 @@ def depth_write_span(depth_format, depth_mask, depth24, depthf, y, lo, n_span, z
                 depthf[y, lo + i] = zf_row[i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def write_unorm8_span(target, o, blending, ops, y, lo, n_span, out_row, keep_row):
     """A UNORM8 target: eq. 2.3's conversion, then §17.3.8 blending in 8-bit integers
     (fragment_ops.blend_unorm8) when blending is on for it."""
@@ -224,7 +224,7 @@ def write_unorm8_span(target, o, blending, ops, y, lo, n_span, out_row, keep_row
                                                np.int64(target[y, x, c]), d_a)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def write_float_span(target, o, blending, ops, y, lo, n_span, out_row, keep_row):
     """A float target: the output unclamped, or §17.3.8 blending in float32."""
     nc = target.shape[2]
@@ -256,7 +256,7 @@ def trace_record(trace, t, z, result, r, g, b, a):
         trace[2] = n + 1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", forceinline=True)
 def trace_span(trace, t, y, lo, n_span, z_row, out_row, keep_row):
     """The pixel trace (docs/semantics.md): the traced pixel's fragment of this span, if any."""
     i = np.int64(trace[0]) - lo

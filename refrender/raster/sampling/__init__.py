@@ -55,19 +55,19 @@ from refrender.raster.sampling.scalar import (nearest_cube_texel, texel_fetch_2d
                                               texture_2d_scalar, texture_3d_scalar, texture_cube_scalar)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def texture_2d(h, s, t):
     """texture(sampler2D, vec2(s, t)) (§8.14-8.15, §11.1.3.5 for the incomplete case)."""
     return _texture_2d(h, s, t)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def texture_3d(h, s, t, r):
     """texture(sampler3D, vec3(s, t, r)): NEAREST or trilinear LINEAR (eq. 8.10)."""
     return _texture_3d(h, s, t, r)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def texture_cube(h, x, y, z):
     """texture(samplerCube, vec3(x, y, z)): face by table 8.18, then a 2D lookup in that face alone."""
     return _texture_cube(h, x, y, z)
@@ -89,21 +89,21 @@ def _texture_cube(h, x, y, z):
     raise NotImplementedError("jitted code only")
 
 
-@overload(_texture_2d, inline="always")
+@overload(_texture_2d, jit_options={"forceinline": True})
 def _choose_2d(h, s, t):
     if f32x8 in (s, t):
         return texture_2d_lanes
     return lambda h, s, t: texture_2d_scalar(h, s, t)
 
 
-@overload(_texture_3d, inline="always")
+@overload(_texture_3d, jit_options={"forceinline": True})
 def _choose_3d(h, s, t, r):
     if f32x8 in (s, t, r):
         return texture_3d_lanes
     return lambda h, s, t, r: texture_3d_scalar(h, s, t, r)
 
 
-@overload(_texture_cube, inline="always")
+@overload(_texture_cube, jit_options={"forceinline": True})
 def _choose_cube(h, x, y, z):
     if f32x8 in (x, y, z):
         return texture_cube_lanes

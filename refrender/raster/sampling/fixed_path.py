@@ -16,7 +16,7 @@ from refrender.raster.sampling.rules import fixed_coord
 # to 1.7 UNORM8 steps); see docs/semantics.md (Textures and sampling).
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def fixed_filter(h, offsets, weights):
     """filter_texels on the handle's storage: RGBA8 read as one 32-bit word a texel, R8 as bytes."""
     if h.channels == 1:
@@ -24,7 +24,7 @@ def fixed_filter(h, offsets, weights):
     return filter_texels(h.address, np.uint32(0), offsets, weights, h.scale)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def fixed_2d(h, k, s, t):
     """Bilinear lookup in layer k by the 8.8 fixed-point path: lerp in s, then in t."""
     i0, i1, ws = fixed_coord(s, h.width, h.wrap_s)
@@ -34,7 +34,7 @@ def fixed_2d(h, k, s, t):
     return fixed_filter(h, (row0 + i0, row0 + i1, row1 + i0, row1 + i1), (ws, wt))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def fixed_3d(h, s, t, r):
     """Trilinear lookup by the 8.8 fixed-point path: lerp in s, then t, then r."""
     i0, i1, ws = fixed_coord(s, h.width, h.wrap_s)

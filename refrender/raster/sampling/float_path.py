@@ -14,7 +14,7 @@ F0 = np.float32(0.0)
 F1 = np.float32(1.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def texel(storage, k, j, i, scale):
     """Texel (i, j) of layer k as float32 RGBA (indices already in range), UNORM8 as c * (1/255).
 
@@ -30,7 +30,7 @@ def texel(storage, k, j, i, scale):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def texel_or_border(storage, k, j, i, scale, border):
     """texel, or the border colour where CLAMP_TO_BORDER gave index -1 or size (§8.14.2)."""
     if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
@@ -38,7 +38,7 @@ def texel_or_border(storage, k, j, i, scale, border):
     return texel(storage, k, j, i, scale)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def lerp4(a, b, w):
     """a + w*(b - a) per component (float32): exact when a == b, like llvmpipe's lp_build_lerp."""
     return (

@@ -51,7 +51,7 @@ class TextureHandle(_HandleFields):
         return self
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def view(h):
     """The handle's storage, (layers, height, width, channels) (see TextureHandle)."""
     return array_at(h.address, h.kind, (h.layers, h.height, h.width, h.channels))

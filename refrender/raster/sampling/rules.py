@@ -87,7 +87,7 @@ def wrap_pair(i0, size, mode):
 
 # ---- the 8.8 fixed-point coordinates of llvmpipe's AoS path (lp_bld_sample_aos.c) ----
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def fixed_coord(s, size, mode):
     """(i0, i1, weight): texel pair and 8-bit weight for LINEAR along one axis (REPEAT or CLAMP_TO_EDGE).
 
@@ -116,7 +116,7 @@ def fixed_coord(s, size, mode):
 
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def cube_face_st(x, y, z):
     """(face, s, t) for direction (x, y, z) by table 8.18.
 

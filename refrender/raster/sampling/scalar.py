@@ -14,7 +14,7 @@ F0 = np.float32(0.0)
 F1 = np.float32(1.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def texture_2d_scalar(h, s, t):
     """texture(sampler2D, vec2(s, t)) for one fragment: incomplete (0, 0, 0, 1), the fixed-point
     path where the handle says so, else the float path."""
@@ -25,7 +25,7 @@ def texture_2d_scalar(h, s, t):
     return sample_2d(h, 0, np.float32(s), np.float32(t))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def texture_3d_scalar(h, s, t, r):
     """texture(sampler3D, vec3(s, t, r)) for one fragment."""
     if h.filter == FILTER_INCOMPLETE:
@@ -35,7 +35,7 @@ def texture_3d_scalar(h, s, t, r):
     return sample_3d(h, np.float32(s), np.float32(t), np.float32(r))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def texture_cube_scalar(h, x, y, z):
     """texture(samplerCube, vec3(x, y, z)) for one fragment: the face of table 8.18, then a 2D
     lookup in that face alone (non-seamless, §8.13.1)."""
@@ -47,7 +47,7 @@ def texture_cube_scalar(h, x, y, z):
     return sample_2d(h, face, s, t)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def fetch(h, k, j, i):
     """texelFetch shared by 2D and 3D (§11.1.3.2).
 

@@ -17,7 +17,7 @@ from refrender.raster import constants as C
 from refrender.raster.interface import Var
 from refrender.raster.sampling import texture_2d, texture_cube
 from refrender.scene.shaders.common import fog
-from refrender.scene.shaders.glsl import F0, F05, F1, dot3, glsl_function, length3, mat4_vec4, normalize4
+from refrender.scene.shaders.glsl import F0, F05, F1, dot3, glsl_function, glsl_inline, length3, mat4_vec4, normalize4
 
 UNIFORMS = (
     Var("vp", "mat4", comment="projection * view"),
@@ -56,7 +56,7 @@ U_SEA, U_FOG, U_SWAY, U_LIGHT, U_GENERATORS = U["seaColor"], U["fogDistance"], U
 T_OBJECT, T_POSITION = SEAWEED.unit("objectTex"), SEAWEED.unit("gPosition")
 
 
-@glsl_function
+@glsl_inline
 def occluded(gpos, x, y, z):
     """True where the static scene in direction (x, y, z) is nearer than the point (x, y, z):
     p.w > 0 && dot(p.xyz, p.xyz) < dot(X, X)."""
@@ -64,7 +64,7 @@ def occluded(gpos, x, y, z):
     return pw > F0 and dot3((px, py, pz), (px, py, pz)) < dot3((x, y, z), (x, y, z))
 
 
-@glsl_function
+@glsl_inline
 def _textured_fogged(u, textures, s, t, x, y, z, out):
     """fragColor = texture(objectTex, st) fogged by the distance of X = (x, y, z); discard
     where the texel's alpha is 0 or X is behind the static scene (animated.glsl)."""

@@ -25,8 +25,8 @@ from refrender import raster as gl
 from refrender.raster.interface import Var
 from refrender.raster.sampling import texture_3d, texture_cube
 from refrender.scene.shaders.common import fog
-from refrender.scene.shaders.glsl import (F0, F05, F1, F2, dot3, glsl_function, length3, mix, normalize3,
-                                         smoothstep, vec3_at)
+from refrender.scene.shaders.glsl import (F0, F05, F1, F2, dot3, glsl_function, glsl_inline, length3, mix,
+                                         normalize3, smoothstep, vec3_at)
 
 INTERFACE = gl.Interface(
     attributes=[Var("position", "vec2")],
@@ -59,7 +59,7 @@ LIGHT, CAUSTICS, SURFACE, FOG = 1, 2, 4, 8
 ALL_TERMS = LIGHT | CAUSTICS | SURFACE | FOG
 
 
-@glsl_function
+@glsl_inline
 def compute_vector(u, fx, fy):
     """The original's ComputeVector: the view direction through window point (fx, fy)."""
     ix = -F1 + F2 * fx / u[U_SIZE]
@@ -72,7 +72,7 @@ def compute_vector(u, fx, fy):
     ))
 
 
-@glsl_function
+@glsl_inline
 def caustics_triplanar(caustics, px, py, pz, nx, ny, nz, stretch, t):
     """c = texture(caustics, P * stretch + vec3(T, 0, 0)).a * |N.x|
          + texture(caustics, P * stretch + vec3(0, T, 0)).a * |N.y|

@@ -23,6 +23,9 @@ from numba import njit
 # Shaders and built-ins divide as GLSL does (x / 0 is +-inf or NaN, §4.7.1), not as Python
 # (ZeroDivisionError): numba's "numpy" error model. Every scene shader uses this decorator.
 glsl_function = njit(cache=True, error_model="numpy")
+# Built-ins and shader helpers: compiled once, inlined by LLVM into every shader that calls
+# them (alwaysinline), which costs neither a call nor a re-typing per shader.
+glsl_inline = njit(cache=True, error_model="numpy", forceinline=True)
 
 F0 = np.float32(0.0)
 F05 = np.float32(0.5)
@@ -31,25 +34,25 @@ F2 = np.float32(2.0)
 F3 = np.float32(3.0)
 
 
-@glsl_function
+@glsl_inline
 def fmin(x, y):
     """min(x, y) (§8.3): y when x is NaN (llvmpipe's min returns the other operand)."""
     return x if x < y or y != y else y
 
 
-@glsl_function
+@glsl_inline
 def fmax(x, y):
     """max(x, y) (§8.3): y when x is NaN."""
     return x if x > y or y != y else y
 
 
-@glsl_function
+@glsl_inline
 def clamp(x, lo, hi):
     """clamp(x, lo, hi) = min(max(x, lo), hi) (§8.3)."""
     return fmin(fmax(x, lo), hi)
 
 
-@glsl_function
+@glsl_inline
 def saturate(x):
     """clamp(x, 0, 1) as llvmpipe lowers it (NIR fsat): NaN gives 0."""
     if x != x:
@@ -57,20 +60,20 @@ def saturate(x):
     return fmin(fmax(x, F0), F1)
 
 
-@glsl_function
+@glsl_inline
 def mix(x, y, a):
     """mix(x, y, a) (§8.3) = x + a * (y - x), unfused: llvmpipe's lowering of NIR flrp
     (the spec's x * (1 - a) + y * a agrees with it on only ~56% of random inputs)."""
     return x + a * (y - x)
 
 
-@glsl_function
+@glsl_inline
 def step(edge, x):
     """step(edge, x) (§8.3) = x >= edge ? 1 : 0, so a NaN operand gives 0."""
     return F1 if x >= edge else F0
 
 
-@glsl_function
+@glsl_inline
 def smoothstep(e0, e1, x):
     """smoothstep(e0, e1, x) (§8.3): t = clamp((x - e0) / (e1 - e0), 0, 1) with a true
     division and NaN -> 0, then t * (t * (3 - 2 t)) in that grouping (llvmpipe's)."""
@@ -78,38 +81,38 @@ def smoothstep(e0, e1, x):
     return t * (t * (F3 - F2 * t))
 
 
-@glsl_function
+@glsl_inline
 def fract(x):
     """fract(x) = x - floor(x) (§8.3); floor keeps the sign of zero, so fract(-0.0) = +0.0."""
     return x - np.floor(x)
 
 
-@glsl_function
+@glsl_inline
 def dot3(a, b):
     """dot(a, b) (§8.5) = a.x*b.x + (a.y*b.y + a.z*b.z): llvmpipe sums the products
     from the last one (NIR's fdot reduction), not left to right."""
     return a[0] * b[0] + (a[1] * b[1] + a[2] * b[2])
 
 
-@glsl_function
+@glsl_inline
 def dot4(a, b):
     """dot(a, b) for vec4 = a.x*b.x + (a.y*b.y + (a.z*b.z + a.w*b.w))."""
     return a[0] * b[0] + (a[1] * b[1] + (a[2] * b[2] + a[3] * b[3]))
 
 
-@glsl_function
+@glsl_inline
 def length3(a):
     """length(a) (§8.5) = sqrt(dot(a, a)), a correctly rounded square root."""
     return np.float32(math.sqrt(dot3(a, a)))
 
 
-@glsl_function
+@glsl_inline
 def distance3(a, b):
     """distance(a, b) = length(a - b)."""
     return length3((a[0] - b[0], a[1] - b[1], a[2] - b[2]))
 
 
-@glsl_function
+@glsl_inline
 def normalize3(a):
     """normalize(a) (§8.5) = a * inversesqrt(dot(a, a)), inversesqrt = 1 / sqrt (a true
     division: llvmpipe does not use the CPU's approximate reciprocal square root)."""
@@ -117,14 +120,14 @@ def normalize3(a):
     return (a[0] * inv, a[1] * inv, a[2] * inv)
 
 
-@glsl_function
+@glsl_inline
 def normalize4(a):
     """normalize(a) for vec4."""
     inv = F1 / np.float32(math.sqrt(dot4(a, a)))
     return (a[0] * inv, a[1] * inv, a[2] * inv, a[3] * inv)
 
 
-@glsl_function
+@glsl_inline
 def mat4_vec4(u, off, x, y, z, w):
     """mat4 (16 floats at uniforms[off:], column-major) times vec4(x, y, z, w):
     m[0] * x + m[1] * y + m[2] * z + m[3] * w, summed left to right (GLSL's own
@@ -137,7 +140,7 @@ def mat4_vec4(u, off, x, y, z, w):
     )
 
 
-@glsl_function
+@glsl_inline
 def vec3_at(u, off):
     """vec3 uniform at uniforms[off:off+3]."""
     return (u[off], u[off + 1], u[off + 2])

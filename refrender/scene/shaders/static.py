@@ -13,7 +13,7 @@ from __future__ import annotations
 from refrender import raster as gl
 from refrender.raster.sampling import texel_fetch_2d, texture_2d
 from refrender.raster.interface import Var
-from refrender.scene.shaders.glsl import F0, F05, F1, glsl_function, mat4_vec4, mix
+from refrender.scene.shaders.glsl import F0, F05, F1, glsl_function, glsl_inline, mat4_vec4, mix
 
 INTERFACE = gl.Interface(
     attributes=[Var("position", "vec3"), Var("normal", "vec3"), Var("uv", "vec2")],
@@ -32,7 +32,7 @@ T_SAND, T_GREEN, T_ROCK, T_ROCK_OFFSETS = (INTERFACE.unit(n) for n in
 V_POS, V_NORMAL, V_UV = (INTERFACE.varying(n) for n in ("vPosition", "vNormal", "vUV"))
 
 
-@glsl_function
+@glsl_inline
 def _emit(u, out, px, py, pz, nx, ny, nz, s, t):
     """gl_Position = vp * vec4(P, 1.0); vPosition = P; vNormal = N; vUV = uv."""
     out[0], out[1], out[2], out[3] = mat4_vec4(u, U_VP, px, py, pz, F1)
@@ -58,7 +58,7 @@ def rock_vertex(attribs, vertex_id, instance_id, uniforms, textures, out):
           a[3], a[4], a[5], a[6], a[7])
 
 
-@glsl_function
+@glsl_inline
 def _write_gbuffer(out, r, g, b, inputs, w):
     """gbuffer.glsl: fragColor = vec4(albedo, 1); fragNormal = vec4(vNormal * 0.5 + 0.5, w);
     fragPosition = vec4(vPosition, w)."""
