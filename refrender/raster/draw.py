@@ -146,12 +146,12 @@ def _check_lanes(run, prog, args):
     once is the user's mistake, reported as one (engine/lanes.py says what a lanes shader may use)."""
     try:
         run(0, 0, *args)
-    except TypingError:
+    except TypingError as exc:      # kept as the cause: numba's text names the line that branched
         name = getattr(prog.fragment, "__name__", "the fragment shader")
         raise UserError(f"raster Program(lanes=True): fragment shader {name!r} does not compile for eight "
                         "fragments at once; a lanes shader may use float32 arithmetic, texture lookups and "
-                        "outputs, but no branch on a value (see refrender/raster/engine/lanes.py); use "
-                        "lanes=False") from None
+                        "outputs, and branches on values only through select / any_ / all_ / not_ "
+                        "(see refrender/raster/engine/lanes.py and masks.py); or use lanes=False") from exc
 
 
 _RESULTS = ("depth_fail", "discarded", "written")

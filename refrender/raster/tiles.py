@@ -36,6 +36,7 @@ from numba import njit
 from refrender.raster import constants as C
 from refrender.raster.engine.borrow import borrowed, keep_alive
 from refrender.raster.engine.lanes import WIDTH, lanes_out, lanes_rows
+from refrender.raster.engine.masks import lane_true
 from refrender.raster.fragment_ops import blend, blend_unorm8, clamp01, depth_passes, depth_to_unorm24, float_to_unorm8
 from refrender.raster.interpolate import FLAT, SMOOTH, evaluate
 from refrender.raster.rasterize import TILE
@@ -338,11 +339,11 @@ def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_
                             for c in range(4):
                                 for i in range(g, g + WIDTH):
                                     out_row[o, c, i] = F0
-                        if not fs(lanes_rows(fc_row, g), lanes_rows(in_row, g), is_front, uniforms, textures,
-                                  lanes_out(out_row, g)):
-                            for i in range(g, min(g + WIDTH, n_span)):
-                                if keep_row[i] == KEPT:
-                                    keep_row[i] = DISCARDED
+                        kept = fs(lanes_rows(fc_row, g), lanes_rows(in_row, g), is_front, uniforms, textures,
+                                  lanes_out(out_row, g))     # a bool, or a mask8: discard per lane
+                        for i in range(g, min(g + WIDTH, n_span)):
+                            if keep_row[i] == KEPT and not lane_true(kept, i - g):
+                                keep_row[i] = DISCARDED
                 else:                    # one fragment at a time
                     for i in range(n_span):
                         if keep_row[i] != KEPT:

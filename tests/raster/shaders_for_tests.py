@@ -10,6 +10,7 @@ import numpy as np
 from numba import njit
 
 from refrender import raster as gl
+from refrender.raster.engine.masks import all_, any_, floor, not_, select, sqrt
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
@@ -134,3 +135,21 @@ def count_fb(size):
 
 COUNT_STATE = dict(blend=True, blend_src=gl.ONE, blend_dst=gl.ONE)
 ONES = np.ones(4, np.float32)
+
+
+@njit(cache=True, error_model="numpy")
+def fs_masked_branch(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """Branches on values in the form lanes take (engine/masks.py): a select, an early exit that
+    no lane needs (any_), and a discard per fragment (the returned mask). The same source runs
+    one fragment at a time."""
+    x, y = inputs[0], inputs[1]
+    bright = x > F05
+    r = select(bright, x * x, F1 - x)
+    g = select(bright | (y != y), sqrt(abs(y)), floor(y * np.float32(4.0)) / np.float32(4.0))
+    if any_(not_(bright)):
+        g = select(bright, g, g * F05)
+    kept = (x + y) < np.float32(1.6)
+    if not all_(kept):
+        kept = kept | (y < np.float32(0.1))
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, y, F1
+    return kept

@@ -12,7 +12,8 @@ from numba import njit
 from refrender import raster as gl
 from refrender.errors import UserError
 from refrender.raster.engine import lanes as L
-from shaders_for_tests import fs_lanes_mix, fs_value_branch, program
+from refrender.raster.engine.masks import all_, any_, floor, lane_true, not_, select, sqrt
+from shaders_for_tests import fs_lanes_mix, fs_masked_branch, fs_value_branch, program
 
 SPECIAL = np.array([np.nan, np.inf, -np.inf, 0.0, -0.0, 1e-42, -1e-42, 1e30, -1e30, 0.5, 1.0, -2.5,
                     3.0, 2.0 ** 31, 1 - 1e-8], np.float32)
@@ -71,6 +72,57 @@ def test_arithmetic_is_the_scalar_arithmetic_per_lane():
     arithmetic_lanes(rows, ours)
     arithmetic_scalar(rows, scalar)
     assert same_bits(ours[0, :3], scalar[0, :3])
+
+
+@njit(cache=True, error_model="numpy")
+def choices(a, b):
+    """Every mask operation (engine/masks.py) and the lanes math, on float32 or on lanes."""
+    lt, le, gt, ge, eq, ne = a < b, a <= b, a > b, a >= b, a == b, a != b
+    m = (lt & not_(eq)) | (gt ^ ge) | (ne & (b != b))
+    v = select(m, sqrt(abs(a)), floor(b))
+    v = select(le, v, select(ge, a - b, b))
+    w = select(eq | (a != a), F05, a * b)
+    if any_(lt):                     # work only some lane needs, kept through the same mask
+        w = select(lt, w + F3, w)
+    if not all_(ge):
+        w = select(ge, w, w - F05)
+    return v, w, select(ne, F3, -F3)
+
+
+@njit(cache=True)
+def choices_lanes(rows, outs, kept):
+    for g in range(0, rows.shape[1], L.WIDTH):
+        x = L.lanes_rows(rows, g)
+        r = choices(x[0], x[1])
+        o = L.lanes_out(outs, g)
+        for c in range(3):
+            o[0, c] = r[c]
+        m = x[0] < x[1]
+        for k in range(L.WIDTH):
+            kept[g + k] = lane_true(m, k)
+
+
+@njit(cache=True)
+def choices_scalar(rows, outs, kept):
+    for i in range(rows.shape[1]):
+        r = choices(rows[0, i], rows[1, i])
+        for c in range(3):
+            outs[0, c, i] = r[c]
+        kept[i] = lane_true(rows[0, i] < rows[1, i], 0)
+
+
+def test_masks_make_the_scalar_choices_per_lane():
+    """Comparisons (NaN included), &, |, ^, not_, select, any_, all_, lane_true, sqrt, floor and
+    abs: each lane gets what the scalar code computes for that fragment."""
+    rng = np.random.default_rng(62)
+    rows = np.stack([values(rng, 4096), values(rng, 4096)])
+    rows[1, :512] = rows[0, :512]                       # equal operands too
+    ours, scalar = np.zeros((1, 4, 4096), np.float32), np.zeros((1, 4, 4096), np.float32)
+    kept_ours, kept_scalar = np.zeros(4096, np.bool_), np.zeros(4096, np.bool_)
+    choices_lanes(rows, ours, kept_ours)
+    choices_scalar(rows, scalar, kept_scalar)
+    assert same_bits(ours[0, :3], scalar[0, :3])
+    assert np.array_equal(kept_ours, kept_scalar) and 0.2 < kept_ours.mean() < 0.8
 
 
 @njit(cache=True)
@@ -179,6 +231,32 @@ def test_a_lanes_draw_traces_like_a_scalar_draw():
         _, ours = draw_mix(True, trace=(x, y))
         _, scalar = draw_mix(False, trace=(x, y))
         assert ours == scalar
+
+
+def draw_branches(lanes, trace=None):
+    rng = np.random.default_rng(64)
+    n = 40
+    xy = rng.uniform(-1.1, 1.1, size=(n, 3, 2))
+    attribs = np.concatenate([xy, rng.uniform(-0.9, 0.9, size=(n, 3, 1)), np.ones((n, 3, 1)),
+                              rng.uniform(-0.5, 1.5, size=(n, 3, 2))], 2).reshape(-1, 6).astype(np.float32)
+    fb = gl.Framebuffer(61, 47, colors=[gl.RGBA8], depth=gl.DEPTH_COMPONENT24)
+    fb.clear(color=(0.1, 0.2, 0.3, 0.4))
+    rows = gl.draw_arrays(fb, gl.State(depth_test=True), program(2, fs_masked_branch, lanes=lanes), gl.TRIANGLES,
+                          0, 3 * n, attribs=attribs, trace=trace)
+    return fb, rows
+
+
+def test_a_shader_that_branches_through_masks_draws_the_same_bytes_in_lanes():
+    """select, any_ / all_ early exits and a per-fragment discard (the returned mask), in a draw:
+    the lanes draw, its depth buffer and its pixel trace are the scalar draw's."""
+    ours, _ = draw_branches(True)
+    scalar, _ = draw_branches(False)
+    written = np.asarray(scalar.depth) < 16777215
+    assert 0.2 < written.mean() < 0.95
+    assert np.array_equal(np.asarray(ours.color[0]), np.asarray(scalar.color[0]))
+    assert np.array_equal(np.asarray(ours.depth), np.asarray(scalar.depth))
+    for x, y in ((30, 20), (5, 40), (50, 3)):
+        assert draw_branches(True, trace=(x, y))[1] == draw_branches(False, trace=(x, y))[1]
 
 
 def test_a_shader_with_a_value_branch_is_refused_with_a_clear_error():

@@ -12,8 +12,9 @@ samplers' integer paths are the same integers (fixed_filter8 below).
 What a lanes shader may use: `inputs[k]` and `frag_coord[k]` (f32x8), float32 scalars and
 constants, `+ - * /` and unary `-` between them, `out[o, c] = value`, the texture_*
 functions (lanes coordinates give lanes results), tuples, loops with a constant trip count,
-`return True` / `return False`. A comparison of lanes has no truth value, so a value-dependent
-`if` does not compile: such shaders use the scalar path (lanes=False, the default). Mixing
+`return True` / `return False`. A comparison of lanes gives a mask8, which has no truth value,
+so a plain value-dependent `if` does not compile: branches on values go through select,
+any_, all_ and not_ (engine/masks.py), and the shader may return a mask. Mixing
 in float64 (a bare Python float literal) or integers is a typing error here, because the
 scalar shader would have computed that operation in float64.
 """

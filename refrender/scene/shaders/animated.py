@@ -17,7 +17,8 @@ from refrender.raster import constants as C
 from refrender.raster.interface import Var
 from refrender.raster.sampling import texture_2d, texture_cube
 from refrender.scene.shaders.common import fog
-from refrender.scene.shaders.glsl import F0, F05, F1, dot3, glsl_function, glsl_inline, length3, mat4_vec4, normalize4
+from refrender.scene.shaders.glsl import (F0, F05, F1, any_, dot3, glsl_function, glsl_inline, length3, mat4_vec4,
+                                         normalize4, not_)
 
 UNIFORMS = (
     Var("vp", "mat4", comment="projection * view"),
@@ -61,7 +62,7 @@ def occluded(gpos, x, y, z):
     """True where the static scene in direction (x, y, z) is nearer than the point (x, y, z):
     p.w > 0 && dot(p.xyz, p.xyz) < dot(X, X)."""
     px, py, pz, pw = texture_cube(gpos, x, y, z)
-    return pw > F0 and dot3((px, py, pz), (px, py, pz)) < dot3((x, y, z), (x, y, z))
+    return (pw > F0) & (dot3((px, py, pz), (px, py, pz)) < dot3((x, y, z), (x, y, z)))
 
 
 @glsl_inline
@@ -69,11 +70,12 @@ def _textured_fogged(u, textures, s, t, x, y, z, out):
     """fragColor = texture(objectTex, st) fogged by the distance of X = (x, y, z); discard
     where the texel's alpha is 0 or X is behind the static scene (animated.glsl)."""
     r, g, b, a = texture_2d(textures[T_OBJECT], s, t)
-    if a == F0 or occluded(textures[T_POSITION], x, y, z):
-        return False  # discard
+    kept = a != F0
+    if any_(kept):            # the G-buffer is read only where some fragment is not transparent
+        kept = kept & not_(occluded(textures[T_POSITION], x, y, z))
     r, g, b = fog(r, g, b, length3((x, y, z)), u[U_FOG], u[U_SEA], u[U_SEA + 1], u[U_SEA + 2])
     out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, a
-    return True
+    return kept               # false: discard
 
 
 # --- seaweed: crossed quads whose top vertices sway --------------------------------------
@@ -174,11 +176,10 @@ def ray_fragment(frag_coord, inputs, front_facing, u, textures, out):
     """alpha = texture(objectTex, gUV).a * gVisibility; discard where 0 or behind the static scene."""
     r, g, b, a = texture_2d(textures[T_OBJECT], inputs[0], inputs[1])
     a = a * inputs[2]
-    if a == F0:
-        return False
-    # eye -> world direction with the camera's orientation (a rotation: lengths are kept)
-    x, y, z, w = mat4_vec4(u, U_MV, inputs[3], inputs[4], inputs[5], F0)
-    if occluded(textures[T_POSITION], x, y, z):
-        return False
+    kept = a != F0
+    if any_(kept):
+        # eye -> world direction with the camera's orientation (a rotation: lengths are kept)
+        x, y, z, w = mat4_vec4(u, U_MV, inputs[3], inputs[4], inputs[5], F0)
+        kept = kept & not_(occluded(textures[T_POSITION], x, y, z))
     out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, a
-    return True
+    return kept

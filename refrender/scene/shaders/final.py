@@ -25,8 +25,8 @@ from refrender import raster as gl
 from refrender.raster.interface import Var
 from refrender.raster.sampling import texture_3d, texture_cube
 from refrender.scene.shaders.common import fog
-from refrender.scene.shaders.glsl import (F0, F05, F1, F2, dot3, glsl_function, glsl_inline, length3, mix,
-                                         normalize3, smoothstep, vec3_at)
+from refrender.scene.shaders.glsl import (F0, F05, F1, F2, any_, dot3, glsl_function, glsl_inline, length3, mix,
+                                         normalize3, not_, select, smoothstep, vec3_at)
 
 INTERFACE = gl.Interface(
     attributes=[Var("position", "vec2")],
@@ -92,42 +92,50 @@ def final_vertex(attribs, vertex_id, instance_id, uniforms, textures, out):
 
 @glsl_function
 def final_fragment(frag_coord, inputs, front_facing, u, textures, out):
+    """One fragment, or eight in lanes: every choice on a value is a select (the sea or an
+    object, N.L > 0, the surface's limit), and a whole part is skipped when no lane needs it
+    (any_), so one fragment computes exactly the branch it takes."""
     terms = int(u[U_TERMS])
     dx, dy, dz = compute_vector(u, frag_coord[0], frag_coord[1])
     sea_r, sea_g, sea_b = vec3_at(u, U_SEA)
     cr, cg, cb, ca = texture_cube(textures[T_COLOR], dx, dy, dz)
     nr, ng, nb, na = texture_cube(textures[T_NORMAL], dx, dy, dz)
     px, py, pz, pw = texture_cube(textures[T_POSITION], dx, dy, dz)
-    if pw == F0:
-        # No object: the open sea, and above it the water surface.
-        r, g, b = sea_r, sea_g, sea_b
-        if terms & SURFACE and dy > u[U_SURFACE_LIMIT]:
-            dist = u[U_WATER] / dy
-            qx, qz = dx * dist, dz * dist
-            st, t = u[U_SURFACE_STRETCH], u[U_TIME]
-            c = texture_3d(textures[T_CAUSTICS], qx * st + t, qz * st, t * F05)[3]
-            k = c * smoothstep(u[U_SURFACE_LIMIT], F1, dy)
-            sr, sg, sb = vec3_at(u, U_SURFACE_COLOR)
-            r, g, b = mix(r, sr, k), mix(g, sg, k), mix(b, sb, k)
-    else:
+    is_sea = pw == F0
+    # No object: the open sea, and above it the water surface.
+    r, g, b = select(is_sea, sea_r, F0), select(is_sea, sea_g, F0), select(is_sea, sea_b, F0)
+    surface = is_sea & (dy > u[U_SURFACE_LIMIT])
+    if terms & SURFACE and any_(surface):
+        dist = u[U_WATER] / dy
+        qx, qz = dx * dist, dz * dist
+        st, t = u[U_SURFACE_STRETCH], u[U_TIME]
+        c = texture_3d(textures[T_CAUSTICS], qx * st + t, qz * st, t * F05)[3]
+        k = c * smoothstep(u[U_SURFACE_LIMIT], F1, dy)
+        sr, sg, sb = vec3_at(u, U_SURFACE_COLOR)
+        r, g, b = select(surface, mix(r, sr, k), r), select(surface, mix(g, sg, k), g), select(surface, mix(b, sb, k), b)
+    if any_(not_(is_sea)):
         n = normalize3((nr * F2 - F1, ng * F2 - F1, nb * F2 - F1))
         kr, kg, kb = vec3_at(u, U_LIGHT_COLOR)
         ndl = dot3(n, vec3_at(u, U_LIGHT_DIR))
+        lit = ndl > F0
         if terms & LIGHT:
             # Phong without the specular term (eq. 17-20): ambient + diffuse where N.L > 0.
             amb = u[U_AMBIENT]
-            r, g, b = cr * amb, cg * amb, cb * amb
-            if ndl > F0:
-                r, g, b = r + cr * kr * ndl, g + cg * kg * ndl, b + cb * kb * ndl
+            or_, og, ob = cr * amb, cg * amb, cb * amb
+            or_ = select(lit, or_ + cr * kr * ndl, or_)
+            og = select(lit, og + cg * kg * ndl, og)
+            ob = select(lit, ob + cb * kb * ndl, ob)
         else:
-            r, g, b = cr, cg, cb
-        if terms & CAUSTICS and ndl > F0:
+            or_, og, ob = cr, cg, cb
+        if terms & CAUSTICS and any_(lit):
             # Caustics are focused sunlight: light the albedo reflects, on faces that see the sun.
             k = caustics_triplanar(textures[T_CAUSTICS], px, py, pz, n[0], n[1], n[2],
                                    u[U_STRETCH], u[U_TIME]) * u[U_CAUSTICS]
-            r, g, b = r + cr * kr * k, g + cg * kg * k, b + cb * kb * k
+            or_ = select(lit, or_ + cr * kr * k, or_)
+            og = select(lit, og + cg * kg * k, og)
+            ob = select(lit, ob + cb * kb * k, ob)
         if terms & FOG:
-            r, g, b = fog(r, g, b, length3((px, py, pz)), u[U_FOG], sea_r, sea_g, sea_b)
+            or_, og, ob = fog(or_, og, ob, length3((px, py, pz)), u[U_FOG], sea_r, sea_g, sea_b)
+        r, g, b = select(is_sea, r, or_), select(is_sea, g, og), select(is_sea, b, ob)
     out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, F1
     return True
-

@@ -5,6 +5,11 @@ mirrors and never drifts into float64 (a bare Python ``0.5`` would promote it).
 Vectors are tuples; matrices live in a shader's uniform array, column-major as
 glUniformMatrix4fv receives them.
 
+Every function works on one fragment's float32 values and, unchanged, on eight
+fragments' f32x8 lanes (a shader compiled with Program(lanes=True)): the choices are made
+with select (engine/masks.py), which picks, per lane, the value the scalar branch takes.
+Shaders branch on values the same way: `select`, `any_`, `all_`, `not_` are re-exported here.
+
 Each built-in is evaluated **operation for operation as Mesa llvmpipe evaluates
 it** (GLSL leaves the exact evaluation to the implementation, §4.7.1), so that a
 GLSL port on llvmpipe reproduces refrender's bits: docs/semantics.md, "GLSL
@@ -15,10 +20,10 @@ fuses only where a shader writes fma()).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
+
+from refrender.raster.engine.masks import all_, any_, floor, not_, select, sqrt  # noqa: F401 (shader API)
 
 # Shaders and built-ins divide as GLSL does (x / 0 is +-inf or NaN, §4.7.1), not as Python
 # (ZeroDivisionError): numba's "numpy" error model. Every scene shader uses this decorator.
@@ -37,13 +42,13 @@ F3 = np.float32(3.0)
 @glsl_inline
 def fmin(x, y):
     """min(x, y) (§8.3): y when x is NaN (llvmpipe's min returns the other operand)."""
-    return x if x < y or y != y else y
+    return select((x < y) | (y != y), x, y)
 
 
 @glsl_inline
 def fmax(x, y):
     """max(x, y) (§8.3): y when x is NaN."""
-    return x if x > y or y != y else y
+    return select((x > y) | (y != y), x, y)
 
 
 @glsl_inline
@@ -55,9 +60,7 @@ def clamp(x, lo, hi):
 @glsl_inline
 def saturate(x):
     """clamp(x, 0, 1) as llvmpipe lowers it (NIR fsat): NaN gives 0."""
-    if x != x:
-        return F0
-    return fmin(fmax(x, F0), F1)
+    return select(x != x, F0, fmin(fmax(x, F0), F1))
 
 
 @glsl_inline
@@ -70,7 +73,7 @@ def mix(x, y, a):
 @glsl_inline
 def step(edge, x):
     """step(edge, x) (§8.3) = x >= edge ? 1 : 0, so a NaN operand gives 0."""
-    return F1 if x >= edge else F0
+    return select(x >= edge, F1, F0)
 
 
 @glsl_inline
@@ -84,7 +87,7 @@ def smoothstep(e0, e1, x):
 @glsl_inline
 def fract(x):
     """fract(x) = x - floor(x) (§8.3); floor keeps the sign of zero, so fract(-0.0) = +0.0."""
-    return x - np.floor(x)
+    return x - floor(x)
 
 
 @glsl_inline
@@ -103,7 +106,7 @@ def dot4(a, b):
 @glsl_inline
 def length3(a):
     """length(a) (§8.5) = sqrt(dot(a, a)), a correctly rounded square root."""
-    return np.float32(math.sqrt(dot3(a, a)))
+    return sqrt(dot3(a, a))
 
 
 @glsl_inline
@@ -116,14 +119,14 @@ def distance3(a, b):
 def normalize3(a):
     """normalize(a) (§8.5) = a * inversesqrt(dot(a, a)), inversesqrt = 1 / sqrt (a true
     division: llvmpipe does not use the CPU's approximate reciprocal square root)."""
-    inv = F1 / np.float32(math.sqrt(dot3(a, a)))
+    inv = F1 / sqrt(dot3(a, a))
     return (a[0] * inv, a[1] * inv, a[2] * inv)
 
 
 @glsl_inline
 def normalize4(a):
     """normalize(a) for vec4."""
-    inv = F1 / np.float32(math.sqrt(dot4(a, a)))
+    inv = F1 / sqrt(dot4(a, a))
     return (a[0] * inv, a[1] * inv, a[2] * inv, a[3] * inv)
 
 

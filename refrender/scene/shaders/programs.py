@@ -32,8 +32,11 @@ class SceneProgram:
     glsl: dict = field(default_factory=dict)
     geometry: object = None
 
-    def program(self) -> gl.Program:
-        return gl.Program(self.vertex, self.fragment, geometry=self.geometry, interface=self.interface)
+    def program(self, lanes: bool = True) -> gl.Program:
+        """The raster program; its fragment shader runs eight fragments at once unless lanes=False
+        (the same source, the same bits: tests/scene/test_scene_lanes.py)."""
+        return gl.Program(self.vertex, self.fragment, geometry=self.geometry, interface=self.interface,
+                          lanes=lanes)
 
     def glsl_source(self, stage: str, array_sizes=None, read=None) -> str:
         """The complete GLSL 4.30 source of one stage of the twin. read(name) -> text reads
