@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from refrender.errors import UserError
+from refrender.errors import UserError, one_line, shown_path
 from refrender.scene.config import format_config, keywords_markdown, load_config
 
 HELP = "check a scene config file or print the effective settings"
@@ -18,9 +18,13 @@ HELP = "check a scene config file or print the effective settings"
 DESCRIPTION = """\
 Scene config files hold one keyword=value a line (no spaces around '='); lines
 starting with '#' are comments, and whitespace followed by '#' starts a trailing
-comment. Absent keywords take their defaults; unknown keywords, malformed lines,
-values of the wrong type or out of range, duplicates and non-UTF-8 bytes are
-errors naming the file, the line and the keyword (exit status 2).
+comment; lines end in LF, CRLF or CR. Absent keywords take their defaults;
+unknown keywords, malformed lines, values of the wrong type or out of range,
+duplicates, control characters and non-UTF-8 bytes are errors naming the file,
+the line and the keyword (exit status 2). So is a config that asks more of a
+render than the combined limits allow (bGenNum * bubblesPerGen bubbles, ...), and
+one that the generators refuse (rocks that do not fit, heights beyond float32):
+'config check' runs every check that a render runs.
 """
 
 EPILOG = """\
@@ -41,8 +45,9 @@ def add_parser(subparsers) -> None:
 
     check = actions.add_parser(
         "check", help="validate config files",
-        description="Validate each FILE: print 'FILE: ok', or the first error in it "
-                    "(file:line: keyword: what was expected) and exit with status 2.",
+        description="Validate each FILE as a render would (values, combined limits, the generators' "
+                    "checks): print 'FILE: ok', or the first error in it (file:line: keyword: what was "
+                    "expected) and exit with status 2.",
     )
     check.add_argument("files", nargs="+", metavar="FILE", help="config file to check")
     check.set_defaults(action_run=_check)
@@ -78,17 +83,19 @@ def run(args) -> int:
 
 
 def _check(args) -> int:
+    from refrender.scene.limits import check_scene
+
     failed = 0
     for path in args.files:
         try:
-            load_config(path)
+            check_scene(load_config(path))
         except UserError as exc:
             if len(args.files) == 1:
                 raise
-            print(f"refrender: error: {exc}", file=sys.stderr)
+            print(f"refrender: error: {one_line(str(exc))}", file=sys.stderr)
             failed += 1
         else:
-            print(f"{path}: ok")
+            print(f"{shown_path(path)}: ok")
     return 2 if failed else 0
 
 

@@ -45,7 +45,9 @@ KEYWORDS: tuple[Keyword, ...] = (
     Keyword("raysNum", "uint", 500, "sun-ray particles", 0, 100000, _MEM),
     Keyword("bGenNum", "uint", 25, "bubble generators on the bottom", 0, 10000, _MEM),
     Keyword("bDepth", "float", 20.0, "depth of the bubble generators (positive = below the viewer)"),
-    Keyword("rocksNum", "uint", 30, "rock instances", 0, 10000, _MEM),
+    Keyword("rocksNum", "uint", 30, "rock instances", 0, 1000,
+            "placing a rock tests it against every rock placed before, up to 2000 tries: 1000 rocks, "
+            "as many as fit, take about 10 s"),
     Keyword("rpOctaves", "uint", 4, "Perlin octaves of the rock mesh", 1, 16, "beyond 16 octaves the frequencies leave float32 range"),
     Keyword("rpPersist", "float", 2.0, "Perlin persistence of the rock mesh (eq. 1, 2)", 0.0, None,
             "eq. (1) divides the frequency by it", lo_open=True),

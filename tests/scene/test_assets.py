@@ -165,7 +165,7 @@ def test_cli_writes_the_bundle(tmp_path, capsys):
     assert main(["assets", "-o", str(tmp_path / "x"), "--config", str(bad)]) == 2
     assert "bad.cfg:1" in capsys.readouterr().err and not (tmp_path / "x").exists()
     crowded = tmp_path / "crowded.cfg"
-    crowded.write_text("rocksNum=5000\nsandGrid=4\n")
+    crowded.write_text("rocksNum=500\nsandGrid=4\n")
     assert main(["assets", "-o", str(tmp_path / "y"), "--config", str(crowded)]) == 2
     err = capsys.readouterr().err
-    assert "crowded.cfg: rocksNum=5000: only" in err and "Traceback" not in err
+    assert "crowded.cfg: rocksNum=500: only" in err and "Traceback" not in err
