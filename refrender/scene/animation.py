@@ -1,10 +1,18 @@
 """The animation: bubbles, sun rays and seaweed, frame-indexed (SCENE.md sections 3 and 5).
 
 Time is ``frame * timeStep``; nothing reads the wall clock. ``Animation.at(k)``
-returns the state of frame k: it steps the particle systems from frame 0 (or
-from the last frame it computed, when that is earlier), with the same step
-function either way, so frame k is the same whether rendered alone or after
-frames 0..k-1 (tests/scene/test_animation.py checks both).
+returns what frame k draws: it steps the particle systems from the nearest state
+it has at or before k (frame 0, the last frame computed, or a checkpoint), with
+the same step function whatever the start, so frame k is the same whether
+rendered alone or after frames 0..k-1 (tests/scene/test_animation.py checks it).
+The particle systems have no closed form (the respawns draw from one Generator in
+particle order), so the first visit of frame k costs k steps; later visits, and
+other Animations of the same config in the process, start from a checkpoint
+(CHECKPOINT_EVERY frames apart). ``state_at(k)`` gives the whole simulation state
+at frame k as a ``SimState``, which ``to_bytes``/``from_bytes`` serialise and
+``Animation.restore`` resumes from: a task that renders frames k..k+n starts
+there without replaying frames 0..k-1 (docs/scene.md, "Animation").
+refrender.scene.limits bounds k (the work of the first visit).
 
 Bubbles (eq. 5, 6, 11-13, 23, 26, 27): forces gravity m g, buoyancy V rho g and a
 linear drag -c m v (an affector of our own: without it buoyancy would accelerate
@@ -26,11 +34,17 @@ cfg.seed with spawn keys of their own, consumed in particle order each frame.
 
 from __future__ import annotations
 
+import hashlib
+import io
+import json
 import math
+import zipfile
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
 
+from refrender.errors import UserError
 from refrender.scene import particles
 
 GRAVITY = 9.81  # m/s^2 (eq. 5)
@@ -41,7 +55,15 @@ SWAY_ANGLE = math.radians(30.0)  # direction of the sway in the xz plane
 # spawn keys of the animation's Generators (the assets use others)
 _BUBBLE_KEY, _RAY_KEY = 1001, 1002
 
+CHECKPOINT_EVERY = 1024  # frames between checkpoints, at first (doubled when they take too much memory)
+CHECKPOINT_BYTES = 256 * 2 ** 20  # memory the checkpoints of one animation may take
+CHECKPOINT_CONFIGS = 4  # animations (configs) whose checkpoints the process keeps
+
 f32 = np.float32
+
+# The arrays of a SimState, in this order: (name, columns or 0 for a vector)
+STATE_ARRAYS = (("b_pos", 3), ("b_vel", 3), ("b_r0", 0), ("b_mass", 0), ("b_p0", 0), ("b_radius", 0),
+                ("rays", len(particles.RAY_COLUMNS)))
 
 
 @dataclass
@@ -52,6 +74,50 @@ class FrameState:
     bubbles: np.ndarray  # (bubblesPerGen, 4): offset xyz from the generator, radius
     rays: np.ndarray  # (raysNum, 4): position xyz, visibility (back to front)
     sway: np.ndarray  # (2,): dx, dz of the seaweed's top vertices
+
+
+@dataclass(frozen=True)
+class SimState:
+    """The whole simulation at the start of one frame: every particle array and both
+    Generators' states. ``key`` names the animation it belongs to (the config's digest
+    and the start buffers), so that a state is never resumed by another scene."""
+
+    frame: int
+    key: str
+    arrays: dict  # STATE_ARRAYS name -> array (copies, never shared with live state)
+    rngs: tuple  # (bubble Generator state, ray Generator state): numpy bit_generator.state dicts
+
+    def nbytes(self) -> int:
+        return sum(a.nbytes for a in self.arrays.values())
+
+    def to_bytes(self) -> bytes:
+        """An .npz (no pickle): the arrays plus a JSON header with frame, key and Generator states."""
+        header = json.dumps({"frame": self.frame, "key": self.key, "rngs": list(self.rngs)})
+        buf = io.BytesIO()
+        np.savez(buf, header=np.frombuffer(header.encode("utf-8"), np.uint8), **self.arrays)
+        return buf.getvalue()
+
+    @classmethod
+    def from_bytes(cls, data: bytes) -> "SimState":
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+                header = json.loads(npz["header"].tobytes().decode("utf-8"))
+                arrays = {name: npz[name] for name, _ in STATE_ARRAYS}
+            return cls(int(header["frame"]), str(header["key"]), arrays, tuple(header["rngs"]))
+        except (OSError, EOFError, ValueError, KeyError, TypeError, zipfile.BadZipFile) as exc:
+            raise UserError(f"SimState.from_bytes: not a refrender simulation state ({exc})") from None
+
+
+class _Count:
+    """The config as the particle generators see it, with one count changed (for respawns):
+    a view, because building a Config per frame would validate every keyword again."""
+
+    def __init__(self, cfg, **counts):
+        self._cfg = cfg
+        self.__dict__.update(counts)
+
+    def __getattr__(self, name):
+        return getattr(self._cfg, name)
 
 
 class _Systems:
@@ -73,6 +139,19 @@ class _Systems:
         self.b_radius = self._radius(self.b_pos[:, 1])
         r = assets.buffers["ray_start"].astype(np.float32)
         self.rays = r.copy()
+
+    # --- state ---
+    def snapshot(self, key: str) -> SimState:
+        arrays = {name: getattr(self, name).copy() for name, _ in STATE_ARRAYS}
+        return SimState(self.frame, key, arrays, (self.bubble_rng.bit_generator.state,
+                                                  self.ray_rng.bit_generator.state))
+
+    def restore(self, state: SimState) -> None:
+        for name, _ in STATE_ARRAYS:
+            setattr(self, name, np.array(state.arrays[name], copy=True))
+        self.bubble_rng.bit_generator.state = state.rngs[0]
+        self.ray_rng.bit_generator.state = state.rngs[1]
+        self.frame = state.frame
 
     # --- bubbles ---
     def _pressure(self, offset_y):
@@ -106,7 +185,7 @@ class _Systems:
         self.b_pos = new_pos
         gone = np.flatnonzero(self.b_pos[:, 1] > f32(cfg.bubbleRise))
         if len(gone):
-            fresh = particles.bubble_start(cfg.replace(bubblesPerGen=len(gone)), self.bubble_rng)
+            fresh = particles.bubble_start(_Count(cfg, bubblesPerGen=len(gone)), self.bubble_rng)
             self.b_pos[gone] = fresh[:, 0:3]
             self.b_vel[gone] = fresh[:, 3:6]
             self.b_r0[gone] = fresh[:, 6]
@@ -126,7 +205,7 @@ class _Systems:
         r[top, direction] = f32(-1.0)
         gone = np.flatnonzero(r[:, vis] <= f32(0.0))
         if len(gone):
-            fresh = particles.ray_start(self.cfg.replace(raysNum=len(gone)), self.ray_rng)
+            fresh = particles.ray_start(_Count(self.cfg, raysNum=len(gone)), self.ray_rng)
             fresh[:, vis] = f32(0.0)
             fresh[:, direction] = f32(1.0)
             r[gone] = fresh
@@ -137,9 +216,19 @@ class _Systems:
         self.frame += 1
 
 
+
 def frame_at_time(cfg, t: float) -> int:
-    """The frame shown at simulated time t: the nearest one (halves round up)."""
-    return max(0, int(math.floor(t / float(cfg.timeStep) + 0.5)))
+    """The frame shown at simulated time t: the nearest one (halves round up). UserError
+    where no frame is meant (timeStep 0) or the frame is beyond any that can be reached."""
+    from refrender.scene.limits import MAX_FRAME
+
+    if float(cfg.timeStep) == 0.0:
+        raise UserError(f"--time {t:g}: timeStep is 0, so every frame is at time 0; give --frame instead")
+    k = t / float(cfg.timeStep) + 0.5
+    if not k < MAX_FRAME + 1:  # also inf and NaN
+        raise UserError(f"--time {t:g}: frame {k:.6g} (time / timeStep={cfg.timeStep!r}) is beyond the "
+                        f"last frame refrender simulates, {MAX_FRAME:,}")
+    return max(0, int(math.floor(k)))
 
 
 def sway(cfg, frame: int) -> np.ndarray:
@@ -154,6 +243,42 @@ def sway(cfg, frame: int) -> np.ndarray:
     return np.array([d * math.cos(SWAY_ANGLE), d * math.sin(SWAY_ANGLE)], np.float32)
 
 
+class _Checkpoints:
+    """SimStates of one animation every ``spacing`` frames; the spacing doubles (every other
+    checkpoint dropped) when they would take more than CHECKPOINT_BYTES."""
+
+    def __init__(self):
+        self.spacing = CHECKPOINT_EVERY
+        self.states: dict[int, SimState] = {}
+
+    def add(self, state: SimState, force: bool = False) -> None:
+        if state.frame == 0 or (state.frame % self.spacing and not force):
+            return
+        self.states[state.frame] = state
+        while len(self.states) > 1 and sum(s.nbytes() for s in self.states.values()) > CHECKPOINT_BYTES:
+            self.spacing *= 2
+            self.states = {k: s for k, s in self.states.items() if k % self.spacing == 0}
+
+    def before(self, frame: int) -> SimState | None:
+        """The latest checkpoint at or before frame, or None."""
+        best = max((k for k in self.states if k <= frame), default=None)
+        return None if best is None else self.states[best]
+
+
+_CHECKPOINTS: OrderedDict[str, _Checkpoints] = OrderedDict()  # animation key -> its checkpoints
+
+
+def _checkpoints(key: str) -> _Checkpoints:
+    """The process's checkpoints of one animation (the CHECKPOINT_CONFIGS most recently used)."""
+    if key in _CHECKPOINTS:
+        _CHECKPOINTS.move_to_end(key)
+    else:
+        _CHECKPOINTS[key] = _Checkpoints()
+        while len(_CHECKPOINTS) > CHECKPOINT_CONFIGS:
+            _CHECKPOINTS.popitem(last=False)
+    return _CHECKPOINTS[key]
+
+
 class Animation:
     """Frame-indexed simulation of the scene's moving parts."""
 
@@ -161,19 +286,51 @@ class Animation:
         self.cfg = cfg
         self.assets = assets
         self._systems = None
+        h = hashlib.sha256(cfg.digest().encode())
+        for name in ("bubble_start", "ray_start"):  # all the animation reads of the assets
+            h.update(np.ascontiguousarray(assets.buffers[name]).tobytes())
+        self.key = h.hexdigest()
 
-    def at(self, frame: int) -> FrameState:
+    def _advance(self, frame: int) -> _Systems:
+        """The live systems at the start of ``frame``, stepped from the nearest state before it."""
+        from refrender.scene.limits import check_frame
+
         frame = int(frame)
         if frame < 0:
             raise ValueError(f"frame must be >= 0, got {frame}")
-        if self._systems is None or self._systems.frame > frame:
-            self._systems = _Systems(self.cfg, self.assets)
+        check_frame(self.cfg, frame, f"frame {frame:,}")
+        points = _checkpoints(self.key)
         s = self._systems
+        nearest = points.before(frame)
+        if s is None or s.frame > frame or (nearest is not None and nearest.frame > s.frame):
+            s = self._systems = _Systems(self.cfg, self.assets)
+            if nearest is not None:
+                s.restore(nearest)
         while s.frame < frame:
             s.step()
+            if s.frame % points.spacing == 0:
+                points.add(s.snapshot(self.key))
+        return s
+
+    def state_at(self, frame: int) -> SimState:
+        """The simulation state at the start of ``frame`` (before it is drawn): serialise it
+        with ``to_bytes`` and resume from it with ``restore`` (here or in another process)."""
+        return self._advance(frame).snapshot(self.key)
+
+    def restore(self, state: SimState) -> None:
+        """Resume from a state of this animation (UserError for another config's state)."""
+        if state.key != self.key:
+            raise UserError(f"Animation.restore: the state (frame {state.frame}) belongs to another config "
+                            "or other start buffers")
+        self._systems = _Systems(self.cfg, self.assets)
+        self._systems.restore(state)
+        _checkpoints(self.key).add(state, force=True)
+
+    def at(self, frame: int) -> FrameState:
+        s = self._advance(frame)
         bubbles = np.concatenate([s.b_pos, s.b_radius[:, None]], axis=1).astype(np.float32)
         rays = s.rays[:, [0, 1, 2, 4]].copy()
         # back to front: the viewer is at the origin, so distance does not depend on the camera
         d = (rays[:, 0:3].astype(np.float64) ** 2).sum(axis=1)
         rays = rays[np.argsort(-d, kind="stable")]
-        return FrameState(frame, bubbles, rays, sway(self.cfg, frame))
+        return FrameState(int(frame), bubbles, rays, sway(self.cfg, int(frame)))

@@ -102,3 +102,69 @@ def test_frame_at_time(cfg):
     assert frame_at_time(cfg, 0.0) == 0
     assert frame_at_time(cfg, 1.0) == round(1.0 / cfg.timeStep)
     assert frame_at_time(cfg, cfg.timeStep * 2.5) == 3  # halves round up
+
+
+# ----------------------------------------------------------------- states and checkpoints (issue 13 item 2)
+
+def test_a_state_resumes_to_the_same_bytes(cfg, assets):
+    stepped = Animation(cfg, assets)
+    seen = {k: _state_bytes(stepped.at(k)) for k in range(0, 40)}
+    state = Animation(cfg, assets).state_at(25)
+    data = state.to_bytes()
+    assert isinstance(data, bytes)
+    from refrender.scene.animation import SimState
+
+    resumed = Animation(cfg, assets)
+    resumed.restore(SimState.from_bytes(data))
+    for k in range(25, 40):
+        assert _state_bytes(resumed.at(k)) == seen[k], k
+
+
+def test_a_state_of_another_config_is_refused(cfg, assets):
+    from refrender.errors import UserError
+
+    other = cfg.replace(seed=cfg.seed + 1)
+    state = Animation(other, build_assets(other)).state_at(3)
+    with pytest.raises(UserError, match="another config"):
+        Animation(cfg, assets).restore(state)
+    with pytest.raises(UserError, match="not a refrender simulation state"):
+        type(state).from_bytes(b"not an npz")
+
+
+def test_checkpoints_give_the_same_frames_as_stepping(cfg, assets, monkeypatch):
+    import refrender.scene.animation as animation
+
+    monkeypatch.setattr(animation, "CHECKPOINT_EVERY", 8)
+    monkeypatch.setattr(animation, "_CHECKPOINTS", animation.OrderedDict())
+    c = cfg.replace(bubblesPerGen=5)  # its own animation key
+    a = build_assets(c)
+    first = Animation(c, a)
+    seen = {k: _state_bytes(first.at(k)) for k in range(0, 50)}
+    points = animation._checkpoints(first.key)
+    assert sorted(points.states) == [8, 16, 24, 32, 40, 48]
+    for k in (49, 9, 30, 0, 48):  # a fresh animation, then backwards: starts at a checkpoint
+        assert _state_bytes(Animation(c, a).at(k)) == seen[k]
+    assert _state_bytes(first.at(13)) == seen[13]  # going back, from checkpoint 8
+
+
+def test_checkpoints_thin_out_when_they_take_too_much_memory(cfg, assets, monkeypatch):
+    import refrender.scene.animation as animation
+
+    monkeypatch.setattr(animation, "CHECKPOINT_EVERY", 2)
+    monkeypatch.setattr(animation, "_CHECKPOINTS", animation.OrderedDict())
+    one = Animation(cfg, assets).state_at(2).nbytes()
+    monkeypatch.setattr(animation, "CHECKPOINT_BYTES", 3 * one)
+    anim = Animation(cfg, assets)
+    anim.at(24)
+    points = animation._checkpoints(anim.key)
+    assert len(points.states) <= 3 and points.spacing == 8 and sorted(points.states) == [8, 16, 24]
+
+
+def test_a_frame_beyond_the_limit_is_refused_before_any_step(cfg, assets):
+    from refrender.errors import UserError
+    from refrender.scene.limits import max_frame
+
+    anim = Animation(cfg, assets)
+    with pytest.raises(UserError, match="expected a frame number at most"):
+        anim.at(max_frame(cfg) + 1)
+    assert anim._systems is None
