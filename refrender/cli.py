@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import signal
 import sys
 
 from refrender import __version__
-from refrender.errors import UserError
+from refrender.errors import Terminated, UserError, one_line
+from refrender.signals import handled
 
 # (subcommand module, in the order --help lists them)
 COMMANDS = ["render", "animate", "gbuffer", "assets", "config"]
@@ -52,20 +55,63 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def negative_values(argv: list[str]) -> list[str]:
+    """'--pitch -10', '--pitch -inf', '--time -1e3': argparse takes a value that starts with '-'
+    for an option unless it looks like '-10' or '-.5'; join every number to its option
+    ('--pitch=-1e3') so that the option's own check reports it."""
+    out = []
+    for i, token in enumerate(argv):
+        if out and out[-1].startswith("--") and "=" not in out[-1] and token.startswith("-") and _number(token):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
+def _number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _interrupted(exc: BaseException, arrived) -> int | None:
+    """130 / 143 when exc is (or was caused by) SIGINT / SIGTERM, else None."""
+    seen = exc
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return 130
+        if isinstance(seen, Terminated):
+            return 143
+        seen = seen.__cause__ or seen.__context__
+    if arrived.signum is not None:  # e.g. numba's SystemError in place of the KeyboardInterrupt
+        return 130 if arrived.signum == signal.SIGINT else 143
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(negative_values(sys.argv[1:] if argv is None else list(argv)))
     if not getattr(args, "command", None):
         parser.print_help()
         return 0
-    try:
-        return int(args.run(args) or 0)
-    except UserError as exc:
-        print(f"refrender: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("refrender: interrupted", file=sys.stderr)
-        return 130
+    with handled() as arrived:
+        try:
+            return int(args.run(args) or 0)
+        except UserError as exc:
+            print(f"refrender: error: {one_line(str(exc))}", file=sys.stderr)
+            return 2
+        except BrokenPipeError:  # `refrender config show | head`: the reader left; say nothing
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 128 + signal.SIGPIPE
+        except BaseException as exc:
+            code = _interrupted(exc, arrived)
+            if code is None:
+                raise
+            print("refrender: interrupted" if code == 130 else "refrender: terminated (SIGTERM)",
+                  file=sys.stderr)
+            return code
 
 
 if __name__ == "__main__":

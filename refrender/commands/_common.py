@@ -5,34 +5,66 @@ from __future__ import annotations
 import math
 
 from refrender.errors import UserError
-from refrender.scene.config import load_config
+from refrender.scene.config import load_config, replace_from
 
 MAX_SIZE = 4096  # as winSize's limit in refrender/scene/keywords.py
+PITCH_MAX = 90.0  # straight up or down; beyond, the view would turn upside down
+YAW_MAX = 360.0  # a full turn either way
 
 
 def add_scene_options(parser, camera=True) -> None:
     parser.add_argument("--config", metavar="FILE", help="scene config file (default: the shipped default; "
                         "see 'refrender config show')")
-    parser.add_argument("--size", type=int, metavar="N", help="image and cube-face size in pixels, "
-                        "overriding the config's winSize")
+    parser.add_argument("--size", type=int, metavar="N", help="image and cube-face size in pixels, 1 to "
+                        f"{MAX_SIZE}, overriding the config's winSize")
     if camera:
         parser.add_argument("--yaw", type=float, default=0.0, metavar="DEG",
-                            help="turn the view left by DEG degrees about the vertical axis (default 0)")
+                            help=f"turn the view left by DEG degrees about the vertical axis, -{YAW_MAX:g} to "
+                                 f"{YAW_MAX:g} (default 0)")
         parser.add_argument("--pitch", type=float, default=0.0, metavar="DEG",
-                            help="tilt the view up by DEG degrees (negative looks down; default 0)")
+                            help=f"tilt the view up by DEG degrees, -{PITCH_MAX:g} (straight down) to "
+                                 f"{PITCH_MAX:g} (straight up); values beyond are refused, not clamped (default 0)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
+def check_camera(args) -> None:
+    for name, limit in (("yaw", YAW_MAX), ("pitch", PITCH_MAX)):
+        value = getattr(args, name, 0.0)
+        if not (math.isfinite(value) and -limit <= value <= limit):
+            raise UserError(f"--{name} {value:g}: expected a number of degrees from -{limit:g} to {limit:g}")
+
+
 def scene_config(args):
-    """The config with --size applied; bad values raise UserError."""
+    """The config with --size applied, the camera options checked; bad values raise UserError.
+    The generators' checks (refrender.scene.limits.check_scene) are the caller's to run, once
+    the output is known to be writable."""
+    check_camera(args)
+    if args.size is not None and not 1 <= args.size <= MAX_SIZE:
+        raise UserError(f"--size {args.size}: expected 1 to {MAX_SIZE} pixels "
+                        "(larger cube maps exceed one machine's memory and time)")
     cfg = load_config(args.config)
     if args.size is not None:
-        if not 1 <= args.size <= MAX_SIZE:
-            raise UserError(f"--size {args.size}: expected 1 to {MAX_SIZE} pixels "
-                            "(larger cube maps exceed one machine's memory and time)")
-        cfg = cfg.replace(winSize=args.size)
-    for name in ("yaw", "pitch"):
-        value = getattr(args, name, 0.0)
-        if not math.isfinite(value):
-            raise UserError(f"--{name} {value}: expected a finite number of degrees")
+        cfg = replace_from(cfg, "--size", winSize=args.size)
     return cfg
+
+
+def size_option(args) -> str:
+    """How the size was given, for messages."""
+    return f"--size {args.size}" if args.size is not None else "winSize"
+
+
+SIM_CHUNK = 5000  # frames simulated between two progress steps
+
+
+def simulate_to(scene, frame: int, quiet: bool) -> None:
+    """Step the scene's simulation to ``frame`` ahead of rendering, with a progress bar when
+    that is long work (it is what a render of frame k does first, in the same steps)."""
+    from refrender.progress import Progress
+
+    if frame < 2 * SIM_CHUNK:
+        return
+    marks = range(SIM_CHUNK, frame + 1, SIM_CHUNK)
+    with Progress(len(marks), "simulate", enabled=False if quiet else None) as bar:
+        for k in marks:
+            scene.animation.state_at(k)
+            bar.advance(note=f"frame {k:,}")

@@ -5,19 +5,28 @@ from __future__ import annotations
 import argparse
 import math
 
-from refrender.commands._common import add_scene_options, scene_config
-from refrender.errors import UserError
+from refrender.commands._common import add_scene_options, scene_config, simulate_to, size_option
+from refrender.errors import UserError, shown_path
 from refrender.progress import Progress
+from refrender.scene.limits import ANIMATION_PIXELS, MAX_FRAME
 
 HELP = "render an animation (GIF, APNG, WebP or a folder of PNGs)"
 
-DESCRIPTION = """\
+DESCRIPTION = f"""\
 Render frames 0..N-1 (or from --start) of the skybox and write them as one
 animated file, chosen by the output's extension: .gif, .png or .apng (APNG),
-.webp (lossless), or a folder (no extension) of frame_00000.png ... The static
-G-buffer is rendered once; each frame redraws the lighting pass and the moving
-objects. Simulated time is frame * timeStep, whatever --fps says: --fps only sets
-the playback speed of the file.
+.webp (lossless), or a folder (a name without extension, or any name ending in
+'/') of frame_00000.png ... The static G-buffer is rendered once; each frame
+redraws the lighting pass and the moving objects. Simulated time is
+frame * timeStep, whatever --fps says: --fps only sets the playback speed.
+
+Nothing is left half-written: a file is written under a temporary name and
+renamed; a folder is written as a temporary sibling and renamed when every frame
+is in it, replacing an existing folder as a whole (one that holds only
+frame_*.png files; any other folder is refused). An animated file holds every
+frame until it is written, so frames x size^2 is at most {ANIMATION_PIXELS:,}
+pixels; a folder has no such limit. The last frame is at most {MAX_FRAME:,}
+(less for large particle counts: the error says how far).
 """
 
 EPILOG = """\
@@ -35,16 +44,17 @@ def add_parser(subparsers) -> None:
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("-o", "--output", required=True, metavar="OUT",
                    help="file (.gif, .png, .apng, .webp) or folder to write")
-    p.add_argument("--frames", type=int, default=48, metavar="N", help="number of frames (default 48)")
+    p.add_argument("--frames", type=int, default=48, metavar="N", help=f"number of frames, 1 to {MAX_FRAMES} "
+                   "(default 48)")
     p.add_argument("--start", type=int, default=0, metavar="K", help="first frame (default 0)")
-    p.add_argument("--fps", type=float, default=25.0, metavar="F", help="playback frames per second (default 25)")
+    p.add_argument("--fps", type=float, default=25.0, metavar="F", help="playback frames per second, 0.1 to "
+                   "1000 (default 25)")
     add_scene_options(p)
     p.set_defaults(run=run)
 
 
-def run(args) -> int:
-    from refrender.scene.output import animation_target, save_animation
-    from refrender.scene.render import Scene
+def check_args(args, cfg, fmt) -> None:
+    from refrender.scene.limits import check_animation, check_frame
 
     if not 1 <= args.frames <= MAX_FRAMES:
         raise UserError(f"--frames {args.frames}: expected 1 to {MAX_FRAMES}")
@@ -52,16 +62,62 @@ def run(args) -> int:
         raise UserError(f"--start {args.start}: expected a frame number >= 0")
     if not (math.isfinite(args.fps) and 0.1 <= args.fps <= 1000):
         raise UserError(f"--fps {args.fps}: expected 0.1 to 1000 frames per second")
+    last = args.start + args.frames - 1
+    check_frame(cfg, last, f"--start {args.start} --frames {args.frames} (last frame {last:,})")
+    if fmt != "FOLDER":
+        check_animation(cfg, args.frames, size_option(args))
+
+
+def run(args) -> int:
+    from refrender.scene.limits import check_scene
+    from refrender.scene.output import FRAME_NAME, OutputFolder, animation_target
+
     cfg = scene_config(args)
     path, fmt = animation_target(args.output)
-    frames = []
+    check_args(args, cfg, fmt)
+    folder = OutputFolder(path, owns=FRAME_NAME.fullmatch, what="frame_*.png files") if fmt == "FOLDER" else None
+    check_scene(cfg)
     with Progress(args.frames + 1, "animate", enabled=False if args.quiet else None) as bar:
-        scene = Scene(cfg)
-        scene.gbuffer()
-        bar.advance(note="G-buffer")
-        for k in range(args.start, args.start + args.frames):
-            frames.append(scene.render(frame=k, yaw=args.yaw, pitch=args.pitch))
-            bar.advance(note=f"frame {k}")
-    save_animation(path, fmt, frames, args.fps)
-    print(f"{path}: {len(frames)} frames ({fmt.lower()}), {frames[0].shape[1]}x{frames[0].shape[0]}")
+        if folder is not None:
+            with folder as tmp:
+                size = _render(args, cfg, bar, lambda i, image: _save_frame(tmp, i, image))
+        else:
+            images = []
+            size = _render(args, cfg, bar, lambda i, image: images.append(_rgb(image)))
+            _save_file(path, fmt, images, args.fps)
+    print(f"{shown_path(path)}: {args.frames} frames ({fmt.lower()}), {size}x{size}")
     return 0
+
+
+def _render(args, cfg, bar, keep) -> int:
+    """Render every frame, handing each to keep(index, image) as soon as it is made."""
+    from refrender.scene.render import Scene
+
+    scene = Scene(cfg)
+    scene.gbuffer()
+    bar.advance(note="G-buffer")
+    simulate_to(scene, args.start, args.quiet)
+    for i, k in enumerate(range(args.start, args.start + args.frames)):
+        keep(i, scene.render(frame=k, yaw=args.yaw, pitch=args.pitch))
+        bar.advance(note=f"frame {k}")
+    return cfg.winSize
+
+
+def _rgb(image):
+    """A frame as the animated file takes it (RGB, 3 bytes a pixel: the RGBA array is not kept)."""
+    import numpy as np
+    from PIL import Image
+
+    return Image.fromarray(np.ascontiguousarray(image[..., :3]))
+
+
+def _save_frame(folder, index: int, image) -> None:
+    from refrender.scene.output import save_png
+
+    save_png(folder / f"frame_{index:05d}.png", image)
+
+
+def _save_file(path, fmt, images, fps) -> None:
+    from refrender.scene.output import save_animation
+
+    save_animation(path, fmt, images, fps)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from refrender.commands._common import add_scene_options, scene_config
+from refrender.errors import shown_path
 from refrender.progress import Progress
 
 HELP = "write the cube-map G-buffer (images and exact arrays)"
@@ -23,28 +25,32 @@ neighbouring faces share their edges.
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("gbuffer", help=HELP, description=DESCRIPTION,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("-o", "--output", required=True, metavar="DIR", help="folder to write (created if missing)")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="folder to write (created if missing; an existing one is replaced as a whole, and "
+                        "only if it holds nothing but G-buffer files)")
     add_scene_options(p, camera=False)
     p.set_defaults(run=run)
 
 
-def run(args) -> int:
-    from pathlib import Path
+GBUFFER_FILES = ("color.png", "normal.png", "position.png", "depth.png", "gbuffer.npz")
 
-    from refrender.errors import UserError
+
+def run(args) -> int:
     from refrender.scene.gbuffer_export import export_gbuffer
+    from refrender.scene.limits import check_scene
+    from refrender.scene.output import OutputFolder
     from refrender.scene.render import Scene
 
     cfg = scene_config(args)
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"{out}: exists and is not a folder")
+    folder = OutputFolder(args.output, owns=GBUFFER_FILES.__contains__, what="G-buffer files")
+    check_scene(cfg)
     with Progress(2, "gbuffer", enabled=False if args.quiet else None) as bar:
         scene = Scene(cfg)
         bar.advance(note="assets")
         g = scene.gbuffer()
         bar.advance(note="G-buffer")
-    out.mkdir(parents=True, exist_ok=True)
-    for path in export_gbuffer(g, out):
-        print(path)
+    with folder as tmp:
+        names = [p.name for p in export_gbuffer(g, tmp)]
+    for name in names:
+        print(shown_path(Path(args.output) / name))
     return 0

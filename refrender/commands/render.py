@@ -5,18 +5,22 @@ from __future__ import annotations
 import argparse
 import math
 
-from refrender.commands._common import add_scene_options, scene_config
-from refrender.errors import UserError
+from refrender.commands._common import add_scene_options, scene_config, simulate_to
+from refrender.errors import UserError, shown_path
 from refrender.progress import Progress
 from refrender.scene.animation import frame_at_time
+from refrender.scene.limits import MAX_FRAME, check_frame
 
 HELP = "render one frame of the skybox to a PNG"
 
-DESCRIPTION = """\
+DESCRIPTION = f"""\
 Render one frame of the underwater skybox: the static scene into the cube-map
 G-buffer, the lighting pass (caustics, water surface, fog), then the animated
 sun rays, bubbles and seaweed blended on top. The image is deterministic: the
 same config, size, frame and camera give the same bytes on every run.
+Reaching frame k simulates frames 0..k-1, so k has a limit that depends on the
+config (at most {MAX_FRAME:,}; the error says it). The output folder is checked
+before anything is rendered.
 """
 
 EPILOG = """\
@@ -45,28 +49,34 @@ def frame_from_args(args, cfg) -> int:
     if args.frame is not None:
         if args.frame < 0:
             raise UserError(f"--frame {args.frame}: expected a frame number >= 0")
+        check_frame(cfg, args.frame, f"--frame {args.frame}")
         return args.frame
     if args.time is not None:
         if not math.isfinite(args.time) or args.time < 0:
             raise UserError(f"--time {args.time}: expected a finite number of seconds >= 0")
-        return frame_at_time(cfg, args.time)
+        frame = frame_at_time(cfg, args.time)
+        check_frame(cfg, frame, f"--time {args.time:g} (frame {frame:,})")
+        return frame
     return 0
 
 
 def run(args) -> int:
+    from refrender.scene.limits import check_scene
     from refrender.scene.output import check_image_path, save_png
     from refrender.scene.render import Scene
 
     cfg = scene_config(args)
     out = check_image_path(args.output)
     frame = frame_from_args(args, cfg)
+    check_scene(cfg)
     with Progress(3, "render", enabled=False if args.quiet else None) as bar:
         scene = Scene(cfg)
         bar.advance(note="assets")
         scene.gbuffer()
         bar.advance(note="G-buffer")
+        simulate_to(scene, frame, args.quiet)
         image = scene.render(frame=frame, yaw=args.yaw, pitch=args.pitch)
         bar.advance(note="frame")
     save_png(out, image)
-    print(f"{out}: {image.shape[1]}x{image.shape[0]}, frame {frame}, yaw {args.yaw:g}, pitch {args.pitch:g}")
+    print(f"{shown_path(out)}: {image.shape[1]}x{image.shape[0]}, frame {frame}, yaw {args.yaw:g}, pitch {args.pitch:g}")
     return 0

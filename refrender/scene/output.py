@@ -1,40 +1,85 @@
-"""Writing images: atomic PNG/GIF/APNG/WebP files through pillow, and cube-cross layouts.
+"""Writing outputs: atomic PNG/GIF/APNG/WebP files through pillow, folders written as a
+whole, and cube-cross layouts.
 
-Every file is written to a temporary name in its folder and renamed into place,
-so a failure never leaves a partial output file behind.
+- A file is written to a temporary name in its folder and renamed into place.
+- A folder (``OutputFolder``) is written as a temporary sibling and renamed into
+  place when complete; an existing folder is replaced as a whole, and only when it
+  holds nothing but what the same writer writes (a previous output): never a
+  mixture of old and new files, never someone else's files deleted.
+- Files and folders get the modes the umask gives (0666 / 0777 minus the umask),
+  as every other tool's, not mkstemp's private 0600.
+- Where an output goes is checked before any rendering (``check_image_path``,
+  ``animation_target``, ``OutputFolder``); an OSError while writing is a
+  UserError naming the path; a failure or an interrupt (KeyboardInterrupt,
+  refrender.errors.Terminated) at any step leaves nothing behind.
 """
 
 from __future__ import annotations
 
 import os
+import re
+import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
-from refrender.errors import UserError
+from refrender.errors import UserError, shown_path
+from refrender.signals import deferred_signals
 
 ANIMATION_FORMATS = {".gif": "GIF", ".png": "PNG", ".apng": "PNG", ".webp": "WEBP"}
+FRAME_NAME = re.compile(r"frame_[0-9]{5,}\.png")
 
 # Unfolded cube: (row, column) of each face (GL order) in a 3 x 4 grid of face-sized cells.
 # Each face is shown in texture layout (s to the right, t downward); neighbours share edges.
 CROSS_CELLS = {0: (1, 2), 1: (1, 0), 2: (0, 1), 3: (2, 1), 4: (1, 1), 5: (1, 3)}
 
 
+def umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _cannot(path, exc: OSError, doing: str = "write") -> UserError:
+    return UserError(f"{shown_path(path)}: cannot {doing} ({exc.strerror or exc})")
+
+
+def _folder_of(path: Path) -> Path:
+    return path.parent if str(path.parent) else Path(".")
+
+
+def check_writable(folder: Path, path) -> None:
+    """UserError unless a file can be created in folder (an existing folder): found before rendering."""
+    if not folder.is_dir():
+        state = "is not a folder" if folder.exists() else "does not exist"
+        raise UserError(f"{shown_path(path)}: {shown_path(folder)} {state}")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".refrender-probe.", dir=folder)
+    except OSError as exc:
+        raise _cannot(path, exc, f"write in {shown_path(folder)}") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
 def _atomic_write(path: Path, write) -> Path:
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
+    folder = _folder_of(path)
     if not folder.is_dir():
-        raise UserError(f"{path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    os.close(fd)
+        raise UserError(f"{shown_path(path)}: folder {shown_path(folder)} does not exist")
+    tmp = None
     try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+        os.close(fd)
         write(tmp)
+        os.chmod(tmp, 0o666 & ~umask())
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
+    except BaseException as exc:
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError):
+            raise _cannot(path, exc) from None
         raise
     return path
 
@@ -46,38 +91,40 @@ def save_png(path, image: np.ndarray) -> Path:
 
 
 def check_image_path(path) -> Path:
+    """The PNG that `refrender render -o` writes, checked before rendering."""
+    raw = str(path)
     path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise UserError(f"{path}: the output must be a .png file")
+    if path.suffix.lower() != ".png" or raw.endswith(("/", os.sep)):
+        raise UserError(f"{shown_path(raw)}: the output must be a .png file")
     if path.is_dir():
-        raise UserError(f"{path}: is a folder; give a file name ending in .png")
-    if not (path.parent if str(path.parent) else Path(".")).is_dir():
-        raise UserError(f"{path}: folder {path.parent} does not exist")
+        raise UserError(f"{shown_path(path)}: is a folder; give a file name ending in .png")
+    check_writable(_folder_of(path), path)
     return path
 
 
-def animation_target(path) -> tuple[Path, str]:
-    """(path, format) for `refrender animate -o`: a .gif/.png/.apng/.webp file, or a folder."""
-    path = Path(path)
+def animation_target(raw) -> tuple[Path, str]:
+    """(path, format) for `refrender animate -o`: a .gif/.png/.apng/.webp file, or a folder
+    (no extension, or a name ending in '/'), checked before rendering."""
+    raw = str(raw)
+    path = Path(raw)
     suffix = path.suffix.lower()
-    if suffix in ANIMATION_FORMATS:
-        if not (path.parent if str(path.parent) else Path(".")).is_dir():
-            raise UserError(f"{path}: folder {path.parent} does not exist")
-        return path, ANIMATION_FORMATS[suffix]
-    if suffix:
-        raise UserError(f"{path}: unknown animation format '{suffix}'; expected .gif, .png (APNG), "
-                        ".apng, .webp, or a folder name for one PNG per frame")
-    return path, "FOLDER"
+    if raw.endswith(("/", os.sep)) or not suffix:
+        return path, "FOLDER"
+    if suffix not in ANIMATION_FORMATS:
+        raise UserError(f"{shown_path(path)}: unknown animation format '{shown_path(suffix)}'; expected .gif, "
+                        ".png (APNG), .apng, .webp, or a folder name (or a name ending in '/') for one PNG "
+                        "per frame")
+    if path.is_dir():
+        raise UserError(f"{shown_path(path)}: is a folder; give a file name, or '{shown_path(raw)}/' "
+                        "for one PNG per frame")
+    check_writable(_folder_of(path), path)
+    return path, ANIMATION_FORMATS[suffix]
 
 
-def save_animation(path: Path, fmt: str, frames: list[np.ndarray], fps: float) -> Path:
-    """Write the frames as one animated file (GIF, APNG, WebP) or a folder of PNGs."""
-    if fmt == "FOLDER":
-        path.mkdir(parents=True, exist_ok=True)
-        for i, f in enumerate(frames):
-            save_png(path / f"frame_{i:05d}.png", f)
-        return path
-    images = [Image.fromarray(np.ascontiguousarray(f[..., :3])) for f in frames]
+def save_animation(path: Path, fmt: str, frames, fps: float) -> Path:
+    """Write RGB(A) frames (arrays or pillow images) as one animated file (GIF, APNG, WebP)."""
+    images = [f if isinstance(f, Image.Image) else Image.fromarray(np.ascontiguousarray(f[..., :3]))
+              for f in frames]
     duration = int(round(1000.0 / fps))
     kwargs = dict(format=fmt, save_all=True, append_images=images[1:], duration=duration, loop=0)
     if fmt == "WEBP":
@@ -93,3 +140,104 @@ def cube_cross(faces: np.ndarray) -> np.ndarray:
     for face, (r, c) in CROSS_CELLS.items():
         out[r * n:(r + 1) * n, c * n:(c + 1) * n] = faces[face]
     return out
+
+
+class OutputFolder:
+    """A folder written as a whole (module doc)::
+
+        out = OutputFolder("frames", owns=FRAME_NAME.fullmatch, what="frames")  # checks, before rendering
+        with out as tmp:                      # a temporary sibling folder
+            save_png(tmp / "frame_00000.png", image)
+        # here "frames" holds exactly what was written into tmp
+
+    ``owns(name)`` says whether a file of an existing folder is one this writer writes:
+    the folder is replaced only if all of its entries are (and, with ``marker``, if the
+    marker file is among them: a folder of someone's PNGs is not a previous bundle).
+    """
+
+    def __init__(self, path, owns, what: str, marker: str | None = None):
+        self.final = Path(os.path.abspath(path))
+        self.shown = shown_path(path)
+        self.owns, self.what, self.marker = owns, what, marker
+        self.tmp: Path | None = None
+        self._check_target()
+        self.base = self.final.parent
+        while not self.base.exists():  # missing parents are made when the folder is committed
+            self.base = self.base.parent
+        check_writable(self.base, path)
+
+    def _check_target(self) -> None:
+        final = self.final
+        if final.is_symlink():
+            raise UserError(f"{self.shown}: is a symbolic link; give the folder itself")
+        if final.exists() and not final.is_dir():
+            raise UserError(f"{self.shown}: exists and is not a folder")
+        if not final.exists():
+            return
+        if final == Path(final.anchor) or Path.cwd().is_relative_to(final):
+            raise UserError(f"{self.shown}: is the current folder or holds it; give a new folder")
+        names = [p.name for p in final.iterdir()]
+        others = sorted(n for n in names if not ((final / n).is_file() and self.owns(n)))
+        if names and self.marker and self.marker not in names:
+            others = others or sorted(names)
+        if others:
+            listed = ", ".join(shown_path(n) for n in others[:3]) + (", ..." if len(others) > 3 else "")
+            raise UserError(f"{self.shown}: holds files that are not {self.what} ({listed}); it would be "
+                            "replaced as a whole: give a new or empty folder")
+
+    def __enter__(self) -> Path:
+        try:
+            self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.final.name}.", suffix=".tmp", dir=self.base))
+            os.chmod(self.tmp, 0o777 & ~umask())
+        except BaseException as exc:
+            self._discard()
+            if isinstance(exc, OSError):
+                raise _cannot(self.shown, exc) from None
+            raise
+        return self.tmp
+
+    def __exit__(self, kind, exc, tb) -> None:
+        if kind is not None:
+            self._discard()
+            return
+        with deferred_signals():  # an interrupt now would tear the rename pair
+            try:
+                self._commit()
+            except BaseException as error:
+                self._discard()
+                if isinstance(error, OSError):
+                    raise _cannot(self.shown, error) from None
+                raise
+
+    def _discard(self) -> None:
+        if self.tmp is not None and self.tmp.exists():
+            shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def _commit(self) -> None:
+        self._check_target()  # the folder may have changed while rendering
+        made = []
+        for parent in reversed(self.final.parents):
+            if not parent.exists():
+                os.mkdir(parent, 0o777)  # mkdir applies the umask itself
+                made.append(parent)
+        if not self.final.exists():
+            try:
+                os.rename(self.tmp, self.final)
+            except BaseException:
+                for parent in reversed(made):
+                    os.rmdir(parent)
+                raise
+            return
+        old = Path(tempfile.mkdtemp(prefix=f".{self.final.name}.", suffix=".old", dir=self.base))
+        try:
+            os.rename(self.final, old / "folder")  # the old folder, whole, out of the way
+        except BaseException:
+            os.rmdir(old)
+            raise
+        try:
+            os.rename(self.tmp, self.final)
+        except BaseException:
+            os.rename(old / "folder", self.final)
+            os.rmdir(old)
+            raise
+        shutil.rmtree(old, ignore_errors=True)

@@ -168,4 +168,5 @@ def test_cli_writes_the_bundle(tmp_path, capsys):
     crowded.write_text("rocksNum=500\nsandGrid=4\n")
     assert main(["assets", "-o", str(tmp_path / "y"), "--config", str(crowded)]) == 2
     err = capsys.readouterr().err
-    assert "crowded.cfg: rocksNum=500: only" in err and "Traceback" not in err
+    assert "crowded.cfg:1: rocksNum=500: only" in err and "Traceback" not in err
+    assert not (tmp_path / "y").exists()
