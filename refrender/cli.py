@@ -31,7 +31,10 @@ examples:
   refrender assets -o assets/              # every generated texture and buffer
   refrender config show                    # the effective settings, as a config file
 
-Run 'refrender COMMAND --help' for the options of one command.
+Run 'refrender COMMAND --help' for the options of one command. Errors in the
+input are one line on stderr and exit status 2; an interrupt exits with 130
+(SIGINT) or 143 (SIGTERM), leaving no partial output. Progress shows on a
+terminal; REFRENDER_PROGRESS=lines prints it as plain lines (for logs).
 """
 
 

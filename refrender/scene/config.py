@@ -47,6 +47,7 @@ from refrender.scene.keywords import KEYWORDS, Keyword
 from refrender.scene.limits import check_config, combined_markdown
 
 DEFAULT_PATH = Path(__file__).resolve().parents[1] / "data" / "default.cfg"
+MAX_FILE_BYTES = 2 ** 20  # the shipped default, every keyword with a comment, is 6 kB
 
 # keyword or alias -> its Keyword
 BY_NAME: dict[str, Keyword] = {}
@@ -226,13 +227,17 @@ def load_config(path: str | Path | None = None) -> Config:
     if Path(path).is_dir():
         raise UserError(f"{name}: is a directory, expected a config file")
     try:
-        data = Path(path).read_bytes()
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)  # /dev/zero would never end
     except FileNotFoundError:
         raise UserError(f"{name}: no such config file") from None
     except OSError as exc:
         raise UserError(f"{name}: cannot read the config file ({exc.strerror or exc})") from None
     except ValueError:  # a NUL byte in the name
         raise UserError(f"{name}: not a valid file name") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise UserError(f"{name}: more than {MAX_FILE_BYTES:,} bytes, expected a config file "
+                        "(one short keyword=value line a setting)")
     values, origins = read_settings(data, name)
     return Config(**values, source=name, origins=origins)
 

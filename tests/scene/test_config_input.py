@@ -103,3 +103,8 @@ def test_file_names_are_escaped(tmp_path):
 def test_unknown_keyword_that_is_very_long():
     message = refusal("w" * 100000 + "=1\n")
     assert "unknown keyword" in message and len(message) < 300
+
+
+def test_an_endless_file_is_refused_not_read_to_the_end():
+    with pytest.raises(UserError, match="more than 1,048,576 bytes"):
+        load_config("/dev/zero")
