@@ -5,9 +5,9 @@ Each keyword has its own limits (refrender/scene/keywords.py); the products and 
 of several are bounded here, so that memory and work stay within one machine
 whatever the combination. Every figure comes from tools/measure_limits.py on the
 reference machine (2 cores, --size 32); docs/config.md, "Combined limits", lists
-them with their reasons. Config() checks CROSS and COMBINED (so the API refuses
-what a file refuses); ``check_scene`` runs the generators that can refuse a config
-(what `refrender config check` and every command run before rendering).
+them with their reasons. Config() checks the cross-keyword rules and COMBINED (so the
+API refuses what a file refuses); ``check_scene`` runs the generators that can refuse
+a config (what `refrender config check` and every command run before rendering).
 
 Messages name the line of the keyword that was set last among those involved
 (``Config.origins``), the keywords with their values, and the total against its limit.
@@ -65,6 +65,8 @@ COMBINED = (
              "the textures as uploaded (RGBA8); the keywords' own limits keep this at 448 MiB, so it "
              "binds only if one of them is raised"),
 )
+TOTAL = {limit.what: limit.total for limit in COMBINED}
+
 
 def combined_markdown() -> str:
     """The combined limits as a Markdown table (docs/config.md, generated)."""
@@ -123,9 +125,9 @@ def quantities(cfg, size=None) -> dict:
     return {
         "texel 2D": 3 * cfg.texSize ** 2 + cfg.bubbleTexSize ** 2 + cfg.rayTexSize ** 2,
         "texel 3D": cfg.textureWHD ** 3, "seaweed texel": cfg.swTexSize * swh,
-        "strand texel": COMBINED[3].total(cfg), "strand row": cfg.swObj * swh,
-        "static triangle": COMBINED[2].total(cfg), "seaweed bundle": COMBINED[1].total(cfg),
-        "bubble": COMBINED[0].total(cfg), "ray": cfg.raysNum, "G-buffer texel": 6 * size ** 2,
+        "strand texel": TOTAL["seaweed strand texels painted"](cfg), "strand row": cfg.swObj * swh,
+        "static triangle": TOTAL["static triangles"](cfg), "seaweed bundle": TOTAL["seaweed bundles"](cfg),
+        "bubble": TOTAL["bubbles drawn per frame"](cfg), "ray": cfg.raysNum, "G-buffer texel": 6 * size ** 2,
         "rock pair": cfg.rocksNum ** 2 // 2, "placement try": cfg.rocksNum + cfg.sClustersNum * (cfg.swNum + 1),
     }
 

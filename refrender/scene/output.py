@@ -215,13 +215,13 @@ class OutputFolder:
 
     def _commit(self) -> None:
         self._check_target()  # the folder may have changed while rendering
-        made = []
-        for parent in reversed(self.final.parents):
-            if not parent.exists():
-                os.mkdir(parent, 0o777)  # mkdir applies the umask itself
-                made.append(parent)
         if not self.final.exists():
+            made = []
             try:
+                for parent in reversed(self.final.parents):
+                    if not parent.exists():
+                        os.mkdir(parent, 0o777)  # mkdir applies the umask itself
+                        made.append(parent)
                 os.rename(self.tmp, self.final)
             except BaseException:
                 for parent in reversed(made):

@@ -90,6 +90,7 @@ WRITERS = {
     "single file": (["render", "--size", "8", "-q"], "x.png"),
     "animation file": (["animate", "--size", "8", "--frames", "2", "-q"], "a.gif"),
     "animation folder": (["animate", "--size", "8", "--frames", "2", "-q"], "frames"),
+    "folder in new parents": (["animate", "--size", "8", "--frames", "1", "-q"], "new/sub/frames"),
     "asset bundle": (["assets"], "bundle"),
     "G-buffer export": (["gbuffer", "--size", "8", "-q"], "g"),
 }
