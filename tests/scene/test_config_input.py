@@ -3,7 +3,7 @@ characters, very long values. Expected messages are written from docs/config.md.
 
 import pytest
 
-from refrender.errors import UserError, escaped, one_line, shown
+from refrender.errors import UserError
 from refrender.scene.config import Config, load_config, parse_config
 
 
@@ -85,6 +85,8 @@ def test_escape_sequences_never_reach_the_message():
 
 
 def test_values_are_quoted_escaped_and_cut():
+    from refrender.errors import escaped, one_line, shown
+
     message = refusal("winSize=" + "x" * 100000 + "\n")
     assert "(100000 characters)" in message and len(message) < 300
     assert shown("a\x1bb") == "'a\\x1bb'"

@@ -10,8 +10,7 @@ import sys
 
 import pytest
 
-from refrender.cli import _interrupted, main
-from refrender.signals import Arrived
+from refrender.cli import main
 
 ENV = dict(os.environ, REFRENDER_PROGRESS="lines")
 
@@ -51,6 +50,9 @@ def test_a_signal_mid_run_exits_cleanly_and_leaves_nothing(tmp_path, output, mar
 
 
 def test_systemerror_from_an_interrupt_is_reported_as_the_interrupt():
+    from refrender.cli import _interrupted
+    from refrender.signals import Arrived
+
     # numba's dispatcher: "<function> returned a result with an exception set", caused by the interrupt
     try:
         try:
