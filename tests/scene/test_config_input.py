@@ -80,8 +80,8 @@ def test_tab_and_non_ascii_letters_are_text():
 def test_escape_sequences_never_reach_the_message():
     message = refusal("wi\x1b[2JnSize=64\n")
     assert "\x1b" not in message
-    message = refusal("winSize=64 \u202e#x\n")  # a bidi override: not printable either
-    assert "\u202e" not in message
+    message = refusal("winSize = 64\u202e\n")  # a bidi override: not printable either
+    assert "\u202e" not in message and message.isprintable()
 
 
 def test_values_are_quoted_escaped_and_cut():
