@@ -149,7 +149,7 @@ def boundary_configs() -> list[dict]:
         dict(sandGrid=2048), dict(rocksNum=19, rockGrid=512, sandGrid=1, srFog=1000.0),
         dict(swObj=10000, sWidth=47.0, swTexSize=4096, sHeight=4096.0),
         dict(texSize=4096), dict(textureWHD=256, pointsNum=100000), dict(textureWHD=256, pointsNum=1),
-        dict(bubbleTexSize=4096, rayTexSize=4096), dict(raysNum=100000, rayLifeMin=1, rayLifeMax=1),
+        dict(bubbleTexSize=1024, rayTexSize=1024), dict(raysNum=100000, rayLifeMin=1, rayLifeMax=1),
         dict(rocksNum=1000, srFog=400.0), dict(rocksNum=1000, srFog=320.0), dict(rocksNum=80),
         dict(swQuadWidth=1e30, rocksNum=30, sClustersNum=50, swNum=100),
         dict(spPersist=1e-30, spOctaves=16), dict(rpPersist=1e30, rpOctaves=16), dict(srFog=3.4e38),

@@ -29,6 +29,8 @@ CASES = {
     "rock_triangle": (dict(rocksNum=8, rockGrid=256), 8 * 2 * 256 * 256, "render"),
     "sand_triangle": (dict(sandGrid=1024), 2 * 1024 * 1024, "render"),
     "texel_2d": (dict(texSize=2048), 3 * 2048 * 2048, "render"),
+    "bubble_texel": (dict(bubbleTexSize=4096), 4096 ** 2, "render"),
+    "ray_texel": (dict(rayTexSize=4096), 4096 ** 2, "render"),
     "texel_3d": (dict(textureWHD=160), 160 ** 3, "render"),
     "seaweed_texel": (dict(swTexSize=2048, sHeight=4096.0, swObj=64), 2048 * 4096, "render"),
     "strand_row": (dict(swTexSize=8, sHeight=4096.0, swObj=4000), 4000 * 4096, "render"),

@@ -62,7 +62,7 @@ COMBINED = (
              ("texSize", "swTexSize", "sHeight", "bubbleTexSize", "rayTexSize", "textureWHD"),
              lambda c: 4 * (3 * c.texSize ** 2 + c.swTexSize * seaweed_texture_height(c) + c.bubbleTexSize ** 2
                             + c.rayTexSize ** 2 + c.textureWHD ** 3), 512 * MIB,
-             "the textures as uploaded (RGBA8); the keywords' own limits keep this at 448 MiB, so it "
+             "the textures as uploaded (RGBA8); the keywords' own limits keep this at 328 MiB, so it "
              "binds only if one of them is raised"),
 )
 TOTAL = {limit.what: limit.total for limit in COMBINED}
@@ -110,7 +110,8 @@ def fail(cfg, keywords, text: str):
 # peak memory and microseconds. ``estimate`` sums them: an upper bound of the peak, since the
 # transients of successive stages do not overlap; docs/config.md, "What a render costs".
 COSTS = {  # quantity: (bytes, microseconds)
-    "texel 2D": (52, 0.77), "texel 3D": (65, 0.21), "seaweed texel": (126, 0.29),
+    "texel 2D": (52, 0.77), "bubble texel": (183, 0.38), "ray texel": (127, 0.1),
+    "texel 3D": (65, 0.21), "seaweed texel": (126, 0.29),
     "strand texel": (0, 0.0088), "strand row": (8, 0.0), "static triangle": (210, 2.3),
     "seaweed bundle": (2100, 240.0), "bubble": (400, 0.4), "ray": (670, 11.0),
     "G-buffer texel": (30, 0.25), "rock pair": (0, 1.0), "placement try": (0, 62.0),
@@ -123,7 +124,7 @@ def quantities(cfg, size=None) -> dict:
     size = cfg.winSize if size is None else size
     swh = seaweed_texture_height(cfg)
     return {
-        "texel 2D": 3 * cfg.texSize ** 2 + cfg.bubbleTexSize ** 2 + cfg.rayTexSize ** 2,
+        "texel 2D": 3 * cfg.texSize ** 2, "bubble texel": cfg.bubbleTexSize ** 2, "ray texel": cfg.rayTexSize ** 2,
         "texel 3D": cfg.textureWHD ** 3, "seaweed texel": cfg.swTexSize * swh,
         "strand texel": TOTAL["seaweed strand texels painted"](cfg), "strand row": cfg.swObj * swh,
         "static triangle": TOTAL["static triangles"](cfg), "seaweed bundle": TOTAL["seaweed bundles"](cfg),

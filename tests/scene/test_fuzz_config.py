@@ -27,7 +27,7 @@ def lines_of(data: bytes) -> int:
 def peak_bytes(c) -> float:
     """docs/config.md, "What a render costs": bytes per unit, summed (an upper bound)."""
     swh = max(c.swTexSize, math.ceil(c.sHeight))
-    return (200 * 2 ** 20 + 52 * (3 * c.texSize ** 2 + c.bubbleTexSize ** 2 + c.rayTexSize ** 2)
+    return (200 * 2 ** 20 + 52 * 3 * c.texSize ** 2 + 183 * c.bubbleTexSize ** 2 + 127 * c.rayTexSize ** 2
             + 65 * c.textureWHD ** 3 + 126 * c.swTexSize * swh + 8 * c.swObj * swh
             + 210 * (2 * c.sandGrid ** 2 + 2 * c.rockGrid ** 2 * c.rocksNum) + 2100 * c.sClustersNum * c.swNum
             + 400 * c.bGenNum * c.bubblesPerGen + 670 * c.raysNum + 30 * 6 * c.winSize ** 2)
@@ -45,7 +45,7 @@ def within_bounds(c) -> list[str]:
                               + c.textureWHD ** 3) <= 512 * 2 ** 20,
         "rays": c.raysNum <= 100_000, "rocks": c.rocksNum <= 1000, "size": 1 <= c.winSize <= 4096,
         "lifetimes": 1 <= c.rayLifeMin <= c.rayLifeMax,
-        "memory": peak_bytes(c) <= 13 * GIB,
+        "memory": peak_bytes(c) <= 12 * GIB,
     }
     return [name for name, ok in checks.items() if not ok]
 

@@ -39,8 +39,8 @@ def test_combined_limit_met_is_accepted_and_passed_is_refused(at_limit, over, li
 
 
 def test_every_texture_at_its_own_maximum_stays_within_the_texture_bytes():
-    # 4 * (3 * 4096^2 + 4096 * 4096 + 4096^2 + 4096^2 + 256^3) = 469,762,048 <= 512 MiB
-    Config(texSize=4096, swTexSize=4096, sHeight=4096.0, bubbleTexSize=4096, rayTexSize=4096, textureWHD=256)
+    # 4 * (3 * 4096^2 + 4096 * 4096 + 1024^2 + 1024^2 + 256^3) = 343,932,928 <= 512 MiB
+    Config(texSize=4096, swTexSize=4096, sHeight=4096.0, bubbleTexSize=1024, rayTexSize=1024, textureWHD=256)
 
 
 def test_the_issues_examples_are_refused_by_the_loader():
