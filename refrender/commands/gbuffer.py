@@ -32,7 +32,8 @@ def add_parser(subparsers) -> None:
     p.set_defaults(run=run)
 
 
-GBUFFER_FILES = ("color.png", "normal.png", "position.png", "depth.png", "gbuffer.npz")
+# what export_gbuffer writes (gbuffer.json: its provenance, on main since the golden branch)
+GBUFFER_FILES = ("color.png", "normal.png", "position.png", "depth.png", "gbuffer.npz", "gbuffer.json")
 
 
 def run(args) -> int:
