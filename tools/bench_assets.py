@@ -1,4 +1,4 @@
-"""Benchmark of the asset generators (issue 3, deliverable 5); prints JSON.
+"""Benchmark of the asset generators; prints JSON.
 
     python tools/bench_assets.py            (refrender installed, or PYTHONPATH=.)
 
@@ -34,7 +34,7 @@ def best_of(repeat, fn):
 def query_every_texel(whd: int, count: int) -> None:
     from scipy.spatial import cKDTree
 
-    from refrender.scene import voronoi
+    from refrender.scene.generate import voronoi
     points = voronoi.voronoi_points(np.random.default_rng(1), count, whd)
     c = np.arange(whd) + 0.5
     k, j, i = np.meshgrid(c, c, c, indexing="ij")
@@ -48,9 +48,9 @@ def main() -> None:
     args = parser.parse_args()
 
     start = time.perf_counter()
-    from refrender.scene.assets import build_assets
+    from refrender.scene.generate.assets import build_assets
     from refrender.scene.config import Config
-    from refrender.scene import voronoi
+    from refrender.scene.generate import voronoi
     cfg = Config()
     build_assets(cfg)
     first = time.perf_counter() - start

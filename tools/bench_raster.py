@@ -1,4 +1,4 @@
-"""Benchmark: refrender.raster against Mesa llvmpipe on the same work (issue 2, deliverable 6).
+"""Benchmark: refrender.raster against Mesa llvmpipe on the same work.
 
     python tools/bench_raster.py [--size 800] [--repeat 5] [--cases a,b,c]
 

@@ -1,4 +1,4 @@
-"""Benchmark of the skybox (issue 4 deliverable 7): a script, not a test.
+"""Benchmark of the skybox: a script, not a test.
 
     python tools/bench_scene.py [--size 800] [--repeat 3] [--skip-cli]
 
@@ -15,7 +15,8 @@ Prints one JSON object:
   run the same frames, interleaved, after a warm-up; medians of --repeat;
 - gl_renderer, gl_version, numba_threads, llvmpipe_threads (LP_NUM_THREADS, else
   llvmpipe's default, the CPU count), load_average_start / _end (1 minute).
-Targets (issue 4, 2-core machine), for refrender: frame_s <= 0.25, static_pass_s <= 1, cli_cold_s <= 30.
+Targets (docs/performance.md, 2-core machine): every pass at or below the port on llvmpipe (ratio <= 1),
+cli_cold_s <= 15.
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ def _time(fn):
 
 def _refrender_passes(scene, size, frame):
     """(static, final, animated) seconds of one refrender frame."""
-    from refrender.scene import passes
+    from refrender.scene.frame import passes
 
     ts, (g, _) = _time(lambda: passes.gbuffer_pass(scene, size))
     tf, (fb, _) = _time(lambda: passes.final_pass(scene, g, frame, 0.0, -10.0, size))

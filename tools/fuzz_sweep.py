@@ -1,4 +1,4 @@
-"""A fuzz sweep of the config loader and the commands (issue 13): a script, not a test.
+"""A fuzz sweep of the config loader and the commands: a script, not a test.
 
     python tools/fuzz_sweep.py [--seed 13] [--loader 12000] [--check 300] [--render 300]
                                [--boundary] [--timeout 600]
@@ -8,7 +8,7 @@
    exception: a bug).
 2. --check of the accepted ones through `refrender config check` and --render through
    `refrender render --size 32` (one subprocess each, so that each peak RSS is its own),
-   the configs with the largest cost estimate (refrender.scene.limits.estimate) first,
+   the configs with the largest cost estimate (refrender.scene.config.limits.estimate) first,
    then random ones; --boundary adds configs at every combined limit and keyword maximum.
 Prints one JSON object: counts, exit statuses, tracebacks seen, and the worst wall time
 and peak RSS of an accepted config's render, with the config that gave them.
@@ -34,7 +34,7 @@ NAMES = None  # keyword names, filled on first use
 
 def _keywords():
     global NAMES
-    from refrender.scene.keywords import KEYWORDS
+    from refrender.scene.config.keywords import KEYWORDS
 
     if NAMES is None:
         NAMES = [kw.name for kw in KEYWORDS] + ["sHeigh"]
@@ -199,7 +199,7 @@ def main(argv=None) -> int:
     p.add_argument("--timeout", type=float, default=600.0)
     args = p.parse_args(argv)
     from refrender.scene.config import format_config
-    from refrender.scene.limits import estimate
+    from refrender.scene.config.limits import estimate
 
     counts = {"accepted": 0, "refused": 0, "crashed": 0}
     crashes, accepted = [], []

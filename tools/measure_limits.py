@@ -2,7 +2,7 @@
 
     python tools/measure_limits.py [--only NAME ...] [--size 32]
 
-docs/config.md's combined limits (refrender/scene/limits.py) are derived from these
+docs/config.md's combined limits (refrender/scene/config/limits.py) are derived from these
 figures. Each case runs in a fresh process (so peak RSS is its own) that builds the
 scene for a config and renders one frame at --size; a case scales one quantity over
 the small baseline config and reports the extra peak memory and time per unit.
@@ -51,13 +51,13 @@ cfg = Config(**json.loads(sys.argv[1]))
 what, size, steps = sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
 t = time.perf_counter()
 if what == "simulate":
-    from refrender.scene.animation import Animation
-    from refrender.scene.assets import build_assets
+    from refrender.scene.frame.animation import Animation
+    from refrender.scene.generate.assets import build_assets
     assets = build_assets(cfg)
     t = time.perf_counter()
     Animation(cfg, assets).at(steps)
 elif what == "assets":
-    from refrender.scene.assets import build_assets
+    from refrender.scene.generate.assets import build_assets
     build_assets(cfg)
 else:
     from refrender.scene.render import Scene

@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 
 from refrender.errors import UserError
-from refrender.scene.config import load_config, replace_from
+from refrender.scene.config import BY_NAME, load_config, replace_from
 
-MAX_SIZE = 4096  # as winSize's limit in refrender/scene/keywords.py
+MAX_SIZE = BY_NAME["winSize"].hi  # --size overrides winSize, so it has winSize's limit
 PITCH_MAX = 90.0  # straight up or down; beyond, the view would turn upside down
 YAW_MAX = 360.0  # a full turn either way
 
@@ -36,12 +36,12 @@ def check_camera(args) -> None:
 
 def scene_config(args):
     """The config with --size applied, the camera options checked; bad values raise UserError.
-    The generators' checks (refrender.scene.limits.check_scene) are the caller's to run, once
+    The generators' checks (refrender.scene.config.limits.check_scene) are the caller's to run, once
     the output is known to be writable."""
     check_camera(args)
     if args.size is not None and not 1 <= args.size <= MAX_SIZE:
         raise UserError(f"--size {args.size}: expected 1 to {MAX_SIZE} pixels "
-                        "(larger cube maps exceed one machine's memory and time)")
+                        f"({BY_NAME['winSize'].why})")
     cfg = load_config(args.config)
     if args.size is not None:
         cfg = replace_from(cfg, "--size", winSize=args.size)

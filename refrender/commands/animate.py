@@ -1,4 +1,4 @@
-"""``refrender animate``: a sequence of frames as GIF, APNG, WebP or a folder of PNGs (issue 4)."""
+"""``refrender animate``: a sequence of frames as GIF, APNG, WebP or a folder of PNGs."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import math
 from refrender.commands._common import add_scene_options, scene_config, simulate_to, size_option
 from refrender.errors import UserError, shown_path
 from refrender.progress import Progress
-from refrender.scene.limits import ANIMATION_PIXELS, MAX_FRAME
+from refrender.scene.config.limits import ANIMATION_PIXELS, MAX_FRAME
 
 HELP = "render an animation (GIF, APNG, WebP or a folder of PNGs)"
 
@@ -54,7 +54,7 @@ def add_parser(subparsers) -> None:
 
 
 def check_args(args, cfg, fmt) -> None:
-    from refrender.scene.limits import check_animation, check_frame
+    from refrender.scene.config.limits import check_animation, check_frame
 
     if not 1 <= args.frames <= MAX_FRAMES:
         raise UserError(f"--frames {args.frames}: expected 1 to {MAX_FRAMES}")
@@ -69,7 +69,7 @@ def check_args(args, cfg, fmt) -> None:
 
 
 def run(args) -> int:
-    from refrender.scene.limits import check_scene
+    from refrender.scene.config.limits import check_scene
     from refrender.scene.output import FRAME_NAME, OutputFolder, animation_target
 
     cfg = scene_config(args)

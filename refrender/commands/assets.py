@@ -1,6 +1,6 @@
-"""``refrender assets``: write every generated texture and buffer (issue 3, deliverable 3).
+"""``refrender assets``: write every generated texture and buffer.
 
-The generation lives in refrender.scene.assets; this module wires it to the
+The generation lives in refrender.scene.generate.assets; this module wires it to the
 command line. The folder gets one PNG per texture for people and the bundle
 ``assets.npz`` + ``assets.json`` for GPU ports (layout: docs/assets.md).
 """
@@ -10,9 +10,9 @@ from __future__ import annotations
 import argparse
 
 from refrender.errors import shown_path
-from refrender.scene.assets import build_assets, export_assets
+from refrender.scene.generate.assets import build_assets, export_assets
 from refrender.scene.config import load_config
-from refrender.scene.limits import check_scene
+from refrender.scene.config.limits import check_scene
 from refrender.scene.output import OutputFolder
 
 HELP = "write every generated texture and buffer (PNGs and an npz + JSON bundle)"

@@ -1,4 +1,4 @@
-"""``refrender config``: check a config file, or print the effective settings (SCENE.md section 2).
+"""``refrender config``: check a config file, or print the effective settings (docs/original.md section 2).
 
 The parsing and every message live in refrender.scene.config; this module only
 wires them to the command line. A bad file raises UserError, which
@@ -83,7 +83,7 @@ def run(args) -> int:
 
 
 def _check(args) -> int:
-    from refrender.scene.limits import check_scene
+    from refrender.scene.config.limits import check_scene
 
     failed = 0
     for path in args.files:

@@ -41,7 +41,7 @@ GBUFFER_FILES = ("color.png", "normal.png", "position.png", "depth.png", "gbuffe
 def run(args) -> int:
     from refrender.provenance import provenance
     from refrender.scene.gbuffer_export import export_gbuffer
-    from refrender.scene.limits import check_scene
+    from refrender.scene.config.limits import check_scene
     from refrender.scene.output import OutputFolder
     from refrender.scene.render import Scene
 

@@ -147,7 +147,7 @@ def run_port(args) -> int:
     from refrender.port import layout
     from refrender.port.run import port_stages, run_meta
     from refrender.progress import Progress
-    from refrender.scene.assets import build_assets
+    from refrender.scene.generate.assets import build_assets
     from refrender.scene.shaders.programs import SCENE_PROGRAMS
 
     cfg = scene_config(args)

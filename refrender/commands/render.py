@@ -1,4 +1,4 @@
-"""``refrender render``: one frame of the underwater skybox as a PNG (issue 4)."""
+"""``refrender render``: one frame of the underwater skybox as a PNG."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import math
 from refrender.commands._common import add_scene_options, scene_config, simulate_to
 from refrender.errors import UserError, shown_path
 from refrender.progress import Progress
-from refrender.scene.animation import frame_at_time
-from refrender.scene.limits import MAX_FRAME, check_frame
+from refrender.scene.frame.animation import frame_at_time
+from refrender.scene.config.limits import MAX_FRAME, check_frame
 
 HELP = "render one frame of the skybox to a PNG"
 
@@ -61,7 +61,7 @@ def frame_from_args(args, cfg) -> int:
 
 
 def run(args) -> int:
-    from refrender.scene.limits import check_scene
+    from refrender.scene.config.limits import check_scene
     from refrender.scene.output import check_image_path, save_png
     from refrender.scene.render import Scene
 

@@ -20,8 +20,8 @@ import numpy as np
 
 from refrender.port import layout
 from refrender.port.scene import uniform_bytes
-from refrender.scene import passes
-from refrender.scene.animation import Animation
+from refrender.scene.frame import passes
+from refrender.scene.frame.animation import Animation
 from refrender.scene.shaders.programs import SCENE_PROGRAMS
 
 INPUTS_FORMAT, INPUTS_VERSION = "refrender-port-inputs", 1
@@ -74,7 +74,7 @@ def write_inputs(folder, cfg, frames, yaw: float, pitch: float, advance=None) ->
     """frame_K.npz and frame_K.json for every frame in `frames`, plus inputs.json (the config
     and provenance), atomically (layout.atomic_folder)."""
     from refrender.provenance import provenance
-    from refrender.scene.assets import _npz_bytes, build_assets
+    from refrender.scene.generate.assets import _npz_bytes, build_assets
 
     advance = advance or (lambda note="": None)
     assets = build_assets(cfg)

@@ -15,7 +15,7 @@ from functools import lru_cache
 import numpy as np
 
 from refrender.port import layout
-from refrender.scene import passes
+from refrender.scene.frame import passes
 
 
 @lru_cache(maxsize=2)

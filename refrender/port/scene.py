@@ -1,4 +1,4 @@
-"""The reference GLSL 4.30 port of the scene: the same draws as refrender.scene.passes,
+"""The reference GLSL 4.30 port of the scene: the same draws as refrender.scene.frame.passes,
 issued to a real OpenGL 4.3 context (moderngl, the `gl` extra).
 
 It is data-driven, as a port in any language would be: the meshes, textures and the draw
@@ -7,7 +7,7 @@ from the asset bundle's contents; the GLSL comes from refrender/scene/shaders (e
 program composed by programs.SceneProgram.glsl_source); the uniforms are the values the
 original computes on the CPU (camera, light, time), packed by each program's declared
 Interface; the particle buffers of a frame come from the CPU simulation
-(refrender.scene.animation), as in the original, which updates them on the CPU.
+(refrender.scene.frame.animation), as in the original, which updates them on the CPU.
 
     port = ScenePort(assets)
     g = port.static_pass(48)                 # {"color", "normal", "position", "depth"}: (6, n, n, ...)
@@ -26,8 +26,8 @@ import numpy as np
 
 from refrender import raster as gl
 from refrender.errors import UserError
-from refrender.scene import passes
-from refrender.scene.animation import Animation
+from refrender.scene.frame import passes
+from refrender.scene.frame.animation import Animation
 from refrender.scene.shaders import final as SF
 from refrender.scene.shaders.programs import SCENE_PROGRAMS, STAGES, glsl_files, read_glsl
 

@@ -28,7 +28,7 @@ from numba import njit
 
 from refrender.port.run import reference_stages
 from refrender.raster.sampling import cube_face_st
-from refrender.scene import passes
+from refrender.scene.frame import passes
 from refrender.scene.shaders import final as SF
 
 

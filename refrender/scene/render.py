@@ -1,6 +1,6 @@
 """The scene: assets uploaded as textures, the G-buffer cached, frames rendered (docs/original.md).
 
-    scene = Scene(cfg)                      # builds every asset (issue 3) and uploads it
+    scene = Scene(cfg)                      # builds every asset and uploads it
     img = scene.render(frame=0, yaw=30)     # (size, size, 4) uint8, row 0 = top
     stages = scene.stages(frame=0)          # every pass's output as numpy arrays
 
@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from refrender import raster as gl
-from refrender.scene import passes
-from refrender.scene.animation import Animation
-from refrender.scene.assets import build_assets
+from refrender.scene.frame import passes
+from refrender.scene.frame.animation import Animation
+from refrender.scene.generate.assets import build_assets
 from refrender.scene.shaders import final as SF
 
 

@@ -6,8 +6,8 @@ import json
 import numpy as np
 
 from refrender.port.scene import uniform_bytes
-from refrender.scene import passes
-from refrender.scene.animation import Animation
+from refrender.scene.frame import passes
+from refrender.scene.frame.animation import Animation
 from refrender.scene.config import load_config
 from refrender.scene.shaders.programs import SCENE_PROGRAMS
 from tests.port.conftest import cli

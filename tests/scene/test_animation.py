@@ -1,12 +1,12 @@
-"""The frame-indexed simulation (SCENE.md sections 3 and 5; issue 4 deliverable 3)."""
+"""The frame-indexed simulation (docs/original.md sections 3 and 5)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from refrender.scene.animation import Animation, frame_at_time, sway
-from refrender.scene.assets import build_assets
+from refrender.scene.frame.animation import Animation, frame_at_time, sway
+from refrender.scene.generate.assets import build_assets
 from refrender.scene.config import load_config
 
 
@@ -112,7 +112,7 @@ def test_a_state_resumes_to_the_same_bytes(cfg, assets):
     state = Animation(cfg, assets).state_at(25)
     data = state.to_bytes()
     assert isinstance(data, bytes)
-    from refrender.scene.animation import SimState
+    from refrender.scene.frame.animation import SimState
 
     resumed = Animation(cfg, assets)
     resumed.restore(SimState.from_bytes(data))
@@ -132,7 +132,7 @@ def test_a_state_of_another_config_is_refused(cfg, assets):
 
 
 def test_checkpoints_give_the_same_frames_as_stepping(cfg, assets, monkeypatch):
-    import refrender.scene.animation as animation
+    import refrender.scene.frame.animation as animation
 
     monkeypatch.setattr(animation, "CHECKPOINT_EVERY", 8)
     monkeypatch.setattr(animation, "_CHECKPOINTS", animation.OrderedDict())
@@ -148,7 +148,7 @@ def test_checkpoints_give_the_same_frames_as_stepping(cfg, assets, monkeypatch):
 
 
 def test_checkpoints_thin_out_when_they_take_too_much_memory(cfg, assets, monkeypatch):
-    import refrender.scene.animation as animation
+    import refrender.scene.frame.animation as animation
 
     monkeypatch.setattr(animation, "CHECKPOINT_EVERY", 2)
     monkeypatch.setattr(animation, "_CHECKPOINTS", animation.OrderedDict())
@@ -162,7 +162,7 @@ def test_checkpoints_thin_out_when_they_take_too_much_memory(cfg, assets, monkey
 
 def test_a_frame_beyond_the_limit_is_refused_before_any_step(cfg, assets):
     from refrender.errors import UserError
-    from refrender.scene.limits import max_frame
+    from refrender.scene.config.limits import max_frame
 
     anim = Animation(cfg, assets)
     with pytest.raises(UserError, match="expected a frame number at most"):

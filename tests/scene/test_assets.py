@@ -16,7 +16,7 @@ from PIL import Image
 from refrender import raster as gl
 from refrender.cli import main
 from refrender.errors import UserError
-from refrender.scene.assets import build_assets, export_assets, load_bundle
+from refrender.scene.generate.assets import build_assets, export_assets, load_bundle
 from refrender.scene.config import Config
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -113,7 +113,7 @@ def test_two_builds_are_byte_identical(small):
 
 
 def test_another_process_with_one_thread_gets_the_same_sha256s(small):
-    code = ("import json; from refrender.scene.assets import build_assets; from refrender.scene.config import Config; "
+    code = ("import json; from refrender.scene.generate.assets import build_assets; from refrender.scene.config import Config; "
             f"print(json.dumps(build_assets(Config().replace(**{SMALL!r})).manifest()))")
     env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONPATH=str(ROOT))
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout

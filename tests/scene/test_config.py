@@ -1,6 +1,6 @@
-"""The config parser (SCENE.md section 2, docs/config.md): values, defaults, aliases and every error.
+"""The config parser (docs/original.md section 2, docs/config.md): values, defaults, aliases and every error.
 
-Expected values are written by hand from SCENE.md's table and docs/config.md's
+Expected values are written by hand from docs/original.md section 2 and docs/config.md's table and docs/config.md's
 rules, not taken from the parser.
 """
 
@@ -13,7 +13,7 @@ import pytest
 from refrender.errors import UserError
 from refrender.scene.config import Config, format_config, load_config, parse_config
 
-# SCENE.md section 2, the original's sample file (Appendix B), typed by hand.
+# docs/original.md section 2, the original's sample file (docs/original.md section 2), typed by hand.
 SAMPLE = {
     "winSize": 800, "textureWHD": 32, "pointsNum": 70, "stretch": 0.1, "raysNum": 500,
     "bGenNum": 25, "bDepth": 20.0, "rocksNum": 30, "rpOctaves": 4, "rpPersist": 2.0,

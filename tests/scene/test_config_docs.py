@@ -8,14 +8,14 @@ import re
 from pathlib import Path
 
 from refrender.scene.config import BY_NAME, DEFAULT_PATH, Config, format_config, keywords_markdown
-from refrender.scene.keywords import KEYWORDS
+from refrender.scene.config.keywords import KEYWORDS
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "config.md"
 BEGIN = "<!-- BEGIN keyword tables: generated, regenerate with python tests/scene/test_config_docs.py -->\n"
 END = "<!-- END keyword tables -->\n"
 REGENERATE = "out of date: run python tests/scene/test_config_docs.py"
 
-# SCENE.md section 2's keywords, spelled as there (with the sample file's alias).
+# docs/original.md section 2's keywords, spelled as there (with the sample file's alias).
 ORIGINAL = ("winSize textureWHD pointsNum stretch raysNum bGenNum bDepth rocksNum rpOctaves rpPersist "
             "rpFreq rpAmpl rpHeighConst rDepth sClustersNum swNum swObj sWidth sHeight swDepth swFogPos "
             "spOctaves spPersist spFreq spAmpl spHeighConst sDepth srFog wLvlHeight").split()

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from refrender.errors import UserError
-from refrender.scene import geometry
-from refrender.scene.assets import perm, stream
+from refrender.scene.generate import geometry
+from refrender.scene.generate.assets import perm, stream
 from refrender.scene.config import Config
 
 SMALL = dict(sandGrid=32, rocksNum=12, sClustersNum=4, swNum=5, bGenNum=7)

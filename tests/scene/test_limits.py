@@ -89,7 +89,7 @@ def test_config_check_refuses_what_a_render_refuses(tmp_path, capsys, text, star
 
 
 def test_rock_placement_has_a_budget_of_tries(tmp_path, capsys, monkeypatch):
-    import refrender.scene.limits as limits
+    import refrender.scene.config.limits as limits
 
     cfg = tmp_path / "scene.cfg"
     cfg.write_text("rocksNum=70\n")  # about 80 fit: the last ones take many tries
@@ -121,7 +121,7 @@ def test_frames_beyond_the_limit_are_refused_at_once(tmp_path, monkeypatch, caps
 
 
 def test_the_last_frame_follows_the_particle_counts():
-    from refrender.scene.limits import check_frame, max_frame
+    from refrender.scene.config.limits import check_frame, max_frame
 
     assert max_frame(Config()) == DEFAULT_LAST
     heavy = Config(bubblesPerGen=10000, raysNum=100000)
@@ -133,7 +133,7 @@ def test_the_last_frame_follows_the_particle_counts():
 
 
 def test_time_with_a_zero_time_step_is_refused():
-    from refrender.scene.animation import frame_at_time
+    from refrender.scene.frame.animation import frame_at_time
 
     with pytest.raises(UserError, match="timeStep is 0"):
         frame_at_time(Config(timeStep=0.0), 1.0)
@@ -146,6 +146,6 @@ def test_animated_file_pixels_are_bounded_but_not_a_folder(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--frames 33" in err and "553,648,128" in err and "--size 4096" in err
     from refrender.scene.config import Config as C
-    from refrender.scene.limits import check_animation
+    from refrender.scene.config.limits import check_animation
 
     check_animation(C(winSize=4096), 32, "--size 4096")  # 536,870,912: exactly the limit

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from refrender.scene import noise
+from refrender.scene.generate import noise
 
 # Perlin's 2002 gradient set as explicit vectors (independent of noise.grad3's bit tricks).
 GRAD3 = [(1, 1, 0), (-1, 1, 0), (1, -1, 0), (-1, -1, 0), (1, 0, 1), (-1, 0, 1), (1, 0, -1), (-1, 0, -1),

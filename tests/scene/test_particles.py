@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from refrender.errors import UserError
-from refrender.scene import particles
-from refrender.scene.assets import build_assets, stream
+from refrender.scene.generate import particles
+from refrender.scene.generate.assets import build_assets, stream
 from refrender.scene.config import Config
 
 

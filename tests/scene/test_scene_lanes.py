@@ -61,7 +61,7 @@ def test_builtins_in_lanes_are_the_scalar_builtins():
 @pytest.fixture(scope="module")
 def scalar_programs():
     """The scene's programs with lanes off, swapped in and out around a render."""
-    from refrender.scene import passes
+    from refrender.scene.frame import passes
     from refrender.scene.shaders.programs import SCENE_PROGRAMS
 
     lanes = dict(passes.PROGRAMS)
@@ -71,7 +71,7 @@ def scalar_programs():
 
 @pytest.mark.parametrize("size", [48, 80])
 def test_every_stage_in_lanes_is_the_scalar_stage(small_scene, scalar_programs, size):
-    from refrender.scene import passes
+    from refrender.scene.frame import passes
     from refrender.scene.render import Scene
 
     lanes, scalar = scalar_programs

@@ -4,7 +4,7 @@ bubble eq. (25) exactly on every texel."""
 import math
 
 import numpy as np
-from refrender.scene import noise, textures
+from refrender.scene.generate import noise, textures
 
 
 def unorm(c):

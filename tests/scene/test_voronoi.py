@@ -4,7 +4,7 @@ evaluation, seamless tiling, and the caustic mapping at chosen texels."""
 import numpy as np
 import pytest
 
-from refrender.scene import voronoi
+from refrender.scene.generate import voronoi
 
 
 def numpy_f1_f2(points, whd):

@@ -15,7 +15,7 @@ import re
 import numpy as np
 
 from refrender.errors import UserError, cut, shown
-from refrender.scene.keywords import Keyword
+from refrender.scene.config.keywords import Keyword
 
 # Largest finite float32: values beyond it would become inf in the pipeline.
 FLOAT32_MAX = 3.4028234663852886e38

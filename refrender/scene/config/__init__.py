@@ -1,7 +1,7 @@
-"""The scene's config file: parse, validate and format it (SCENE.md section 2).
+"""The scene's config file: parse, validate and format it (docs/original.md section 2).
 
 The format is the original's: one ``keyword=value`` a line, checked against the
-keyword table in refrender.scene.keywords. refrender's choices where SCENE.md
+keyword table in refrender.scene.config.keywords. refrender's choices where the original
 leaves one open (docs/config.md says the same to users):
 
 - Leading and trailing whitespace of a line is ignored; a line that is blank or
@@ -23,11 +23,11 @@ leaves one open (docs/config.md says the same to users):
   error wherever they are, comments included: no setting is ever dropped silently.
 - Values are quoted in messages escaped and cut (refrender.errors.shown).
 
-One value's parsing and checking is refrender.scene.config_values.
+One value's parsing and checking is refrender.scene.config.values.
 ``Config`` is a frozen dataclass built from the table, one attribute per keyword;
 ``format_config`` writes the canonical text, ``Config.digest()`` hashes it.
 Building one checks every value, the cross-keyword rules and the combined limits
-(refrender.scene.limits), whether from a file, ``Config(...)`` or ``replace``;
+(refrender.scene.config.limits), whether from a file, ``Config(...)`` or ``replace``;
 ``origins`` remembers which line set each keyword, for the messages.
 """
 
@@ -42,11 +42,11 @@ import re
 from pathlib import Path
 
 from refrender.errors import UserError, cut, escaped, shown
-from refrender.scene.config_values import check_value, format_value, limits_phrase, parse_value
-from refrender.scene.keywords import KEYWORDS, Keyword
-from refrender.scene.limits import check_config, combined_markdown
+from refrender.scene.config.values import check_value, format_value, limits_phrase, parse_value
+from refrender.scene.config.keywords import KEYWORDS, Keyword
+from refrender.scene.config.limits import check_config, combined_markdown
 
-DEFAULT_PATH = Path(__file__).resolve().parents[1] / "data" / "default.cfg"
+DEFAULT_PATH = Path(__file__).resolve().parents[2] / "data" / "default.cfg"
 MAX_FILE_BYTES = 2 ** 20  # the shipped default, every keyword with a comment, is 6 kB
 
 # keyword or alias -> its Keyword
@@ -245,7 +245,7 @@ def load_config(path: str | Path | None = None) -> Config:
 # ----------------------------------------------------------------- canonical text
 
 HEADER = """\
-# refrender scene config (SCENE.md section 2): one keyword=value a line, no spaces
+# refrender scene config (docs/original.md section 2): one keyword=value a line, no spaces
 # around '='; '#' starts a comment. Every keyword is listed, defaults filled in;
 # docs/config.md describes the types, limits and meanings.
 """
@@ -278,7 +278,7 @@ def format_config(cfg: Config, comments: bool = True) -> str:
 
 def keywords_markdown() -> str:
     """The keyword tables of docs/config.md, generated from the keyword table, and the
-    combined limits (refrender.scene.limits)."""
+    combined limits (refrender.scene.config.limits)."""
     out = []
     for own, title in ((False, "The original's keywords"), (True, "refrender's own keywords")):
         out.append(f"### {title}\n\n| keyword | type | default | limits | meaning |\n|---|---|---|---|---|\n")

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from refrender.scene.noise import texture_noise
+from refrender.scene.generate.noise import texture_noise
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)

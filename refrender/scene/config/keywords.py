@@ -1,4 +1,4 @@
-"""Every config keyword: type, default, limits and meaning (SCENE.md section 2).
+"""Every config keyword: type, default, limits and meaning (docs/original.md section 2).
 
 This table is data; refrender.scene.config parses files against it and the docs
 are generated from it. The original's keywords keep their spellings (and the
@@ -35,7 +35,7 @@ class Keyword:
 _MEM = "larger renders exceed one machine's memory and time"
 
 KEYWORDS: tuple[Keyword, ...] = (
-    # --- the original's keywords (SCENE.md section 2, Appendix B sample values) ---
+    # --- the original's keywords (docs/original.md section 2; the sample file's values) ---
     Keyword("winSize", "uint", 800, "window (and cube-face) size in pixels, square", 1, 4096, _MEM),
     Keyword("textureWHD", "uint", 32, "edge of the 3D caustics texture (w = h = d)", 2, 256, _MEM),
     Keyword("pointsNum", "uint", 70, "Voronoi generators in the caustics texture", 1, 100000,
@@ -122,7 +122,7 @@ KEYWORDS += (
 
 KEYWORDS += (
     # --- the passes and the animation (refrender/scene/{passes,animation}.py) ---
-    Keyword("causticSpeed", "float", 0.05, "caustics scroll: texture units per simulated second (T of SCENE.md section 4)",
+    Keyword("causticSpeed", "float", 0.05, "caustics scroll: texture units per simulated second (T of docs/original.md section 4)",
             0.0, 100.0, own=True),
     Keyword("causticStrength", "float", 0.6, "brightness the caustics add on lit surfaces", 0.0, 10.0, own=True),
     Keyword("surfaceLimit", "float", 0.25, "the water surface is seen where the view direction's y exceeds this",

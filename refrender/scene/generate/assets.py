@@ -1,4 +1,4 @@
-"""Every generated buffer and texture of the scene, and the bundle a GPU port loads (issue 3).
+"""Every generated buffer and texture of the scene, and the bundle a GPU port loads.
 
 ``build_assets(cfg)`` runs every generator (docs/original.md sections 3-5) and returns the
 arrays exactly as the renderer uploads them; ``export_assets(assets, outdir)`` writes
@@ -26,8 +26,8 @@ import numpy as np
 
 from refrender import raster as gl
 from refrender.errors import UserError
-from refrender.scene import geometry, particles, textures, voronoi
-from refrender.scene.noise import make_permutation
+from refrender.scene.generate import geometry, particles, textures, voronoi
+from refrender.scene.generate.noise import make_permutation
 
 BUNDLE_VERSION = 2
 # The final pass's full-screen quad: two counter-clockwise triangles in clip space.
@@ -250,7 +250,7 @@ def bundle_files(assets: Assets) -> dict:
     arrays = {f"texture_{n}": t.data for n, t in assets.textures.items()}
     arrays.update({f"buffer_{n}": a for n, a in assets.buffers.items()})
     from refrender.provenance import provenance
-    from refrender.scene.passes import draw_table, program_table
+    from refrender.scene.frame.passes import draw_table, program_table
 
     manifest = assets.manifest()
     for entry in manifest["arrays"]:

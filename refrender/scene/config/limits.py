@@ -1,7 +1,7 @@
 """What one config may ask of a render, together: combined limits, cross-keyword rules,
-the generators' own checks, and how far the simulation may be asked to go (issue 13).
+the generators' own checks, and how far the simulation may be asked to go.
 
-Each keyword has its own limits (refrender/scene/keywords.py); the products and sums
+Each keyword has its own limits (refrender/scene/config/keywords.py); the products and sums
 of several are bounded here, so that memory and work stay within one machine
 whatever the combination. Every figure comes from tools/measure_limits.py on the
 reference machine (2 cores, --size 32); docs/config.md, "Combined limits", lists
@@ -25,7 +25,7 @@ MIB = 2 ** 20
 
 
 def seaweed_texture_height(cfg) -> int:
-    """The seaweed texture's height (refrender/scene/assets.py): the larger of swTexSize and sHeight."""
+    """The seaweed texture's height (refrender/scene/generate/assets.py): the larger of swTexSize and sHeight."""
     return max(int(cfg.swTexSize), math.ceil(cfg.sHeight))
 
 
@@ -199,8 +199,8 @@ def check_scene(cfg) -> None:
     """Run the generators that can refuse a config, as a render runs them (the same code and
     Generator streams): sand heights and the rock mesh within float32, every rock placed, and
     the rock and seaweed placements within their budgets of tries."""
-    from refrender.scene import geometry
-    from refrender.scene.assets import perm, stream
+    from refrender.scene.generate import geometry
+    from refrender.scene.generate.assets import perm, stream
 
     with _located(cfg, SAND_KEYWORDS):
         sand = geometry.SandSurface(cfg, perm(cfg.seed, "sand_height"))

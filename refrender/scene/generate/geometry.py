@@ -29,7 +29,7 @@ import math
 import numpy as np
 
 from refrender.errors import UserError
-from refrender.scene.noise import fbm2_grid, fbm3_points
+from refrender.scene.generate.noise import fbm2_grid, fbm3_points
 
 PLACE_MIN = 0.1  # objects are placed at distances [PLACE_MIN, PLACE_MAX] * srFog from the origin
 PLACE_MAX = 0.9

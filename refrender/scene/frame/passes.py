@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from refrender import raster as gl
-from refrender.scene.camera import cube_face_view, model_view, perspective, view_from_model_view
+from refrender.scene.frame.camera import cube_face_view, model_view, perspective, view_from_model_view
 from refrender.scene.shaders import final as SF
 from refrender.scene.shaders.programs import BLEND_STATE, FINAL_STATE, GBUFFER_STATE, SCENE_PROGRAMS
 

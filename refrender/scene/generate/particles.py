@@ -1,6 +1,6 @@
 """Start states of the particle systems (docs/original.md sections 3 and 5): bubbles and sun rays.
 
-Only the state at frame 0 is made here; the animation (refrender/scene/animation.py)
+Only the state at frame 0 is made here; the animation (refrender/scene/frame/animation.py)
 integrates it (eq. 11-13) and respawns particles. Every column is documented in
 docs/assets.md; the column names below are the contract.
 

@@ -1,4 +1,4 @@
-"""The animation: bubbles, sun rays and seaweed, frame-indexed (SCENE.md sections 3 and 5).
+"""The animation: bubbles, sun rays and seaweed, frame-indexed (docs/original.md sections 3 and 5).
 
 Time is ``frame * timeStep``; nothing reads the wall clock. ``Animation.at(k)``
 returns what frame k draws: it steps the particle systems from the nearest state
@@ -12,7 +12,7 @@ other Animations of the same config in the process, start from a checkpoint
 at frame k as a ``SimState``, which ``to_bytes``/``from_bytes`` serialise and
 ``Animation.restore`` resumes from: a task that renders frames k..k+n starts
 there without replaying frames 0..k-1 (docs/scene.md, "Animation").
-refrender.scene.limits bounds k (the work of the first visit).
+refrender.scene.config.limits bounds k (the work of the first visit).
 
 Bubbles (eq. 5, 6, 11-13, 23, 26, 27): forces gravity m g, buoyancy V rho g and a
 linear drag -c m v (an affector of our own: without it buoyancy would accelerate
@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from refrender.errors import UserError
-from refrender.scene import particles
+from refrender.scene.generate import particles
 
 GRAVITY = 9.81  # m/s^2 (eq. 5)
 WATER_DENSITY = 1000.0  # kg/m^3 (eq. 6)
@@ -220,7 +220,7 @@ class _Systems:
 def frame_at_time(cfg, t: float) -> int:
     """The frame shown at simulated time t: the nearest one (halves round up). UserError
     where no frame is meant (timeStep 0) or the frame is beyond any that can be reached."""
-    from refrender.scene.limits import MAX_FRAME
+    from refrender.scene.config.limits import MAX_FRAME
 
     if float(cfg.timeStep) == 0.0:
         raise UserError(f"--time {t:g}: timeStep is 0, so every frame is at time 0; give --frame instead")
@@ -293,7 +293,7 @@ class Animation:
 
     def _advance(self, frame: int) -> _Systems:
         """The live systems at the start of ``frame``, stepped from the nearest state before it."""
-        from refrender.scene.limits import check_frame
+        from refrender.scene.config.limits import check_frame
 
         frame = int(frame)
         if frame < 0:
