@@ -9,4 +9,3 @@ __version__ = "0.1.0"
 from refrender import jitcache as _jitcache
 
 _jitcache.configure()
-_jitcache.quiet_inliner_checks()

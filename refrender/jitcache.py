@@ -1,11 +1,16 @@
 """Where numba's on-disk cache lives, so that a cached kernel is never stale.
 
 numba's cache checks only the source file a function is defined in: a cached
-function that calls one in another file keeps the old callee after that file
-changes. refrender therefore points numba's cache (``NUMBA_CACHE_DIR``) at a
-folder named after a hash of all of refrender's source files: any edit selects
-a fresh, empty cache, and compiled code from one version is never mixed with
-another's. The folder is ``$REFRENDER_CACHE_DIR/numba/<hash>`` (default
+function that calls one in another file, or reads a constant imported from one,
+keeps the old callee or value after that file changes. refrender therefore
+points numba's cache (``NUMBA_CACHE_DIR``) at a folder named after a hash of the
+source files compiled code can depend on: every module that uses one of numba's
+compilers (njit, overload, ...), and every refrender module those import at module level, transitively (found from
+their import statements; an import inside a function binds no global that
+compiled code could read). An edit to one of them selects a fresh, empty cache, and compiled
+code from one version is never mixed with another's; an edit to a module no
+compiled code can see (the commands, the golden harness, the port) leaves the
+cache warm. The folder is ``$REFRENDER_CACHE_DIR/numba/<hash>`` (default
 ``~/.cache/refrender``). A ``NUMBA_CACHE_DIR`` set by the user is left alone.
 
 This runs when ``refrender`` is imported, before any numba function of it is
@@ -27,11 +32,97 @@ def base_dir() -> Path:
     return Path(root) if root else Path.home() / ".cache" / "refrender"
 
 
+def _module_level(tree):
+    """The module's own statements, through if/try/with blocks but not into functions or
+    classes: only these bind the module globals a numba function can read."""
+    import ast
+
+    todo = list(tree.body)
+    while todo:
+        node = todo.pop()
+        yield node
+        if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            todo.extend(child for child in ast.iter_child_nodes(node) if isinstance(child, ast.stmt))
+
+
+def _imported_modules(path: Path) -> set[str]:
+    """The refrender modules a file imports at module level (``import refrender.x``, ``from
+    refrender.x import y`` and ``from refrender.x import submodule``, relative imports
+    resolved), as dotted names."""
+    import ast
+
+    here = ["refrender", *path.relative_to(PACKAGE_ROOT).with_suffix("").parts]
+    found = set()
+    for node in _module_level(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join(here[:-node.level] + ([base] if base else []))
+            found.add(base)
+            found.update(f"{base}.{a.name}" for a in node.names)
+    return {m for m in found if m == "refrender" or m.startswith("refrender.")}
+
+
+def _module_file(name: str) -> Path | None:
+    parts = name.split(".")[1:]
+    if not parts:
+        return PACKAGE_ROOT / "__init__.py"
+    rel = Path(*parts)
+    for candidate in (PACKAGE_ROOT / rel.with_suffix(".py"), PACKAGE_ROOT / rel / "__init__.py"):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+# numba's names that compile a function or give one a numba implementation
+_COMPILERS = {"njit", "jit", "cfunc", "vectorize", "guvectorize", "overload", "overload_method",
+              "overload_attribute", "intrinsic", "register_jitable", "generated_jit"}
+
+
+def _compiles(path: Path) -> bool:
+    """Whether the file uses one of numba's compilers (as a decorator, a call or an import)."""
+    import ast
+
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "numba":
+            if any(a.name in _COMPILERS for a in node.names):
+                return True
+        elif isinstance(node, ast.Attribute) and node.attr in _COMPILERS:   # numba.njit, numba.a.b
+            root = node.value
+            while isinstance(root, ast.Attribute):
+                root = root.value
+            if isinstance(root, ast.Name) and root.id == "numba":
+                return True
+    return False
+
+
+def compiled_sources() -> list[Path]:
+    """Every module that uses a numba compiler and every refrender module it imports,
+    transitively, with the packages' __init__ files on the way (importing a.b.c runs a and
+    a.b first)."""
+    todo = [p for p in PACKAGE_ROOT.rglob("*.py") if _compiles(p)]
+    seen: set[Path] = set()
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        for name in _imported_modules(path):
+            parts = name.split(".")
+            for k in range(1, len(parts) + 1):
+                f = _module_file(".".join(parts[:k]))
+                if f is not None and f not in seen:
+                    todo.append(f)
+    return sorted(seen)
+
+
 @lru_cache(maxsize=None)
 def package_digest() -> str:
-    """sha256 of every .py file of the refrender package (paths and contents)."""
+    """sha256 of the sources compiled code can depend on (compiled_sources: paths and contents)."""
     h = hashlib.sha256()
-    for path in sorted(PACKAGE_ROOT.rglob("*.py")):
+    for path in compiled_sources():
         h.update(str(path.relative_to(PACKAGE_ROOT)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()
@@ -47,20 +138,3 @@ def configure() -> None:
     config = sys.modules.get("numba.core.config")
     if config is not None:  # numba was imported first: tell it too
         config.CACHE_DIR = str(folder)
-
-
-def quiet_inliner_checks() -> None:
-    """Silence numba's NumbaIRAssumptionWarning "variable ... is not in scope".
-
-    It is "an internal pedantic check" (numba's words) that fires when numba inlines the
-    texture functions' fixed-point path (inline="always") into a shader, about the scope
-    bookkeeping of the inlined variables; it says nothing about the compiled code, whose
-    results the conformance tests, the llvmpipe cross-checks and the golden images check.
-    Left alone it printed some fifty warnings on a first `refrender render`. Only that
-    message is filtered; every other numba warning still shows.
-    """
-    import warnings
-
-    from numba.core.errors import NumbaIRAssumptionWarning
-
-    warnings.filterwarnings("ignore", message=r".*is not in scope", category=NumbaIRAssumptionWarning)
