@@ -9,6 +9,7 @@ import signal
 import sys
 
 from refrender import __version__
+from refrender.compile_notice import compile_notice
 from refrender.errors import Terminated, UserError, one_line
 from refrender.signals import handled
 
@@ -36,7 +37,9 @@ examples:
 Run 'refrender COMMAND --help' for the options of one command. Errors in the
 input are one line on stderr and exit status 2; an interrupt exits with 130
 (SIGINT) or 143 (SIGTERM), leaving no partial output. Progress shows on a
-terminal; REFRENDER_PROGRESS=lines prints it as plain lines (for logs).
+terminal; REFRENDER_PROGRESS=lines prints it as plain lines (for logs). The
+first run on a machine compiles the pipeline (a minute or more; it says so) and
+caches it under ~/.cache/refrender.
 """
 
 
@@ -101,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 0
-    with handled() as arrived:
+    notice = compile_notice(programs=getattr(args, "programs", 7), enabled=not getattr(args, "quiet", False))
+    with handled() as arrived, notice:
         try:
             return int(args.run(args) or 0)
         except UserError as exc:

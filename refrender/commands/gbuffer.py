@@ -31,7 +31,7 @@ def add_parser(subparsers) -> None:
                    help="folder to write (created if missing; an existing one is replaced as a whole, and "
                         "only if it holds nothing but G-buffer files)")
     add_scene_options(p, camera=False)
-    p.set_defaults(run=run)
+    p.set_defaults(run=run, programs=3)   # sea, sand, rock (refrender.compile_notice)
 
 
 # what export_gbuffer writes: the command may replace a folder that holds only these

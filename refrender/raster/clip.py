@@ -85,6 +85,14 @@ def _new_vertex(dst, out_v, in_v, t, interp):
             dst[4 + c] = out_v[4 + c] + t_screen * (in_v[4 + c] - out_v[4 + c])
 
 
+
+@njit(cache=True, error_model="numpy")
+def _copy(dst, src):
+    """dst[:] = src as a loop: a slice assignment makes numba compile its broadcast checks and
+    their error messages (tens of seconds of a cold start for four copies)."""
+    for k in range(dst.shape[0]):
+        dst[k] = src[k]
+
 @njit(cache=True, error_model="numpy")
 def _clip_polygon(poly, origin, n, tmp, tmp_origin, plane, interp):
     """One Sutherland-Hodgman pass: clip poly[:n] against `plane` into tmp; returns the count.
@@ -101,7 +109,7 @@ def _clip_polygon(poly, origin, n, tmp, tmp_origin, plane, interp):
         a_in = da >= F0
         b_in = db >= F0
         if a_in:
-            tmp[m, :] = a
+            _copy(tmp[m], a)
             tmp_origin[m] = origin[i]
             m += 1
         if a_in != b_in:
@@ -194,7 +202,7 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_v
         if (c0 & c1 & c2) != 0:
             continue                      # trivially outside one plane
         for j in range(3):
-            poly[j, :] = verts[tris[t, j]]
+            _copy(poly[j], verts[tris[t, j]])
             origin[j] = j
         pv = verts[provoking[t]]
         for c in range(nv):
@@ -223,8 +231,9 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_v
         for plane in range(6):
             if ((c0 | c1 | c2) >> plane) & 1:
                 n = _clip_polygon(poly, origin, n, tmp, tmp_origin, plane, interp)
-                poly[:n, :] = tmp[:n, :]
-                origin[:n] = tmp_origin[:n]
+                for j in range(n):
+                    _copy(poly[j], tmp[j])
+                    origin[j] = tmp_origin[j]
                 if n < 3:
                     break
         if n < 3:

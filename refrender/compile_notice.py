@@ -1,0 +1,74 @@
+"""A word on stderr while numba compiles the pipeline, and never on a warm run.
+
+A fresh machine (or a new refrender version: refrender/jitcache.py) has an empty
+kernel cache, and the first command spends a minute or more in numba before its
+first pixel. numba announces each compilation that the disk cache could not
+serve ("numba:compile" events fire only on a cache miss), so listening to them
+tells exactly when to speak: at the first miss, one line
+
+    compiling the pipeline (first run only, cached afterwards): 0/7 programs
+
+and the count again each time a program's tile kernel (the last and largest of
+its kernels) is compiled. A warm run loads everything from the cache, no event
+fires, and nothing is printed.
+"""
+
+from __future__ import annotations
+
+import sys
+from contextlib import contextmanager
+
+MESSAGE = "compiling the pipeline (first run only, cached afterwards)"
+TILE_KERNEL = "shade_tiles_"   # engine/specialize.bind names a program's tile kernel module so
+
+
+class _Counter:
+    """Counts the programs compiled and speaks (the listener below feeds it numba's events)."""
+
+    def __init__(self, programs: int, stream):
+        self.programs, self.stream = programs, stream
+        self.done, self.spoken = 0, False
+
+    def started(self):
+        if not self.spoken:
+            self.spoken = True
+            self._say()
+
+    def ended(self, dispatcher):
+        py = getattr(dispatcher, "py_func", None)
+        module = getattr(py, "__module__", "") or ""
+        if module.rsplit(".", 1)[-1].startswith(TILE_KERNEL) and self.done < self.programs:
+            self.done += 1
+            self._say()
+
+    def _say(self):
+        tty = getattr(self.stream, "isatty", lambda: False)()
+        clear = "\r\x1b[2K" if tty else ""      # a progress bar may be drawn on this line
+        self.stream.write(f"{clear}{MESSAGE}: {self.done}/{self.programs} programs\n")
+        self.stream.flush()
+
+
+@contextmanager
+def compile_notice(programs: int = 7, enabled: bool = True, stream=None):
+    """Within the block, say on ``stream`` (stderr) when numba compiles, with a count out of
+    ``programs`` (the scene has seven: refrender.scene.shaders.programs)."""
+    if not enabled:
+        yield None
+        return
+    from numba.core import event
+
+    counter = _Counter(programs, stream or sys.stderr)
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            counter.started()
+
+        def on_end(self, ev):
+            counter.ended(ev.data["dispatcher"])
+
+    listener = Listener()
+    event.register("numba:compile", listener)
+    try:
+        yield counter
+    finally:
+        event.unregister("numba:compile", listener)
