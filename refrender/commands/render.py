@@ -17,7 +17,9 @@ DESCRIPTION = f"""\
 Render one frame of the underwater skybox: the static scene into the cube-map
 G-buffer, the lighting pass (caustics, water surface, fog), then the animated
 sun rays, bubbles and seaweed blended on top. The image is deterministic: the
-same config, size, frame and camera give the same bytes on every run.
+same config, size, frame and camera give the same bytes on every run. The PNG
+holds one text chunk, "refrender": JSON of the full config, size, frame, camera,
+refrender version and source digest (how to reproduce it).
 Reaching frame k simulates frames 0..k-1, so k has a limit that depends on the
 config (at most {MAX_FRAME:,}; the error says it). The output folder is checked
 before anything is rendered.
@@ -61,6 +63,7 @@ def frame_from_args(args, cfg) -> int:
 
 
 def run(args) -> int:
+    from refrender.provenance import provenance
     from refrender.scene.config.limits import check_scene
     from refrender.scene.output import check_image_path, save_png
     from refrender.scene.render import Scene
@@ -77,6 +80,9 @@ def run(args) -> int:
         simulate_to(scene, frame, args.quiet)
         image = scene.render(frame=frame, yaw=args.yaw, pitch=args.pitch)
         bar.advance(note="frame")
-    save_png(out, image)
+    info = provenance(cfg, size=cfg.winSize, frame=frame, yaw=args.yaw, pitch=args.pitch,
+                      command=f"refrender render --size {cfg.winSize} --frame {frame} --yaw {args.yaw:g} "
+                              f"--pitch {args.pitch:g}")
+    save_png(out, image, info)
     print(f"{shown_path(out)}: {image.shape[1]}x{image.shape[0]}, frame {frame}, yaw {args.yaw:g}, pitch {args.pitch:g}")
     return 0

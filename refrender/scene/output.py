@@ -16,6 +16,7 @@ whole, and cube-cross layouts.
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
@@ -84,10 +85,19 @@ def _atomic_write(path: Path, write) -> Path:
     return path
 
 
-def save_png(path, image: np.ndarray) -> Path:
-    """An (h, w, 3|4) uint8 image (row 0 = top) as PNG, with no time or text chunks."""
+def save_png(path, image: np.ndarray, info: dict | None = None) -> Path:
+    """An (h, w, 3|4) uint8 image (row 0 = top) as PNG, with no time chunk. With ``info``
+    (refrender.provenance.provenance(...)), one tEXt chunk, keyword "refrender", holds it as
+    JSON with sorted keys: how to reproduce the image. The bytes depend only on the inputs."""
     img = Image.fromarray(np.ascontiguousarray(image))
-    return _atomic_write(Path(path), lambda tmp: img.save(tmp, format="PNG", compress_level=6))
+    options = {}
+    if info is not None:
+        from PIL.PngImagePlugin import PngInfo
+
+        text = PngInfo()
+        text.add_text("refrender", json.dumps(info, sort_keys=True, separators=(",", ":")))
+        options["pnginfo"] = text
+    return _atomic_write(Path(path), lambda tmp: img.save(tmp, format="PNG", compress_level=6, **options))
 
 
 def check_image_path(path) -> Path:

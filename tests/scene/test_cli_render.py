@@ -1,4 +1,4 @@
-"""`refrender render | animate | gbuffer` (issue 4 deliverable 4): outputs, options, clean errors."""
+"""`refrender render | animate | gbuffer`: outputs, options, clean errors."""
 
 import json
 import subprocess
@@ -23,6 +23,11 @@ def test_render_writes_png(tmp_path, capsys):
     assert main(["render", "--size", SIZE, "-q", "-o", str(out2), "--time", "0.12", "--yaw", "10"]) == 0
     assert np.array_equal(np.asarray(Image.open(out2)), img)
     assert "frame 3" in capsys.readouterr().out
+    # the PNG says how to reproduce it: the full config and the view (one tEXt chunk)
+    info = json.loads(Image.open(out).text["refrender"])
+    assert (info["size"], info["frame"], info["yaw"], info["pitch"]) == (24, 3, 10.0, 0.0)
+    assert info["config"]["winSize"] == 24 and info["config"]["timeStep"] == 0.04
+    assert {"refrender", "source_digest", "config_digest"} <= set(info)
 
 
 def test_render_default_output_name(tmp_path, monkeypatch):
