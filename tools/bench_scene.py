@@ -6,7 +6,8 @@ Prints one JSON object:
 - cli_cold_s: `refrender render` in a fresh process with an empty numba cache
   (NUMBA_CACHE_DIR in a temporary folder): JIT compilation included;
 - cli_warm_s: the same command again, with the cache the first run wrote;
-- cli_peak_rss_mib: the larger peak resident memory of those two processes;
+- cli_cold_peak_rss_mib, cli_peak_rss_mib: the peak resident memory of the cold and of
+  the warm process (numba's compiler, LLVM, holds a few hundred MiB while it works);
 - passes: per pass (static_pass_s: the G-buffer, six faces, sea + sand + rocks;
   final_pass_s; animated_pass_s: rays + bubbles + seaweed; frame_s: final + animated,
   the G-buffer already made), refrender's time (refrender_s), the shipped GLSL port's
@@ -24,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import statistics
 import subprocess
 import sys
@@ -33,14 +33,17 @@ import time
 
 
 def _cli(size: int, cache_dir: str, out: str) -> tuple[float, float]:
+    """(seconds, peak resident MiB) of one `refrender render` process (its own rusage)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
     cmd = [sys.executable, "-m", "refrender", "render", "--size", str(size), "-q", "-o", out]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t = time.perf_counter()
-    subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL)
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
     elapsed = time.perf_counter() - t
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return elapsed, max(peak, before) / 1024.0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode:
+        raise SystemExit(f"bench_scene: {' '.join(cmd)} exited {proc.returncode}")
+    return elapsed, usage.ru_maxrss / 1024.0
 
 
 def _median(xs):
@@ -120,10 +123,10 @@ def main(argv=None) -> int:
             cold, rss1 = _cli(args.size, os.path.join(tmp, "cache"), out)
             warm, rss2 = _cli(args.size, os.path.join(tmp, "cache"), out)
         result.update(cli_cold_s=round(cold, 3), cli_warm_s=round(warm, 3),
-                      cli_peak_rss_mib=round(max(rss1, rss2), 1))
+                      cli_cold_peak_rss_mib=round(rss1, 1), cli_peak_rss_mib=round(rss2, 1))
     result.update(passes_in_process(args.size, args.repeat))
     result["load_average_end"] = os.getloadavg()[0]
-    result["targets"] = {"frame_s": 0.25, "static_pass_s": 1.0, "cli_cold_s": 30.0}
+    result["targets"] = {"ratio_per_pass": 1.0, "cli_cold_s": 15.0, "cli_peak_rss_mib (warm)": 400.0}
     print(json.dumps(result, indent=1))
     return 0
 
