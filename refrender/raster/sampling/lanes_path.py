@@ -4,6 +4,7 @@
 
     fixed_cube8(address, kind, x, y, z, size, wrap_s, wrap_t, scale)
     fixed_grid8(address, kind, coords, sizes, wraps, scale)      # 2D (s, t) or 3D (s, t, r)
+    nearest_cube(address, kind, x, y, z, size, scale)            # NEAREST, CLAMP_TO_EDGE, RGBA
 
 Each returns four f32x8 (r, g, b, a). Every step is the scalar path's, per lane:
 - cube face and (s, t): rules.cube_face_st (ties Z, Y, X; s = s_c * (0.5/|m_a|) + 0.5;
@@ -14,8 +15,12 @@ Each returns four f32x8 (r, g, b, a). Every step is the scalar path's, per lane:
 - texels read as 32-bit words (R8 as (r, 0, 0, 255)), widened to 16-bit lanes, lerped
   (a * (256 - w) + b * w + 128) >> 8 in s, then t, then r (every value below 2^16, exact),
   converted k * scale.
-The other paths (NEAREST, float formats, CLAMP_TO_BORDER, MIRRORED_REPEAT) run lane by lane
-through the scalar functions (scalar.py).
+nearest_cube is the G-buffer's lookup (NEAREST, CLAMP_TO_EDGE, RGBA8 or RGBA32F): the face and
+(s, t) as above, then per axis the float path's wrap(floor(sanitize(s * size))) clamped to
+[0, size - 1], and one texel gathered (RGBA8: one 32-bit word, k * scale; RGBA32F: four
+floats, v * scale, as texel() computes). The other paths (NEAREST elsewhere, float-format
+LINEAR, CLAMP_TO_BORDER, MIRRORED_REPEAT, one-channel NEAREST) run lane by lane through the
+scalar functions (scalar.py).
 
 texture_2d_lanes / texture_3d_lanes / texture_cube_lanes at the end are the lanes forms of the
 shader-facing texture functions; the package picks them when a coordinate is an f32x8.
@@ -27,9 +32,9 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from refrender.raster.constants import REPEAT
+from refrender.raster.constants import CLAMP_TO_EDGE, REPEAT
 from refrender.raster.engine.lanes import WIDTH, as_lanes, f32x8, lane, splat, with_lane
-from refrender.raster.sampling.handle import FILTER_INCOMPLETE
+from refrender.raster.sampling.handle import FILTER_INCOMPLETE, FILTER_NEAREST
 from refrender.raster.sampling.scalar import texture_2d_scalar, texture_3d_scalar, texture_cube_scalar
 
 F0 = np.float32(0.0)
@@ -246,6 +251,59 @@ def fixed_grid8(typingctx, address, kind, coords, sizes, wraps, scale):
     return ret(address, kind, coords, sizes, wraps, scale), codegen
 
 
+def _nearest_axis(builder, s, size32):
+    """wrap(floor_int(sanitize(s * size)), size, CLAMP_TO_EDGE) per lane (float_path.sample_2d):
+    |u| <= 2^30 after sanitize, so the truncation fits in 32 bits."""
+    u = _sanitize(builder, builder.fmul(s, splat(builder, builder.sitofp(size32, F32))))
+    i = builder.fptosi(u, VI)                                  # toward zero, then floor
+    i = builder.select(builder.fcmp_ordered(">", builder.sitofp(i, VF), u), builder.sub(i, _vi(1)), i)
+    last = _splat_i(builder, builder.sub(size32, ir.Constant(I32, 1)))
+    return _select_min(builder, _select_max(builder, i, _vi(0)), last)
+
+
+def _gather_f32(builder, address, elements):
+    """The float32 at element index `elements` (<8 x i32>) of the array at `address`, per lane."""
+    v64 = ir.VectorType(I64, WIDTH)
+    base = builder.insert_element(ir.Constant(v64, ir.Undefined), address, ir.Constant(I32, 0))
+    base = builder.shuffle_vector(base, ir.Constant(v64, ir.Undefined), _vi(0))
+    four = ir.Constant(v64, [ir.Constant(I64, 4)] * WIDTH)
+    pointers = builder.inttoptr(builder.add(base, builder.mul(builder.sext(elements, v64), four)),
+                                ir.VectorType(F32.as_pointer(), WIDTH))
+    mask_type = ir.VectorType(ir.IntType(1), WIDTH)
+    gather = cgutils.get_or_insert_function(
+        builder.module, ir.FunctionType(VF, [pointers.type, I32, mask_type, VF]),
+        f"llvm.masked.gather.v{WIDTH}f32.v{WIDTH}p0")
+    return builder.call(gather, [pointers, ir.Constant(I32, 4),
+                                 ir.Constant(mask_type, [ir.Constant(ir.IntType(1), 1)] * WIDTH),
+                                 ir.Constant(VF, ir.Undefined)])
+
+
+@intrinsic
+def nearest_cube(typingctx, address, kind, x, y, z, size, scale):
+    """See the module docstring: kind is the handle's (a zero of the storage dtype), uint8 for
+    RGBA8 (one 32-bit word a texel) or float32 for RGBA32F, so the path is chosen at compile time."""
+    if not all(v == f32x8 for v in (x, y, z)) or kind not in (types.uint8, types.float32):
+        return None
+    ret = types.UniTuple(f32x8, 4)
+
+    def codegen(context, builder, sig, args):
+        address_v, _, x_v, y_v, z_v, size_v, scale_v = args
+        face, s, t = _face(builder, x_v, y_v, z_v)
+        size32 = builder.trunc(size_v, I32)
+        i, j = _nearest_axis(builder, s, size32), _nearest_axis(builder, t, size32)
+        n = _splat_i(builder, size32)
+        offsets = _offsets(builder, i, j, face, n, n)
+        if kind == types.uint8:
+            return _channels(context, builder, _load(builder, address_v, types.uint32, offsets), scale_v, ret)
+        scale_lanes = splat(builder, scale_v)
+        first = builder.mul(offsets, _vi(4))
+        out = [builder.fmul(_gather_f32(builder, address_v, builder.add(first, _vi(c))), scale_lanes)
+               for c in range(4)]
+        return context.make_tuple(builder, ret, out)
+
+    return ret(address, kind, x, y, z, size, scale), codegen
+
+
 # ---- the lanes forms of texture_2d / texture_3d / texture_cube (the package chooses them when
 # a coordinate is f32x8; plain Python functions that numba compiles into the caller) ----
 
@@ -290,6 +348,9 @@ def texture_cube_lanes(h, x, y, z):
         if h.channels == 1:
             return fixed_cube8(h.address, np.uint8(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
         return fixed_cube8(h.address, np.uint32(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
+    if (h.filter == FILTER_NEAREST and h.wrap_s == CLAMP_TO_EDGE and h.wrap_t == CLAMP_TO_EDGE
+            and h.channels == 4):                    # the G-buffer's lookups
+        return nearest_cube(h.address, h.kind, x, y, z, h.width, h.scale)
     red = green = blue = alpha = as_lanes(F0)
     for k in range(WIDTH):
         c = texture_cube_scalar(h, lane(x, k), lane(y, k), lane(z, k))
