@@ -22,7 +22,8 @@ from refrender.raster.engine.threads import parallel_chunks
 from refrender.raster.fragment_ops import fragment_ops
 from refrender.raster.geometry import run_geometry
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
-from refrender.raster.tiles import TRACE_RECORD, Bins, RenderTargets, SetUpTriangles, TileVariant, shade_tiles
+from refrender.raster.tiles import (TRACE_RECORD, Bins, RenderTargets, SetUpTriangles, TileVariant, interpolate_span,
+                                   shade_tiles)
 from refrender.raster.vertex import as_attribs, as_uniforms, fetch_indices, shade_vertices
 
 _DUMMY8 = np.zeros((1, 1, 4), np.uint8)
@@ -138,7 +139,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
         parallel_chunks(run, len(tile_ids), *args)
     if trace is None:
         return None
-    return _trace_rows(trace_buf, src2, prim_id, instance)
+    return _trace_rows(trace_buf, src2, prim_id, instance, planes, prog.interpolation)
 
 
 def _check_lanes(run, prog, args):
@@ -157,16 +158,28 @@ def _check_lanes(run, prog, args):
 _RESULTS = ("depth_fail", "discarded", "written")
 
 
-def _trace_rows(buf, src2, prim_id, instance):
+def _trace_rows(buf, src2, prim_id, instance, planes, interp):
     """The pixel trace: one dict per fragment that reached the pixel, in order.
 
-    color is fragment output 0 as the shader wrote it (zeros when the fragment
-    failed the depth test or was discarded)."""
+    color is fragment output 0 as the shader wrote it (zeros when the fragment failed the
+    depth test or was discarded); inputs are the fragment shader's inputs at the pixel centre
+    (z_w, 1/w_c, then every varying), interpolated by the kernel's own span step from the
+    triangle's planes, so a shader re-run on them computes what the kernel computed."""
     rows = []
+    x, y = int(buf[0]), int(buf[1])
     for r in range(int(buf[2])):
         rec = buf[3 + TRACE_RECORD * r: 3 + TRACE_RECORD * (r + 1)]
-        tri = src2[int(rec[0])]          # the assembled triangle it came from
+        t = int(rec[0])
+        tri = src2[t]                    # the assembled triangle it came from
         rows.append({"primitive": int(prim_id[tri]), "instance": int(instance[tri]),
                      "depth": float(rec[1]), "result": _RESULTS[int(rec[2])],
-                     "color": tuple(float(v) for v in rec[3:7])})
+                     "color": tuple(float(v) for v in rec[3:7]), "inputs": _inputs_at(planes[t], interp, x, y)})
     return rows
+
+
+def _inputs_at(pl, interp, x, y) -> tuple:
+    """(z_w, 1/w_c, inputs...) of triangle planes `pl` at pixel (x, y) (tiles.interpolate_span)."""
+    rows = np.zeros((3, 1), np.float32)
+    inputs = np.zeros((pl.shape[0] - 2, 1), np.float32)
+    interpolate_span(pl, interp, x, 1, np.float32(y), rows[0], rows[1], rows[2], inputs)
+    return (float(rows[0, 0]), float(rows[1, 0]), *(float(v) for v in inputs[:, 0]))

@@ -77,6 +77,9 @@ def test_pixel_trace_records_fragments_in_order():
     assert [t["primitive"] for t in trace] == [0, 1, 2]
     assert trace[2]["color"] == (1.0, 0.25, 0.0, 1.0)
     assert abs(trace[0]["depth"] - 0.75) < 1e-7
+    # the shader's inputs at the pixel centre: z_w, 1/w_c, then the varyings (constant here)
+    assert trace[2]["inputs"][0] == trace[2]["depth"] and trace[2]["inputs"][1] == 1.0
+    assert trace[2]["inputs"][2:] == (1.0, 0.25, 0.0, 1.0)
 
 
 @pytest.mark.parametrize("call, message", [
