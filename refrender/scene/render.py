@@ -71,30 +71,14 @@ class Scene:
         return to_image(fb.color[0])
 
     def pixel_history(self, x: int, y: int, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict:
-        """Everything that made pixel (x, y) (window coordinates: y = 0 is the bottom row,
-        image row size - 1 - y), for stepping through the deferred shading:
+        """Everything that made window pixel (x, y) (y = 0 is the bottom row, image row
+        size - 1 - y), step by step with inputs, results and rules: the view direction, the
+        cube face and texel, every static fragment there, the G-buffer texel, every final-pass
+        term, every animated fragment and blend, the output (docs/explain.md). UserError for
+        a pixel outside the window."""
+        from refrender.scene.history import pixel_history
 
-        - direction: the view direction ComputeVector gives at the pixel centre;
-        - face, texel: the G-buffer texel the final pass reads there (NEAREST);
-        - gbuffer: that texel's albedo, normal, position and depth;
-        - static: per static draw (sea, sand, rocks), the fragments that reached the texel,
-          in order, with depth results (raster's pixel trace);
-        - final, then one entry per animated draw: the fragments at the pixel;
-        - color: the pixel's final RGBA8 value.
-        """
-        from refrender.raster.sampling import nearest_cube_texel
-
-        size = int(size or self.cfg.winSize)
-        u = passes.final_uniforms(self, frame, yaw, pitch, size, SF.ALL_TERMS)
-        d = SF.compute_vector(u, np.float32(x + 0.5), np.float32(y + 0.5))
-        face, i, j = (int(v) for v in nearest_cube_texel(d[0], d[1], d[2], size))
-        g, static = passes.gbuffer_pass(self, size, trace=(face, i, j))
-        fb, final = passes.final_pass(self, g, frame, yaw, pitch, size, trace=(x, y))
-        animated = passes.animated_pass(self, fb, g, frame, yaw, pitch, trace=(x, y))
-        texel = {k: v[face, j, i].tolist() for k, v in g.arrays().items()}
-        return {"direction": [float(c) for c in d], "face": int(face), "texel": (i, j),
-                "gbuffer": texel, "static": static, "passes": final + animated,
-                "color": fb.color[0][y, x].tolist()}
+        return pixel_history(self, x, y, frame, yaw, pitch, size)
 
     def stages(self, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict[str, np.ndarray]:
         """Every pass's output, for teaching views and stage-by-stage diffs against a GPU port.

@@ -1,0 +1,130 @@
+"""The animated pass at one pixel: every fragment of seaweed, bubbles and sun rays that
+reached it, why it was discarded or how it was blended (GL 4.3 §17.3.8).
+
+Each fragment's shader inputs are the ones the rasterizer interpolated (raster's trace
+gives them); the shader's steps are re-run on them with its own compiled helpers
+(texture_2d, occluded, fog, mat4_vec4), as in history/final.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from refrender import raster as gl
+from refrender.raster.fragment_ops import blend_factor8, blend_unorm8, float_to_unorm8
+from refrender.raster.sampling import texture_2d, texture_cube
+from refrender.scene.frame import passes
+from refrender.scene.history.static import triangle_vertices
+from refrender.scene.shaders import animated as SA
+from refrender.scene.shaders.common import fog
+from refrender.scene.shaders.glsl import F0, F1, clamp, dot3, length3, mat4_vec4
+
+f32 = np.float32
+
+
+def _floats(values) -> list[float]:
+    return [float(f32(v)) for v in values]
+
+
+def occlusion(gpos, x, y, z) -> dict:
+    """occluded(X) = p.w > 0 && dot(p.xyz, p.xyz) < dot(X, X), p = texture(gPosition, X)."""
+    p = tuple(f32(v) for v in texture_cube(gpos, x, y, z))
+    return {"gbuffer_position": _floats(p), "static_distance2": float(f32(dot3(p[:3], p[:3]))),
+            "object_distance2": float(f32(dot3((x, y, z), (x, y, z)))), "occluded": bool(SA.occluded(gpos, x, y, z))}
+
+
+def shade(obj: str, inputs, u, tex, gpos) -> dict:
+    """One animated fragment's shader steps; inputs = (z_w, 1/w, varyings...)."""
+    v = [f32(a) for a in inputs[2:]]
+    if obj == "rays":
+        s, t, vis, ex, ey, ez = v
+        r, g, b, a0 = (f32(c) for c in texture_2d(tex, s, t))
+        a = a0 * vis
+        step = {"uv": _floats((s, t)), "texel": _floats((r, g, b, a0)), "visibility": float(vis), "alpha": float(a)}
+        if a == F0:
+            return {**step, "kept": False, "reason": "alpha = texel.a * visibility is 0 (discard)"}
+        x, y, z, _ = (f32(c) for c in mat4_vec4(u, SA.U_MV, ex, ey, ez, F0))
+        occ = occlusion(gpos, x, y, z)
+        step.update(world_direction=_floats((x, y, z)), occlusion=occ, color=_floats((r, g, b, a)))
+        return {**step, "kept": not occ["occluded"], "reason": _behind(occ)}
+    if obj == "seaweed":
+        x, y, z, s, t = v
+    else:                               # bubbles: gUV, then the flat centre
+        s, t, x, y, z = v
+    r, g, b, a = (f32(c) for c in texture_2d(tex, s, t))
+    step = {"uv": _floats((s, t)), "position": _floats((x, y, z)), "texel": _floats((r, g, b, a))}
+    if a == F0:
+        return {**step, "kept": False, "reason": "the texel is transparent (alpha 0): discard"}
+    occ = occlusion(gpos, x, y, z)
+    distance = f32(length3((x, y, z)))
+    factor = f32(clamp(distance / u[SA.U_FOG], F0, F1))
+    fogged = tuple(f32(c) for c in fog(r, g, b, distance, u[SA.U_FOG], u[SA.U_SEA], u[SA.U_SEA + 1], u[SA.U_SEA + 2]))
+    step.update(occlusion=occ, fog={"distance": float(distance), "fogDistance": float(u[SA.U_FOG]),
+                                    "factor": float(factor)}, color=_floats((*fogged, a)))
+    return {**step, "kept": not occ["occluded"], "reason": _behind(occ)}
+
+
+def _behind(occ: dict) -> str | None:
+    if not occ["occluded"]:
+        return None
+    return (f"behind the static scene: |G-buffer position|^2 = {occ['static_distance2']:.6g} < "
+            f"|X|^2 = {occ['object_distance2']:.6g} (discard)")
+
+
+def describe_primitive(scene, obj: str, row: dict, frame_state) -> dict:
+    """Which object instance a fragment came from, in words and indices."""
+    p, k = row["primitive"], row["instance"]
+    if obj == "seaweed":
+        verts = triangle_vertices(scene.assets.buffers["seaweed_indices"], p)
+        return {"triangle": p, "vertices": verts, "bundle": verts[0] // 12, "quad": verts[0] % 12 // 4,
+                "note": "triangle p of seaweed_indices, which lists the triangles far to near; "
+                        "bundle = vertex // 12, quad = vertex % 12 // 4"}
+    if obj == "bubbles":
+        return {"generator": k, "particle": p, "offset": _floats(frame_state.bubbles[p, :3]),
+                "radius": float(frame_state.bubbles[p, 3]),
+                "note": "instance = generator (gl_InstanceID), primitive = particle of this frame"}
+    return {"ray": p, "surface_point": _floats(frame_state.rays[p, :3]), "visibility": float(frame_state.rays[p, 3]),
+            "note": "primitive = ray of this frame, in its far-to-near order"}
+
+
+def blend_step(state: gl.State, src, dst: list[int]) -> dict:
+    """§17.3.8, table 17.1/17.2 on the RGBA8 target: each channel RNE(src * 255), then
+    s * f_s + d * f_d in 8-bit fixed point (fragment_ops.blend_unorm8, llvmpipe's rounding)."""
+    s = [int(float_to_unorm8(f32(c))) for c in src]
+    f_s = int(blend_factor8(state.blend_src, s[0], s[3], dst[0], dst[3]))
+    f_d = int(blend_factor8(state.blend_dst, s[0], s[3], dst[0], dst[3]))
+    after = [int(blend_unorm8(state.blend_equation, state.blend_src, state.blend_dst, np.int64(s[c]),
+                              np.int64(s[3]), np.int64(dst[c]), np.int64(dst[3]))) for c in range(4)]
+    name = gl.enum_name
+    return {"rule": f"GL 4.3 §17.3.8: c = s * {name(state.blend_src, 'blend_factor')} + d * "
+                    f"{name(state.blend_dst, 'blend_factor')} ({name(state.blend_equation, 'blend_equation')}), "
+                    "in 8-bit fixed point", "source": s, "source_factor": f_s, "destination": list(dst),
+            "destination_factor": f_d, "after": after}
+
+
+def animated_step(scene, traced, frame: int, yaw: float, pitch: float, gbuffer, start: list[int]) -> tuple[list, list]:
+    """(draws, colour): per animated draw, its fragments at the pixel; the colour after the last blend."""
+    cfg = scene.cfg
+    frame_state = scene.animation.at(frame)
+    by_object = {d.object: d for d in passes.draws("animated")}
+    gpos = gbuffer.handle("position")
+    color, out = list(start), []
+    for obj, rows in traced:
+        draw = by_object[obj]
+        values = passes.animated_uniform_values(scene, frame_state, yaw, pitch,
+                                                getattr(cfg, passes.FOG_KEYWORD[obj]))
+        u = passes.SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
+        tex = scene.textures[draw.textures[0]].handle()
+        fragments = []
+        for row in rows:
+            frag = {"primitive": row["primitive"], "instance": row["instance"],
+                    "source": describe_primitive(scene, obj, row, frame_state), "result": row["result"],
+                    "shader": shade(obj, row["inputs"], u, tex, gpos)}
+            frag["agrees"] = frag["shader"]["kept"] == (row["result"] == "written") and (
+                not frag["shader"]["kept"] or frag["shader"]["color"] == list(row["color"]))
+            if row["result"] == "written":
+                frag["blend"] = blend_step(draw.state, row["color"], color)
+                color = frag["blend"]["after"]
+            fragments.append(frag)
+        out.append({"object": obj, "fragments": fragments})
+    return out, color

@@ -1,0 +1,143 @@
+"""The pixel history (refrender.scene.history, docs/explain.md) against independent facts:
+the pixel Scene.render stores, GL's cube-face table written out by hand (§8.13 table
+8.18), the G-buffer's stored depth, eq. 2.3's depth conversion and the blend equation."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from refrender.errors import UserError
+from refrender.scene.history.lookup import face_step
+
+N = 48
+VIEWS = [  # (x, y, frame, yaw, pitch): sand with seaweed, the surface, a corner, sun rays
+    (24, 10, 10, 0.0, -20.0),
+    (20, 40, 3, 45.0, 60.0),
+    (0, 47, 0, -120.0, 0.0),
+    (30, 30, 25, 200.0, 30.0),
+]
+
+
+@pytest.fixture(scope="module")
+def histories(small_scene):
+    return {v: small_scene.pixel_history(v[0], v[1], frame=v[2], yaw=v[3], pitch=v[4]) for v in VIEWS}
+
+
+@pytest.mark.parametrize("view", VIEWS)
+def test_final_colour_is_the_rendered_pixel(small_scene, histories, view):
+    x, y, frame, yaw, pitch = view
+    image = small_scene.render(frame=frame, yaw=yaw, pitch=pitch)
+    h = histories[view]
+    assert h["output"]["color"] == image[N - 1 - y, x].tolist()
+    assert h["output"]["recomputed_steps_agree"]
+
+
+def test_final_pass_bytes_are_the_unblended_render(small_scene, histories):
+    x, y, frame, yaw, pitch = VIEWS[0]
+    lit = small_scene.render(frame=frame, yaw=yaw, pitch=pitch, objects=())
+    assert histories[VIEWS[0]]["final"]["bytes"] == lit[N - 1 - y, x].tolist()
+
+
+# GL 4.3 table 8.18 by hand: the major axis picks the face; ties go to z, then y, then x.
+FACES = [((0.9, 0.1, -0.2), "+X"), ((-0.9, 0.3, 0.1), "-X"), ((0.1, 0.8, 0.3), "+Y"), ((0.2, -0.7, 0.5), "-Y"),
+         ((0.1, 0.2, 0.9), "+Z"), ((0.3, -0.2, -0.6), "-Z"), ((1.0, 1.0, 1.0), "+Z"), ((1.0, -1.0, 0.0), "-Y"),
+         ((-1.0, 0.5, -1.0), "-Z")]
+
+
+@pytest.mark.parametrize("direction, face", FACES)
+def test_face_is_the_major_axis(direction, face):
+    step = face_step(np.array(direction, np.float32))
+    assert step["face"] == face and step["major_axis"] == face.lower()[0] + face.lower()[1]
+
+
+def test_history_face_and_texel_follow_the_direction(histories):
+    for h in histories.values():
+        d = np.array(h["direction"]["result"])
+        axis = int(np.argmax(np.abs(d)[::-1]))  # reversed: ties go to z, then y
+        axis = 2 - axis
+        sign = "+" if d[axis] >= 0 else "-"
+        assert h["face"]["face"] == sign + "XYZ"[axis]
+        s, t = h["face"]["s"], h["face"]["t"]
+        assert (h["texel"]["i"], h["texel"]["j"]) == (min(int(s * N), N - 1), min(int(t * N), N - 1))
+
+
+def test_static_depths_follow_lequal_and_end_in_the_gbuffer(small_scene, histories):
+    g = small_scene.gbuffer(N)
+    for h in histories.values():
+        stored = 2 ** 24 - 1
+        for fr in h["static"]["fragments"]:
+            z24 = int(np.rint(np.float32(fr["z_w"]) * np.float32(2 ** 24 - 1)))  # eq. 2.3, b = 24
+            assert (fr["depth24"], fr["stored_before"]) == (z24, stored)
+            assert fr["passed"] == (z24 <= stored) == fr["written"]
+            if fr["written"]:
+                stored = z24
+            else:
+                assert "albedo_out" not in fr  # a failed fragment shows no colour
+        face = ["+X", "-X", "+Y", "-Y", "+Z", "-Z"].index(h["face"]["face"])
+        i, j = h["texel"]["i"], h["texel"]["j"]
+        assert stored == int(g.depth[face, j, i]) == h["gbuffer"]["depth24"]
+        assert h["gbuffer"]["color"] == g.color.storage[face, j, i].tolist()
+
+
+def test_animated_fragments_have_a_reason_or_a_blend(histories):
+    seen = set()
+    for h in histories.values():
+        dst = h["final"]["bytes"]
+        for draw in h["animated"]:
+            for fr in draw["fragments"]:
+                seen.add(fr["result"])
+                if fr["result"] == "discarded":
+                    assert "discard" in fr["shader"]["reason"] and "blend" not in fr
+                    continue
+                b = fr["blend"]
+                a = b["source"][3]
+                assert b["destination"] == dst and (b["source_factor"], b["destination_factor"]) == (a, 255 - a)
+                for s, d, out in zip(b["source"], dst, b["after"]):  # (s a + d (255 - a)) / 255, rounded
+                    assert abs(out - (s * a + d * (255 - a)) / 255) <= 1
+                dst = b["after"]
+        assert dst == h["output"]["color"]
+    assert seen == {"written", "discarded"}
+
+
+def test_seaweed_primitive_names_its_bundle(small_scene, histories):
+    indices = small_scene.assets.buffers["seaweed_indices"]
+    (draw,) = [d for d in histories[VIEWS[0]]["animated"] if d["object"] == "seaweed"]
+    src = draw["fragments"][0]["source"]
+    assert src["vertices"] == indices[3 * src["triangle"]: 3 * src["triangle"] + 3].tolist()
+    assert src["bundle"] == src["vertices"][0] // 12
+
+
+@pytest.mark.parametrize("x, y", [(48, 10), (-1, 5), (3, 48), (2.5, 1), (True, 0)])
+def test_out_of_range_pixels_are_refused(small_scene, x, y):
+    with pytest.raises(UserError, match="pixel"):
+        small_scene.pixel_history(x, y)
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "refrender", "explain", *args], capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_explain_prints_a_trace_and_json(small_scene):
+    x, y, frame, yaw, pitch = VIEWS[0]
+    common = [str(x), str(y), "--size", str(N), "--frame", str(frame), "--pitch", str(pitch), "-q"]
+    text = run_cli(*common)
+    assert text.returncode == 0, text.stderr
+    for words in ("View direction", "Cube face -Y", "Static pass", "G-buffer texel", "Final pass", "[fog]",
+                  "Animated pass", "discarded", "Output"):
+        assert words in text.stdout
+    data = json.loads(run_cli(*common, "--json").stdout)
+    image = small_scene.render(frame=frame, yaw=yaw, pitch=pitch)
+    assert data["output"]["color"] == image[N - 1 - y, x].tolist()
+
+
+@pytest.mark.parametrize("args, words", [(["48", "0", "--size", "48"], "outside the 48 x 48 window"),
+                                         (["-1", "0", "--size", "48"], "outside"),
+                                         (["a", "0"], "expected an integer")])
+def test_explain_refuses_bad_pixels(args, words):
+    r = run_cli(*args, "-q")
+    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
+    assert r.stdout == ""
