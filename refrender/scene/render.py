@@ -80,6 +80,18 @@ class Scene:
 
         return pixel_history(self, x, y, frame, yaw, pitch, size)
 
+    def events(self, frame=0) -> list[dict]:
+        """Every GL command of a frame in submission order, RenderDoc-style (frame/events.py)."""
+        from refrender.scene.frame.events import frame_events
+
+        return frame_events(self, frame)
+
+    def after_event(self, event: int, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict:
+        """The targets of event `event` as they stood after it (frame/events.py)."""
+        from refrender.scene.frame.events import after_event
+
+        return after_event(self, event, frame, yaw, pitch, size)
+
     def stages(self, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict[str, np.ndarray]:
         """Every pass's output, for teaching views and stage-by-stage diffs against a GPU port.
 

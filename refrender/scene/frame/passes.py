@@ -126,25 +126,34 @@ def _textures(scene, names, gbuffer=None):
                  for n in names)
 
 
-def gbuffer_pass(scene, size: int, trace=None, clip_offset=None) -> tuple[GBuffer, list]:
+def gbuffer_pass(scene, size: int, trace=None, clip_offset=None, stop=None) -> tuple[GBuffer, list]:
     """Render sea, sand and rocks into the six faces (glFramebufferTexture2D per face).
 
     Returns (G-buffer, records): with trace=(face, x, y), records lists (object, fragments)
     per static draw, raster's pixel-trace records of that texel; else it is empty.
-    clip_offset: see clip_shift."""
+    clip_offset: see clip_shift. stop=k issues only the pass's first k GL commands (per face
+    a glClear, then its draws; frame/events.py numbers them), leaving the rest of the
+    G-buffer as allocated (zeros), to show the G-buffer as it stood after one of them."""
     g = GBuffer(size)
     records = []
     buffers = scene.assets.buffers
+    issued = 0
     for face in range(6):
+        if stop is not None and issued >= stop:
+            break
         fb = gl.Framebuffer(size, size, colors=[g.color.storage[face], g.normal.storage[face],
                                                 g.position.storage[face]], depth=g.depth[face])
         fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
+        issued += 1
         u = SCENE_PROGRAMS["sea"].interface.pack_uniforms(face_uniforms(face, scene.cfg, clip_offset))
         t = tuple(trace[1:]) if trace is not None and trace[0] == face else None
         for draw in draws("static"):
             n = instance_count(draw, scene.cfg)
             if n == 0:
                 continue   # no rocks (the offsets texture still has 1 texel)
+            if stop is not None and issued >= stop:
+                break
+            issued += 1
             rows = _issue(fb, draw, buffers[draw.vertices], buffers[draw.indices], u,
                           _textures(scene, draw.textures), n, t)
             if t is not None:
