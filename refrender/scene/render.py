@@ -98,10 +98,10 @@ class Scene:
         Keys: gbuffer.color / .normal / .position / .depth (cube faces, GL layout), then
         images (row 0 = top) of the final pass with one term at a time and of the whole frame.
         """
+        from refrender.scene.stage_images import TERM_VIEWS
+
         out = {f"gbuffer.{k}": v for k, v in self.gbuffer(size).arrays().items()}
-        for name, terms in (("albedo", 0), ("lit", SF.LIGHT), ("caustics", SF.LIGHT | SF.CAUSTICS),
-                            ("surface", SF.SURFACE), ("fog", SF.LIGHT | SF.FOG),
-                            ("final", SF.ALL_TERMS)):
+        for name, terms, _ in TERM_VIEWS:
             out[f"final.{name}"] = self.render(frame, yaw, pitch, size, terms, objects=())
         for obj in passes.ANIMATED_OBJECTS:
             out[f"animated.{obj}"] = self.render(frame, yaw, pitch, size, SF.ALL_TERMS, objects=(obj,))

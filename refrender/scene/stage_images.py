@@ -1,0 +1,126 @@
+"""Every pass and buffer of a frame as an image for people (the stage book, refrender serve):
+labelled cube crosses of the G-buffer, each final-pass term, each animated object.
+
+Views, by name:
+    frame                                   the whole frame
+    gbuffer.color / .normal / .position / .depth   cube crosses, faces labelled +X .. -Z
+    term.albedo / .lit / .caustics / .surface / .fog / .final   the final pass, terms switched
+    object.seaweed / .bubbles / .rays       one animated object over the final pass
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+from refrender.errors import UserError
+from refrender.scene.history.lookup import FACE_NAMES
+from refrender.scene.output import CROSS_CELLS, cube_cross
+from refrender.scene.shaders import final as SF
+
+# The final pass with some of its terms on (the `terms` uniform's bits), in the order they add up.
+TERM_VIEWS = (("albedo", 0, "the G-buffer's albedo, unlit"), ("lit", SF.LIGHT, "ambient + diffuse (N.L)"),
+              ("caustics", SF.LIGHT | SF.CAUSTICS, "lit, plus the caustics"),
+              ("surface", SF.SURFACE, "the water surface where the view looks up past surfaceLimit"),
+              ("fog", SF.LIGHT | SF.FOG, "lit, fogged toward seaColor with distance"),
+              ("final", SF.ALL_TERMS, "every term: the final pass's output"))
+ATTACHMENTS = ("color", "normal", "position", "depth")
+OBJECTS = ("seaweed", "bubbles", "rays")
+VIEWS = (("frame",) + tuple(f"gbuffer.{a}" for a in ATTACHMENTS) + tuple(f"term.{t[0]}" for t in TERM_VIEWS)
+         + tuple(f"object.{o}" for o in OBJECTS))
+BACKGROUND = (38, 40, 48)   # outside the cross: not a colour any face can show
+CELL_MIN = 128              # crosses are magnified (nearest) to at least this many px per face
+
+
+def depth_range(depth: np.ndarray, position: np.ndarray) -> tuple[int, int]:
+    """(lo, hi) DEPTH24 values of the object texels (position.w > 0); the sea cube and cleared
+    texels lie beyond hi. Without objects, the range of every written texel."""
+    objects = depth[position[..., 3] > 0]
+    values = objects if objects.size else depth[depth < 2 ** 24 - 1]
+    if not values.size:
+        return 0, 2 ** 24 - 1
+    lo, hi = int(values.min()), int(values.max())
+    return lo, max(hi, lo + 1)
+
+
+def depth_grey(depth: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """Grey (k - lo) / (hi - lo), clamped: black = nearest object, white = farthest and beyond."""
+    t = (depth.astype(np.float64) - lo) / (hi - lo)
+    return np.rint(np.clip(t, 0.0, 1.0) * 255).astype(np.uint8)
+
+
+def attachment_faces(arrays: dict, name: str, depth_lo_hi=None) -> tuple[np.ndarray, str]:
+    """(6, N, N, 3) uint8 faces of one attachment, and how the values are shown. Depth uses
+    depth_lo_hi, else the range of these arrays (depth_range)."""
+    a = arrays[name]
+    if name in ("color", "normal"):
+        return a[..., :3], "RGBA8 as stored (alpha not shown)" + ("; normal = n * 0.5 + 0.5" if name == "normal" else "")
+    if name == "position":
+        scale = float(np.abs(a[..., :3]).max()) or 1.0
+        rgb = np.clip(a[..., :3] / np.float32(scale) * np.float32(0.5) + np.float32(0.5), 0, 1)
+        faces = np.where(a[..., 3:4] > 0, np.rint(rgb * 255), 0).astype(np.uint8)
+        return faces, f"xyz / {scale:.4g} * 0.5 + 0.5 as RGB; black where w = 0 (the open sea)"
+    lo, hi = depth_lo_hi or depth_range(a, arrays["position"])
+    grey = depth_grey(a, lo, hi)[..., None].repeat(3, axis=-1)
+    return grey, (f"DEPTH24 k shown as grey (k - lo) / (hi - lo): black = lo = {lo / (2 ** 24 - 1):.6f} (the nearest "
+                  f"object), white = hi = {hi / (2 ** 24 - 1):.6f} (the farthest object) and beyond (the sea cube, 1.0)")
+
+
+def labelled_cross(faces: np.ndarray, pending=()) -> np.ndarray:
+    """The unfolded cube (output.cube_cross), magnified to >= CELL_MIN px a face, each face
+    labelled with its GL name at its top-left corner; faces in `pending` (not rendered yet)
+    are left as background and say so."""
+    n = faces.shape[1]
+    zoom = max(1, -(-CELL_MIN // n))
+    cross = cube_cross(faces)
+    shown = np.ones(faces.shape[:3] + (1,), np.uint8)
+    shown[list(pending)] = 0
+    mask = cube_cross(shown)[..., 0] > 0
+    cross = np.where(mask[..., None], cross, np.array(BACKGROUND, np.uint8))
+    cross = cross.repeat(zoom, axis=0).repeat(zoom, axis=1)
+    img = Image.fromarray(np.ascontiguousarray(cross), "RGB")
+    draw = ImageDraw.Draw(img)
+    font = ImageFont.load_default()
+    cell = n * zoom
+    for face, (r, c) in CROSS_CELLS.items():
+        x, y = c * cell + 3, r * cell + 3
+        label = FACE_NAMES[face] + (" not drawn yet" if face in pending else "")
+        box = draw.textbbox((x, y), label, font=font)
+        draw.rectangle((box[0] - 2, box[1] - 2, box[2] + 2, box[3] + 2), fill=(0, 0, 0))
+        draw.text((x, y), label, fill=(255, 255, 255), font=font)
+    return np.asarray(img)
+
+
+def gbuffer_view(arrays: dict, name: str, pending=(), depth_lo_hi=None) -> tuple[np.ndarray, str]:
+    faces, how = attachment_faces(arrays, name, depth_lo_hi)
+    return labelled_cross(faces, pending), how
+
+
+def render_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tuple[np.ndarray, str]:
+    """(image (h, w, 3|4) uint8, how it is shown) of one view (module doc); the G-buffer
+    comes from the scene's cache, so a new camera angle re-runs only the final and animated passes."""
+    if view not in VIEWS:
+        raise UserError(f"view {view!r}: expected one of {', '.join(VIEWS)}")
+    kind, _, name = view.partition(".")
+    if kind == "gbuffer":
+        return gbuffer_view(scene.gbuffer(size).arrays(), name)
+    if kind == "term":
+        terms = {t[0]: t for t in TERM_VIEWS}[name]
+        return scene.render(frame, yaw, pitch, size, terms[1], objects=()), terms[2]
+    if kind == "object":
+        return scene.render(frame, yaw, pitch, size, objects=(name,)), f"{name} alone, blended over the final pass"
+    return scene.render(frame, yaw, pitch, size), "the frame: the final pass with every animated object blended on top"
+
+
+def event_view(scene, event: int, attachment: str = "color", frame=0, yaw=0.0, pitch=0.0, size=None):
+    """(image, how) of the targets after event `event`: a static event shows the G-buffer
+    attachment (a labelled cross; depth with the complete G-buffer's range, so that the
+    images of successive events compare), a later one the window."""
+    if attachment not in ATTACHMENTS:
+        raise UserError(f"attachment {attachment!r}: expected one of {', '.join(ATTACHMENTS)}")
+    out = scene.after_event(event, frame, yaw, pitch, size)
+    if "frame" in out:
+        return out["frame"], "the window after this event"
+    face = FACE_NAMES.index(scene.events(frame)[event]["face"])
+    whole = scene.gbuffer(size).arrays()      # one depth range for every event: the whole G-buffer's
+    return gbuffer_view(out, attachment, range(face + 1, 6), depth_range(whole["depth"], whole["position"]))

@@ -1,0 +1,134 @@
+"""The stage book: every pass and buffer of one frame as captioned images, in the order the
+pipeline runs, and an index.html that walks through them (docs/explain.md, "The stage book").
+Static files only: the page opens from disk.
+
+    pages = stage_pages(scene, frame, yaw, pitch, size, progress)   # [(section, [Figure])]
+    write_stage_book(folder, pages, info)
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from refrender.scene.output import save_png
+from refrender.scene.stage_images import ATTACHMENTS, OBJECTS, TERM_VIEWS, event_view, gbuffer_view, render_view
+
+NAME = re.compile(r"[0-9]{2}-[a-z0-9-]+\.png|index\.html|stages\.json|events\.json")
+MARKER = "stages.json"
+
+
+@dataclass
+class Figure:
+    file: str
+    title: str
+    caption: str
+    image: np.ndarray
+
+
+def face_slug(face: str) -> str:
+    return {"+": "p", "-": "n"}[face[0]] + face[1].lower()
+
+
+def stage_pages(scene, frame, yaw, pitch, size, advance=lambda note: None) -> list[tuple[str, str, list]]:
+    """(section title, section text, figures) in pipeline order."""
+    events = scene.events(frame)
+    arrays = scene.gbuffer(size).arrays()
+    static = []
+    for a in ATTACHMENTS:
+        img, how = gbuffer_view(arrays, a)
+        static.append(Figure(f"01-static-{a}.png", f"G-buffer {a}", how, img))
+    advance("G-buffer")
+    by_draw = []
+    for e in events:
+        if e["pass"] != "static" or e["kind"] != "draw":
+            continue
+        for a in ("color", "depth"):
+            img, how = event_view(scene, e["event"], a, frame, yaw, pitch, size)
+            by_draw.append(Figure(f"02-event-{e['event']:02d}-{e['object']}-{face_slug(e['face'])}-{a}.png",
+                                  f"event {e['event']}: {e['object']} on face {e['face']}, {a}",
+                                  f"{e['call']}; {how}", img))
+        advance(f"event {e['event']}")
+    terms = []
+    for name, _, how in TERM_VIEWS:
+        img, how = render_view(scene, f"term.{name}", frame, yaw, pitch, size)
+        terms.append(Figure(f"03-term-{name}.png", f"final pass: {name}", how, img))
+    advance("final pass")
+    objects = []
+    for name in OBJECTS:
+        img, how = render_view(scene, f"object.{name}", frame, yaw, pitch, size)
+        objects.append(Figure(f"04-object-{name}.png", name, how, img))
+    for e in events:
+        if e["pass"] == "animated":
+            img, how = event_view(scene, e["event"], "color", frame, yaw, pitch, size)
+            objects.append(Figure(f"05-event-{e['event']:02d}-{e['object']}.png",
+                                  f"event {e['event']}: after {e['object']}", f"{e['call']}; {how}", img))
+    advance("animated pass")
+    img, how = render_view(scene, "frame", frame, yaw, pitch, size)
+    return [("1. Static pass: the cube-map G-buffer",
+             "Sea, sand and rocks are rendered once into the six faces of a cube map around the viewer "
+             "(depth test LEQUAL). Each attachment is shown as an unfolded cube, faces labelled with their GL names.",
+             static),
+            ("2. The G-buffer, draw by draw",
+             "Per face: glClear, then sea, sand and rocks. Each image is the attachment as it stood after one draw; "
+             "faces not rendered yet are left blank.", by_draw),
+            ("3. Final pass: the lighting terms",
+             "One full-screen quad: per pixel, ComputeVector gives the view direction, the G-buffer is read in that "
+             "direction and shaded. Each image switches some terms on (the terms uniform).", terms),
+            ("4. Animated pass", "Seaweed, bubbles and sun rays, blended (SRC_ALPHA, ONE_MINUS_SRC_ALPHA) over the "
+             "final pass: each object alone, then the window after each draw.", objects),
+            ("5. The frame", "What refrender render writes for these settings.",
+             [Figure("06-frame.png", "the frame", how, img)])]
+
+
+CSS = """body{font:15px/1.45 system-ui,sans-serif;margin:1.5em auto;max-width:1200px;padding:0 1em;color:#1c1d22}
+figure{display:inline-block;vertical-align:top;margin:0 1em 1.2em 0;max-width:100%}
+figure img{display:block;max-width:100%;height:auto;image-rendering:pixelated;border:1px solid #ccc}
+figure img.small{width:256px}figure img.half{width:400px}figure.half{width:400px}figcaption{max-width:520px;font-size:13px;color:#444}
+table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}
+code{font-size:13px}"""
+
+
+def page_html(pages, info: dict, events: list) -> str:
+    esc = html.escape
+    parts = [f"<!doctype html><html lang=en><meta charset=utf-8><title>refrender stage book</title>"
+             f"<style>{CSS}</style><h1>refrender stage book</h1>",
+             f"<p>Frame {info['frame']}, yaw {info['yaw']:g}, pitch {info['pitch']:g}, {info['size']} x "
+             f"{info['size']} px. Every pass and buffer in the order the pipeline runs.</p>",
+             f"<details><summary>Events: the frame's {len(events)} GL commands in submission order</summary>"
+             "<table><tr><th>#</th><th>pass</th><th>object</th><th>face</th><th>call</th>"
+             "<th>depth</th><th>blend</th></tr>"]
+    for e in events:
+        s = e.get("state", {})
+        depth = f"{s['depth_func']}, mask {'on' if s['depth_mask'] else 'off'}" if s.get("depth_test") else "off"
+        blend = f"{s['blend_src']}, {s['blend_dst']}" if s.get("blend") else "off"
+        parts.append(f"<tr><td>{e['event']}</td><td>{e['pass']}</td><td>{esc(str(e['object'] or ''))}</td>"
+                     f"<td>{esc(e['face'] or '')}</td><td><code>{esc(e['call'])}</code></td>"
+                     f"<td>{esc(depth if e['kind'] == 'draw' else '')}</td><td>{esc(blend if e['kind'] == 'draw' else '')}</td></tr>")
+    parts.append("</table></details>")
+    for k, (title, text, figures) in enumerate(pages, 1):
+        parts.append(f"<section id=s{k}><h2>{esc(title)}</h2><p>{esc(text)}</p>")
+        for f in figures:
+            half = f.file.startswith("02-")
+            small = ' class="small"' if f.image.shape[1] < 256 else (' class="half"' if half else "")
+            parts.append(f'<figure{" class=half" if half else ""}><img src="{esc(f.file)}"{small} alt="{esc(f.title)}" width="{f.image.shape[1]}" '
+                         f'height="{f.image.shape[0]}"><figcaption><b>{esc(f.title)}</b>: {esc(f.caption)}</figcaption></figure>')
+        parts.append("</section>")
+    return "\n".join(parts) + "\n</html>\n"
+
+
+def write_stage_book(folder: Path, pages, info: dict, events: list) -> list[Path]:
+    written = [save_png(folder / f.file, f.image) for _, _, figures in pages for f in figures]
+    listing = [{"file": f.file, "section": title, "title": f.title, "caption": f.caption}
+               for title, _, figures in pages for f in figures]
+    for name, text in ((MARKER, json.dumps({**info, "images": listing}, indent=1)),
+                       ("events.json", json.dumps(events, indent=1)),
+                       ("index.html", page_html(pages, info, events))):
+        (folder / name).write_text(text + ("\n" if not text.endswith("\n") else ""), encoding="utf-8")
+        written.append(folder / name)
+    return written
