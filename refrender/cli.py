@@ -13,7 +13,7 @@ from refrender.errors import Terminated, UserError, one_line
 from refrender.signals import handled
 
 # (subcommand module, in the order --help lists them)
-COMMANDS = ["render", "animate", "gbuffer", "explain", "stages", "assets", "config", "port", "compare"]
+COMMANDS = ["render", "animate", "gbuffer", "explain", "stages", "serve", "assets", "config", "port", "compare"]
 
 DESCRIPTION = """\
 refrender renders an animated underwater skybox (sand, rocks, seaweed, bubbles,

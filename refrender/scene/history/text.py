@@ -3,6 +3,10 @@
 
 from __future__ import annotations
 
+import textwrap
+
+WIDTH = 100  # rules are wrapped to this many columns
+
 
 def num(v) -> str:
     """A number for reading: integers as they are, floats with 6 significant digits."""
@@ -30,7 +34,8 @@ class Trace:
         self.n += 1
         self.lines.append(f"{self.n}. {title}")
         if rule:
-            self.lines.append(f"   rule: {rule}")
+            self.lines += textwrap.wrap(rule, WIDTH, initial_indent="   rule: ", subsequent_indent="         ",
+                                        break_on_hyphens=False)
 
     def row(self, label: str, value) -> None:
         self.rows.append((label, value if isinstance(value, str) else num(value)))
