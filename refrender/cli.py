@@ -28,6 +28,9 @@ examples:
   refrender render --size 256 --yaw 30 -o view.png
   refrender animate --frames 48 --fps 24 -o swim.gif
   refrender gbuffer -o gbuffer/            # the cube-map G-buffer, as images and arrays
+  refrender explain 24 10 --size 48        # one pixel's history, every step with its rule
+  refrender stages -o stages/ --size 256   # every pass and buffer as images, with index.html
+  refrender serve                          # look around in a browser, click a pixel
   refrender assets -o assets/              # every generated texture and buffer
   refrender config show                    # the effective settings, as a config file
   refrender port run -o run/ --size 48     # the shipped GLSL port on this machine's OpenGL

@@ -97,8 +97,9 @@ def gbuffer_view(arrays: dict, name: str, pending=(), depth_lo_hi=None) -> tuple
 
 
 def render_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tuple[np.ndarray, str]:
-    """(image (h, w, 3|4) uint8, how it is shown) of one view (module doc); the G-buffer
-    comes from the scene's cache, so a new camera angle re-runs only the final and animated passes."""
+    """(image (h, w, 3) uint8, how it is shown) of one view (module doc); the G-buffer comes
+    from the scene's cache, so a new camera angle re-runs only the final and animated passes.
+    Window images are RGB: a window shows no alpha (blending leaves it below 255 in places)."""
     if view not in VIEWS:
         raise UserError(f"view {view!r}: expected one of {', '.join(VIEWS)}")
     kind, _, name = view.partition(".")
@@ -106,10 +107,10 @@ def render_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tup
         return gbuffer_view(scene.gbuffer(size).arrays(), name)
     if kind == "term":
         terms = {t[0]: t for t in TERM_VIEWS}[name]
-        return scene.render(frame, yaw, pitch, size, terms[1], objects=()), terms[2]
+        return scene.render(frame, yaw, pitch, size, terms[1], objects=())[..., :3], terms[2]
     if kind == "object":
-        return scene.render(frame, yaw, pitch, size, objects=(name,)), f"{name} alone, blended over the final pass"
-    return scene.render(frame, yaw, pitch, size), "the frame: the final pass with every animated object blended on top"
+        return scene.render(frame, yaw, pitch, size, objects=(name,))[..., :3], f"{name} alone, blended over the final pass"
+    return scene.render(frame, yaw, pitch, size)[..., :3], "the frame: the final pass with every animated object blended on top"
 
 
 def event_view(scene, event: int, attachment: str = "color", frame=0, yaw=0.0, pitch=0.0, size=None):
@@ -120,7 +121,7 @@ def event_view(scene, event: int, attachment: str = "color", frame=0, yaw=0.0, p
         raise UserError(f"attachment {attachment!r}: expected one of {', '.join(ATTACHMENTS)}")
     out = scene.after_event(event, frame, yaw, pitch, size)
     if "frame" in out:
-        return out["frame"], "the window after this event"
+        return out["frame"][..., :3], "the window after this event"
     face = FACE_NAMES.index(scene.events(frame)[event]["face"])
     whole = scene.gbuffer(size).arrays()      # one depth range for every event: the whole G-buffer's
     return gbuffer_view(out, attachment, range(face + 1, 6), depth_range(whole["depth"], whole["position"]))

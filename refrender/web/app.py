@@ -40,8 +40,9 @@ class HttpError(Exception):
         self.status = status
 
 
-def png(image, level: int = 1) -> bytes:
-    """PNG bytes, zlib level 1: the page wants speed, not the smallest file."""
+def png(image, level: int = 0) -> bytes:
+    """PNG bytes, stored without zlib compression (level 0): half the time of level 1, and the
+    page is on loopback, where bytes are cheap and time is not."""
     buf = io.BytesIO()
     Image.fromarray(image).save(buf, format="PNG", compress_level=level)
     return buf.getvalue()

@@ -78,7 +78,7 @@ def test_the_image_is_the_render(server, small_scene):
 
     code, kind, body = get(server + "api/image?view=frame&frame=3&yaw=40&pitch=-10")
     assert (code, kind) == (200, "image/png")
-    assert np.array_equal(np.array(Image.open(io.BytesIO(body))), small_scene.render(frame=3, yaw=40.0, pitch=-10.0))
+    assert np.array_equal(np.array(Image.open(io.BytesIO(body))), small_scene.render(frame=3, yaw=40.0, pitch=-10.0)[..., :3])
     assert get(server + "api/image?view=gbuffer.depth")[0] == 200
     assert get(server + "api/image?event=3&attachment=depth")[0] == 200
 

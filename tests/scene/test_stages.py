@@ -38,7 +38,7 @@ def test_the_frame_image_is_the_render(book, small_scene):
 
     scene = Scene(small_scene.cfg.replace(winSize=N))
     with Image.open(book / "06-frame.png") as im:
-        assert np.array_equal(np.array(im), scene.render(frame=5, pitch=-15.0))
+        assert np.array_equal(np.array(im), scene.render(frame=5, pitch=-15.0)[..., :3])  # RGB: a window shows no alpha
 
 
 def test_depth_is_shown_with_a_range_that_shows_the_geometry(book):
