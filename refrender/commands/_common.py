@@ -27,6 +27,33 @@ def add_scene_options(parser, camera=True) -> None:
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
+def add_frame_options(parser) -> None:
+    """--frame K or --time T (one of them): which animation frame; frame_from_args reads them."""
+    when = parser.add_mutually_exclusive_group()
+    when.add_argument("--frame", type=int, metavar="K", help="animation frame (default 0)")
+    when.add_argument("--time", type=float, metavar="T",
+                      help="simulated seconds; shows the nearest frame (frame = T / timeStep)")
+
+
+def frame_from_args(args, cfg) -> int:
+    """The frame --frame or --time asks for (default 0), checked against the config's limit."""
+    from refrender.scene.config.limits import check_frame
+    from refrender.scene.frame.animation import frame_at_time
+
+    if args.frame is not None:
+        if args.frame < 0:
+            raise UserError(f"--frame {args.frame}: expected a frame number >= 0")
+        check_frame(cfg, args.frame, f"--frame {args.frame}")
+        return args.frame
+    if args.time is not None:
+        if not math.isfinite(args.time) or args.time < 0:
+            raise UserError(f"--time {args.time}: expected a finite number of seconds >= 0")
+        frame = frame_at_time(cfg, args.time)
+        check_frame(cfg, frame, f"--time {args.time:g} (frame {frame:,})")
+        return frame
+    return 0
+
+
 def check_camera(args) -> None:
     for name, limit in (("yaw", YAW_MAX), ("pitch", PITCH_MAX)):
         value = getattr(args, name, 0.0)

@@ -6,8 +6,8 @@ import argparse
 import json
 import sys
 
-from refrender.commands._common import add_scene_options, scene_config, simulate_to
-from refrender.commands.render import frame_from_args
+from refrender.commands._common import (add_frame_options, add_scene_options, frame_from_args, scene_config,
+                                        simulate_to)
 from refrender.progress import Progress
 
 HELP = "explain one pixel: every step of the deferred shading that made its colour"
@@ -41,9 +41,7 @@ def add_parser(subparsers) -> None:
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("x", type=pixel, metavar="X", help="window column, 0 (left) to size - 1")
     p.add_argument("y", type=pixel, metavar="Y", help="window row, 0 (bottom) to size - 1")
-    when = p.add_mutually_exclusive_group()
-    when.add_argument("--frame", type=int, metavar="K", help="animation frame (default 0)")
-    when.add_argument("--time", type=float, metavar="T", help="simulated seconds (the nearest frame)")
+    add_frame_options(p)
     add_scene_options(p)
     p.add_argument("--json", action="store_true", help="print the history as JSON instead of a trace")
     p.set_defaults(run=run)

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import math
 
-from refrender.commands._common import add_scene_options, scene_config, simulate_to
-from refrender.errors import UserError, shown_path
+from refrender.commands._common import (add_frame_options, add_scene_options, frame_from_args,
+                                        scene_config, simulate_to)
+from refrender.errors import shown_path
 from refrender.progress import Progress
-from refrender.scene.frame.animation import frame_at_time
-from refrender.scene.config.limits import MAX_FRAME, check_frame
+from refrender.scene.config.limits import MAX_FRAME
 
 HELP = "render one frame of the skybox to a PNG"
 
@@ -37,27 +36,9 @@ def add_parser(subparsers) -> None:
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("-o", "--output", default="underwater.png", metavar="PATH",
                    help="PNG file to write (default: underwater.png)")
-    when = p.add_mutually_exclusive_group()
-    when.add_argument("--frame", type=int, metavar="K", help="animation frame (default 0)")
-    when.add_argument("--time", type=float, metavar="T",
-                      help="simulated seconds; shows the nearest frame (frame = T / timeStep)")
+    add_frame_options(p)
     add_scene_options(p)
     p.set_defaults(run=run)
-
-
-def frame_from_args(args, cfg) -> int:
-    if args.frame is not None:
-        if args.frame < 0:
-            raise UserError(f"--frame {args.frame}: expected a frame number >= 0")
-        check_frame(cfg, args.frame, f"--frame {args.frame}")
-        return args.frame
-    if args.time is not None:
-        if not math.isfinite(args.time) or args.time < 0:
-            raise UserError(f"--time {args.time}: expected a finite number of seconds >= 0")
-        frame = frame_at_time(cfg, args.time)
-        check_frame(cfg, frame, f"--time {args.time:g} (frame {frame:,})")
-        return frame
-    return 0
 
 
 def run(args) -> int:

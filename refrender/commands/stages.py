@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from refrender.commands._common import add_scene_options, scene_config, simulate_to
-from refrender.commands.render import frame_from_args
+from refrender.commands._common import (add_frame_options, add_scene_options, frame_from_args, scene_config,
+                                        simulate_to)
 from refrender.errors import shown_path
 from refrender.progress import Progress
 
@@ -29,9 +29,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("-o", "--output", required=True, metavar="DIR",
                    help="folder to write (created if missing; an existing one is replaced as a whole, and "
                         "only if it is a previous stage book)")
-    when = p.add_mutually_exclusive_group()
-    when.add_argument("--frame", type=int, metavar="K", help="animation frame (default 0)")
-    when.add_argument("--time", type=float, metavar="T", help="simulated seconds (the nearest frame)")
+    add_frame_options(p)
     add_scene_options(p)
     p.set_defaults(run=run)
 

@@ -105,16 +105,16 @@ def test_same_bytes_with_one_thread(small_scene):
 
 
 def test_pixel_history_explains_the_pixel(small_scene):
-    """The teaching view's pixel history agrees with the render it explains."""
+    """The teaching view's pixel history agrees with the render it explains
+    (tests/scene/test_history.py checks each step)."""
     n = small_scene.cfg.winSize
     img = small_scene.render(frame=10, yaw=0.0, pitch=-20.0)
     x, y = n // 2, n // 4  # window coordinates: a point on the bottom, below the horizon
     h = small_scene.pixel_history(x, y, frame=10, yaw=0.0, pitch=-20.0)
-    assert h["color"] == img[n - 1 - y, x].tolist()
-    assert h["face"] in range(6) and h["gbuffer"]["position"][3] == 1.0  # an object, not the sea
-    static = dict(h["static"])
-    assert any(f["result"] == "written" for f in static["sea"])  # the sea cube is drawn first
-    written = [name for name, frags in h["static"] for f in frags if f["result"] == "written"]
-    assert written[-1] in ("sand", "rocks")  # the surface the final pass reads
-    names = [name for name, _ in h["passes"]]
-    assert names[0] == "final" and len(h["passes"][0][1]) == 1
+    assert h["output"]["color"] == img[n - 1 - y, x].tolist()
+    assert h["face"]["face"] in ("+X", "-X", "+Y", "-Y", "+Z", "-Z") and h["gbuffer"]["position"][3] == 1.0
+    fragments = h["static"]["fragments"]
+    assert fragments[0]["object"] == "sea" and fragments[0]["written"]  # the sea cube is drawn first
+    written = [f["object"] for f in fragments if f["written"]]
+    assert written[-1] in ("sand", "rocks") and h["gbuffer"]["written_by"] == written[-1]
+    assert [d["object"] for d in h["animated"]][:1] == ["seaweed"]
