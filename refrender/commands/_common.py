@@ -27,6 +27,13 @@ def add_scene_options(parser, camera=True) -> None:
     parser.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
+def add_output_folder(parser, replaced_if: str) -> None:
+    """-o DIR, a folder written as a whole (refrender.scene.output.OutputFolder)."""
+    parser.add_argument("-o", "--output", required=True, metavar="DIR",
+                        help="folder to write (created if missing; an existing one is replaced as a whole, and "
+                             f"only if {replaced_if})")
+
+
 def add_frame_options(parser) -> None:
     """--frame K or --time T (one of them): which animation frame; frame_from_args reads them."""
     when = parser.add_mutually_exclusive_group()

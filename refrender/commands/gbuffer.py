@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from refrender.commands._common import add_scene_options, scene_config
+from refrender.commands._common import add_output_folder, add_scene_options, scene_config
 from refrender.errors import shown_path
 from refrender.progress import Progress
 
@@ -27,9 +27,7 @@ neighbouring faces share their edges.
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("gbuffer", help=HELP, description=DESCRIPTION,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("-o", "--output", required=True, metavar="DIR",
-                   help="folder to write (created if missing; an existing one is replaced as a whole, and "
-                        "only if it holds nothing but G-buffer files)")
+    add_output_folder(p, "it holds nothing but G-buffer files")
     add_scene_options(p, camera=False)
     p.set_defaults(run=run)
 

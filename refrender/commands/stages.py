@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from refrender.commands._common import (add_frame_options, add_scene_options, frame_from_args, scene_config,
-                                        simulate_to)
+from refrender.commands._common import (add_frame_options, add_output_folder, add_scene_options, frame_from_args,
+                                        scene_config, simulate_to)
 from refrender.errors import shown_path
 from refrender.progress import Progress
 
@@ -26,9 +26,7 @@ settings, events.json the events.
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("stages", help=HELP, description=DESCRIPTION,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("-o", "--output", required=True, metavar="DIR",
-                   help="folder to write (created if missing; an existing one is replaced as a whole, and "
-                        "only if it is a previous stage book)")
+    add_output_folder(p, "it is a previous stage book")
     add_frame_options(p)
     add_scene_options(p)
     p.set_defaults(run=run)

@@ -109,8 +109,10 @@ def render_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tup
         terms = {t[0]: t for t in TERM_VIEWS}[name]
         return scene.render(frame, yaw, pitch, size, terms[1], objects=())[..., :3], terms[2]
     if kind == "object":
-        return scene.render(frame, yaw, pitch, size, objects=(name,))[..., :3], f"{name} alone, blended over the final pass"
-    return scene.render(frame, yaw, pitch, size)[..., :3], "the frame: the final pass with every animated object blended on top"
+        image = scene.render(frame, yaw, pitch, size, objects=(name,))
+        return image[..., :3], f"{name} alone, blended over the final pass"
+    image = scene.render(frame, yaw, pitch, size)
+    return image[..., :3], "the frame: the final pass with every animated object blended on top"
 
 
 def event_view(scene, event: int, attachment: str = "color", frame=0, yaw=0.0, pitch=0.0, size=None):

@@ -89,7 +89,8 @@ def stage_pages(scene, frame, yaw, pitch, size, advance=lambda note: None) -> li
 CSS = """body{font:15px/1.45 system-ui,sans-serif;margin:1.5em auto;max-width:1200px;padding:0 1em;color:#1c1d22}
 figure{display:inline-block;vertical-align:top;margin:0 1em 1.2em 0;max-width:100%}
 figure img{display:block;max-width:100%;height:auto;image-rendering:pixelated;border:1px solid #ccc}
-figure img.small{width:256px}figure img.half{width:400px}figure.half{width:400px}figcaption{max-width:520px;font-size:13px;color:#444}
+figure img.small{width:256px}figure img.half{width:400px}figure.half{width:400px}
+figcaption{max-width:520px;font-size:13px;color:#444}
 table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}
 code{font-size:13px}"""
 
@@ -107,17 +108,21 @@ def page_html(pages, info: dict, events: list) -> str:
         s = e.get("state", {})
         depth = f"{s['depth_func']}, mask {'on' if s['depth_mask'] else 'off'}" if s.get("depth_test") else "off"
         blend = f"{s['blend_src']}, {s['blend_dst']}" if s.get("blend") else "off"
+        if e["kind"] != "draw":
+            depth = blend = ""
         parts.append(f"<tr><td>{e['event']}</td><td>{e['pass']}</td><td>{esc(str(e['object'] or ''))}</td>"
                      f"<td>{esc(e['face'] or '')}</td><td><code>{esc(e['call'])}</code></td>"
-                     f"<td>{esc(depth if e['kind'] == 'draw' else '')}</td><td>{esc(blend if e['kind'] == 'draw' else '')}</td></tr>")
+                     f"<td>{esc(depth)}</td><td>{esc(blend)}</td></tr>")
     parts.append("</table></details>")
     for k, (title, text, figures) in enumerate(pages, 1):
         parts.append(f"<section id=s{k}><h2>{esc(title)}</h2><p>{esc(text)}</p>")
         for f in figures:
             half = f.file.startswith("02-")
             small = ' class="small"' if f.image.shape[1] < 256 else (' class="half"' if half else "")
-            parts.append(f'<figure{" class=half" if half else ""}><img src="{esc(f.file)}"{small} alt="{esc(f.title)}" width="{f.image.shape[1]}" '
-                         f'height="{f.image.shape[0]}"><figcaption><b>{esc(f.title)}</b>: {esc(f.caption)}</figcaption></figure>')
+            h, w = f.image.shape[:2]
+            parts.append(f'<figure{" class=half" if half else ""}><img src="{esc(f.file)}"{small} '
+                         f'alt="{esc(f.title)}" width="{w}" height="{h}">'
+                         f'<figcaption><b>{esc(f.title)}</b>: {esc(f.caption)}</figcaption></figure>')
         parts.append("</section>")
     return "\n".join(parts) + "\n</html>\n"
 
