@@ -19,8 +19,11 @@ and all of them exactly as gbuffer.npz: arrays (6, N, N, ...) in GL face order
 +X, -X, +Y, -Y, +Z, -Z, row 0 = t 0, as a GPU port reads them back. gbuffer.json
 records how to reproduce them (the full config, size, refrender version, source
 digest).
-In the crosses each face is in texture layout (s to the right, t downward) and
-neighbouring faces share their edges.
+In the crosses one pixel is one texel, each face is in texture layout (s to the
+right, t downward) and labelled with its GL name (faces of 48 px or more), and
+neighbouring faces share their edges. depth.png shows the DEPTH24 values as grey
+from the nearest object (black) to the farthest (white, and the sea beyond): the
+range is gbuffer.json's depth_preview_range.
 """
 
 

@@ -9,22 +9,16 @@ from pathlib import Path
 
 import numpy as np
 
-from refrender.scene.output import _atomic_write, cube_cross, save_png
+from refrender.scene.output import _atomic_write, save_png
+from refrender.scene.stage_images import ATTACHMENTS, depth_range, gbuffer_view
 
 
 def previews(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """uint8 cube crosses of each attachment. Position: xyz / max |xyz| * 0.5 + 0.5 (the scale is
-    gbuffer.json's "position_preview_scale"); depth: k / (2^24 - 1) as grey."""
-    out = {"color": cube_cross(arrays["color"]), "normal": cube_cross(arrays["normal"])}
-    pos = arrays["position"]
-    scale = float(np.abs(pos[..., :3]).max()) or 1.0
-    p = np.clip(pos[..., :3] / np.float32(scale) * np.float32(0.5) + np.float32(0.5), 0, 1)
-    p8 = np.concatenate([np.rint(p * 255).astype(np.uint8),
-                         np.where(pos[..., 3:4] > 0, 255, 0).astype(np.uint8)], axis=-1)
-    out["position"] = cube_cross(p8)
-    d = (arrays["depth"].astype(np.uint64) * 255 + (2 ** 24 - 1) // 2) // (2 ** 24 - 1)
-    out["depth"] = cube_cross(d.astype(np.uint8)[..., None])[..., 0]
-    return out
+    """RGB cube crosses of each attachment, one pixel a texel (4N x 3N), faces labelled +X .. -Z
+    where they have 48 px or more (stage_images.gbuffer_view):
+    position xyz / max |xyz| * 0.5 + 0.5 (the scale is gbuffer.json's "position_preview_scale"),
+    depth as grey over the object texels' range (gbuffer.json's "depth_preview_range")."""
+    return {name: gbuffer_view(arrays, name, cell_min=1)[0] for name in ATTACHMENTS}
 
 
 def export_gbuffer(gbuffer, outdir: Path, info: dict | None = None) -> list[Path]:
@@ -44,6 +38,9 @@ def export_gbuffer(gbuffer, outdir: Path, info: dict | None = None) -> list[Path
     meta["layout"] = ("(face, row, column, ...): faces +X, -X, +Y, -Y, +Z, -Z (GL order); row 0 is t = 0; "
                       "depth is the DEPTH24 integer k of k / (2^24 - 1)")
     meta["position_preview_scale"] = float(np.abs(arrays["position"][..., :3]).max())
+    lo, hi = depth_range(arrays["depth"], arrays["position"])
+    meta["depth_preview_range"] = {"lo": lo, "hi": hi, "shown_as": "grey (k - lo) / (hi - lo), clamped: black = the "
+                                   "nearest object, white = the farthest object and beyond"}
     text = json.dumps(meta, indent=1, sort_keys=True) + "\n"
     written.append(_atomic_write(outdir / "gbuffer.json", lambda tmp: Path(tmp).write_text(text, encoding="utf-8")))
     return written

@@ -30,6 +30,7 @@ VIEWS = (("frame",) + tuple(f"gbuffer.{a}" for a in ATTACHMENTS) + tuple(f"term.
          + tuple(f"object.{o}" for o in OBJECTS))
 BACKGROUND = (38, 40, 48)   # outside the cross: not a colour any face can show
 CELL_MIN = 128              # crosses are magnified (nearest) to at least this many px per face
+LABEL_MIN = 48              # a smaller face would be mostly label
 
 
 def depth_range(depth: np.ndarray, position: np.ndarray) -> tuple[int, int]:
@@ -66,12 +67,12 @@ def attachment_faces(arrays: dict, name: str, depth_lo_hi=None) -> tuple[np.ndar
                   f"object), white = hi = {hi / (2 ** 24 - 1):.6f} (the farthest object) and beyond (the sea cube, 1.0)")
 
 
-def labelled_cross(faces: np.ndarray, pending=()) -> np.ndarray:
-    """The unfolded cube (output.cube_cross), magnified to >= CELL_MIN px a face, each face
-    labelled with its GL name at its top-left corner; faces in `pending` (not rendered yet)
-    are left as background and say so."""
+def labelled_cross(faces: np.ndarray, pending=(), cell_min: int = CELL_MIN) -> np.ndarray:
+    """The unfolded cube (output.cube_cross), magnified (nearest) to >= cell_min px a face, each
+    face labelled with its GL name at its top-left corner where a face has LABEL_MIN px or more;
+    faces in `pending` (not rendered yet) are left as background and say so."""
     n = faces.shape[1]
-    zoom = max(1, -(-CELL_MIN // n))
+    zoom = max(1, -(-cell_min // n))
     cross = cube_cross(faces)
     shown = np.ones(faces.shape[:3] + (1,), np.uint8)
     shown[list(pending)] = 0
@@ -79,9 +80,11 @@ def labelled_cross(faces: np.ndarray, pending=()) -> np.ndarray:
     cross = np.where(mask[..., None], cross, np.array(BACKGROUND, np.uint8))
     cross = cross.repeat(zoom, axis=0).repeat(zoom, axis=1)
     img = Image.fromarray(np.ascontiguousarray(cross), "RGB")
+    cell = n * zoom
+    if cell < LABEL_MIN:
+        return np.asarray(img)
     draw = ImageDraw.Draw(img)
     font = ImageFont.load_default()
-    cell = n * zoom
     for face, (r, c) in CROSS_CELLS.items():
         x, y = c * cell + 3, r * cell + 3
         label = FACE_NAMES[face] + (" not drawn yet" if face in pending else "")
@@ -91,9 +94,10 @@ def labelled_cross(faces: np.ndarray, pending=()) -> np.ndarray:
     return np.asarray(img)
 
 
-def gbuffer_view(arrays: dict, name: str, pending=(), depth_lo_hi=None) -> tuple[np.ndarray, str]:
+def gbuffer_view(arrays: dict, name: str, pending=(), depth_lo_hi=None,
+                 cell_min=CELL_MIN) -> tuple[np.ndarray, str]:
     faces, how = attachment_faces(arrays, name, depth_lo_hi)
-    return labelled_cross(faces, pending), how
+    return labelled_cross(faces, pending, cell_min), how
 
 
 def render_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tuple[np.ndarray, str]:
