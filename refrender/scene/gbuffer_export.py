@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from refrender.scene.output import _atomic_write, save_png
-from refrender.scene.stage_images import ATTACHMENTS, depth_range, gbuffer_view
+from refrender.scene.stage_images import ATTACHMENTS, depth_range, gbuffer_view, position_scale
 
 
 def previews(arrays: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -37,7 +37,7 @@ def export_gbuffer(gbuffer, outdir: Path, info: dict | None = None) -> list[Path
     meta["arrays"] = {name: {"dtype": a.dtype.str, "shape": list(a.shape)} for name, a in arrays.items()}
     meta["layout"] = ("(face, row, column, ...): faces +X, -X, +Y, -Y, +Z, -Z (GL order); row 0 is t = 0; "
                       "depth is the DEPTH24 integer k of k / (2^24 - 1)")
-    meta["position_preview_scale"] = float(np.abs(arrays["position"][..., :3]).max())
+    meta["position_preview_scale"] = position_scale(arrays["position"])
     lo, hi = depth_range(arrays["depth"], arrays["position"])
     meta["depth_preview_range"] = {"lo": lo, "hi": hi, "shown_as": "grey (k - lo) / (hi - lo), clamped: black = the "
                                    "nearest object, white = the farthest object and beyond"}

@@ -44,6 +44,14 @@ def depth_range(depth: np.ndarray, position: np.ndarray) -> tuple[int, int]:
     return lo, max(hi, lo + 1)
 
 
+def position_scale(position: np.ndarray) -> float:
+    """max |xyz| over the object texels (w > 0), else over all: the position preview's scale
+    (the sea cube, at 1000, would leave every object a flat grey)."""
+    objects = position[position[..., 3] > 0][:, :3]
+    values = objects if objects.size else position[..., :3]
+    return float(np.abs(values).max()) if values.size else 1.0
+
+
 def depth_grey(depth: np.ndarray, lo: int, hi: int) -> np.ndarray:
     """Grey (k - lo) / (hi - lo), clamped: black = nearest object, white = farthest and beyond."""
     t = (depth.astype(np.float64) - lo) / (hi - lo)
@@ -57,7 +65,7 @@ def attachment_faces(arrays: dict, name: str, depth_lo_hi=None) -> tuple[np.ndar
     if name in ("color", "normal"):
         return a[..., :3], "RGBA8 as stored (alpha not shown)" + ("; normal = n * 0.5 + 0.5" if name == "normal" else "")
     if name == "position":
-        scale = float(np.abs(a[..., :3]).max()) or 1.0
+        scale = position_scale(a) or 1.0
         rgb = np.clip(a[..., :3] / np.float32(scale) * np.float32(0.5) + np.float32(0.5), 0, 1)
         faces = np.where(a[..., 3:4] > 0, np.rint(rgb * 255), 0).astype(np.uint8)
         return faces, f"xyz / {scale:.4g} * 0.5 + 0.5 as RGB; black where w = 0 (the open sea)"
