@@ -116,28 +116,37 @@ def test_out_of_range_pixels_are_refused(small_scene, x, y):
         small_scene.pixel_history(x, y)
 
 
-def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "refrender", "explain", *args], capture_output=True, text=True,
-                          timeout=300)
+def run_cli(capsys, *args):
+    from refrender.cli import main
+
+    code = main(["explain", *args])
+    out, err = capsys.readouterr()
+    return code, out, err
 
 
-def test_explain_prints_a_trace_and_json(small_scene):
+def test_explain_prints_a_trace_and_json(small_scene, capsys):
     x, y, frame, yaw, pitch = VIEWS[0]
     common = [str(x), str(y), "--size", str(N), "--frame", str(frame), "--pitch", str(pitch), "-q"]
-    text = run_cli(*common)
-    assert text.returncode == 0, text.stderr
+    code, text, err = run_cli(capsys, *common)
+    assert code == 0, err
     for words in ("View direction", "Cube face -Y", "Static pass", "G-buffer texel", "Final pass", "[fog]",
                   "Animated pass", "discarded", "Output"):
-        assert words in text.stdout
-    data = json.loads(run_cli(*common, "--json").stdout)
+        assert words in text
+    data = json.loads(run_cli(capsys, *common, "--json")[1])
     image = small_scene.render(frame=frame, yaw=yaw, pitch=pitch)
     assert data["output"]["color"] == image[N - 1 - y, x].tolist()
 
 
 @pytest.mark.parametrize("args, words", [(["48", "0", "--size", "48"], "outside the 48 x 48 window"),
                                          (["-1", "0", "--size", "48"], "outside"),
-                                         (["a", "0"], "expected an integer")])
-def test_explain_refuses_bad_pixels(args, words):
-    r = run_cli(*args, "-q")
-    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
-    assert r.stdout == ""
+                                         (["0", "2", "--size", "48", "--frame", "-1"], "expected a frame number")])
+def test_explain_refuses_bad_pixels(capsys, args, words):
+    code, out, err = run_cli(capsys, *args, "-q")
+    assert code == 2 and words in err and "Traceback" not in err and len(err.splitlines()) == 1
+    assert out == ""
+
+
+def test_explain_refuses_a_non_integer_pixel():
+    r = subprocess.run([sys.executable, "-m", "refrender", "explain", "a", "0"], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2 and "expected an integer pixel coordinate" in r.stderr and r.stdout == ""
