@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from refrender.commands._common import add_scene_options, scene_config
+from refrender.commands._common import add_output_folder, add_scene_options, scene_config
 from refrender.errors import shown_path
 from refrender.progress import Progress
 
@@ -19,17 +19,18 @@ and all of them exactly as gbuffer.npz: arrays (6, N, N, ...) in GL face order
 +X, -X, +Y, -Y, +Z, -Z, row 0 = t 0, as a GPU port reads them back. gbuffer.json
 records how to reproduce them (the full config, size, refrender version, source
 digest).
-In the crosses each face is in texture layout (s to the right, t downward) and
-neighbouring faces share their edges.
+In the crosses one pixel is one texel, each face is in texture layout (s to the
+right, t downward) and labelled with its GL name (faces of 48 px or more), and
+neighbouring faces share their edges. depth.png shows the DEPTH24 values as grey
+from the nearest object (black) to the farthest (white, and the sea beyond): the
+range is gbuffer.json's depth_preview_range.
 """
 
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("gbuffer", help=HELP, description=DESCRIPTION,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("-o", "--output", required=True, metavar="DIR",
-                   help="folder to write (created if missing; an existing one is replaced as a whole, and "
-                        "only if it holds nothing but G-buffer files)")
+    add_output_folder(p, "it holds nothing but G-buffer files")
     add_scene_options(p, camera=False)
     p.set_defaults(run=run, programs=3)   # sea, sand, rock (refrender.compile_notice)
 
