@@ -6,6 +6,7 @@ import argparse
 import math
 
 from refrender.commands._common import add_scene_options, scene_config, simulate_to, size_option
+from refrender.distributed.options import add_dask_options, check_dask_options
 from refrender.errors import UserError, shown_path
 from refrender.progress import Progress
 from refrender.scene.config.limits import ANIMATION_PIXELS, MAX_FRAME
@@ -34,6 +35,8 @@ examples:
   refrender animate --frames 48 --fps 24 -o swim.gif
   refrender animate --frames 100 --size 200 -o frames/      # one PNG per frame
   refrender animate --frames 24 --yaw 45 --pitch 20 -o up.webp
+  refrender animate --frames 2000 --size 1024 -o long/ --dask local:8
+  refrender animate --frames 2000 --size 2048 -o long/ --dask tcp://scheduler:8786
 """
 
 MAX_FRAMES = 100000
@@ -50,6 +53,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--fps", type=float, default=25.0, metavar="F", help="playback frames per second, 0.1 to "
                    "1000 (default 25)")
     add_scene_options(p)
+    add_dask_options(p)
     p.set_defaults(run=run)
 
 
@@ -66,6 +70,7 @@ def check_args(args, cfg, fmt) -> None:
     check_frame(cfg, last, f"--start {args.start} --frames {args.frames} (last frame {last:,})")
     if fmt != "FOLDER":
         check_animation(cfg, args.frames, size_option(args))
+    check_dask_options(args)
 
 
 def run(args) -> int:
@@ -92,6 +97,11 @@ def run(args) -> int:
 def _render(args, cfg, bar, keep) -> int:
     """Render every frame, handing each to keep(index, image) as soon as it is made."""
     from refrender.scene.render import Scene
+
+    if args.dask:
+        from refrender.distributed.frames import render_on
+
+        return render_on(args.dask, args, cfg, bar, keep)
 
     scene = Scene(cfg)
     scene.gbuffer()

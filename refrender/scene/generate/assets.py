@@ -200,9 +200,15 @@ def build_assets(cfg) -> Assets:
     b["seaweed_indices"] = geometry.back_to_front(layout_order, b["seaweed_vertices"])
     b["full_screen_quad"] = FULL_SCREEN_QUAD
     b["bubble_generators"] = geometry.bubble_generators(cfg, stream(seed, "bubble_generators"))
-    b["bubble_start"] = particles.bubble_start(cfg, stream(seed, "bubble_start"))
-    b["ray_start"] = particles.ray_start(cfg, stream(seed, "ray_start"))
+    b.update(particle_starts(cfg))
     return assets
+
+
+def particle_starts(cfg) -> dict:
+    """The particle sets at frame 0, all that the animation reads of the assets: for a process
+    that simulates without rendering (a distributed render's client), in milliseconds."""
+    return {"bubble_start": particles.bubble_start(cfg, stream(cfg.seed, "bubble_start")),
+            "ray_start": particles.ray_start(cfg, stream(cfg.seed, "ray_start"))}
 
 
 # ----------------------------------------------------------------- export

@@ -1,0 +1,171 @@
+"""Where tasks run: in this process (``SerialExecutor``) or on Dask distributed (``DaskExecutor``).
+
+    with open_executor("local:2") as ex:          # or "tcp://scheduler:8786", or None: serial
+        for done in ex.map_ordered(fn, jobs):     # results in the order of jobs
+            done.value if done.error is None else ...
+
+``map_ordered`` keeps at most ``window`` tasks in flight (submitted, not yet handed back),
+so memory stays bounded whatever the number of jobs, and yields each result as soon as
+it and every earlier one are done. A task's exception comes back in ``Done.error`` (the
+caller decides whether one failure stops the rest), except a worker that runs another
+refrender (``WorkerMismatch``), which is raised. Dask imports only when a Dask executor is
+opened: without the ``dask`` extra, refrender works serially and ``--dask`` is a UserError
+naming the extra.
+
+Dask retries a task whose worker dies (up to the scheduler's
+``distributed.scheduler.allowed-failures``, 3 by default): the tasks are pure functions of
+their job, so a retry gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import re
+from collections import deque
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+from refrender.distributed.worker import WorkerMismatch, identity, mismatch, warm
+from refrender.errors import UserError, shown
+
+MAX_LOCAL_WORKERS = 256
+CONNECT_TIMEOUT_S = 30  # to reach a scheduler, and for it to have a worker
+EXTRA = "pip install 'refrender[dask]' (or pip install 'dask[distributed]')"
+_ADDRESS = re.compile(r"(tcp|tls)://[^\s/]+:[0-9]{1,5}")
+
+
+@dataclass
+class Done:
+    job: object
+    value: object = None
+    error: BaseException | None = None
+
+
+def check_spec(spec: str | None, option: str = "--dask") -> None:
+    """UserError for a --dask value that is neither local:N nor tcp://HOST:PORT (or tls://),
+    or when Dask is not installed; found before any rendering."""
+    if spec is None:
+        return
+    m = re.fullmatch(r"local:([0-9]{1,4})", spec)
+    if m:
+        if not 1 <= int(m.group(1)) <= MAX_LOCAL_WORKERS:
+            raise UserError(f"{option} {shown(spec)}: expected local:N with N from 1 to {MAX_LOCAL_WORKERS} "
+                            "worker processes")
+    elif not _ADDRESS.fullmatch(spec):
+        raise UserError(f"{option} {shown(spec)}: expected local:N (N worker processes on this machine) or "
+                        "a scheduler's address, tcp://HOST:PORT")
+    _distributed(option)
+
+
+def _distributed(option: str = "--dask"):
+    try:
+        import distributed
+    except ImportError:
+        raise UserError(f"{option}: Dask distributed is not installed; {EXTRA}") from None
+    return distributed
+
+
+class SerialExecutor:
+    """Every task in this process, one after the other."""
+
+    workers = 1
+    where = "this process"
+
+    def map_ordered(self, fn, jobs, window: int | None = None):
+        for job in jobs:
+            try:
+                yield Done(job, fn(job))
+            except WorkerMismatch:
+                raise
+            except Exception as exc:  # noqa: BLE001 (the caller reports it)
+                yield Done(job, error=exc)
+
+    def close(self) -> None:
+        pass
+
+
+class DaskExecutor:
+    """Tasks on a Dask cluster: a LocalCluster of N processes, or a scheduler's address."""
+
+    def __init__(self, spec: str):
+        distributed = _distributed()
+        self.spec = spec
+        self.cluster = None
+        if spec.startswith("local:"):
+            self.cluster = distributed.LocalCluster(n_workers=int(spec[6:]), threads_per_worker=1, processes=True,
+                                                    dashboard_address=None, silence_logs=50)
+            self.client = distributed.Client(self.cluster)
+            self.where = f"{spec[6:]} local worker process(es)"
+        else:
+            try:
+                self.client = distributed.Client(spec, timeout=CONNECT_TIMEOUT_S)
+            except (OSError, TimeoutError) as exc:
+                raise UserError(f"--dask {spec}: cannot reach the scheduler ({exc})") from None
+            self.where = spec
+        self.identity = identity()
+
+    @property
+    def workers(self) -> int:
+        return max(1, len(self.client.scheduler_info(n_workers=-1)["workers"]))
+
+    def prepare(self) -> None:
+        """Wait for a worker, refuse workers that run another refrender, warm every worker."""
+        try:
+            self.client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
+        except TimeoutError:
+            raise UserError(f"--dask {self.spec}: the scheduler has no worker (waited {CONNECT_TIMEOUT_S} s)") from None
+        for address, theirs in self.client.run(identity).items():
+            problem = mismatch(address, theirs, self.identity)
+            if problem:
+                raise WorkerMismatch(problem)
+        warming = [self.client.submit(warm, workers=[a], allow_other_workers=False, pure=False)
+                   for a in self.client.scheduler_info(n_workers=-1)["workers"]]
+        self.client.gather(warming)
+
+    def map_ordered(self, fn, jobs, window: int | None = None):
+        window = max(1, window or 2 * self.workers)
+        pending = deque()
+        jobs = iter(jobs)
+        try:
+            while True:
+                while len(pending) < window:
+                    job = next(jobs, None)
+                    if job is None:
+                        break
+                    pending.append((job, self.client.submit(fn, job, pure=False)))
+                if not pending:
+                    return
+                job, future = pending.popleft()
+                yield self._collect(job, future)
+        finally:
+            self.client.cancel([f for _, f in pending])
+
+    @staticmethod
+    def _collect(job, future) -> Done:
+        try:
+            return Done(job, future.result())
+        except WorkerMismatch:
+            raise
+        except Exception as exc:  # noqa: BLE001 (the caller reports it; KilledWorker after the retries)
+            return Done(job, error=exc)
+        finally:
+            future.release()
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+@contextmanager
+def open_executor(spec: str | None):
+    """A prepared executor for a --dask value (None: serial), closed on leaving."""
+    if spec is None:
+        yield SerialExecutor()
+        return
+    check_spec(spec)
+    executor = DaskExecutor(spec)
+    try:
+        executor.prepare()
+        yield executor
+    finally:
+        executor.close()

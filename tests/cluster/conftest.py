@@ -1,0 +1,54 @@
+"""One LocalCluster of 2 worker processes shared by the distributed tests (starting one takes
+seconds). The expected bytes always come from the serial commands (no --dask), an independent
+path. Without Dask installed the tests skip, except under REFRENDER_REQUIRE_DASK=1 (.ci/run),
+where that is a failure."""
+
+import os
+import sys
+
+import pytest
+
+REQUIRE_DASK = os.environ.get("REFRENDER_REQUIRE_DASK") == "1"
+try:
+    import distributed
+except ImportError:
+    if REQUIRE_DASK:
+        raise ImportError("REFRENDER_REQUIRE_DASK=1 but Dask distributed is not installed: "
+                          "pip install -e '.[dask]'") from None
+    distributed = None
+
+
+def needs_dask():
+    """For the test modules: skip them (reported) where Dask is not installed."""
+    return pytest.importorskip("distributed", reason="needs the dask extra: pip install -e '.[dask]'")
+
+
+@pytest.fixture(scope="session")
+def cluster():
+    """(LocalCluster, Client) with 2 worker processes, one thread each. The pipeline's kernels
+    are loaded in this process first, so the workers find them in numba's disk cache."""
+    from refrender.distributed.worker import warm
+
+    warm()
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=50) as local, distributed.Client(local) as client:
+        import refrender
+
+        found = client.run(lambda: __import__("refrender").__file__)
+        assert set(found.values()) == {refrender.__file__}, found  # the workers import this checkout
+        yield local, client
+
+
+@pytest.fixture
+def address(cluster):
+    """The scheduler's address, with both workers up (a test may have killed one)."""
+    local, client = cluster
+    client.wait_for_workers(2, timeout=120)
+    return local.scheduler_address
+
+
+def register_by_value(module_name: str) -> None:
+    """Functions of a test module go to the workers by value (they cannot import tests/)."""
+    import cloudpickle
+
+    cloudpickle.register_pickle_by_value(sys.modules[module_name])
