@@ -40,3 +40,88 @@ def test_animate_on_dask_is_byte_identical_to_the_serial_run(tmp_path, address, 
         same_folders(serial, on_dask)
     else:
         assert serial.read_bytes() == on_dask.read_bytes()
+
+
+def test_a_worker_killed_mid_task_has_its_task_retried_and_the_output_is_complete(tmp_path, cluster, address):
+    """SIGKILL one worker process while it renders a chunk: the nanny restarts it, the scheduler
+    gives its tasks to a worker, and the folder is whole and identical to the serial run."""
+    _, client = cluster
+    args = ["--frames", "16", "--size", "40"]
+    serial = tmp_path / "serial"
+    assert main(["animate", "-q", *args, "-o", str(serial)]) == 0
+    pids = client.run(os.getpid)
+    result = {}
+    job = threading.Thread(target=lambda: result.update(rc=main(
+        ["animate", "-q", *args, "--chunk", "2", "--dask", address, "-o", str(tmp_path / "dask")])))
+    job.start()
+    victim = None
+    while job.is_alive() and victim is None:  # the first worker seen running a chunk
+        running = client.processing()
+        victim = next((w for w, keys in running.items() if any("render_chunk" in str(k) for k in keys)), None)
+        time.sleep(0.005)
+    assert victim is not None, "the job ended before a worker could be killed"
+    os.kill(pids[victim], signal.SIGKILL)
+    job.join(timeout=300)
+    assert result == {"rc": 0}
+    same_folders(serial, tmp_path / "dask")
+    assert victim not in client.scheduler_info(n_workers=-1)["workers"]  # it did die
+
+
+def _pretend_version(version):
+    import refrender
+
+    old, refrender.__version__ = refrender.__version__, version
+    return old
+
+
+def test_a_worker_with_another_refrender_is_refused(tmp_path, cluster, address, capsys):
+    _, client = cluster
+    victim = sorted(client.scheduler_info(n_workers=-1)["workers"])[0]
+    old = client.run(_pretend_version, "9.9.9", workers=[victim])[victim]
+    try:
+        rc = main(["animate", "-q", "--frames", "2", "--size", "8", "--dask", address, "-o", str(tmp_path / "x")])
+    finally:
+        client.run(_pretend_version, old, workers=[victim])
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err and err.count("\n") == 1, err
+    assert f"worker {victim} runs refrender 9.9.9" in err and f"the client {old}" in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_task_on_a_worker_with_other_sources_is_refused():
+    """A worker that joined after the check: every task compares identities itself."""
+    from refrender.distributed.worker import WorkerMismatch, check_identity, identity
+
+    theirs = dict(identity(), source_digest="0" * 64)
+    with pytest.raises(WorkerMismatch, match=r"runs refrender .* \(source digest [0-9a-f]{12}\), the client .* "
+                                             r"\(source digest 000000000000\)"):
+        check_identity(theirs)
+
+
+@pytest.mark.parametrize("argv,said", [
+    (["--dask", "local:0"], "--dask 'local:0': expected local:N with N from 1 to 256"),
+    (["--dask", "localhost:8786"], "expected local:N (N worker processes on this machine) or a scheduler's "
+                                   "address, tcp://HOST:PORT"),
+    (["--chunk", "4"], "--chunk 4: only with --dask"),
+    (["--dask", "local:2", "--chunk", "0"], "--chunk 0: expected 1 to 1000 frames per task"),
+])
+def test_bad_dask_options_are_refused_before_any_work(tmp_path, capsys, argv, said):
+    rc = main(["animate", "-q", "--frames", "2", "--size", "8", "-o", str(tmp_path / "x"), *argv])
+    err = capsys.readouterr().err
+    assert rc == 2 and said in err and err.count("\n") == 1, err
+
+
+def test_dask_not_installed_names_the_extra(tmp_path, capsys, monkeypatch):
+    import builtins
+
+    real = builtins.__import__
+
+    def without_dask(name, *args, **kwargs):
+        if name.split(".")[0] in ("dask", "distributed"):
+            raise ImportError(f"No module named {name!r}")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", without_dask)
+    rc = main(["animate", "-q", "--frames", "2", "--size", "8", "-o", str(tmp_path / "x"), "--dask", "local:2"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "Dask distributed is not installed; pip install 'refrender[dask]'" in err, err
