@@ -13,7 +13,7 @@ from refrender.errors import Terminated, UserError, one_line
 from refrender.signals import handled
 
 # (subcommand module, in the order --help lists them)
-COMMANDS = ["render", "animate", "gbuffer", "assets", "config", "port", "compare"]
+COMMANDS = ["render", "animate", "gbuffer", "assets", "config", "port", "compare", "sweep"]
 
 DESCRIPTION = """\
 refrender renders an animated underwater skybox (sand, rocks, seaweed, bubbles,
@@ -32,6 +32,7 @@ examples:
   refrender config show                    # the effective settings, as a config file
   refrender port run -o run/ --size 48     # the shipped GLSL port on this machine's OpenGL
   refrender compare run/ --report r.html   # a port's output against refrender, stage by stage
+  refrender sweep sweep.toml -o sweep/     # configs x sizes x frames x cameras, resumable (--dask)
 
 Run 'refrender COMMAND --help' for the options of one command. Errors in the
 input are one line on stderr and exit status 2; an interrupt exits with 130

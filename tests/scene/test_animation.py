@@ -131,6 +131,15 @@ def test_a_state_of_another_config_is_refused(cfg, assets):
         type(state).from_bytes(b"not an npz")
 
 
+def test_a_state_serves_every_size(cfg, assets):
+    """Nothing simulated depends on winSize: a state taken at one size resumes at another."""
+    other = cfg.replace(winSize=cfg.winSize + 8)
+    state = Animation(other, assets).state_at(5)
+    resumed = Animation(cfg, assets)
+    resumed.restore(state)
+    assert _state_bytes(resumed.at(9)) == _state_bytes(Animation(cfg, assets).at(9))
+
+
 def test_checkpoints_give_the_same_frames_as_stepping(cfg, assets, monkeypatch):
     import refrender.scene.frame.animation as animation
 

@@ -79,8 +79,8 @@ class FrameState:
 @dataclass(frozen=True)
 class SimState:
     """The whole simulation at the start of one frame: every particle array and both
-    Generators' states. ``key`` names the animation it belongs to (the config's digest
-    and the start buffers), so that a state is never resumed by another scene."""
+    Generators' states. ``key`` names the animation it belongs to (the config's digest,
+    winSize aside, and the start buffers), so that a state is never resumed by another scene."""
 
     frame: int
     key: str
@@ -279,6 +279,15 @@ def _checkpoints(key: str) -> _Checkpoints:
     return _CHECKPOINTS[key]
 
 
+def _simulated_config(cfg):
+    """The config as the simulation sees it: the size at its default, since nothing simulated
+    depends on it, so that one state (and the checkpoints) serve renders at every size."""
+    from refrender.scene.config import BY_NAME
+
+    default = BY_NAME["winSize"].default
+    return cfg if cfg.winSize == default else cfg.replace(winSize=default)
+
+
 class Animation:
     """Frame-indexed simulation of the scene's moving parts."""
 
@@ -286,7 +295,7 @@ class Animation:
         self.cfg = cfg
         self.assets = assets
         self._systems = None
-        h = hashlib.sha256(cfg.digest().encode())
+        h = hashlib.sha256(_simulated_config(cfg).digest().encode())
         for name in ("bubble_start", "ray_start"):  # all the animation reads of the assets
             h.update(np.ascontiguousarray(assets.buffers[name]).tobytes())
         self.key = h.hexdigest()

@@ -1,0 +1,160 @@
+"""Running a sweep: every item rendered into its own folder, one index.json for the sweep.
+
+Each item's folder is a run folder of the exchange layout (docs/porting.md: run.json and
+one file per stage, written atomically), so `refrender compare` reads it and a GPU port
+can be checked against it. run.json also records, under "sweep", the sha256 of every
+stage's array. A rerun reuses an item whose run.json says the same (refrender version,
+source digest, library versions, config, size, frame, camera, stages) and whose files
+still hash to what it records; everything else is rendered again. A failed item is
+recorded in the index with its error, and the others go on.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from types import SimpleNamespace
+
+from refrender.errors import UserError, one_line, shown_path
+
+INDEX, INDEX_FORMAT, INDEX_VERSION = "index.json", "refrender-sweep", 1
+RENDERER = SimpleNamespace(renderer="refrender (CPU reference)", version="4.3 (emulated)")
+
+
+@dataclass(frozen=True)
+class ItemJob:
+    """What a worker needs to render one item."""
+
+    id: str
+    config_text: str
+    config_digest: str
+    size: int
+    frame: int
+    yaw: float
+    pitch: float
+    stages: tuple
+    state: bytes  # SimState.to_bytes() at the item's frame
+    client: dict  # the client's refrender identity
+
+
+def render_item(job: ItemJob) -> dict:
+    """The task: {stage name: array} of the item (refrender.port.run.reference_stages)."""
+    from refrender.distributed.worker import cached_scene, check_identity
+    from refrender.port.layout import STAGES
+    from refrender.port.run import reference_stages
+    from refrender.scene.frame.animation import SimState
+
+    check_identity(job.client)
+    scene = cached_scene(job.config_text, job.config_digest)
+    scene.animation.restore(SimState.from_bytes(job.state))
+    return reference_stages(scene, job.size, job.frame, job.yaw, job.pitch, [STAGES[n] for n in job.stages])
+
+
+def item_meta(item) -> dict:
+    """run.json of an item without its hashes: what a rerun compares."""
+    from refrender.port.run import run_meta
+
+    meta = run_meta(item.cfg, item.size, item.frame, item.yaw, item.pitch, RENDERER, port="refrender",
+                    stage_names=item.stages)
+    return json.loads(json.dumps(meta))  # as it reads back
+
+
+def reusable(folder: Path, meta: dict) -> dict | None:
+    """The stage hashes of an earlier output of the same item that is whole, else None."""
+    from refrender.golden.encoding import array_sha256
+    from refrender.port.layout import STAGES, read_stage
+
+    try:
+        stored = json.loads((folder / "run.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(stored, dict) or not isinstance(stored.get("sweep"), dict):
+        return None
+    hashes = stored.pop("sweep").get("sha256")
+    if stored != meta or not isinstance(hashes, dict) or sorted(hashes) != sorted(meta["stages"]):
+        return None
+    for name, digest in hashes.items():
+        array = read_stage(folder, STAGES[name], meta["size"])
+        if isinstance(array, str) or array_sha256(array) != digest:
+            return None
+    return hashes
+
+
+def check_sweep_folder(out: Path) -> None:
+    """UserError unless out can hold this sweep: new, empty, or an earlier sweep's (index.json)."""
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{shown_path(out)}: exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not (out / INDEX).is_file():
+        raise UserError(f"{shown_path(out)}: is not empty and has no {INDEX}: not an earlier sweep's folder; "
+                        "give a new or empty folder")
+    if not out.parent.is_dir():
+        raise UserError(f"{shown_path(out)}: folder {shown_path(out.parent)} does not exist")
+
+
+def item_jobs(items, skip):
+    """ItemJobs of the items that skip(item) does not take, each with the simulation state at its
+    frame (the items come config by config, size by size, frames ascending; an Animation of the
+    next size resumes from the checkpoints of the same config's last one)."""
+    from refrender.distributed.worker import identity
+    from refrender.scene.config import format_config
+    from refrender.scene.frame.animation import Animation
+    from refrender.scene.generate.assets import Assets, particle_starts
+
+    me, animation = identity(), None
+    for item in items:
+        if skip(item):
+            continue
+        if animation is None or animation.cfg.digest() != item.cfg.digest():  # the next size or config
+            animation = Animation(item.cfg, Assets(item.cfg, buffers=particle_starts(item.cfg)))
+        state = animation.state_at(item.frame).to_bytes()
+        yield ItemJob(item.id, format_config(item.cfg, comments=False), item.cfg.digest(), item.size, item.frame,
+                      item.yaw, item.pitch, item.stages, state, me)
+
+
+def run_sweep(items, out: Path, executor, advance=lambda note="": None) -> list[dict]:
+    """Render (or reuse) every item into out/<item id>/; the index entries, in the items' order."""
+    from refrender.golden.encoding import array_sha256
+    from refrender.port.layout import write_run
+
+    out.mkdir(exist_ok=True)
+    by_id = {item.id: item for item in items}
+    entries, metas = {}, {}
+
+    def skip(item) -> bool:
+        metas[item.id] = item_meta(item)
+        hashes = reusable(out / item.id, metas[item.id])
+        if hashes is not None:
+            entries[item.id] = _entry(item, "reused", sha256=hashes)
+            advance(f"{item.id} reused")
+        return hashes is not None
+
+    for done in executor.map_ordered(render_item, item_jobs(items, skip)):
+        item = by_id[done.job.id]
+        if done.error is not None:
+            error = one_line(f"{type(done.error).__name__}: {done.error}")
+            entries[item.id] = _entry(item, "failed", error=error)
+            advance(f"{item.id} FAILED")
+            continue
+        hashes = {name: array_sha256(array) for name, array in done.value.items()}
+        write_run(out / item.id, {**metas.pop(item.id), "sweep": {"item": item.id, "sha256": hashes}}, done.value)
+        entries[item.id] = _entry(item, "rendered", sha256=hashes)
+        advance(item.id)
+    return [entries[item.id] for item in items]
+
+
+def _entry(item, status: str, **more) -> dict:
+    return {"id": item.id, "folder": item.id, "config": item.config_name, "config_digest": item.cfg.digest(),
+            "size": item.size, "frame": item.frame, "yaw": item.yaw, "pitch": item.pitch,
+            "stages": list(item.stages), "status": status, **more}
+
+
+def write_index(out: Path, spec_path: Path, entries: list[dict]) -> Path:
+    """out/index.json: the sweep's items with their status, atomically."""
+    from refrender.port.layout import atomic_file_text
+    from refrender.provenance import provenance
+
+    counts = {s: sum(e["status"] == s for e in entries) for s in ("rendered", "reused", "failed")}
+    index = {"format": INDEX_FORMAT, "version": INDEX_VERSION, "spec": str(spec_path), "provenance": provenance(),
+             "counts": counts, "items": entries}
+    return atomic_file_text(out / INDEX, json.dumps(index, indent=1) + "\n")
