@@ -64,6 +64,15 @@ def _distributed(option: str = "--dask"):
     return distributed
 
 
+def pipeline_threads(workers: int) -> int:
+    """The pipeline's threads in each of N local workers (NUMBA_NUM_THREADS): the cores shared
+    out, so that N workers do not run N times as many threads as there are cores."""
+    import os
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    return max(1, cores // workers)
+
+
 class SerialExecutor:
     """Every task in this process, one after the other."""
 
@@ -91,10 +100,12 @@ class DaskExecutor:
         self.spec = spec
         self.cluster = None
         if spec.startswith("local:"):
-            self.cluster = distributed.LocalCluster(n_workers=int(spec[6:]), threads_per_worker=1, processes=True,
-                                                    dashboard_address=None, silence_logs=50)
+            n = int(spec[6:])
+            self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                    dashboard_address=None, silence_logs=50,
+                                                    env={"NUMBA_NUM_THREADS": str(pipeline_threads(n))})
             self.client = distributed.Client(self.cluster)
-            self.where = f"{spec[6:]} local worker process(es)"
+            self.where = f"{n} local worker process(es)"
         else:
             try:
                 self.client = distributed.Client(spec, timeout=CONNECT_TIMEOUT_S)

@@ -24,12 +24,15 @@ _WARMED = False
 
 
 def identity() -> dict:
-    """{"refrender", "source_digest", "numba_cache", "pid"} of this process."""
+    """{"refrender", "source_digest", "numba_cache", "pipeline_threads", "pid"} of this process."""
+    import numba
+
     import refrender
     from refrender import provenance
 
     return {"refrender": refrender.__version__, "source_digest": provenance.source_digest(),
-            "numba_cache": os.environ.get("NUMBA_CACHE_DIR", ""), "pid": os.getpid()}
+            "numba_cache": os.environ.get("NUMBA_CACHE_DIR", ""), "pipeline_threads": numba.get_num_threads(),
+            "pid": os.getpid()}
 
 
 class WorkerMismatch(UserError):
