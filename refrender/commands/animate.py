@@ -85,7 +85,7 @@ def run(args) -> int:
     with Progress(args.frames + 1, "animate", enabled=False if args.quiet else None) as bar:
         if folder is not None:
             with folder as tmp:
-                size = _render(args, cfg, bar, lambda i, image: _save_frame(tmp, i, image))
+                size = _render(args, cfg, bar, lambda i, image: _save_frame(tmp, i, image), png=True)
         else:
             images = []
             size = _render(args, cfg, bar, lambda i, image: images.append(_rgb(image)))
@@ -94,14 +94,15 @@ def run(args) -> int:
     return 0
 
 
-def _render(args, cfg, bar, keep) -> int:
-    """Render every frame, handing each to keep(index, image) as soon as it is made."""
+def _render(args, cfg, bar, keep, png=False) -> int:
+    """Render every frame, handing each to keep(index, image) as soon as it is made (with
+    --dask and png, the image comes as PNG bytes, encoded by the worker)."""
     from refrender.scene.render import Scene
 
     if args.dask:
         from refrender.distributed.frames import render_on
 
-        return render_on(args.dask, args, cfg, bar, keep)
+        return render_on(args.dask, args, cfg, bar, keep, png)
 
     scene = Scene(cfg)
     scene.gbuffer()
@@ -122,9 +123,10 @@ def _rgb(image):
 
 
 def _save_frame(folder, index: int, image) -> None:
-    from refrender.scene.output import save_png
+    from refrender.scene.output import save_bytes, save_png
 
-    save_png(folder / f"frame_{index:05d}.png", image)
+    path = folder / f"frame_{index:05d}.png"
+    save_bytes(path, image) if isinstance(image, bytes) else save_png(path, image)
 
 
 def _save_file(path, fmt, images, fps) -> None:

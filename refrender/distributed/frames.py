@@ -31,6 +31,7 @@ class FramesJob:
     count: int
     state: bytes  # SimState.to_bytes() at frame start
     client: dict  # the client's refrender identity (refrender.distributed.worker.identity)
+    png: bool = False  # frames as PNG bytes (refrender.scene.output.png_bytes), else RGBA arrays
 
 
 def chunk_frames(frames: int, size: int, workers: int) -> int:
@@ -42,18 +43,22 @@ def chunk_frames(frames: int, size: int, workers: int) -> int:
 
 
 def render_chunk(job: FramesJob) -> list:
-    """The task: the chunk's frames as RGBA images (row 0 = top), in order."""
+    """The task: the chunk's frames as RGBA images (row 0 = top) or their PNG files, in order.
+    Encoding on the worker takes the PNG encoder off the client, which otherwise bounds the
+    frame rate at large sizes (about as slow as rendering)."""
     from refrender.distributed.worker import cached_scene, check_identity
     from refrender.scene.frame.animation import SimState
+    from refrender.scene.output import png_bytes
 
     check_identity(job.client)
     scene = cached_scene(job.config_text, job.config_digest)
     scene.animation.restore(SimState.from_bytes(job.state))
-    return [scene.render(frame=k, yaw=job.yaw, pitch=job.pitch, size=job.size)
-            for k in range(job.start, job.start + job.count)]
+    frames = (scene.render(frame=k, yaw=job.yaw, pitch=job.pitch, size=job.size)
+              for k in range(job.start, job.start + job.count))
+    return [png_bytes(image) for image in frames] if job.png else list(frames)
 
 
-def frame_jobs(cfg, start: int, frames: int, yaw: float, pitch: float, chunk: int):
+def frame_jobs(cfg, start: int, frames: int, yaw: float, pitch: float, chunk: int, png: bool = False):
     """The jobs of frames start .. start+frames-1, made as they are asked for (the simulation
     advances one chunk at a time)."""
     from refrender.distributed.worker import identity
@@ -66,14 +71,15 @@ def frame_jobs(cfg, start: int, frames: int, yaw: float, pitch: float, chunk: in
     for first in range(start, start + frames, chunk):
         count = min(chunk, start + frames - first)
         state = animation.state_at(first).to_bytes()
-        yield FramesJob(text, digest, cfg.winSize, yaw, pitch, first, count, state, me)
+        yield FramesJob(text, digest, cfg.winSize, yaw, pitch, first, count, state, me, png)
 
 
-def render_frames(executor, cfg, start: int, frames: int, yaw: float, pitch: float, keep, chunk=None) -> None:
+def render_frames(executor, cfg, start: int, frames: int, yaw: float, pitch: float, keep, chunk=None,
+                  png: bool = False) -> None:
     """Render the frames on the executor, handing each to keep(index, image) in order."""
     chunk = chunk or chunk_frames(frames, cfg.winSize, executor.workers)
     index = 0
-    for done in executor.map_ordered(render_chunk, frame_jobs(cfg, start, frames, yaw, pitch, chunk)):
+    for done in executor.map_ordered(render_chunk, frame_jobs(cfg, start, frames, yaw, pitch, chunk, png)):
         if done.error is not None:
             raise done.error
         for image in done.value:
@@ -81,7 +87,7 @@ def render_frames(executor, cfg, start: int, frames: int, yaw: float, pitch: flo
             index += 1
 
 
-def render_on(spec: str, args, cfg, bar, keep) -> int:
+def render_on(spec: str, args, cfg, bar, keep, png: bool = False) -> int:
     """`refrender animate --dask`: the frames of args on the executor for spec, each handed to
     keep(index, image) in order; the bar advances once when the workers are ready, then once
     a frame, as the serial run's does."""
@@ -93,5 +99,5 @@ def render_on(spec: str, args, cfg, bar, keep) -> int:
 
     with open_executor(spec) as executor:
         bar.advance(note=f"{executor.workers} worker(s) ready")
-        render_frames(executor, cfg, args.start, args.frames, args.yaw, args.pitch, kept, args.chunk)
+        render_frames(executor, cfg, args.start, args.frames, args.yaw, args.pitch, kept, args.chunk, png)
     return cfg.winSize

@@ -39,16 +39,39 @@ class ItemJob:
 
 
 def render_item(job: ItemJob) -> dict:
-    """The task: {stage name: array} of the item (refrender.port.run.reference_stages)."""
+    """The task: {"files": {file name: bytes}, "sha256": {stage name: array sha256}} of the item.
+    The stages are rendered as refrender.port.run.reference_stages renders them and encoded as
+    refrender.port.layout.write_run encodes them, here on the worker: encoding PNGs on the
+    client would bound a sweep's rate at large sizes."""
+    import io
+
     from refrender.distributed.worker import cached_scene, check_identity
-    from refrender.port.layout import STAGES
+    from refrender.golden.encoding import array_sha256
+    from refrender.port.layout import STAGES, _save
     from refrender.port.run import reference_stages
     from refrender.scene.frame.animation import SimState
 
     check_identity(job.client)
     scene = cached_scene(job.config_text, job.config_digest)
     scene.animation.restore(SimState.from_bytes(job.state))
-    return reference_stages(scene, job.size, job.frame, job.yaw, job.pitch, [STAGES[n] for n in job.stages])
+    arrays = reference_stages(scene, job.size, job.frame, job.yaw, job.pitch, [STAGES[n] for n in job.stages])
+    files, hashes = {}, {}
+    for name, array in arrays.items():
+        buffer = io.BytesIO()
+        _save(buffer, STAGES[name], array)
+        files[STAGES[name].file], hashes[name] = buffer.getvalue(), array_sha256(array)
+    return {"files": files, "sha256": hashes}
+
+
+def write_item(folder: Path, meta: dict, files: dict) -> None:
+    """The item's run folder, written whole (refrender.port.layout.atomic_folder)."""
+    from refrender.port.layout import atomic_folder
+
+    with atomic_folder(folder, "run.json") as tmp:
+        for name, data in files.items():
+            (tmp / name).parent.mkdir(parents=True, exist_ok=True)
+            (tmp / name).write_bytes(data)
+        (tmp / "run.json").write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 
 
 def item_meta(item) -> dict:
@@ -114,9 +137,6 @@ def item_jobs(items, skip):
 
 def run_sweep(items, out: Path, executor, advance=lambda note="": None) -> list[dict]:
     """Render (or reuse) every item into out/<item id>/; the index entries, in the items' order."""
-    from refrender.golden.encoding import array_sha256
-    from refrender.port.layout import write_run
-
     out.mkdir(exist_ok=True)
     by_id = {item.id: item for item in items}
     entries, metas = {}, {}
@@ -136,8 +156,9 @@ def run_sweep(items, out: Path, executor, advance=lambda note="": None) -> list[
             entries[item.id] = _entry(item, "failed", error=error)
             advance(f"{item.id} FAILED")
             continue
-        hashes = {name: array_sha256(array) for name, array in done.value.items()}
-        write_run(out / item.id, {**metas.pop(item.id), "sweep": {"item": item.id, "sha256": hashes}}, done.value)
+        hashes = done.value["sha256"]
+        write_item(out / item.id, {**metas.pop(item.id), "sweep": {"item": item.id, "sha256": hashes}},
+                   done.value["files"])
         entries[item.id] = _entry(item, "rendered", sha256=hashes)
         advance(item.id)
     return [entries[item.id] for item in items]

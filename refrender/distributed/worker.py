@@ -1,8 +1,9 @@
 """What runs in a worker process besides the tasks themselves: who it is, its Scenes, warming.
 
-- ``identity()``: the refrender version and source digest this process runs (and where
-  numba's disk cache is), compared with the client's on connect and again by every task,
-  so that a worker that joins later with other code is refused too (``check_identity``).
+- ``identity()``: the refrender version and source digest this process runs, and the
+  versions of the libraries that make the bytes (numpy, numba, pillow, zlib), compared
+  with the client's on connect and again by every task, so that a worker that joins later
+  with other code is refused too (``check_identity``).
 - ``cached_scene(config_text)``: one Scene per config (winSize included) in the process,
   the SCENES_KEPT most recently used: a worker builds a config's assets and static pass
   once, however many of its frames or items it renders.
@@ -23,30 +24,43 @@ _SCENES: OrderedDict = OrderedDict()  # config digest -> Scene
 _WARMED = False
 
 
+# What must be the same in every worker as in the client for byte-identical outputs: the code,
+# the libraries that compute pixels, and the PNG encoder (workers encode frames).
+SAME = ("refrender", "source_digest", "numpy", "numba", "pillow", "zlib")
+
+
 def identity() -> dict:
-    """{"refrender", "source_digest", "numba_cache", "pipeline_threads", "pid"} of this process."""
+    """SAME of this process, with where numba's disk cache is, the pipeline's threads and the pid."""
     import numba
+    import numpy
+    import PIL
+    from PIL import features
 
     import refrender
     from refrender import provenance
 
     return {"refrender": refrender.__version__, "source_digest": provenance.source_digest(),
-            "numba_cache": os.environ.get("NUMBA_CACHE_DIR", ""), "pipeline_threads": numba.get_num_threads(),
-            "pid": os.getpid()}
+            "numpy": numpy.__version__, "numba": numba.__version__, "pillow": PIL.__version__,
+            "zlib": features.version("zlib") or "", "numba_cache": os.environ.get("NUMBA_CACHE_DIR", ""),
+            "pipeline_threads": numba.get_num_threads(), "pid": os.getpid()}
 
 
 class WorkerMismatch(UserError):
-    """A worker runs another refrender than the client (version or sources)."""
+    """A worker runs another refrender than the client (version, sources or libraries)."""
+
+
+def _described(who: dict) -> str:
+    return (f"refrender {who['refrender']} (source digest {who['source_digest'][:12]}, numpy {who['numpy']}, "
+            f"numba {who['numba']}, pillow {who['pillow']}, zlib {who['zlib']})")
 
 
 def mismatch(where: str, worker: dict, client: dict) -> str | None:
     """The message for a worker whose identity differs from the client's, else None."""
-    if (worker["refrender"], worker["source_digest"]) == (client["refrender"], client["source_digest"]):
+    if all(worker.get(k) == client.get(k) for k in SAME):
         return None
-    return (f"worker {where} runs refrender {worker['refrender']} (source digest "
-            f"{worker['source_digest'][:12]}), the client {client['refrender']} (source digest "
-            f"{client['source_digest'][:12]}): install the same refrender on every worker "
-            "(frames would not be byte-identical)")
+    differ = ", ".join(k for k in SAME if worker.get(k) != client.get(k))
+    return (f"worker {where} runs {_described(worker)}, the client {_described(client)}: {differ} differ; "
+            "install the same on every worker (outputs would not be byte-identical)")
 
 
 def check_identity(client: dict) -> None:

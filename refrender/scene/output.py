@@ -16,6 +16,7 @@ whole, and cube-cross layouts.
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import shutil
@@ -84,10 +85,21 @@ def _atomic_write(path: Path, write) -> Path:
     return path
 
 
-def save_png(path, image: np.ndarray) -> Path:
+def png_bytes(image: np.ndarray) -> bytes:
     """An (h, w, 3|4) uint8 image (row 0 = top) as PNG, with no time or text chunks."""
-    img = Image.fromarray(np.ascontiguousarray(image))
-    return _atomic_write(Path(path), lambda tmp: img.save(tmp, format="PNG", compress_level=6))
+    buffer = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(image)).save(buffer, format="PNG", compress_level=6)
+    return buffer.getvalue()
+
+
+def save_png(path, image: np.ndarray) -> Path:
+    """An image as a PNG file (png_bytes)."""
+    return save_bytes(path, png_bytes(image))
+
+
+def save_bytes(path, data: bytes) -> Path:
+    """A file's bytes (an encoded image, e.g. from another process), written atomically."""
+    return _atomic_write(Path(path), lambda tmp: Path(tmp).write_bytes(data))
 
 
 def check_image_path(path) -> Path:

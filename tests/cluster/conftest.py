@@ -4,7 +4,6 @@ path. Without Dask installed the tests skip, except under REFRENDER_REQUIRE_DASK
 where that is a failure."""
 
 import os
-import sys
 
 import pytest
 
@@ -18,11 +17,6 @@ except ImportError:
     distributed = None
 
 
-def needs_dask():
-    """For the test modules: skip them (reported) where Dask is not installed."""
-    return pytest.importorskip("distributed", reason="needs the dask extra: pip install -e '.[dask]'")
-
-
 @pytest.fixture(scope="session")
 def cluster():
     """(LocalCluster, Client) with 2 worker processes, one thread each. The pipeline's kernels
@@ -31,7 +25,8 @@ def cluster():
 
     warm()
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=50) as local, distributed.Client(local) as client:
+                                  silence_logs=50, env={"NUMBA_NUM_THREADS": "1"}) as local, \
+            distributed.Client(local) as client:
         import refrender
 
         found = client.run(lambda: __import__("refrender").__file__)
@@ -45,10 +40,3 @@ def address(cluster):
     local, client = cluster
     client.wait_for_workers(2, timeout=120)
     return local.scheduler_address
-
-
-def register_by_value(module_name: str) -> None:
-    """Functions of a test module go to the workers by value (they cannot import tests/)."""
-    import cloudpickle
-
-    cloudpickle.register_pickle_by_value(sys.modules[module_name])

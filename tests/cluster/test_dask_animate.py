@@ -7,7 +7,7 @@ import threading
 import time
 
 import pytest
-from conftest import needs_dask, register_by_value
+from cluster_helpers import needs_dask, register_by_value
 
 from refrender.cli import main
 
@@ -84,7 +84,8 @@ def test_a_worker_with_another_refrender_is_refused(tmp_path, cluster, address, 
         client.run(_pretend_version, old, workers=[victim])
     err = capsys.readouterr().err
     assert rc == 2 and "Traceback" not in err and err.count("\n") == 1, err
-    assert f"worker {victim} runs refrender 9.9.9" in err and f"the client {old}" in err
+    assert f"worker {victim} runs refrender 9.9.9 (source digest " in err and f"the client refrender {old} (" in err
+    assert ": refrender differ; install the same on every worker" in err
     assert not (tmp_path / "x").exists()
 
 
@@ -93,8 +94,8 @@ def test_a_task_on_a_worker_with_other_sources_is_refused():
     from refrender.distributed.worker import WorkerMismatch, check_identity, identity
 
     theirs = dict(identity(), source_digest="0" * 64)
-    with pytest.raises(WorkerMismatch, match=r"runs refrender .* \(source digest [0-9a-f]{12}\), the client .* "
-                                             r"\(source digest 000000000000\)"):
+    with pytest.raises(WorkerMismatch, match=r"runs refrender \S+ \(source digest [0-9a-f]{12}, .*\), the client "
+                                             r"refrender \S+ \(source digest 000000000000, .*: source_digest differ"):
         check_identity(theirs)
 
 
