@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from refrender.distributed.options import add_dask_options
+
 HELP = "compare a port's output (the exchange layout) with refrender, stage by stage"
 
 DESCRIPTION = """\
@@ -30,19 +32,22 @@ examples:
   refrender compare run48/ --profile gpu --report report.html
   refrender compare run48/ --stages 'gbuffer/*'         # only the G-buffer
   refrender compare run48/ --profile my-profile.toml    # a profile of your own (same form)
+  refrender compare runs/*/ --profile gpu --dask local:4  # many runs, one line each
 """
 
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("compare", help=HELP, description=DESCRIPTION, epilog=EPILOG,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("folder", metavar="DIR", help="the port's run folder")
+    p.add_argument("folder", metavar="DIR", nargs="+", help="the port's run folder (several: each is a "
+                   "case, one line each, on --dask if given)")
     p.add_argument("--profile", default="exact", metavar="NAME|FILE",
                    help="exact (default), gpu, or a profile TOML file")
     p.add_argument("--report", metavar="OUT.html", help="write the HTML report there and OUT.json beside it")
     p.add_argument("--stages", metavar="PATTERNS", help="only the stages matching these comma-separated "
                    "patterns (default: those run.json lists, else every stage)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no table: the verdict line only")
+    add_dask_options(p, chunk=False)
     p.set_defaults(run=run)
 
 
@@ -88,6 +93,9 @@ def run(args) -> int:
         raise UserError(f"--report {args.report}: expected a file name ending in .html")
     if args.report and not Path(args.report).resolve().parent.is_dir():
         raise UserError(f"--report {args.report}: folder {Path(args.report).parent} does not exist")
+    if len(args.folder) > 1 or args.dask:
+        return _run_cases(args, profile)
+    args.folder = args.folder[0]
     select = _selection(args, args.folder)
     run_folder = read_run(args.folder, select)
     with Progress(stage_work(select, profile), "compare", enabled=False if args.quiet else None) as bar:
@@ -108,3 +116,23 @@ def run(args) -> int:
     bad = outcome.failing()
     print(f"FAIL: {len(bad)} of {n} stages outside profile '{profile.name}': {', '.join(bad)}")
     return 1
+
+
+def _run_cases(args, profile) -> int:
+    """Several runs (or one on Dask), each a case on the executor (refrender.distributed.cases)."""
+    from refrender.distributed.cases import compare_cases, print_cases
+    from refrender.distributed.executor import open_executor
+    from refrender.distributed.options import check_dask_options
+    from refrender.errors import UserError
+    from refrender.progress import Progress
+
+    if args.report:
+        raise UserError(f"--report {args.report}: with one run folder only (and without --dask)")
+    check_dask_options(args)
+    selections = [_selection(args, folder) for folder in args.folder]
+    with Progress(len(args.folder) + 1, "compare", enabled=False if args.quiet else None) as bar:
+        with open_executor(args.dask) as executor:
+            bar.advance(note=f"{executor.where} ready")
+            results = compare_cases(executor, args.folder, selections, profile,
+                                    advance=lambda note="": bar.advance(note=note))
+    return print_cases(results, profile, args.quiet)
