@@ -64,6 +64,24 @@ def _distributed(option: str = "--dask"):
     return distributed
 
 
+@contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while local workers start, so that they inherit that: a Ctrl-C on the
+    terminal reaches every process of the group, and the workers would print tracebacks
+    while the client cancels the tasks and stops them."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 def pipeline_threads(workers: int) -> int:
     """The pipeline's threads in each of N local workers (NUMBA_NUM_THREADS): the cores shared
     out, so that N workers do not run N times as many threads as there are cores."""
@@ -101,9 +119,10 @@ class DaskExecutor:
         self.cluster = None
         if spec.startswith("local:"):
             n = int(spec[6:])
-            self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                    dashboard_address=None, silence_logs=50,
-                                                    env={"NUMBA_NUM_THREADS": str(pipeline_threads(n))})
+            with _sigint_ignored():  # the workers inherit it: Ctrl-C is the client's to handle
+                self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                        dashboard_address=None, silence_logs=50,
+                                                        env={"NUMBA_NUM_THREADS": str(pipeline_threads(n))})
             self.client = distributed.Client(self.cluster)
             self.where = f"{n} local worker process(es)"
         else:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
 
-from refrender.errors import UserError, one_line, shown_path
+from refrender.errors import one_line
 
 INDEX, INDEX_FORMAT, INDEX_VERSION = "index.json", "refrender-sweep", 1
 RENDERER = SimpleNamespace(renderer="refrender (CPU reference)", version="4.3 (emulated)")
@@ -106,13 +106,9 @@ def reusable(folder: Path, meta: dict) -> dict | None:
 
 def check_sweep_folder(out: Path) -> None:
     """UserError unless out can hold this sweep: new, empty, or an earlier sweep's (index.json)."""
-    if out.exists() and not out.is_dir():
-        raise UserError(f"{shown_path(out)}: exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not (out / INDEX).is_file():
-        raise UserError(f"{shown_path(out)}: is not empty and has no {INDEX}: not an earlier sweep's folder; "
-                        "give a new or empty folder")
-    if not out.parent.is_dir():
-        raise UserError(f"{shown_path(out)}: folder {shown_path(out.parent)} does not exist")
+    from refrender.port.layout import check_output
+
+    check_output(out, INDEX)
 
 
 def item_jobs(items, skip):

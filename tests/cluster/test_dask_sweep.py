@@ -124,4 +124,4 @@ def test_a_folder_that_is_not_a_sweep_is_refused(tmp_path, capsys):
     (tmp_path / "out").mkdir()
     (tmp_path / "out" / "notes.txt").write_text("mine")
     rc, _ = sweep(tmp_path)
-    assert rc == 2 and "is not empty and has no index.json" in capsys.readouterr().err
+    assert rc == 2 and "exists, is not empty and has no index.json: not an earlier output" in capsys.readouterr().err
