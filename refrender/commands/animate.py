@@ -70,7 +70,7 @@ def check_args(args, cfg, fmt) -> None:
     check_frame(cfg, last, f"--start {args.start} --frames {args.frames} (last frame {last:,})")
     if fmt != "FOLDER":
         check_animation(cfg, args.frames, size_option(args))
-    check_dask_options(args)
+    check_dask_options(args, cfg.winSize)
 
 
 def run(args) -> int:

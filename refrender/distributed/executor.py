@@ -121,7 +121,8 @@ class DaskExecutor:
             n = int(spec[6:])
             with _sigint_ignored():  # the workers inherit it: Ctrl-C is the client's to handle
                 self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                        dashboard_address=None, silence_logs=50,
+                                                        dashboard_address=":0",  # any free port
+                                                        silence_logs=50,
                                                         env={"NUMBA_NUM_THREADS": str(pipeline_threads(n))})
             self.client = distributed.Client(self.cluster)
             self.where = f"{n} local worker process(es)"

@@ -5,6 +5,7 @@ from __future__ import annotations
 from refrender.errors import UserError
 
 MAX_CHUNK_OPTION = 1000
+MAX_CHUNK_BYTES = 2 ** 30  # of RGBA frames in one task's result (a worker holds two)
 
 
 def add_dask_options(parser, chunk: bool = True) -> None:
@@ -18,14 +19,20 @@ def add_dask_options(parser, chunk: bool = True) -> None:
                                  "the frame count, size and workers)")
 
 
-def check_dask_options(args) -> None:
-    """UserError for a bad --dask or --chunk (and --dask without Dask installed)."""
+def check_dask_options(args, size: int | None = None) -> None:
+    """UserError for a bad --dask or --chunk (and --dask without Dask installed); with the frame
+    size, a chunk's frames are bounded to MAX_CHUNK_BYTES."""
     from refrender.distributed.executor import check_spec
 
     check_spec(args.dask)
     chunk = getattr(args, "chunk", None)
-    if chunk is not None:
-        if not args.dask:
-            raise UserError(f"--chunk {chunk}: only with --dask")
-        if not 1 <= chunk <= MAX_CHUNK_OPTION:
-            raise UserError(f"--chunk {chunk}: expected 1 to {MAX_CHUNK_OPTION} frames per task")
+    if chunk is None:
+        return
+    if not args.dask:
+        raise UserError(f"--chunk {chunk}: only with --dask")
+    if not 1 <= chunk <= MAX_CHUNK_OPTION:
+        raise UserError(f"--chunk {chunk}: expected 1 to {MAX_CHUNK_OPTION} frames per task")
+    if size is not None and chunk * 4 * size * size > MAX_CHUNK_BYTES:
+        fit = max(1, MAX_CHUNK_BYTES // (4 * size * size))
+        raise UserError(f"--chunk {chunk}: {chunk} frames of {size}x{size} are {chunk * 4 * size * size:,} bytes "
+                        f"in one task's result, expected at most {MAX_CHUNK_BYTES:,}; give at most {fit}")

@@ -24,7 +24,7 @@ def cluster():
     from refrender.distributed.worker import warm
 
     warm()
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
                                   silence_logs=50, env={"NUMBA_NUM_THREADS": "1"}) as local, \
             distributed.Client(local) as client:
         import refrender

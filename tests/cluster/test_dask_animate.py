@@ -32,10 +32,12 @@ def same_folders(a, b):
     ("frames", [], ["--chunk", "3"]),                   # 4 chunks, the last one short
     ("swim.gif", ["--start", "7", "--yaw", "40"], []),  # chunks start from a sent SimState
     ("swim.webp", ["--pitch", "-20"], ["--chunk", "1"]),
+    ("local", ["--frames", "3", "--size", "8"], ["--dask", "local:1"]),  # a cluster of its own
 ])
 def test_animate_on_dask_is_byte_identical_to_the_serial_run(tmp_path, address, output, args, chunking):
     serial = animate(tmp_path, f"serial-{output}", *args)
-    on_dask = animate(tmp_path, f"dask-{output}", *args, *chunking, "--dask", address)
+    at = [] if "--dask" in chunking else ["--dask", address]
+    on_dask = animate(tmp_path, f"dask-{output}", *args, *chunking, *at)
     if serial.is_dir():
         same_folders(serial, on_dask)
     else:
@@ -99,12 +101,27 @@ def test_a_task_on_a_worker_with_other_sources_is_refused():
         check_identity(theirs)
 
 
+@pytest.mark.parametrize("library", ["numpy", "numba", "pillow", "zlib"])
+def test_a_worker_with_other_libraries_is_refused(library):
+    """The pixels come from numpy and numba, the PNG bytes from pillow and zlib."""
+    from refrender.distributed.worker import identity, mismatch
+
+    me = identity()
+    said = mismatch("tcp://w:1", dict(me, **{library: "0.0"}), me)
+    assert said.startswith("worker tcp://w:1 runs refrender ") and f"{library} 0.0" in said
+    assert f": {library} differ; install the same on every worker" in said
+    assert mismatch("tcp://w:1", dict(me, pid=1, numba_cache="elsewhere"), me) is None
+
+
 @pytest.mark.parametrize("argv,said", [
     (["--dask", "local:0"], "--dask 'local:0': expected local:N with N from 1 to 256"),
     (["--dask", "localhost:8786"], "expected local:N (N worker processes on this machine) or a scheduler's "
                                    "address, tcp://HOST:PORT"),
     (["--chunk", "4"], "--chunk 4: only with --dask"),
     (["--dask", "local:2", "--chunk", "0"], "--chunk 0: expected 1 to 1000 frames per task"),
+    (["--dask", "local:2", "--chunk", "100", "--size", "2048"], "--chunk 100: 100 frames of 2048x2048 are "
+                                                                "1,677,721,600 bytes in one task's result, "
+                                                                "expected at most 1,073,741,824; give at most 64"),
 ])
 def test_bad_dask_options_are_refused_before_any_work(tmp_path, capsys, argv, said):
     rc = main(["animate", "-q", "--frames", "2", "--size", "8", "-o", str(tmp_path / "x"), *argv])
