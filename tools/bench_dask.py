@@ -9,9 +9,11 @@ importing refrender and loading the kernels from numba's disk cache: paid once p
 cluster) and render_s (every frame, from the first task to the last frame handed back in
 order, the per-worker Scene build included), fps = frames / render_s; then the same
 frames again with the Scenes cached (render_scene_cached_s, fps_scene_cached: what each
-further frame costs); and whether the frames are byte-identical to the serial run's. The load average is read at the start and
-the end: other work on the machine shows there. The numba cache is warmed first, in this
-process.
+further frame costs); and whether the frames are byte-identical to the serial run's.
+The load average is read at the start and the end: other work on the machine shows
+there. The numba cache is warmed first, in this process. On a machine with few cores
+the serial run already uses them all (the pipeline's threads): the workers add no
+cores there, only overhead (docs/distributed.md, "What it costs").
 """
 
 from __future__ import annotations

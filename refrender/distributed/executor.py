@@ -144,7 +144,10 @@ class DaskExecutor:
             self.client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
         except TimeoutError:
             raise UserError(f"--dask {self.spec}: the scheduler has no worker (waited {CONNECT_TIMEOUT_S} s)") from None
-        for address, theirs in self.client.run(identity).items():
+        for address, theirs in self.client.run(identity, on_error="return").items():
+            if isinstance(theirs, BaseException):  # e.g. a refrender without this module
+                raise WorkerMismatch(f"worker {address} cannot tell which refrender it runs ({type(theirs).__name__}: "
+                                     f"{theirs}); install the client's refrender {self.identity['refrender']} there")
             problem = mismatch(address, theirs, self.identity)
             if problem:
                 raise WorkerMismatch(problem)
@@ -185,6 +188,21 @@ class DaskExecutor:
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+
+
+def task_failure(error: BaseException, what: str) -> BaseException:
+    """The error to raise for a task that failed: a UserError where the cluster is the cause
+    (its workers died on the task too often; a worker without refrender's modules), else the
+    task's own exception."""
+    if type(error).__name__ == "KilledWorker":  # the scheduler's allowed-failures, plus the last one
+        deaths = getattr(error, "allowed_failures", None)
+        times = "repeatedly" if deaths is None else f"{deaths + 1} times"
+        return UserError(f"{what}: the workers running it died {times} (out of memory? docs/distributed.md, "
+                         "'Faults')")
+    if isinstance(error, ImportError):
+        return UserError(f"{what}: a worker cannot import refrender's task ({error}); install the client's "
+                         "refrender on every worker")
+    return error
 
 
 @contextmanager

@@ -77,11 +77,14 @@ def frame_jobs(cfg, start: int, frames: int, yaw: float, pitch: float, chunk: in
 def render_frames(executor, cfg, start: int, frames: int, yaw: float, pitch: float, keep, chunk=None,
                   png: bool = False) -> None:
     """Render the frames on the executor, handing each to keep(index, image) in order."""
+    from refrender.distributed.executor import task_failure
+
     chunk = chunk or chunk_frames(frames, cfg.winSize, executor.workers)
     index = 0
     for done in executor.map_ordered(render_chunk, frame_jobs(cfg, start, frames, yaw, pitch, chunk, png)):
         if done.error is not None:
-            raise done.error
+            job = done.job
+            raise task_failure(done.error, f"frames {job.start}-{job.start + job.count - 1}")
         for image in done.value:
             keep(index, image)
             index += 1

@@ -143,3 +143,17 @@ def test_dask_not_installed_names_the_extra(tmp_path, capsys, monkeypatch):
     rc = main(["animate", "-q", "--frames", "2", "--size", "8", "-o", str(tmp_path / "x"), "--dask", "local:2"])
     err = capsys.readouterr().err
     assert rc == 2 and "Dask distributed is not installed; pip install 'refrender[dask]'" in err, err
+
+
+def test_a_task_whose_workers_keep_dying_is_one_line():
+    """After distributed.scheduler.allowed-failures deaths the scheduler gives up on a task
+    (KilledWorker): the cluster is the cause, so the command says so in one line."""
+    from refrender.distributed.executor import task_failure
+    from refrender.errors import UserError
+
+    error = task_failure(distributed.KilledWorker("render_chunk-1", "tcp://w:1", 3), "frames 0-3")
+    assert isinstance(error, UserError)
+    assert str(error) == "frames 0-3: the workers running it died 4 times (out of memory? docs/distributed.md, " \
+                         "'Faults')"
+    bug = ZeroDivisionError("a bug")
+    assert task_failure(bug, "frames 0-3") is bug  # a bug keeps its traceback
