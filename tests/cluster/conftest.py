@@ -1,5 +1,5 @@
 """One LocalCluster of 2 worker processes shared by the distributed tests (starting one takes
-seconds). The expected bytes always come from the serial commands (no --dask), an independent
+seconds), stopped when they are done. The expected bytes always come from the serial commands (no --dask), an independent
 path. Without Dask installed the tests skip, except under REFRENDER_REQUIRE_DASK=1 (.ci/run),
 where that is a failure."""
 
@@ -17,7 +17,7 @@ except ImportError:
     distributed = None
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def cluster():
     """(LocalCluster, Client) with 2 worker processes, one thread each. The pipeline's kernels
     are loaded in this process first, so the workers find them in numba's disk cache."""

@@ -7,7 +7,7 @@ import threading
 import time
 
 import pytest
-from cluster_helpers import needs_dask, register_by_value
+from cluster.cluster_helpers import needs_dask, register_by_value
 
 from refrender.cli import main
 

@@ -3,7 +3,7 @@ verdict the same as `refrender compare DIR` alone gives (the serial path)."""
 
 import shutil
 
-from cluster_helpers import needs_dask
+from cluster.cluster_helpers import needs_dask
 
 from refrender.cli import main
 

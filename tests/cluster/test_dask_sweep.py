@@ -4,7 +4,7 @@ whole and the same, failed items that do not stop the others, sweep files checke
 import json
 
 import pytest
-from cluster_helpers import needs_dask, register_by_value
+from cluster.cluster_helpers import needs_dask, register_by_value
 
 from refrender.cli import main
 
