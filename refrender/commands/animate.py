@@ -6,6 +6,7 @@ import argparse
 import math
 
 from refrender.commands._common import add_scene_options, scene_config, simulate_to, size_option
+from refrender.distributed.options import add_dask_options, check_dask_options
 from refrender.errors import UserError, shown_path
 from refrender.progress import Progress
 from refrender.scene.config.limits import ANIMATION_PIXELS, MAX_FRAME
@@ -34,6 +35,8 @@ examples:
   refrender animate --frames 48 --fps 24 -o swim.gif
   refrender animate --frames 100 --size 200 -o frames/      # one PNG per frame
   refrender animate --frames 24 --yaw 45 --pitch 20 -o up.webp
+  refrender animate --frames 2000 --size 1024 -o long/ --dask local:8
+  refrender animate --frames 2000 --size 2048 -o long/ --dask tcp://scheduler:8786
 """
 
 MAX_FRAMES = 100000
@@ -50,6 +53,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--fps", type=float, default=25.0, metavar="F", help="playback frames per second, 0.1 to "
                    "1000 (default 25)")
     add_scene_options(p)
+    add_dask_options(p)
     p.set_defaults(run=run)
 
 
@@ -66,6 +70,7 @@ def check_args(args, cfg, fmt) -> None:
     check_frame(cfg, last, f"--start {args.start} --frames {args.frames} (last frame {last:,})")
     if fmt != "FOLDER":
         check_animation(cfg, args.frames, size_option(args))
+    check_dask_options(args, cfg.winSize)
 
 
 def run(args) -> int:
@@ -80,7 +85,7 @@ def run(args) -> int:
     with Progress(args.frames + 1, "animate", enabled=False if args.quiet else None) as bar:
         if folder is not None:
             with folder as tmp:
-                size = _render(args, cfg, bar, lambda i, image: _save_frame(tmp, i, image))
+                size = _render(args, cfg, bar, lambda i, image: _save_frame(tmp, i, image), png=True)
         else:
             images = []
             size = _render(args, cfg, bar, lambda i, image: images.append(_rgb(image)))
@@ -89,9 +94,15 @@ def run(args) -> int:
     return 0
 
 
-def _render(args, cfg, bar, keep) -> int:
-    """Render every frame, handing each to keep(index, image) as soon as it is made."""
+def _render(args, cfg, bar, keep, png=False) -> int:
+    """Render every frame, handing each to keep(index, image) as soon as it is made (with
+    --dask and png, the image comes as PNG bytes, encoded by the worker)."""
     from refrender.scene.render import Scene
+
+    if args.dask:
+        from refrender.distributed.frames import render_on
+
+        return render_on(args.dask, args, cfg, bar, keep, png)
 
     scene = Scene(cfg)
     scene.gbuffer()
@@ -112,9 +123,10 @@ def _rgb(image):
 
 
 def _save_frame(folder, index: int, image) -> None:
-    from refrender.scene.output import save_png
+    from refrender.scene.output import save_bytes, save_png
 
-    save_png(folder / f"frame_{index:05d}.png", image)
+    path = folder / f"frame_{index:05d}.png"
+    save_bytes(path, image) if isinstance(image, bytes) else save_png(path, image)
 
 
 def _save_file(path, fmt, images, fps) -> None:

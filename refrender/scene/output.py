@@ -16,6 +16,7 @@ whole, and cube-cross layouts.
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import re
@@ -85,11 +86,10 @@ def _atomic_write(path: Path, write) -> Path:
     return path
 
 
-def save_png(path, image: np.ndarray, info: dict | None = None) -> Path:
+def png_bytes(image: np.ndarray, info: dict | None = None) -> bytes:
     """An (h, w, 3|4) uint8 image (row 0 = top) as PNG, with no time chunk. With ``info``
     (refrender.provenance.provenance(...)), one tEXt chunk, keyword "refrender", holds it as
     JSON with sorted keys: how to reproduce the image. The bytes depend only on the inputs."""
-    img = Image.fromarray(np.ascontiguousarray(image))
     options = {}
     if info is not None:
         from PIL.PngImagePlugin import PngInfo
@@ -97,7 +97,19 @@ def save_png(path, image: np.ndarray, info: dict | None = None) -> Path:
         text = PngInfo()
         text.add_text("refrender", json.dumps(info, sort_keys=True, separators=(",", ":")))
         options["pnginfo"] = text
-    return _atomic_write(Path(path), lambda tmp: img.save(tmp, format="PNG", compress_level=6, **options))
+    buffer = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(image)).save(buffer, format="PNG", compress_level=6, **options)
+    return buffer.getvalue()
+
+
+def save_png(path, image: np.ndarray, info: dict | None = None) -> Path:
+    """An image as a PNG file (png_bytes)."""
+    return save_bytes(path, png_bytes(image, info))
+
+
+def save_bytes(path, data: bytes) -> Path:
+    """A file's bytes (an encoded image, e.g. from another process), written atomically."""
+    return _atomic_write(Path(path), lambda tmp: Path(tmp).write_bytes(data))
 
 
 def check_image_path(path) -> Path:
