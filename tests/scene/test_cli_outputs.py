@@ -116,10 +116,11 @@ def umask():
                                                         (0o002, 0o664, 0o775)])
 def test_outputs_follow_the_umask(tmp_path, umask, mask, file_mode, folder_mode):
     umask(mask)
-    runs = [(["render", "--size", "8"], "u.png"), (["animate", "--size", "8", "--frames", "2"], "a.gif"),
-            (["animate", "--size", "8", "--frames", "2"], "frames"), (["gbuffer", "--size", "8"], "g")]
+    runs = [(["render", "--size", "8", "-q"], "u.png"), (["animate", "--size", "8", "--frames", "2", "-q"], "a.gif"),
+            (["animate", "--size", "8", "--frames", "2", "-q"], "frames"), (["gbuffer", "--size", "8", "-q"], "g"),
+            (["assets"], "bundle")]
     for argv, name in runs:
-        assert main(argv + ["-q", "-o", str(tmp_path / name)]) == 0
+        assert main(argv + ["-o", str(tmp_path / name)]) == 0
     for path in tmp_path.rglob("*"):
         mode = stat.S_IMODE(path.stat().st_mode)
         assert mode == (folder_mode if path.is_dir() else file_mode), (path, oct(mode))

@@ -274,6 +274,8 @@ def export_assets(assets: Assets, outdir) -> list[Path]:
     """Write the PNGs and the bundle into outdir (created if needed). Every file is made in
     memory first and written as a temporary file renamed into place, so an error leaves
     no partial file. Returns the paths written."""
+    from refrender.scene.output import umask
+
     files = bundle_files(assets)
     out = Path(outdir)
     try:
@@ -287,7 +289,7 @@ def export_assets(assets: Assets, outdir) -> list[Path]:
             temps.append((tmp, out / name))
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
-            os.chmod(tmp, 0o644)  # mkstemp makes it private; these are ordinary outputs
+            os.chmod(tmp, 0o666 & ~umask())  # mkstemp makes it private: follow the umask, as every output
         for tmp, final in temps:
             os.replace(tmp, final)
     except OSError as exc:
