@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from refrender.scene.output import _atomic_write, save_png
+from refrender.scene.output import save_bytes, save_png
 from refrender.scene.stage_images import ATTACHMENTS, depth_range, gbuffer_view, position_scale
 
 
@@ -31,8 +31,7 @@ def export_gbuffer(gbuffer, outdir: Path, info: dict | None = None) -> list[Path
         written.append(save_png(outdir / f"{name}.png", img))
     buf = io.BytesIO()
     np.savez(buf, **arrays)
-    data = buf.getvalue()
-    written.append(_atomic_write(outdir / "gbuffer.npz", lambda tmp: Path(tmp).write_bytes(data)))
+    written.append(save_bytes(outdir / "gbuffer.npz", buf.getvalue()))
     meta = dict(info or {})
     meta["arrays"] = {name: {"dtype": a.dtype.str, "shape": list(a.shape)} for name, a in arrays.items()}
     meta["layout"] = ("(face, row, column, ...): faces +X, -X, +Y, -Y, +Z, -Z (GL order); row 0 is t = 0; "
@@ -42,5 +41,5 @@ def export_gbuffer(gbuffer, outdir: Path, info: dict | None = None) -> list[Path
     meta["depth_preview_range"] = {"lo": lo, "hi": hi, "shown_as": "grey (k - lo) / (hi - lo), clamped: black = the "
                                    "nearest object, white = the farthest object and beyond"}
     text = json.dumps(meta, indent=1, sort_keys=True) + "\n"
-    written.append(_atomic_write(outdir / "gbuffer.json", lambda tmp: Path(tmp).write_text(text, encoding="utf-8")))
+    written.append(save_bytes(outdir / "gbuffer.json", text.encode("utf-8")))
     return written
