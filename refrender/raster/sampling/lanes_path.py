@@ -116,25 +116,32 @@ def _axis(builder, s, size, mode):
     return a0, a1, weight
 
 
-def _load(builder, address, kind, offsets):
-    """The texels at `offsets` (<8 x i32>) as 16-bit channel lanes <32 x i16> (lane p channel c at
-    4p + c): one masked gather of 32-bit words (R8: of bytes, read as (r, 0, 0, 255)), which
-    LLVM turns into the CPU's gather instruction or into eight loads."""
-    item = I32 if kind == types.uint32 else I8
+def _gather(builder, address, item, elements):
+    """The `item`-typed values (i8, i32 or float) at element indices `elements` (<8 x i32>) of the
+    array at `address`: one masked gather with every lane on, which LLVM turns into the CPU's
+    gather instruction or into eight loads."""
     v64 = ir.VectorType(I64, WIDTH)
     base = builder.insert_element(ir.Constant(v64, ir.Undefined), address, ir.Constant(I32, 0))
     base = builder.shuffle_vector(base, ir.Constant(v64, ir.Undefined), _vi(0))
-    size = ir.Constant(v64, [ir.Constant(I64, 4 if kind == types.uint32 else 1)] * WIDTH)
-    addresses = builder.add(base, builder.mul(builder.sext(offsets, v64), size))
+    nbytes = (item.width if isinstance(item, ir.IntType) else 32) // 8
+    size = ir.Constant(v64, [ir.Constant(I64, nbytes)] * WIDTH)
+    addresses = builder.add(base, builder.mul(builder.sext(elements, v64), size))
     pointers = builder.inttoptr(addresses, ir.VectorType(item.as_pointer(), WIDTH))
     vec = ir.VectorType(item, WIDTH)
     mask_type = ir.VectorType(ir.IntType(1), WIDTH)
+    suffix = f"i{item.width}" if isinstance(item, ir.IntType) else "f32"
     gather = cgutils.get_or_insert_function(
         builder.module, ir.FunctionType(vec, [pointers.type, I32, mask_type, vec]),
-        f"llvm.masked.gather.v{WIDTH}i{item.width}.v{WIDTH}p0")
-    words = builder.call(gather, [pointers, ir.Constant(I32, item.width // 8),
-                                  ir.Constant(mask_type, [ir.Constant(ir.IntType(1), 1)] * WIDTH),
-                                  ir.Constant(vec, ir.Undefined)])
+        f"llvm.masked.gather.v{WIDTH}{suffix}.v{WIDTH}p0")
+    return builder.call(gather, [pointers, ir.Constant(I32, nbytes),
+                                 ir.Constant(mask_type, [ir.Constant(ir.IntType(1), 1)] * WIDTH),
+                                 ir.Constant(vec, ir.Undefined)])
+
+
+def _load(builder, address, kind, offsets):
+    """The texels at `offsets` (<8 x i32>) as 16-bit channel lanes <32 x i16> (lane p channel c at
+    4p + c): one gather of 32-bit words (R8: of bytes, read as (r, 0, 0, 255))."""
+    words = _gather(builder, address, I32 if kind == types.uint32 else I8, offsets)
     if kind != types.uint32:           # R8: (r, 0, 0, 255)
         words = builder.or_(builder.zext(words, VI), _vi(-16777216))     # 0xFF000000
     v16 = ir.VectorType(I16, 4 * WIDTH)
@@ -261,23 +268,6 @@ def _nearest_axis(builder, s, size32):
     return _select_min(builder, _select_max(builder, i, _vi(0)), last)
 
 
-def _gather_f32(builder, address, elements):
-    """The float32 at element index `elements` (<8 x i32>) of the array at `address`, per lane."""
-    v64 = ir.VectorType(I64, WIDTH)
-    base = builder.insert_element(ir.Constant(v64, ir.Undefined), address, ir.Constant(I32, 0))
-    base = builder.shuffle_vector(base, ir.Constant(v64, ir.Undefined), _vi(0))
-    four = ir.Constant(v64, [ir.Constant(I64, 4)] * WIDTH)
-    pointers = builder.inttoptr(builder.add(base, builder.mul(builder.sext(elements, v64), four)),
-                                ir.VectorType(F32.as_pointer(), WIDTH))
-    mask_type = ir.VectorType(ir.IntType(1), WIDTH)
-    gather = cgutils.get_or_insert_function(
-        builder.module, ir.FunctionType(VF, [pointers.type, I32, mask_type, VF]),
-        f"llvm.masked.gather.v{WIDTH}f32.v{WIDTH}p0")
-    return builder.call(gather, [pointers, ir.Constant(I32, 4),
-                                 ir.Constant(mask_type, [ir.Constant(ir.IntType(1), 1)] * WIDTH),
-                                 ir.Constant(VF, ir.Undefined)])
-
-
 @intrinsic
 def nearest_cube(typingctx, address, kind, x, y, z, size, scale):
     """See the module docstring: kind is the handle's (a zero of the storage dtype), uint8 for
@@ -297,7 +287,7 @@ def nearest_cube(typingctx, address, kind, x, y, z, size, scale):
             return _channels(context, builder, _load(builder, address_v, types.uint32, offsets), scale_v, ret)
         scale_lanes = splat(builder, scale_v)
         first = builder.mul(offsets, _vi(4))
-        out = [builder.fmul(_gather_f32(builder, address_v, builder.add(first, _vi(c))), scale_lanes)
+        out = [builder.fmul(_gather(builder, address_v, F32, builder.add(first, _vi(c))), scale_lanes)
                for c in range(4)]
         return context.make_tuple(builder, ret, out)
 
