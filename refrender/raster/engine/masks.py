@@ -27,6 +27,7 @@ f32x8 also gets `abs` (builtin), and, through the functions here, `sqrt` (correc
 rounded: llvm.sqrt, as the scalar float32 sqrt) and `floor`.
 """
 
+import inspect
 import math
 import operator
 
@@ -131,6 +132,26 @@ for _op, _method in ((operator.and_, "and_"), (operator.or_, "or_"), (operator.x
 
 # ---- select, any_, all_, not_, lane_true: masks and their scalar forms ----
 
+def _lanes_or_scalar(stub, lanes_type, lanes, is_scalar, scalar):
+    """Give the Python stub its numba forms by the type of its first argument: `lanes` for
+    lanes_type (mask8 or f32x8), `scalar` where is_scalar(type) holds; both are inlined.
+    (numba wants the typing function to take the stub's arguments by name: one per signature.)"""
+    def pick(first):
+        if first == lanes_type:
+            return lanes
+        return scalar if is_scalar(first) else None
+
+    names = tuple(inspect.signature(stub).parameters)
+    typed = {("m",): lambda m: pick(m), ("x",): lambda x: pick(x), ("m", "k"): lambda m, k: pick(m),
+             ("m", "a", "b"): lambda m, a, b: pick(m)}[names]
+    overload(stub, jit_options=_INLINE)(typed)
+
+
+def _is_bool(t):
+    return isinstance(t, types.Boolean)
+
+
+
 @intrinsic
 def _select_lanes(typingctx, m, a, b):
     if m != mask8 or a not in (f32x8, types.float32) or b not in (f32x8, types.float32):
@@ -147,13 +168,7 @@ def select(m, a, b):
     raise NotImplementedError("jitted code only")
 
 
-@overload(select, jit_options=_INLINE)
-def _select(m, a, b):
-    if m == mask8:
-        return lambda m, a, b: _select_lanes(m, a, b)
-    if isinstance(m, types.Boolean):
-        return lambda m, a, b: a if m else b
-    return None
+_lanes_or_scalar(select, mask8, lambda m, a, b: _select_lanes(m, a, b), _is_bool, lambda m, a, b: a if m else b)
 
 
 def _reduce(kind):
@@ -184,22 +199,8 @@ def all_(m):
     raise NotImplementedError("jitted code only")
 
 
-@overload(any_, jit_options=_INLINE)
-def _any(m):
-    if m == mask8:
-        return lambda m: _any_lanes(m)
-    if isinstance(m, types.Boolean):
-        return lambda m: m
-    return None
-
-
-@overload(all_, jit_options=_INLINE)
-def _all(m):
-    if m == mask8:
-        return lambda m: _all_lanes(m)
-    if isinstance(m, types.Boolean):
-        return lambda m: m
-    return None
+_lanes_or_scalar(any_, mask8, lambda m: _any_lanes(m), _is_bool, lambda m: m)
+_lanes_or_scalar(all_, mask8, lambda m: _all_lanes(m), _is_bool, lambda m: m)
 
 
 @intrinsic
@@ -214,13 +215,7 @@ def not_(m):
     raise NotImplementedError("jitted code only")
 
 
-@overload(not_, jit_options=_INLINE)
-def _not(m):
-    if m == mask8:
-        return lambda m: _not_lanes(m)
-    if isinstance(m, types.Boolean):
-        return lambda m: not m
-    return None
+_lanes_or_scalar(not_, mask8, lambda m: _not_lanes(m), _is_bool, lambda m: not m)
 
 
 @intrinsic
@@ -241,13 +236,7 @@ def lane_true(m, k):
     raise NotImplementedError("jitted code only")
 
 
-@overload(lane_true, jit_options=_INLINE)
-def _lane_true(m, k):
-    if m == mask8:
-        return lambda m, k: _lane_of_mask(m, k)
-    if isinstance(m, types.Boolean):
-        return lambda m, k: m
-    return None
+_lanes_or_scalar(lane_true, mask8, lambda m, k: _lane_of_mask(m, k), _is_bool, lambda m, k: m)
 
 
 # ---- float32 math on lanes ----
@@ -271,7 +260,7 @@ def _vector_intrinsic(builder, name, value):
     return builder.call(fn, [value])
 
 
-_fabs_lanes, _sqrt_lanes, _floor_lanes = (_unary_intrinsic(n) for n in ("fabs", "sqrt", "floor"))
+_sqrt_lanes, _floor_lanes = (_unary_intrinsic(n) for n in ("sqrt", "floor"))
 
 
 @infer_global(abs)
@@ -297,22 +286,12 @@ def floor(x):
     raise NotImplementedError("jitted code only")
 
 
-@overload(sqrt, jit_options=_INLINE)
-def _sqrt(x):
-    if x == f32x8:
-        return lambda x: _sqrt_lanes(x)
-    if x == types.float32:
-        return lambda x: np.float32(math.sqrt(x))
-    return None
+def _is_float32(t):
+    return t == types.float32
 
 
-@overload(floor, jit_options=_INLINE)
-def _floor(x):
-    if x == f32x8:
-        return lambda x: _floor_lanes(x)
-    if x == types.float32:
-        return lambda x: np.floor(x)
-    return None
+_lanes_or_scalar(sqrt, f32x8, lambda x: _sqrt_lanes(x), _is_float32, lambda x: np.float32(math.sqrt(x)))
+_lanes_or_scalar(floor, f32x8, lambda x: _floor_lanes(x), _is_float32, lambda x: np.floor(x))
 
 
 __all__ = ["mask8", "select", "any_", "all_", "not_", "lane_true", "sqrt", "floor"]
