@@ -86,10 +86,11 @@ def _atomic_write(path: Path, write) -> Path:
     return path
 
 
-def png_bytes(image: np.ndarray, info: dict | None = None) -> bytes:
+def png_bytes(image: np.ndarray, info: dict | None = None, compress_level: int = 6) -> bytes:
     """An (h, w, 3|4) uint8 image (row 0 = top) as PNG, with no time chunk. With ``info``
     (refrender.provenance.provenance(...)), one tEXt chunk, keyword "refrender", holds it as
-    JSON with sorted keys: how to reproduce the image. The bytes depend only on the inputs."""
+    JSON with sorted keys: how to reproduce the image. The bytes depend only on the inputs
+    (and the zlib level: every file refrender writes uses 6)."""
     options = {}
     if info is not None:
         from PIL.PngImagePlugin import PngInfo
@@ -98,7 +99,7 @@ def png_bytes(image: np.ndarray, info: dict | None = None) -> bytes:
         text.add_text("refrender", json.dumps(info, sort_keys=True, separators=(",", ":")))
         options["pnginfo"] = text
     buffer = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image)).save(buffer, format="PNG", compress_level=6, **options)
+    Image.fromarray(np.ascontiguousarray(image)).save(buffer, format="PNG", compress_level=compress_level, **options)
     return buffer.getvalue()
 
 

@@ -11,17 +11,15 @@ Only the files of STATIC are served, by exact name, so no path reaches the file 
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import threading
 from importlib import resources
 from urllib.parse import parse_qs, urlsplit
 
-from PIL import Image
-
 from refrender.errors import UserError, one_line
 from refrender.scene.config import BY_NAME
+from refrender.scene.output import png_bytes
 
 STATIC = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js", "text/javascript; charset=utf-8"),
           "/style.css": ("style.css", "text/css; charset=utf-8")}
@@ -40,12 +38,10 @@ class HttpError(Exception):
         self.status = status
 
 
-def png(image, level: int = 0) -> bytes:
-    """PNG bytes, stored without zlib compression (level 0): half the time of level 1, and the
+def png(image) -> bytes:
+    """The app's PNGs: stored without zlib compression (level 0), half the time of level 1; the
     page is on loopback, where bytes are cheap and time is not."""
-    buf = io.BytesIO()
-    Image.fromarray(image).save(buf, format="PNG", compress_level=level)
-    return buf.getvalue()
+    return png_bytes(image, compress_level=0)
 
 
 class App:
