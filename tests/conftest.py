@@ -4,6 +4,9 @@ REFRENDER_REQUIRE_LLVMPIPE=1 (set by .ci/run) turns the llvmpipe cross-check's
 skip into a failure, so CI cannot pass without having compared against real OpenGL;
 REFRENDER_REQUIRE_BROWSER=1 does the same for the tests of HTML pages in a real
 browser (tests/browser.py: the browser, browser_page fixtures).
+
+``--golden-dask SPEC`` (or REFRENDER_GOLDEN_DASK=SPEC) renders the scene's golden cases
+as tasks on Dask, local:N or tcp://HOST:PORT (tests/scene/test_scene_golden.py).
 """
 
 import os
@@ -22,6 +25,22 @@ for folder in (ROOT / "tools", ROOT / "tests"):
         sys.path.insert(0, str(folder))
 
 REQUIRE_LLVMPIPE = os.environ.get("REFRENDER_REQUIRE_LLVMPIPE") == "1"
+
+
+def pytest_addoption(parser):
+    parser.addoption("--golden-dask", default=os.environ.get("REFRENDER_GOLDEN_DASK") or None, metavar="SPEC",
+                     help="render the scene's golden cases as tasks on Dask: local:N worker processes or a "
+                          "scheduler's tcp://HOST:PORT (docs/distributed.md); default: in this process")
+
+
+def pytest_configure(config):
+    from refrender.distributed.executor import check_spec
+    from refrender.errors import UserError
+
+    try:
+        check_spec(config.getoption("golden_dask"), "--golden-dask")
+    except UserError as exc:
+        raise pytest.UsageError(str(exc)) from None
 
 
 @pytest.fixture(scope="session")

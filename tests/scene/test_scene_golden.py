@@ -1,74 +1,56 @@
 """Golden images of every pass and of whole frames (issue 4 deliverable 5).
 
-Small sizes keep the suite fast; the comparison is exact (decoded pixels and
-float arrays bit for bit). Regenerate with REFRENDER_UPDATE_GOLDENS (docs/golden.md)
-and review every changed image.
+The cases are refrender.scene.golden_cases.suite_cases(48): the G-buffer's attachments,
+each final-pass term, each animated object and whole frames. Small sizes keep the suite
+fast; the comparison is exact (decoded pixels and float arrays bit for bit). Regenerate
+with REFRENDER_UPDATE_GOLDENS (docs/golden.md) and review every changed image.
+
+With ``--golden-dask SPEC`` (local:N or tcp://HOST:PORT; or REFRENDER_GOLDEN_DASK) the
+cases are rendered as tasks on Dask (refrender.distributed.goldens) and checked here.
 """
 
 import numpy as np
 import pytest
 
-from refrender.scene.shaders import final as SF
-from refrender.scene.output import cube_cross
+from refrender.scene.golden_cases import ANIMATED, case_params, render_case, suite_cases
+
 GOLDEN_SIZE = 48  # as tests/scene/conftest.py
-
-CAMERAS = [(0.0, -15.0), (120.0, 30.0)]
-FRAMES = [0, 30]
+CASES = suite_cases(GOLDEN_SIZE)
 
 
-def _params(scene, **kw):
-    """How to reproduce the case: the full effective config and every render parameter
-    (Scene(Config(**config)).render(size=..., frame=..., yaw=..., pitch=..., ...))."""
-    from refrender.provenance import config_dict
+@pytest.fixture(scope="session")
+def dask_renders(request):
+    """{case id: outputs} rendered on the executor of --golden-dask, or None (render here)."""
+    spec = request.config.getoption("golden_dask")
+    if spec is None:
+        return None
+    from refrender.distributed.executor import open_executor
+    from refrender.distributed.goldens import render_goldens
+    from refrender.scene.config import load_config
 
-    return {"size": GOLDEN_SIZE, "config": config_dict(scene.cfg), "config_digest": scene.cfg.digest(), **kw}
-
-
-def test_gbuffer_attachments(golden, small_scene):
-    a = small_scene.gbuffer().arrays()
-    golden.check(golden.case_id("gbuffer", "color", size=GOLDEN_SIZE), image=cube_cross(a["color"]),
-                 params=_params(small_scene))
-    golden.check(golden.case_id("gbuffer", "normal", size=GOLDEN_SIZE), image=cube_cross(a["normal"]),
-                 params=_params(small_scene))
-    golden.check(golden.case_id("gbuffer", "position-depth", size=GOLDEN_SIZE),
-                 arrays={"position": a["position"], "depth": a["depth"]}, params=_params(small_scene))
+    with open_executor(spec) as executor:
+        return render_goldens(executor, load_config().replace(winSize=GOLDEN_SIZE), CASES)
 
 
-# (name, terms, camera): each term of the final pass alone; the surface needs an upward view
-FINAL_TERMS = [
-    ("albedo", 0, (0.0, -15.0)),
-    ("lit", SF.LIGHT, (0.0, -15.0)),
-    ("caustics", SF.LIGHT | SF.CAUSTICS, (0.0, -15.0)),
-    ("surface", SF.SURFACE, (0.0, 40.0)),
-    ("fog", SF.LIGHT | SF.FOG, (0.0, -15.0)),
-]
+@pytest.mark.parametrize("case", CASES, ids=[c.id.replace("/", ":") for c in CASES])
+def test_golden_case(golden, request, dask_renders, case):
+    from refrender.scene.config import load_config
+
+    if dask_renders is None:
+        out = render_case(request.getfixturevalue("small_scene"), case)
+    else:
+        out = dask_renders[case.id]
+    cfg = load_config().replace(winSize=GOLDEN_SIZE)
+    golden.check(case.id, image=out["image"], arrays=out["arrays"], params=case_params(cfg, case))
 
 
-@pytest.mark.parametrize("name,terms,camera", FINAL_TERMS, ids=[t[0] for t in FINAL_TERMS])
-def test_final_pass_terms(golden, small_scene, name, terms, camera):
-    yaw, pitch = camera
-    img = small_scene.render(frame=10, yaw=yaw, pitch=pitch, terms=terms, objects=())
-    golden.check(golden.case_id("final", name, frame=10, yaw=int(yaw), pitch=int(pitch), size=GOLDEN_SIZE),
-                 image=img, params=_params(small_scene, frame=10, yaw=yaw, pitch=pitch, terms=terms))
+def test_suite_names_every_golden():
+    """The cases are the manifest's (a case the suite lost would only warn as unused)."""
+    import json
+    from pathlib import Path
 
-
-ANIMATED = [("rays", (0.0, 40.0)), ("bubbles", (0.0, -10.0)), ("seaweed", (0.0, -20.0))]
-
-
-@pytest.mark.parametrize("obj,camera", ANIMATED, ids=[a[0] for a in ANIMATED])
-def test_animated_objects(golden, small_scene, obj, camera):
-    yaw, pitch = camera
-    img = small_scene.render(frame=10, yaw=yaw, pitch=pitch, objects=(obj,))
-    golden.check(golden.case_id("animated", obj, frame=10, yaw=int(yaw), pitch=int(pitch), size=GOLDEN_SIZE),
-                 image=img, params=_params(small_scene, frame=10, yaw=yaw, pitch=pitch, objects=obj))
-
-
-@pytest.mark.parametrize("frame", FRAMES)
-@pytest.mark.parametrize("yaw,pitch", CAMERAS)
-def test_full_frames(golden, small_scene, frame, yaw, pitch):
-    img = small_scene.render(frame=frame, yaw=yaw, pitch=pitch)
-    golden.check(golden.case_id("frame", frame=frame, yaw=int(yaw), pitch=int(pitch), size=GOLDEN_SIZE),
-                 image=img, params=_params(small_scene, frame=frame, yaw=yaw, pitch=pitch))
+    manifest = json.loads((Path(__file__).parents[1] / "golden" / "manifest.json").read_text(encoding="utf-8"))
+    assert sorted(c.id for c in CASES) == sorted(manifest["cases"])
 
 
 def test_animated_objects_change_the_image(small_scene):

@@ -1,0 +1,106 @@
+"""The scene's golden suite as data: which cases tests/golden holds and how each is rendered.
+
+One ``GoldenCase`` per golden: the G-buffer's attachments (cube crosses, and the position
+and depth arrays), each final-pass term alone, each animated object over the final pass,
+and whole frames at two cameras and two frames. ``render_case(scene, case)`` gives what
+``golden.check`` takes (image and arrays); ``case_params(cfg, case)`` the params the
+manifest records, enough to reproduce the case by hand:
+
+    Scene(Config(**params["config"])).render(size=..., frame=..., yaw=..., pitch=..., terms=...)
+
+tests/scene/test_scene_golden.py checks every case of ``suite_cases(48)``, in this process
+or, with ``--golden-dask SPEC``, rendered as tasks on the executor
+(refrender.distributed.goldens): the same function renders a case either way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from refrender.golden.store import make_case_id
+from refrender.port import layout
+from refrender.scene.shaders import final as SF
+
+GBUFFER_VIEWS = ("color", "normal", "position-depth")
+# (term, camera): each term of the final pass alone (its `terms` bits as the exchange layout's
+# final/<term> stages have them); the surface needs an upward view.
+FINAL_TERMS = (("albedo", (0.0, -15.0)), ("lit", (0.0, -15.0)), ("caustics", (0.0, -15.0)),
+               ("surface", (0.0, 40.0)), ("fog", (0.0, -15.0)))
+# (object, camera): each animated object over the final pass, where it shows.
+ANIMATED = (("rays", (0.0, 40.0)), ("bubbles", (0.0, -10.0)), ("seaweed", (0.0, -20.0)))
+FRAME_NUMBERS = (0, 30)
+FRAME_CAMERAS = ((0.0, -15.0), (120.0, 30.0))
+TERMS_FRAME = 10  # the frame of the final-term and animated-object cases
+
+
+@dataclass(frozen=True)
+class GoldenCase:
+    """One golden: suite "gbuffer", "final", "animated" or "frame"; name is the G-buffer view,
+    the term or the object (None for frames)."""
+
+    suite: str
+    name: str | None
+    size: int
+    frame: int = 0
+    yaw: float = 0.0
+    pitch: float = 0.0
+    terms: int = SF.ALL_TERMS
+
+    @property
+    def id(self) -> str:
+        """The manifest's case id, e.g. final/lit__frame-10__yaw-0__pitch--15__size-48."""
+        if self.suite == "gbuffer":
+            return make_case_id("gbuffer", self.name, size=self.size)
+        return make_case_id(self.suite, self.name, frame=self.frame, yaw=int(self.yaw), pitch=int(self.pitch),
+                            size=self.size)
+
+    @property
+    def objects(self) -> tuple:
+        """The animated objects drawn over the final pass."""
+        if self.suite == "frame":
+            from refrender.scene.frame.passes import ANIMATED_OBJECTS
+
+            return ANIMATED_OBJECTS
+        return (self.name,) if self.suite == "animated" else ()
+
+
+def suite_cases(size: int) -> list[GoldenCase]:
+    """Every case of the scene's golden suite at one size, in the suite's order."""
+    cases = [GoldenCase("gbuffer", view, size) for view in GBUFFER_VIEWS]
+    cases += [GoldenCase("final", name, size, TERMS_FRAME, yaw, pitch, layout.FINAL_TERMS[name])
+              for name, (yaw, pitch) in FINAL_TERMS]
+    cases += [GoldenCase("animated", obj, size, TERMS_FRAME, yaw, pitch) for obj, (yaw, pitch) in ANIMATED]
+    cases += [GoldenCase("frame", None, size, frame, yaw, pitch)
+              for yaw, pitch in FRAME_CAMERAS for frame in FRAME_NUMBERS]
+    return cases
+
+
+def render_case(scene, case: GoldenCase) -> dict:
+    """{"image": RGBA8 row 0 = top, or None; "arrays": {name: array}} of one case, rendered by
+    a Scene whose config has winSize == case.size."""
+    from refrender.scene.output import cube_cross
+
+    if scene.cfg.winSize != case.size:
+        raise ValueError(f"golden case {case.id}: the Scene renders {scene.cfg.winSize} px, the case {case.size}")
+    if case.suite == "gbuffer":
+        a = scene.gbuffer().arrays()
+        if case.name == "position-depth":
+            return {"image": None, "arrays": {"position": a["position"], "depth": a["depth"]}}
+        return {"image": cube_cross(a[case.name]), "arrays": {}}
+    image = scene.render(frame=case.frame, yaw=case.yaw, pitch=case.pitch, terms=case.terms, objects=case.objects)
+    return {"image": image, "arrays": {}}
+
+
+def case_params(cfg, case: GoldenCase) -> dict:
+    """The manifest's params of a case: the full effective config and every render parameter."""
+    from refrender.provenance import config_dict
+
+    params = {"size": case.size, "config": config_dict(cfg), "config_digest": cfg.digest()}
+    if case.suite == "gbuffer":
+        return params
+    params.update(frame=case.frame, yaw=case.yaw, pitch=case.pitch)
+    if case.suite == "final":
+        params["terms"] = case.terms
+    elif case.suite == "animated":
+        params["objects"] = case.name
+    return params
