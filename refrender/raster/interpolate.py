@@ -14,7 +14,7 @@ with llvmpipe's vertex order (v0, v1, v2) (rasterize.plane_order) and its groupi
 of the products, each operation rounded to float32 (no FMA in the set-up),
 
 and is evaluated at pixel (x, y) as fma(dady, y, fma(dadx, x, a00)) (llvmpipe's
-fmuladd, fused on FMA CPUs: emulated exactly here, see fma32).
+fmuladd, fused on FMA CPUs: llvm.fma here, see fma32).
 - z_w and noperspective outputs use the plane directly (eq. 14.10, linear in window space);
 - smooth outputs use the plane of a / w_c and are multiplied by 1 / (1/w_c)
   interpolated (eq. 14.9): a = plane(a/w)(x, y) * (1 / plane(1/w)(x, y));
@@ -23,7 +23,8 @@ fmuladd, fused on FMA CPUs: emulated exactly here, see fma32).
 """
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
@@ -32,14 +33,21 @@ SMOOTH = 0
 FLAT = 1
 
 
+@intrinsic
+def _llvm_fma_f32(typingctx, a, b, c):
+    """LLVM's llvm.fma.f32: always fused, one rounding (the FMA instruction, or libm's fmaf on
+    a CPU without one), and vectorised by LLVM in the span loops."""
+    sig = types.float32(types.float32, types.float32, types.float32)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+    return sig, codegen
+
+
 @njit(cache=True, error_model="numpy")
 def fma32(a, b, c):
-    """a * b + c with one rounding to float32 (a fused multiply-add).
-
-    The float32 product is exact in float64, so only the sum rounds: first to
-    float64, then to float32. That double rounding can differ from a true FMA only
-    when the float64 sum lands exactly half-way between two float32 values."""
-    return np.float32(np.float64(a) * np.float64(b) + np.float64(c))
+    """a * b + c with one rounding to float32 (a fused multiply-add, IEEE 754 fusedMultiplyAdd)."""
+    return _llvm_fma_f32(np.float32(a), np.float32(b), np.float32(c))
 
 
 @njit(cache=True, error_model="numpy")

@@ -104,3 +104,45 @@ def test_fan_provoking_vertex():
     first = flat_colours(gl.TRIANGLE_FAN, fan, gl.FIRST_VERTEX_CONVENTION)
     assert last[1, 6] == 2 and last[6, 1] == 3           # tri 0 is below the diagonal
     assert first[1, 6] == 1 and first[6, 1] == 2
+
+
+def _round_to_float32(x) -> np.float32:
+    """IEEE 754 round-to-nearest-even of an exact Fraction to float32 (normal range only),
+    from its integer significand: independent of numpy's and the FPU's rounding."""
+    from fractions import Fraction
+
+    if x == 0:
+        return np.float32(0.0)
+    sign, x = (-1 if x < 0 else 1), abs(x)
+    e = x.numerator.bit_length() - x.denominator.bit_length()
+    while Fraction(2) ** e > x:
+        e -= 1
+    while Fraction(2) ** (e + 1) <= x:
+        e += 1
+    scaled = x / Fraction(2) ** (e - 23)           # in [2^23, 2^24)
+    m, rest = divmod(scaled.numerator, scaled.denominator)
+    twice = 2 * rest
+    if twice > scaled.denominator or (twice == scaled.denominator and m % 2 == 1):
+        m += 1
+    return np.float32(sign * m * 2.0 ** (e - 23))
+
+
+def test_fma32_rounds_once():
+    """interpolate.fma32 is IEEE fusedMultiplyAdd: a*b + c exact, then one rounding to float32
+    (the plane evaluation's llvm.fmuladd on FMA CPUs). The first case is where a float64 sum
+    rounded again to float32 is off by one ulp: a*b + c lies just above a float32 half-way
+    point whose even neighbour is below."""
+    from fractions import Fraction
+
+    from refrender.raster.interpolate import fma32
+
+    f32 = np.float32
+    hard = (f32(1 + 2.0 ** -23), f32(-(2.0 ** -24) * (1 - 2.0 ** -23)), f32(1 + 3 * 2.0 ** -23))
+    assert f32(np.float64(hard[0]) * np.float64(hard[1]) + np.float64(hard[2])) == f32(1 + 2.0 ** -22)
+    rng = np.random.default_rng(20261216)
+    cases = [hard] + [tuple(f32(v) for v in rng.normal(0, 1, 3) * 10.0 ** rng.integers(-3, 4, 3))
+                      for _ in range(2000)]
+    for a, b, c in cases:
+        exact = Fraction(float(a)) * Fraction(float(b)) + Fraction(float(c))
+        assert fma32(a, b, c) == _round_to_float32(exact), (a, b, c)
+    assert fma32(*hard) == hard[2]
