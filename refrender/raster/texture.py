@@ -141,7 +141,17 @@ class Texture:
 
         Without derivatives we cannot tell minification from magnification, so different plain
         min and mag filters are not emulated and raise here (set both to the same filter).
+        The handle is made again only when the storage array or a parameter has changed (a
+        draw asks for every texture's handle, and making one costs more than small draws).
         """
+        state = (self.storage, self.min_filter, self.mag_filter, self.wrap_s, self.wrap_t, self.wrap_r,
+                 self.border_color)
+        made = getattr(self, "_made", None)
+        if made is None or made[0][0] is not state[0] or made[0][1:] != state[1:]:
+            made = self._made = (state, self._new_handle())
+        return made[1]
+
+    def _new_handle(self):
         if not self.complete:
             filt = sampling.FILTER_INCOMPLETE
         elif self.min_filter != self.mag_filter:

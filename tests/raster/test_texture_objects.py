@@ -40,6 +40,27 @@ def test_upload_rows_bottom_up_and_one_channel_without_last_axis():
     assert cube.storage[3].min() == 9 and cube.storage[2].max() == 0
 
 
+def test_handle_follows_every_parameter_and_the_storage():
+    """A handle made again after glTexParameter or a new storage array samples with the new state
+    (Texture.handle keeps the last one only while nothing has changed)."""
+    tex = gl.Texture(gl.TEXTURE_2D, 2, 1, data=np.array([[[0, 0, 0, 255], [255, 255, 255, 255]]], np.uint8))
+    tex.set_parameters(min_filter=gl.NEAREST, mag_filter=gl.NEAREST)
+    assert tex.handle() is tex.handle()
+    assert gl.sample(tex, [[1.2, 0.5]])[0, 0] == 0.0                       # REPEAT: s = 0.2, texel 0
+    tex.set_parameters(wrap_s=gl.CLAMP_TO_EDGE)
+    assert gl.sample(tex, [[1.2, 0.5]])[0, 0] == 1.0                       # clamped to texel 1
+    tex.set_parameters(wrap_s=gl.CLAMP_TO_BORDER, border_color=(0.0, 0.0, 0.0, 0.0))
+    first = tex.handle()
+    tex.set_parameters(border_color=(0.2, 0.4, 0.6, 0.8))
+    assert tex.handle() is not first
+    assert np.allclose(gl.sample(tex, [[1.7, 0.5]])[0], (0.2, 0.4, 0.6, 0.8))  # border
+    tex.set_parameters(min_filter=gl.LINEAR, mag_filter=gl.LINEAR, wrap_s=gl.REPEAT)
+    assert 0.0 < gl.sample(tex, [[0.5, 0.5]])[0, 0] < 1.0                # LINEAR: between the texels
+    tex.storage = np.full_like(tex.storage, 51)                          # another array altogether
+    assert tex.handle().address == tex.storage.ctypes.data
+    assert gl.sample(tex, [[0.5, 0.5]])[0, 0] == np.float32(51) * np.float32(1.0 / 255.0)
+
+
 def test_rendering_into_storage_is_seen_by_sampling():
     """A handle reads `storage` itself: writing a face through the (h, w, 4) view that a framebuffer
     attachment gets (§9.2.8) changes what later lookups return, even with a handle made before."""
