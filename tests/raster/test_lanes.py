@@ -4,7 +4,6 @@ path's, which the rest of the suite checks against the spec and against llvmpipe
 tests establish is that the SIMD form is the same function, bit for bit, including NaN,
 infinities, signed zeros, every texture path and the pipeline around the shader."""
 
-import numba
 import numpy as np
 import pytest
 from numba import njit
