@@ -22,7 +22,7 @@ from refrender.raster.engine.threads import parallel_chunks
 from refrender.raster.fragment_ops import fragment_ops
 from refrender.raster.geometry import run_geometry
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
-from refrender.raster.tiles import (TRACE_RECORD, Bins, RenderTargets, SetUpTriangles, TileVariant, interpolate_span,
+from refrender.raster.tiles import (TRACE_RECORD, Bins, RenderTargets, SetUpTriangles, TileVariant, interpolate_batch,
                                    shade_tiles)
 from refrender.raster.vertex import as_attribs, as_uniforms, fetch_indices, shade_vertices
 
@@ -178,8 +178,8 @@ def _trace_rows(buf, src2, prim_id, instance, planes, interp):
 
 
 def _inputs_at(pl, interp, x, y) -> tuple:
-    """(z_w, 1/w_c, inputs...) of triangle planes `pl` at pixel (x, y) (tiles.interpolate_span)."""
+    """(z_w, 1/w_c, inputs...) of triangle planes `pl` at pixel (x, y) (tiles.interpolate_batch)."""
     rows = np.zeros((3, 1), np.float32)
     inputs = np.zeros((pl.shape[0] - 2, 1), np.float32)
-    interpolate_span(pl, interp, x, 1, np.float32(y), rows[0], rows[1], rows[2], inputs)
+    interpolate_batch(pl, interp, 1, np.array([[x], [y]], np.float32), rows[0], rows[1], rows[2], inputs)
     return (float(rows[0, 0]), float(rows[1, 0]), *(float(v) for v in inputs[:, 0]))

@@ -6,22 +6,27 @@ Tiles (64x64) are independent, so chunks of them run on several threads
 each pixel sees its fragments in primitive order and the bytes do not depend on the
 thread count (§2.1, §17).
 
-For each row of a triangle's bounding box the covered span is solved exactly from the
-three integer edge functions, then handled in named steps, one spec rule each:
+A triangle's covered pixels in a tile are found row by row, each row's span solved
+exactly from the three integer edge functions (covered_span), and packed in that
+order into batches of up to BATCH fragments (pack_fragments). A batch holds pixels of
+one triangle only, so each pixel occurs at most once in it, and it is handled in named
+steps, one spec rule each:
 
-    interpolate_span   eq. 14.9 / 14.10 for every input of the span
-    depth_test_span    §17.3.6 against the stored depth (before the shader, see below)
+    interpolate_batch  eq. 14.9 / 14.10 for every input of the batch
+    depth_test_batch   §17.3.6 against the stored depth (before the shader, see below)
     (shading)          the fragment shader, one fragment at a time or eight (lanes)
-    depth_write_span   §17.3.6's write for the fragments the shader kept
-    write_unorm8_span  eq. 2.3 and §17.3.8 (8-bit integer blending) per UNORM8 target
-    write_float_span   unclamped float targets (§17.3.8 in float32)
+    depth_write_batch  §17.3.6's write for the fragments the shader kept
+    write_unorm8_batch eq. 2.3 and §17.3.8 (8-bit integer blending) per UNORM8 target
+    write_float_batch  unclamped float targets (§17.3.8 in float32)
 
 Depth is tested before the fragment shader runs and written after it keeps the
 fragment. Shaders have no side effects and cannot write gl_FragDepth here, so this
 gives exactly the late-test result of §17.3.6 (the "as if" rule), only faster. Each
-pixel occurs once in a span, so doing a span step by step keeps GL's per-pixel order.
+pixel occurs once in a batch, so doing a batch step by step keeps GL's per-pixel
+order. Packing whole rows of a small triangle together (instead of shading row by row)
+fills the eight lanes of a group: the seaweed's rows are 17 pixels long on average.
 
-The steps are inlined into the kernel (numba IR inlining: no call, and the arrays they
+The steps are inlined into the kernel (LLVM inlining: no call, and the arrays they
 take are borrowed views, engine/borrow.py, so no reference counting). The kernel is
 specialised per program by engine/specialize.bind with the compile-time key LANES and
 DEPTH_FORMAT (the variant key, as llvmpipe's lp_fragment_shader_variant_key), whose
@@ -46,8 +51,9 @@ F1 = np.float32(1.0)
 F05 = np.float32(0.5)
 TRACE_RECORD = 8       # floats per traced fragment
 NARROW = 24            # rows narrower than this are walked, wider ones solved
+BATCH = 128            # fragments shaded together (a multiple of the lanes' WIDTH)
 TRACE_DEPTH_FAIL, TRACE_DISCARDED, TRACE_WRITTEN = 0, 1, 2
-KEPT, DEPTH_FAILED, DISCARDED = 1, 0, 2          # a fragment's fate in the span's keep row
+KEPT, DEPTH_FAILED, DISCARDED = 1, 0, 2          # a fragment's fate in the batch's keep row
 
 # The variant key's defaults (engine/specialize.bind writes the program's values).
 LANES = False          # True: the shader runs on eight fragments at once (engine/lanes.py)
@@ -143,15 +149,39 @@ def covered_span(e0, e1, e2, y, x_lo, x_hi):
     return edge_span(e2[0], r2, e2[3], lo, hi)
 
 
-# --- the steps of a span ---------------------------------------------------------------------
+@njit(cache=True, error_model="numpy", forceinline=True)
+def pack_fragments(e0, e1, e2, x_lo, x_hi, y_hi, y, x, x_end, frag_x, frag_y, frag_xy):
+    """The next covered pixels of a triangle in a tile, up to BATCH of them, into frag_x and
+    frag_y (and as float32 into frag_xy's two rows), row by row from the bottom. (y, x, x_end) is
+    where the last call stopped: the pixels x..x_end of row y are covered and not packed yet.
+    Returns (n, y, x, x_end)."""
+    n = 0
+    while n < BATCH:
+        if x > x_end:                    # row y is packed: the next row's span
+            y += 1
+            if y > y_hi:
+                break
+            x, x_end = covered_span(e0, e1, e2, y, x_lo, x_hi)
+            continue
+        m = min(x_end - x + 1, BATCH - n)
+        fy = np.float32(y)
+        for i in range(m):
+            frag_x[n + i], frag_y[n + i] = x + i, y
+            frag_xy[0, n + i], frag_xy[1, n + i] = np.float32(x + i), fy
+        n += m
+        x += m
+    return n, y, x, x_end
+
+
+# --- the steps of a batch --------------------------------------------------------------------
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def interpolate_span(pl, interp, lo, n_span, fy, z_row, oow_row, w_row, in_row):
-    """z_w (eq. 14.10), 1/w_c and every fragment input of the span: noperspective and z from
-    their planes, smooth ones as plane(a/w) * (1 / plane(1/w)) (eq. 14.9), flat constant.
-    Simple loops that LLVM vectorizes."""
-    for i in range(n_span):
-        fx = np.float32(lo + i)
+def interpolate_batch(pl, interp, n, frag_xy, z_row, oow_row, w_row, in_row):
+    """z_w (eq. 14.10), 1/w_c and every fragment input at the pixels frag_xy (x row, y row):
+    noperspective and z from their planes, smooth ones as plane(a/w) * (1 / plane(1/w))
+    (eq. 14.9), flat constant. Simple loops that LLVM vectorizes."""
+    for i in range(n):
+        fx, fy = frag_xy[0, i], frag_xy[1, i]
         z_row[i] = evaluate(pl[0, 0], pl[0, 1], pl[0, 2], fx, fy)
         oow = evaluate(pl[1, 0], pl[1, 1], pl[1, 2], fx, fy)
         oow_row[i] = oow
@@ -160,84 +190,96 @@ def interpolate_span(pl, interp, lo, n_span, fy, z_row, oow_row, w_row, in_row):
         q = interp[c]
         p0, p1, p2 = pl[2 + c, 0], pl[2 + c, 1], pl[2 + c, 2]
         if q == FLAT:
-            for i in range(n_span):
+            for i in range(n):
                 in_row[c, i] = p0
         elif q == SMOOTH:
-            for i in range(n_span):
-                in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy) * w_row[i]
+            for i in range(n):
+                in_row[c, i] = evaluate(p0, p1, p2, frag_xy[0, i], frag_xy[1, i]) * w_row[i]
         else:
-            for i in range(n_span):
-                in_row[c, i] = evaluate(p0, p1, p2, np.float32(lo + i), fy)
+            for i in range(n):
+                in_row[c, i] = evaluate(p0, p1, p2, frag_xy[0, i], frag_xy[1, i])
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def depth_test_span(depth_format, depth_func, depth24, depthf, y, lo, n_span, z_row, z24_row, zf_row,
-                    keep_row):
+def depth_test_batch(depth_format, depth_func, depth24, depthf, n, frag_x, frag_y, z_row, z24_row, zf_row,
+                     keep_row):
     """§17.3.6: keep_row[i] = KEPT where the fragment's depth passes against the stored one, else
     DEPTH_FAILED. The depth is converted once, as stored (DEPTH24: RNE(clamp(z) * (2^24 - 1))
-    into z24_row; DEPTH32F: clamp(z) into zf_row), and depth_write_span writes that value.
+    into z24_row; DEPTH32F: clamp(z) into zf_row), and depth_write_batch writes that value.
     Without a depth test every fragment is kept."""
-    for i in range(n_span):
+    for i in range(n):
         keep_row[i] = KEPT
         if depth_format == C.DEPTH_COMPONENT24:
             z24_row[i] = depth_to_unorm24(clamp01(z_row[i]))
-            if not depth_passes(depth_func, z24_row[i], depth24[y, lo + i]):
+            if not depth_passes(depth_func, z24_row[i], depth24[frag_y[i], frag_x[i]]):
                 keep_row[i] = DEPTH_FAILED
         elif depth_format == C.DEPTH_COMPONENT32F:
             zf_row[i] = clamp01(z_row[i])
-            if not depth_passes(depth_func, zf_row[i], depthf[y, lo + i]):
+            if not depth_passes(depth_func, zf_row[i], depthf[frag_y[i], frag_x[i]]):
                 keep_row[i] = DEPTH_FAILED
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def depth_write_span(depth_format, depth_mask, depth24, depthf, y, lo, n_span, z24_row, zf_row, keep_row):
-    """§17.3.6: the kept fragments' depths (as depth_test_span converted them) go to the buffer
+def depth_write_batch(depth_format, depth_mask, depth24, depthf, n, frag_x, frag_y, z24_row, zf_row, keep_row):
+    """§17.3.6: the kept fragments' depths (as depth_test_batch converted them) go to the buffer
     when depth writes are on (and the test is on: DEPTH_FORMAT is 0 without a test)."""
     if not depth_mask:
         return
-    for i in range(n_span):
+    for i in range(n):
         if keep_row[i] == KEPT:
             if depth_format == C.DEPTH_COMPONENT24:
-                depth24[y, lo + i] = z24_row[i]
+                depth24[frag_y[i], frag_x[i]] = z24_row[i]
             elif depth_format == C.DEPTH_COMPONENT32F:
-                depthf[y, lo + i] = zf_row[i]
+                depthf[frag_y[i], frag_x[i]] = zf_row[i]
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def write_unorm8_span(target, o, blending, ops, y, lo, n_span, out_row, keep_row):
-    """A UNORM8 target: eq. 2.3's conversion, then §17.3.8 blending in 8-bit integers
-    (fragment_ops.blend_unorm8) when blending is on for it."""
+def blend_unorm8_batch(target, o, equation, src_f, dst_f, n, frag_x, frag_y, out_row, keep_row):
+    """§17.3.8 in 8-bit integers (fragment_ops.blend_unorm8) for the kept fragments."""
     nc = target.shape[2]
-    if not blending:
-        for j in range(n_span):
-            if keep_row[j] == KEPT:
-                for c in range(nc):
-                    target[y, lo + j, c] = float_to_unorm8(out_row[o, c, j])
-        return
-    for j in range(n_span):
+    for j in range(n):
         if keep_row[j] == KEPT:
-            x = lo + j
+            x, y = frag_x[j], frag_y[j]
             s_a = np.int64(float_to_unorm8(out_row[o, 3, j]))
             d_a = np.int64(target[y, x, 3]) if nc == 4 else np.int64(255)
             for c in range(nc):
                 s_c = np.int64(float_to_unorm8(out_row[o, c, j]))
-                target[y, x, c] = blend_unorm8(ops.blend_equation, ops.blend_src, ops.blend_dst, s_c, s_a,
-                                               np.int64(target[y, x, c]), d_a)
+                target[y, x, c] = blend_unorm8(equation, src_f, dst_f, s_c, s_a, np.int64(target[y, x, c]), d_a)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def write_float_span(target, o, blending, ops, y, lo, n_span, out_row, keep_row):
+def write_unorm8_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, keep_row):
+    """A UNORM8 target: eq. 2.3's conversion, then §17.3.8 blending in 8-bit integers
+    (fragment_ops.blend_unorm8) when blending is on for it."""
+    nc = target.shape[2]
+    if not blending:
+        for j in range(n):
+            if keep_row[j] == KEPT:
+                for c in range(nc):
+                    target[frag_y[j], frag_x[j], c] = float_to_unorm8(out_row[o, c, j])
+    elif ops.blend_equation == C.FUNC_ADD and ops.blend_src == C.SRC_ALPHA and ops.blend_dst == C.ONE_MINUS_SRC_ALPHA:
+        # the scene's blend function (and GL's usual one) passed as constants: LLVM folds table
+        # 17.2's choice of factors out of the loop. The same function on the same integers.
+        blend_unorm8_batch(target, o, C.FUNC_ADD, C.SRC_ALPHA, C.ONE_MINUS_SRC_ALPHA, n, frag_x, frag_y, out_row,
+                           keep_row)
+    else:
+        blend_unorm8_batch(target, o, ops.blend_equation, ops.blend_src, ops.blend_dst, n, frag_x, frag_y, out_row,
+                           keep_row)
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def write_float_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, keep_row):
     """A float target: the output unclamped, or §17.3.8 blending in float32."""
     nc = target.shape[2]
     if not blending:
-        for j in range(n_span):
+        for j in range(n):
             if keep_row[j] == KEPT:
                 for c in range(nc):
-                    target[y, lo + j, c] = out_row[o, c, j]
+                    target[frag_y[j], frag_x[j], c] = out_row[o, c, j]
         return
-    for j in range(n_span):
+    for j in range(n):
         if keep_row[j] == KEPT:
-            x = lo + j
+            x, y = frag_x[j], frag_y[j]
             s_a = out_row[o, 3, j]
             d_a = target[y, x, 3] if nc == 4 else F1
             for c in range(nc):
@@ -258,17 +300,21 @@ def trace_record(trace, t, z, result, r, g, b, a):
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def trace_span(trace, t, y, lo, n_span, z_row, out_row, keep_row):
-    """The pixel trace (docs/semantics.md): the traced pixel's fragment of this span, if any."""
-    i = np.int64(trace[0]) - lo
-    if np.int64(trace[1]) != y or i < 0 or i >= n_span:
+def trace_batch(trace, t, n, frag_x, frag_y, z_row, out_row, keep_row):
+    """The pixel trace (docs/semantics.md): the traced pixel's fragment of this batch, if any."""
+    tx, ty = np.int64(trace[0]), np.int64(trace[1])
+    if ty < 0:
         return
-    if keep_row[i] == KEPT:
-        trace_record(trace, t, z_row[i], TRACE_WRITTEN, out_row[0, 0, i], out_row[0, 1, i], out_row[0, 2, i],
-                     out_row[0, 3, i])
-    else:
-        result = TRACE_DEPTH_FAIL if keep_row[i] == DEPTH_FAILED else TRACE_DISCARDED
-        trace_record(trace, t, z_row[i], result, F0, F0, F0, F0)
+    for i in range(n):
+        if frag_x[i] != tx or frag_y[i] != ty:
+            continue
+        if keep_row[i] == KEPT:
+            trace_record(trace, t, z_row[i], TRACE_WRITTEN, out_row[0, 0, i], out_row[0, 1, i], out_row[0, 2, i],
+                         out_row[0, 3, i])
+        else:
+            result = TRACE_DEPTH_FAIL if keep_row[i] == DEPTH_FAILED else TRACE_DISCARDED
+            trace_record(trace, t, z_row[i], result, F0, F0, F0, F0)
+        return
 
 
 # --- the kernel ------------------------------------------------------------------------------
@@ -284,23 +330,27 @@ def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_
     edges, bias, bbox = borrowed(tris.edges), borrowed(tris.bias), borrowed(tris.bbox)
     planes, front, uniforms = borrowed(tris.planes), borrowed(tris.front), borrowed(uniforms)
     colors8, colorsf = borrowed(targets.colors8), borrowed(targets.colorsf)
-    outputs8, blend8 = borrowed(targets.outputs8), borrowed(targets.blend8)
+    outputs8, blend_on8 = borrowed(targets.outputs8), borrowed(targets.blend8)
     outputsf, blendf = borrowed(targets.outputsf), borrowed(targets.blendf)
     depth24, depthf = borrowed(targets.depth24), borrowed(targets.depthf)
     interp, trace = borrowed(interp), borrowed(trace)
-    # Scratch reused for every span and fragment, borrowed as well: the steps below are inlined,
+    # Scratch reused for every batch and fragment, borrowed as well: the steps below are inlined,
     # and an array handed to one that numba reference-counts would cost atomic operations per
-    # row. The owners (*_mem) live to the keep_alive at the end.
+    # batch. The owners (*_mem) live to the keep_alive at the end.
     frag_coord_mem = np.empty(4, np.float32)
     inputs_mem = np.empty(n_in, np.float32)
     out_mem = np.empty((n_outputs, 4), np.float32)
-    rows_mem = np.empty((4, TILE + WIDTH), np.float32)          # z_w, 1/w_c, w_c, and DEPTH32F as stored
-    z24_mem = np.empty(TILE + WIDTH, np.uint32)                 # DEPTH24 as stored
-    in_mem = np.empty((n_in, TILE + WIDTH), np.float32)
-    out_row_mem = np.zeros((n_outputs, 4, TILE + WIDTH), np.float32)
-    keep_mem = np.zeros(TILE + WIDTH, np.uint8)
-    fc_mem = np.empty((4, TILE + WIDTH), np.float32)            # gl_FragCoord of the span, for lanes
+    frag_x_mem = np.empty(BATCH, np.int64)                       # the batch's pixels
+    frag_y_mem = np.empty(BATCH, np.int64)
+    frag_xy_mem = np.empty((2, BATCH), np.float32)               # the same, as float32
+    rows_mem = np.empty((4, BATCH + WIDTH), np.float32)         # z_w, 1/w_c, w_c, and DEPTH32F as stored
+    z24_mem = np.empty(BATCH + WIDTH, np.uint32)                # DEPTH24 as stored
+    in_mem = np.empty((n_in, BATCH + WIDTH), np.float32)
+    out_row_mem = np.zeros((n_outputs, 4, BATCH + WIDTH), np.float32)
+    keep_mem = np.zeros(BATCH + WIDTH, np.uint8)
+    fc_mem = np.empty((4, BATCH + WIDTH), np.float32)           # gl_FragCoord of the batch, for lanes
     frag_coord, inputs, out = borrowed(frag_coord_mem), borrowed(inputs_mem), borrowed(out_mem)
+    frag_x, frag_y, frag_xy = borrowed(frag_x_mem), borrowed(frag_y_mem), borrowed(frag_xy_mem)
     rows, z24_row, in_row = borrowed(rows_mem), borrowed(z24_mem), borrowed(in_mem)
     out_row, keep_row, fc_row = borrowed(out_row_mem), borrowed(keep_mem), borrowed(fc_mem)
     z_row, oow_row, w_row, zf_row = rows[0], rows[1], rows[2], rows[3]
@@ -315,40 +365,40 @@ def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_
             e1 = (edges[t, 1, 0] * 256, edges[t, 1, 1] * 256, edges[t, 1, 2], bias[t, 1])
             e2 = (edges[t, 2, 0] * 256, edges[t, 2, 1] * 256, edges[t, 2, 2], bias[t, 2])
             pl, is_front = planes[t], front[t] != 0
-            for y in range(y_lo, y_hi + 1):
-                lo, hi = covered_span(e0, e1, e2, y, x_lo, x_hi)
-                n_span = hi - lo + 1
-                if n_span <= 0:          # the row misses the triangle
-                    continue
-                fy = np.float32(y)
-                interpolate_span(pl, interp, lo, n_span, fy, z_row, oow_row, w_row, in_row)
-                depth_test_span(DEPTH_FORMAT, ops.depth_func, depth24, depthf, y, lo, n_span, z_row, z24_row,
-                                zf_row, keep_row)
+            y, x, x_end = y_lo - 1, 0, -1        # before the first row
+            while y <= y_hi:
+                n, y, x, x_end = pack_fragments(e0, e1, e2, x_lo, x_hi, y_hi, y, x, x_end, frag_x, frag_y,
+                                             frag_xy)
+                if n == 0:               # the triangle's last rows miss it
+                    break
+                interpolate_batch(pl, interp, n, frag_xy, z_row, oow_row, w_row, in_row)
+                depth_test_batch(DEPTH_FORMAT, ops.depth_func, depth24, depthf, n, frag_x, frag_y, z_row, z24_row,
+                                 zf_row, keep_row)
                 if LANES:                # eight at a time (engine/lanes.py), the same bits per lane
-                    for i in range(n_span):
-                        fc_row[0, i], fc_row[1, i] = np.float32(lo + i) + F05, fy + F05
+                    for i in range(n):
+                        fc_row[0, i], fc_row[1, i] = frag_xy[0, i] + F05, frag_xy[1, i] + F05
                         fc_row[2, i], fc_row[3, i] = z_row[i], oow_row[i]
                     # the last group's spare lanes compute a copy of the last fragment, dropped
-                    for i in range(n_span, (n_span + WIDTH - 1) // WIDTH * WIDTH):
+                    for i in range(n, (n + WIDTH - 1) // WIDTH * WIDTH):
                         for c in range(4):
-                            fc_row[c, i] = fc_row[c, n_span - 1]
+                            fc_row[c, i] = fc_row[c, n - 1]
                         for c in range(n_in):
-                            in_row[c, i] = in_row[c, n_span - 1]
-                    for g in range(0, n_span, WIDTH):
+                            in_row[c, i] = in_row[c, n - 1]
+                    for g in range(0, n, WIDTH):
                         for o in range(n_outputs):
                             for c in range(4):
                                 for i in range(g, g + WIDTH):
                                     out_row[o, c, i] = F0
                         kept = fs(lanes_rows(fc_row, g), lanes_rows(in_row, g), is_front, uniforms, textures,
                                   lanes_out(out_row, g))     # a bool, or a mask8: discard per lane
-                        for i in range(g, min(g + WIDTH, n_span)):
-                            if keep_row[i] == KEPT and not lane_true(kept, i - g):
-                                keep_row[i] = DISCARDED
+                        for i in range(WIDTH):   # spare lanes too: their flags are never read
+                            k = keep_row[g + i]
+                            keep_row[g + i] = DISCARDED if k == KEPT and not lane_true(kept, i) else k
                 else:                    # one fragment at a time
-                    for i in range(n_span):
+                    for i in range(n):
                         if keep_row[i] != KEPT:
                             continue
-                        frag_coord[0], frag_coord[1] = np.float32(lo + i) + F05, fy + F05
+                        frag_coord[0], frag_coord[1] = frag_xy[0, i] + F05, frag_xy[1, i] + F05
                         frag_coord[2], frag_coord[3] = z_row[i], oow_row[i]
                         for c in range(n_in):
                             inputs[c] = in_row[c, i]
@@ -361,15 +411,16 @@ def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_
                                     out_row[o, c, i] = out[o, c]
                         else:
                             keep_row[i] = DISCARDED
-                depth_write_span(DEPTH_FORMAT, ops.depth_mask, depth24, depthf, y, lo, n_span, z24_row, zf_row,
-                                 keep_row)
-                trace_span(trace, t, y, lo, n_span, z_row, out_row, keep_row)
+                depth_write_batch(DEPTH_FORMAT, ops.depth_mask, depth24, depthf, n, frag_x, frag_y, z24_row, zf_row,
+                                  keep_row)
+                trace_batch(trace, t, n, frag_x, frag_y, z_row, out_row, keep_row)
                 for a in range(len(outputs8)):            # colour writes (§17.4.1 draw buffers)
                     if outputs8[a] < n_outputs:
-                        write_unorm8_span(colors8[a], outputs8[a], blend8[a] != 0, ops, y, lo, n_span, out_row,
-                                          keep_row)
+                        write_unorm8_batch(colors8[a], outputs8[a], blend_on8[a] != 0, ops, n, frag_x, frag_y,
+                                           out_row, keep_row)
                 for a in range(len(outputsf)):
                     if outputsf[a] < n_outputs:
-                        write_float_span(colorsf[a], outputsf[a], blendf[a] != 0, ops, y, lo, n_span, out_row,
-                                         keep_row)
-    keep_alive(frag_coord_mem, inputs_mem, out_mem, rows_mem, z24_mem, in_mem, out_row_mem, keep_mem, fc_mem)
+                        write_float_batch(colorsf[a], outputsf[a], blendf[a] != 0, ops, n, frag_x, frag_y, out_row,
+                                          keep_row)
+    keep_alive(frag_coord_mem, inputs_mem, out_mem, frag_x_mem, frag_y_mem, frag_xy_mem, rows_mem, z24_mem, in_mem,
+               out_row_mem, keep_mem, fc_mem)

@@ -141,7 +141,7 @@ def with_lane(typingctx, v, k, x):
         args[0], args[2], builder.trunc(args[1], I32) if args[1].type.width > 32 else args[1])
 
 
-# ---- shader arguments: rows of a (rows, TILE) float32 scratch, 8 columns from `col` ----
+# ---- shader arguments: rows of a (rows, columns) float32 scratch, 8 columns from `col` ----
 
 class LanesRowsType(types.Type):
     """What a lanes shader gets as `inputs` / `frag_coord`: rows[k] is columns col..col+7 of row k."""
@@ -184,7 +184,7 @@ def _column_pointer(context, builder, aryty, ary_v, col):
 
 @intrinsic
 def lanes_rows(typingctx, rows, col):
-    """The LanesRows view of float32 rows (shape (n, TILE), C order) at column col."""
+    """The LanesRows view of float32 rows (shape (n, columns), C order) at column col."""
     if not (isinstance(rows, types.Array) and rows.ndim == 2 and rows.dtype == types.float32):
         return None
 
@@ -199,7 +199,7 @@ def lanes_rows(typingctx, rows, col):
 
 @intrinsic
 def lanes_out(typingctx, out, col):
-    """The LanesOut view of float32 outputs (shape (n_outputs, 4, TILE), C order) at column col."""
+    """The LanesOut view of float32 outputs (shape (n_outputs, 4, columns), C order) at column col."""
     if not (isinstance(out, types.Array) and out.ndim == 3 and out.dtype == types.float32):
         return None
 
