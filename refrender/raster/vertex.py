@@ -16,6 +16,8 @@ from refrender.raster.engine.borrow import borrowed
 from refrender.raster.engine.specialize import bind
 from refrender.raster.engine.threads import parallel_chunks
 
+VERTICES_PER_CHUNK = 32768   # the least vertices a thread's chunk gets (below: one call)
+
 
 # Takes the user's shader: run through specialize.bind (disk-cached) on chunks [lo, hi)
 # of the rows inst * n + i; vertices are independent, so any split gives the same bytes.
@@ -40,8 +42,11 @@ def shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures
     out = np.zeros((instance_count * len(vertex_ids), stride), np.float32)
     if len(vertex_ids):
         run = bind(shade_vertex_rows, prog.vertex)
+        # A chunk must outweigh what a kernel call and a thread hand-off cost (about 20 us):
+        # the scene's vertex shaders take about 7 ns a vertex, and its 16,641-vertex sand draw
+        # took 0.11 ms in one call but 0.60 ms in 16 chunks of 1,024 on two threads.
         parallel_chunks(run, out.shape[0], attribs, vertex_ids, uniforms, textures, out,
-                        min_chunk=1024)
+                        min_chunk=VERTICES_PER_CHUNK)
     return out
 
 
