@@ -33,6 +33,9 @@ from refrender.raster.interpolate import fma32
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
+# Polygon vertex indices for _emit as int64, not int literals: numba compiles a function once
+# per distinct literal argument, and _emit's three call sites would make six copies of it.
+V0, V1, V2 = np.int64(0), np.int64(1), np.int64(2)
 FLAT = 1
 NOPERSPECTIVE = 2
 MAX_POLY = 12          # a triangle clipped by 6 planes has at most 9 vertices
@@ -217,7 +220,7 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_v
         if not finite:
             continue
         if (c0 | c1 | c2) == 0:
-            _emit(poly, origin, 0, 1, 2, vp, pos_out, var_out, k, from_vertex_shader)
+            _emit(poly, origin, V0, V1, V2, vp, pos_out, var_out, k, from_vertex_shader)
             src[k] = t
             k += 1
             continue
@@ -247,9 +250,9 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_v
         for j in range(2, n):
             # llvmpipe's emit_poly: the polygon's first vertex stays the provoking one
             if last_convention:
-                _emit(poly, origin, j - 1, j, 0, vp, pos_out, var_out, k, from_vertex_shader)
+                _emit(poly, origin, j - 1, j, V0, vp, pos_out, var_out, k, from_vertex_shader)
             else:
-                _emit(poly, origin, 0, j - 1, j, vp, pos_out, var_out, k, from_vertex_shader)
+                _emit(poly, origin, V0, j - 1, j, vp, pos_out, var_out, k, from_vertex_shader)
             src[k] = t
             k += 1
     keep_alive(poly_mem, tmp_mem, origin_mem, tmp_origin_mem)
