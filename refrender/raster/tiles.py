@@ -392,8 +392,8 @@ def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_
                         kept = fs(lanes_rows(fc_row, g), lanes_rows(in_row, g), is_front, uniforms, textures,
                                   lanes_out(out_row, g))     # a bool, or a mask8: discard per lane
                         for i in range(WIDTH):   # spare lanes too: their flags are never read
-                            k = keep_row[g + i]
-                            keep_row[g + i] = DISCARDED if k == KEPT and not lane_true(kept, i) else k
+                            fate = keep_row[g + i]
+                            keep_row[g + i] = DISCARDED if fate == KEPT and not lane_true(kept, i) else fate
                 else:                    # one fragment at a time
                     for i in range(n):
                         if keep_row[i] != KEPT:
