@@ -82,15 +82,18 @@ def pytest_configure(config):
 @pytest.hookimpl(tryfirst=True)  # before xdist starts its workers
 def pytest_sessionstart(session):
     store = session.config.stash.get(STORE, None)
-    if store is None or _is_worker():
+    if store is None or _is_worker(session.config):
         return
     summary.start_run(store.results_dir)  # not at configure: pytest --help runs no session
     if store.update:
         review.clear_review(store.results_dir)
 
 
-def _is_worker() -> bool:
-    return bool(os.environ.get("PYTEST_XDIST_WORKER"))
+def _is_worker(config) -> bool:
+    """Whether this session is an xdist worker: xdist gives a worker's config its workerinput.
+    (Not the PYTEST_XDIST_WORKER variable: a pytest run nested in a worker, such as the
+    harness's own pytester and subprocess tests, inherits it without being a worker.)"""
+    return hasattr(config, "workerinput")
 
 
 class GoldenFixture:
@@ -145,7 +148,7 @@ def _is_full_run(session) -> bool:
     """Every collected test ran, nothing was deselected, the arguments name the whole suite."""
     config = session.config
     run = config.stash[RUN]
-    if _is_worker() or run["deselected"] or config.option.keyword \
+    if _is_worker(config) or run["deselected"] or config.option.keyword \
             or config.option.markexpr or session.shouldstop or session.shouldfail:
         return False
     if run["finished"] != len(session.items) or not session.items:
@@ -171,8 +174,8 @@ def pytest_sessionfinish(session, exitstatus):
         elif unused and config.getoption("strict_goldens") and session.exitstatus == 0:
             session.exitstatus = pytest.ExitCode.TESTS_FAILED
     config.stash[RUN]["unused"] = unused
-    if _is_worker():
-        summary.write_fragment(store.results_dir, os.environ["PYTEST_XDIST_WORKER"], store.records)
+    if _is_worker(config):
+        summary.write_fragment(store.results_dir, config.workerinput["workerid"], store.records)
         return
     records = summary.collect_records(store.results_dir, store.records)
     config.stash[RUN]["failed"] = sum(r["outcome"] == "failed" for r in records)
