@@ -342,7 +342,9 @@ def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_
     out_mem = np.empty((n_outputs, 4), np.float32)
     frag_x_mem = np.empty(BATCH, np.int64)                       # the batch's pixels
     frag_y_mem = np.empty(BATCH, np.int64)
-    frag_xy_mem = np.empty((2, BATCH), np.float32)               # the same, as float32
+    # the same as float32, converted once per fragment rather than once per input (one set of
+    # workers: the static pass about 3% faster than converting in each interpolation loop)
+    frag_xy_mem = np.empty((2, BATCH), np.float32)
     rows_mem = np.empty((4, BATCH + WIDTH), np.float32)         # z_w, 1/w_c, w_c, and DEPTH32F as stored
     z24_mem = np.empty(BATCH + WIDTH, np.uint32)                # DEPTH24 as stored
     in_mem = np.empty((n_in, BATCH + WIDTH), np.float32)
