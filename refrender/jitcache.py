@@ -15,12 +15,28 @@ cache warm. The folder is ``$REFRENDER_CACHE_DIR/numba/<hash>`` (default
 
 This runs when ``refrender`` is imported, before any numba function of it is
 defined.
+
+numba's cache is not safe for two processes that compile at once (numba issues #4807 and
+#10128): ``IndexDataCacheFile.save`` reads a function's index, picks the first free data
+file number, writes the index and then the data file, so two processes saving two
+signatures of one function at the same moment can both take ``<name>.1.nbc``, and the
+index one of them wrote can end up naming the data file the other wrote: the first
+process to load that entry runs machine code compiled for another signature. Two test
+workers (``pytest -n``), Dask workers or two refrender commands on a cold cache do
+exactly that. So refrender holds an ``flock`` on ``refrender.lock`` in the function's
+cache folder around numba's index-and-data save (exclusive) and load (shared):
+``lock_index_files``, installed as soon as numba's caching module is imported (refrender
+never imports numba itself at import time). Without ``fcntl`` (Windows) nothing is locked.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.abc
+import importlib.machinery
 import os
+import sys
+from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
 
@@ -129,12 +145,94 @@ def package_digest() -> str:
 
 
 def configure() -> None:
+    """Name numba's cache folder (unless the user did) and lock its files (always)."""
+    _lock_when_imported()
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
     folder = base_dir() / "numba" / package_digest()[:16]
     os.environ["NUMBA_CACHE_DIR"] = str(folder)
-    import sys
-
     config = sys.modules.get("numba.core.config")
     if config is not None:  # numba was imported first: tell it too
         config.CACHE_DIR = str(folder)
+
+
+# --- numba's cache files, one writer at a time (see the module docstring) -------------------
+
+LOCK_NAME = "refrender.lock"
+
+
+@contextmanager
+def _held(folder: str, exclusive: bool):
+    """An flock on ``folder/refrender.lock`` for the block; none where the folder does not
+    exist or cannot be written (nothing can be saved there either) or without fcntl."""
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    try:
+        f = open(os.path.join(folder, LOCK_NAME), "ab")
+    except OSError:
+        yield
+        return
+    with f:   # closing the file releases the lock
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        yield
+
+
+def lock_index_files(caching) -> None:
+    """Make ``caching.IndexDataCacheFile``'s save, load and flush hold the folder's lock
+    (``caching`` is numba.core.caching). Idempotent."""
+    cls = caching.IndexDataCacheFile
+    if getattr(cls, "_refrender_locked", False):
+        return
+    save, load, flush = cls.save, cls.load, cls.flush
+
+    def locked_save(self, key, data):
+        with _held(self._cache_path, exclusive=True):
+            return save(self, key, data)
+
+    def locked_load(self, key):
+        with _held(self._cache_path, exclusive=False):
+            return load(self, key)
+
+    def locked_flush(self):
+        with _held(self._cache_path, exclusive=True):
+            return flush(self)
+
+    cls.save, cls.load, cls.flush = locked_save, locked_load, locked_flush
+    cls._refrender_locked = True
+
+
+class _LockingLoader(importlib.abc.Loader):
+    """numba.core.caching's own loader, then lock_index_files on the new module."""
+
+    def __init__(self, loader):
+        self.loader = loader
+
+    def create_module(self, spec):
+        return self.loader.create_module(spec)
+
+    def exec_module(self, module):
+        self.loader.exec_module(module)
+        lock_index_files(module)
+
+
+class _LockOnImport(importlib.abc.MetaPathFinder):
+    """Finds numba.core.caching as the path finder does, with _LockingLoader around its loader."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "numba.core.caching":
+            return None
+        spec = importlib.machinery.PathFinder.find_spec(name, path)
+        if spec is not None and spec.loader is not None:
+            spec.loader = _LockingLoader(spec.loader)
+        return spec
+
+
+def _lock_when_imported() -> None:
+    caching = sys.modules.get("numba.core.caching")
+    if caching is not None:
+        lock_index_files(caching)
+    elif not any(isinstance(f, _LockOnImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _LockOnImport())
