@@ -10,36 +10,53 @@ tells exactly when to speak: at the first miss, one line
 
 and the count again each time a program's tile kernel (the last and largest of
 its kernels) is compiled. A warm run loads everything from the cache, no event
-fires, and nothing is printed.
+fires, and nothing is printed. Programs compiled by the compile helper's process
+(refrender/precompile.py) are counted too: it reports each one, and
+``program_compiled_elsewhere`` adds it to the count.
 """
 
 from __future__ import annotations
 
 import sys
+import threading
 from contextlib import contextmanager
 
 MESSAGE = "compiling the pipeline (first run only, cached afterwards)"
 TILE_KERNEL = "shade_tiles_"   # engine/specialize.bind names a program's tile kernel module so
 
 
+def is_tile_kernel(dispatcher) -> bool:
+    """Whether a numba dispatcher is a program's tile kernel (its last and largest kernel)."""
+    py = getattr(dispatcher, "py_func", None)
+    module = getattr(py, "__module__", "") or ""
+    return module.rsplit(".", 1)[-1].startswith(TILE_KERNEL)
+
+
 class _Counter:
-    """Counts the programs compiled and speaks (the listener below feeds it numba's events)."""
+    """Counts the programs compiled and speaks (the listener below feeds it numba's events;
+    the compile helper's reader thread, program_compiled_elsewhere)."""
 
     def __init__(self, programs: int, stream):
         self.programs, self.stream = programs, stream
         self.done, self.spoken = 0, False
+        self._lock = threading.Lock()
 
     def started(self):
-        if not self.spoken:
-            self.spoken = True
-            self._say()
+        with self._lock:
+            if not self.spoken:
+                self.spoken = True
+                self._say()
 
     def ended(self, dispatcher):
-        py = getattr(dispatcher, "py_func", None)
-        module = getattr(py, "__module__", "") or ""
-        if module.rsplit(".", 1)[-1].startswith(TILE_KERNEL) and self.done < self.programs:
-            self.done += 1
-            self._say()
+        if is_tile_kernel(dispatcher):
+            self.program_compiled()
+
+    def program_compiled(self):
+        self.started()
+        with self._lock:
+            if self.done < self.programs:
+                self.done += 1
+                self._say()
 
     def _say(self):
         tty = getattr(self.stream, "isatty", lambda: False)()
@@ -66,9 +83,22 @@ def compile_notice(programs: int = 7, enabled: bool = True, stream=None):
         def on_end(self, ev):
             counter.ended(ev.data["dispatcher"])
 
+    global _active
     listener = Listener()
     event.register("numba:compile", listener)
+    _active = counter
     try:
         yield counter
     finally:
+        _active = None
         event.unregister("numba:compile", listener)
+
+
+_active: _Counter | None = None
+
+
+def program_compiled_elsewhere() -> None:
+    """Count one program compiled by another process for this command (refrender/precompile.py)."""
+    counter = _active
+    if counter is not None:
+        counter.program_compiled()

@@ -25,6 +25,10 @@ for folder in (ROOT / "tools", ROOT / "tests"):
         sys.path.insert(0, str(folder))
 
 REQUIRE_LLVMPIPE = os.environ.get("REFRENDER_REQUIRE_LLVMPIPE") == "1"
+# The suite's workers (pytest -n) already compile side by side: a compile helper per cold
+# `refrender render` would compile the same kernels a third time. tests/test_precompile.py
+# turns it on where it is the subject.
+os.environ.setdefault("REFRENDER_COMPILE_HELPER", "0")
 
 
 def pytest_addoption(parser):

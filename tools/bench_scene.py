@@ -1,13 +1,17 @@
 """Benchmark of the skybox: a script, not a test.
 
-    python tools/bench_scene.py [--size 800] [--repeat 3] [--skip-cli]
+    python tools/bench_scene.py [--size 800] [--repeat 3] [--skip-cli] [--cold-one-process]
 
 Prints one JSON object:
 - cli_cold_s: `refrender render` in a fresh process with an empty numba cache
-  (NUMBA_CACHE_DIR in a temporary folder): JIT compilation included;
+  (NUMBA_CACHE_DIR in a temporary folder): JIT compilation included, shared with its
+  compile helper process (refrender/precompile.py) where the machine has two cores;
+- cli_cold_one_process_s (with --cold-one-process): the same with the helper turned off
+  (REFRENDER_COMPILE_HELPER=0), in a second empty cache;
 - cli_warm_s: the same command again, with the cache the first run wrote;
 - cli_cold_peak_rss_mib, cli_peak_rss_mib: the peak resident memory of the cold and of
-  the warm process (numba's compiler, LLVM, holds a few hundred MiB while it works);
+  the warm process (numba's compiler, LLVM, holds a few hundred MiB while it works; for
+  the cold run, the larger of the command's and its helper's: wait4's rusage);
 - passes: per pass (static_pass_s: the G-buffer, six faces, sea + sand + rocks;
   final_pass_s; animated_pass_s: rays + bubbles + seaweed; frame_s: final + animated,
   the G-buffer already made), refrender's time (refrender_s), the shipped GLSL port's
@@ -32,9 +36,9 @@ import tempfile
 import time
 
 
-def _cli(size: int, cache_dir: str, out: str) -> tuple[float, float]:
+def _cli(size: int, cache_dir: str, out: str, **extra_env) -> tuple[float, float]:
     """(seconds, peak resident MiB) of one `refrender render` process (its own rusage)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, **extra_env)
     cmd = [sys.executable, "-m", "refrender", "render", "--size", str(size), "-q", "-o", out]
     t = time.perf_counter()
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL)
@@ -115,6 +119,8 @@ def main(argv=None) -> int:
     p.add_argument("--size", type=int, default=800)
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--skip-cli", action="store_true", help="only the in-process timings")
+    p.add_argument("--cold-one-process", action="store_true",
+                   help="also the cold CLI run without the compile helper (a minute more)")
     args = p.parse_args(argv)
     result = {"size": args.size, "repeat": args.repeat, "load_average_start": os.getloadavg()[0]}
     if not args.skip_cli:
@@ -122,8 +128,13 @@ def main(argv=None) -> int:
             out = os.path.join(tmp, "u.png")
             cold, rss1 = _cli(args.size, os.path.join(tmp, "cache"), out)
             warm, rss2 = _cli(args.size, os.path.join(tmp, "cache"), out)
-        result.update(cli_cold_s=round(cold, 3), cli_warm_s=round(warm, 3),
-                      cli_cold_peak_rss_mib=round(rss1, 1), cli_peak_rss_mib=round(rss2, 1))
+            result.update(cli_cold_s=round(cold, 3), cli_warm_s=round(warm, 3),
+                          cli_cold_peak_rss_mib=round(rss1, 1), cli_peak_rss_mib=round(rss2, 1))
+            if args.cold_one_process:
+                alone, rss3 = _cli(args.size, os.path.join(tmp, "cache-one-process"), out,
+                                   REFRENDER_COMPILE_HELPER="0")
+                result.update(cli_cold_one_process_s=round(alone, 3),
+                              cli_cold_one_process_peak_rss_mib=round(rss3, 1))
     result.update(passes_in_process(args.size, args.repeat))
     result["load_average_end"] = os.getloadavg()[0]
     result["targets"] = {"ratio_per_pass": 1.0, "cli_cold_s": 15.0, "cli_peak_rss_mib (warm)": 400.0}

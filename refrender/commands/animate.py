@@ -97,6 +97,7 @@ def run(args) -> int:
 def _render(args, cfg, bar, keep, png=False) -> int:
     """Render every frame, handing each to keep(index, image) as soon as it is made (with
     --dask and png, the image comes as PNG bytes, encoded by the worker)."""
+    from refrender.precompile import compile_helper
     from refrender.scene.render import Scene
 
     if args.dask:
@@ -104,8 +105,10 @@ def _render(args, cfg, bar, keep, png=False) -> int:
 
         return render_on(args.dask, args, cfg, bar, keep, png)
 
-    scene = Scene(cfg)
-    scene.gbuffer()
+    with compile_helper(cfg, args.yaw, args.pitch) as helper:
+        scene = Scene(cfg)
+        helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
+        helper.wait()
     bar.advance(note="G-buffer")
     simulate_to(scene, args.start, args.quiet)
     for i, k in enumerate(range(args.start, args.start + args.frames)):

@@ -44,6 +44,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
+    from refrender.precompile import compile_helper
     from refrender.provenance import provenance
     from refrender.scene.config.limits import check_scene
     from refrender.scene.output import check_image_path, save_png
@@ -53,10 +54,12 @@ def run(args) -> int:
     out = check_image_path(args.output)
     frame = frame_from_args(args, cfg)
     check_scene(cfg)
-    with Progress(3, "render", enabled=False if args.quiet else None) as bar:
+    with Progress(3, "render", enabled=False if args.quiet else None) as bar, \
+            compile_helper(cfg, args.yaw, args.pitch) as helper:
         scene = Scene(cfg)
         bar.advance(note="assets")
-        scene.gbuffer()
+        helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
+        helper.wait()
         bar.advance(note="G-buffer")
         simulate_to(scene, frame, args.quiet)
         image = scene.render(frame=frame, yaw=args.yaw, pitch=args.pitch)

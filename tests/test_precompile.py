@@ -1,0 +1,104 @@
+"""The compile helper (refrender/precompile.py): when it starts, what it draws and reports,
+and that a render with it gives the bytes a render without it gives."""
+
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from refrender import compile_notice, precompile
+from refrender.cli import main
+from refrender.scene.config import load_config
+
+
+def test_the_helper_starts_only_on_a_cold_cache_with_two_cores(tmp_path, monkeypatch):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    monkeypatch.setenv("REFRENDER_COMPILE_HELPER", "1")
+    monkeypatch.setattr(precompile, "_cores", lambda: 2)
+    assert precompile.wanted()                                   # no cache folder yet
+    kernels = tmp_path / "numba" / "kernels_ab"
+    kernels.mkdir(parents=True)
+    for k in range(precompile.PROGRAMS - 1):
+        (kernels / f"shade_tiles_{k:024x}.run-10.py311.nbi").write_bytes(b"")
+    (kernels / "shade_vertex_rows_0.run-5.py311.nbi").write_bytes(b"")   # not a tile kernel
+    assert precompile.cached_tile_kernels() == precompile.PROGRAMS - 1 and precompile.wanted()
+    (kernels / "shade_tiles_last.run-10.py311.nbi").write_bytes(b"")
+    assert not precompile.wanted()                               # every program cached
+    (kernels / "shade_tiles_last.run-10.py311.nbi").unlink()
+    monkeypatch.setattr(precompile, "_cores", lambda: 1)
+    assert not precompile.wanted()                               # nothing to share the work with
+    monkeypatch.setattr(precompile, "_cores", lambda: 2)
+    monkeypatch.setenv("REFRENDER_COMPILE_HELPER", "0")
+    assert not precompile.wanted()
+
+
+def test_the_helper_process_draws_and_reports_only_programs_compiled():
+    """With the suite's cache its programs may be compiled already; either way it exits 0
+    and its stdout holds one line per program compiled, at most its three."""
+    cfg = load_config(None)
+    r = subprocess.run([sys.executable, "-m", "refrender.precompile"], capture_output=True, text=True,
+                       input=pickle.dumps((cfg, 10.0, -5.0)).hex(), timeout=600)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert set(lines) <= {precompile.DONE} and len(lines) <= 3
+
+
+def test_programs_compiled_elsewhere_are_counted_while_a_notice_is_active():
+    import io
+
+    compile_notice.program_compiled_elsewhere()                  # no notice: nothing happens
+    out = io.StringIO()
+    with compile_notice.compile_notice(programs=7, stream=out):
+        compile_notice.program_compiled_elsewhere()
+        compile_notice.program_compiled_elsewhere()
+    assert out.getvalue().splitlines() == [f"{compile_notice.MESSAGE}: {k}/7 programs" for k in (0, 1, 2)]
+
+
+@pytest.mark.parametrize("command", ["render", "animate"])
+def test_a_render_with_the_helper_gives_the_same_bytes(tmp_path, monkeypatch, command):
+    """The helper is forced on (the suite's cache is warm, so it compiles little or nothing):
+    the command starts it, does its own share, waits, and writes what it writes without it."""
+    started = []
+    real = precompile.Helper
+
+    class Watched(real):
+        def __init__(self, *args):
+            super().__init__(*args)
+            started.append(self)
+
+    monkeypatch.setattr(precompile, "Helper", Watched)
+    outputs = []
+    for helper in (True, False):
+        monkeypatch.setattr(precompile, "wanted", lambda: helper)
+        out = tmp_path / f"{helper}.{'png' if command == 'render' else 'gif'}"
+        extra = ["--frames", "2"] if command == "animate" else ["--frame", "2"]
+        assert main([command, "--size", "24", "--yaw", "30", "-q", "-o", str(out), *extra]) == 0
+        outputs.append(out.read_bytes() if command == "animate" else np.asarray(Image.open(out)).tobytes())
+    assert len(started) == 1 and started[0].proc.returncode == 0
+    assert outputs[0] == outputs[1]
+
+
+def test_a_helper_that_fails_is_ignored(tmp_path, monkeypatch):
+    real_popen = subprocess.Popen
+
+    def failing(cmd, **kwargs):
+        return real_popen([sys.executable, "-c", "import sys; sys.stdin.read(); sys.exit(3)"], **kwargs)
+
+    monkeypatch.setattr(precompile.subprocess, "Popen", failing)
+    monkeypatch.setattr(precompile, "wanted", lambda: True)
+    out = tmp_path / "u.png"
+    assert main(["render", "--size", "24", "-q", "-o", str(out)]) == 0
+    assert np.asarray(Image.open(out)).shape == (24, 24, 4)
+
+
+def test_no_interpreter_to_start_means_no_helper(monkeypatch):
+    def missing(cmd, **kwargs):
+        raise FileNotFoundError(cmd[0])
+
+    monkeypatch.setattr(precompile.subprocess, "Popen", missing)
+    monkeypatch.setattr(precompile, "wanted", lambda: True)
+    with precompile.compile_helper(load_config(None)) as helper:
+        assert isinstance(helper, precompile._NoHelper)
