@@ -24,7 +24,7 @@ from collections import defaultdict
 
 STAGES = {"shade_vertices": "vertex", "run_geometry": "geometry", "assemble_instances": "assembly",
           "clip_and_project": "clip", "setup_triangles": "setup", "bin_triangles": "bin",
-          "parallel_chunks": "tiles"}
+          "parallel_items": "tiles"}
 
 
 def _instrument(acc):

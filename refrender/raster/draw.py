@@ -18,7 +18,7 @@ from refrender.raster import constants as C
 from refrender.raster.assembly import assemble_instances
 from refrender.raster.clip import clip_and_project
 from refrender.raster.engine.specialize import bind
-from refrender.raster.engine.threads import parallel_chunks
+from refrender.raster.engine.threads import parallel_items
 from refrender.raster.fragment_ops import fragment_ops
 from refrender.raster.geometry import run_geometry
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
@@ -121,10 +121,10 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
     trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(edges):
-        # Non-empty tiles, run in chunks on threads: each tile is one thread's, so the
-        # per-pixel order is the submission order whatever the thread count. Busiest
-        # tiles first (by triangle count; a stable sort), so that the threads' last
-        # chunks are small ones and they finish together.
+        # Non-empty tiles, shaded by several threads (each takes the next tile): each tile
+        # is one thread's, so the per-pixel order is the submission order whatever the
+        # thread count. Busiest tiles first (by triangle count; a stable sort), so that the
+        # threads' last tiles are small ones and they finish together.
         counts = offsets[1:] - offsets[:-1]
         tile_ids = np.flatnonzero(counts > 0).astype(np.int64)
         tile_ids = tile_ids[np.argsort(-counts[tile_ids], kind="stable")]
@@ -136,7 +136,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
                 render_targets(fb, state), trace_buf)
         if prog.lanes:
             _check_lanes(run, prog, args)
-        parallel_chunks(run, len(tile_ids), *args)
+        parallel_items(run, len(tile_ids), *args)
     if trace is None:
         return None
     return _trace_rows(trace_buf, src2, prim_id, instance, planes, prog.interpolation)
@@ -146,7 +146,7 @@ def _check_lanes(run, prog, args):
     """Compile the lanes kernel (an empty call); a shader that cannot shade eight fragments at
     once is the user's mistake, reported as one (engine/lanes.py says what a lanes shader may use)."""
     try:
-        run(0, 0, *args)
+        run(np.zeros(2, np.int64), 0, *args)
     except TypingError as exc:      # kept as the cause: numba's text names the line that branched
         name = getattr(prog.fragment, "__name__", "the fragment shader")
         raise UserError(f"raster Program(lanes=True): fragment shader {name!r} does not compile for eight "

@@ -1,8 +1,8 @@
 """The per-tile fragment loop: coverage, interpolation, the fragment shader and the
 per-fragment operations (GL 4.3 §14.6.1 coverage, §15 fragment shaders, §17.3).
 
-Tiles (64x64) are independent, so chunks of them run on several threads
-(engine/threads.py); inside a tile the triangles are walked in submission order, so
+Tiles (64x64) are independent, so several threads shade them at once, each taking the
+next tile from an atomic counter (engine/threads.parallel_items); inside a tile the triangles are walked in submission order, so
 each pixel sees its fragments in primitive order and the bytes do not depend on the
 thread count (§2.1, §17).
 
@@ -39,6 +39,7 @@ import numpy as np
 from numba import njit
 
 from refrender.raster import constants as C
+from refrender.raster.engine.atomic import fetch_add
 from refrender.raster.engine.borrow import borrowed, keep_alive
 from refrender.raster.engine.lanes import WIDTH, lanes_out, lanes_rows
 from refrender.raster.engine.masks import lane_true
@@ -320,9 +321,11 @@ def trace_batch(trace, t, n, frag_x, frag_y, z_row, out_row, keep_row):
 # --- the kernel ------------------------------------------------------------------------------
 
 # Takes the user's fragment shader; draw.py runs it through specialize.bind (disk-cached, with
-# the program's TileVariant) on chunks [lo, hi) of the non-empty tiles, one thread per chunk.
+# the program's TileVariant) on several threads at once (engine/threads.parallel_items), each
+# taking the next of the n_tiles non-empty tiles from counters[0] until none is left, and
+# counting the tiles it finished in counters[1]; returns the tiles finished by all threads.
 @njit(nogil=True, error_model="numpy")
-def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_outputs, ops, targets, trace):
+def shade_tiles(fs, counters, n_tiles, bins, tris, interp, uniforms, textures, n_outputs, ops, targets, trace):
     n_in = tris.planes.shape[1] - 2
     # The caller's arrays, alive for the whole call, as borrowed views (engine/borrow.py): taking
     # a triangle's rows or an attachment costs no atomic reference counting.
@@ -356,7 +359,10 @@ def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_
     rows, z24_row, in_row = borrowed(rows_mem), borrowed(z24_mem), borrowed(in_mem)
     out_row, keep_row, fc_row = borrowed(out_row_mem), borrowed(keep_mem), borrowed(fc_mem)
     z_row, oow_row, w_row, zf_row = rows[0], rows[1], rows[2], rows[3]
-    for k in range(lo_tile, hi_tile):
+    while True:
+        k = fetch_add(counters, 0, 1)
+        if k >= n_tiles:
+            break
         ti = tile_ids[k]
         tx0, ty0 = (ti % bins.tiles_x) * TILE, (ti // bins.tiles_x) * TILE
         for j in range(offsets[ti], offsets[ti + 1]):
@@ -424,5 +430,7 @@ def shade_tiles(fs, lo_tile, hi_tile, bins, tris, interp, uniforms, textures, n_
                     if outputsf[a] < n_outputs:
                         write_float_batch(colorsf[a], outputsf[a], blendf[a] != 0, ops, n, frag_x, frag_y, out_row,
                                           keep_row)
+        fetch_add(counters, 1, 1)
     keep_alive(frag_coord_mem, inputs_mem, out_mem, frag_x_mem, frag_y_mem, frag_xy_mem, rows_mem, z24_mem, in_mem,
                out_row_mem, keep_mem, fc_mem)
+    return fetch_add(counters, 1, 0)

@@ -1,6 +1,7 @@
 """The per-program kernel cache (refrender/raster/engine/specialize.py) and the thread pool
-(refrender/raster/engine/threads.py): same results as calling the kernel directly, disk-cached
-across processes, and every item run exactly once whatever the thread count."""
+(refrender/raster/engine/threads.py, engine/atomic.py): same results as calling the kernel
+directly, disk-cached across processes, and every item run exactly once whatever the thread
+count."""
 
 import subprocess
 import sys
@@ -14,7 +15,8 @@ from numba import njit
 
 import kernels_for_tests as K
 from refrender.raster.engine.specialize import bind
-from refrender.raster.engine.threads import parallel_chunks
+from refrender.raster.engine.atomic import fetch_add
+from refrender.raster.engine.threads import parallel_chunks, parallel_items
 
 HERE = Path(__file__).resolve().parent
 
@@ -73,6 +75,92 @@ def test_parallel_chunks_runs_every_item_once(n, threads):
     finally:
         numba.set_num_threads(old)
     assert np.all(seen == 1)
+
+
+@njit(nogil=True)
+def _take_items(counters, n, seen, spin):
+    """A parallel_items kernel: each item marked once, with a little work so threads overlap."""
+    while True:
+        k = fetch_add(counters, 0, 1)
+        if k >= n:
+            break
+        acc = 0
+        for i in range(spin):
+            acc += i ^ k
+        seen[k] += 1 + (acc & 0)
+        fetch_add(counters, 1, 1)
+    return fetch_add(counters, 1, 0)
+
+
+def test_fetch_add_returns_the_old_value():
+    @njit
+    def twice(c):
+        return fetch_add(c, 1, 5), fetch_add(c, 1, np.int32(-2)), c[1]
+
+    assert twice(np.array([7, 10], np.int64)) == (10, 15, 13)
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 7, 100, 5000])
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_parallel_items_runs_every_item_once(n, threads):
+    """Every item taken by exactly one thread (an item taken twice would show as 2), with the
+    calling thread working and pool threads that may start after the last item is gone."""
+    old = numba.get_num_threads()
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    try:
+        for spin in (0, 2000):
+            seen = np.zeros(n, np.int64)
+            parallel_items(_take_items, n, seen, spin)
+            assert np.all(seen == 1)
+    finally:
+        numba.set_num_threads(old)
+
+
+def test_parallel_items_waits_for_a_pool_thread_still_on_an_item_and_raises_its_error():
+    import threading
+    import time
+
+    lock, taken = threading.Lock(), threading.Event()
+
+    def slow(counters, n, out):        # a Python stand-in for a kernel: the pool thread is slow
+        if threading.current_thread() is threading.main_thread():
+            taken.wait(10)             # the pool thread takes the first item
+        with lock:
+            k = counters[0]
+            counters[0] += 1
+        taken.set()
+        if k < n:
+            if threading.current_thread() is threading.main_thread():
+                time.sleep(0.1)
+            else:
+                time.sleep(0.5)
+                out[k] = 1             # the pool thread's item, written late
+            with lock:
+                counters[1] += 1
+        return counters[1]
+
+    old = numba.get_num_threads()
+    numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+    try:
+        if numba.get_num_threads() < 2:
+            pytest.skip("one thread: no pool thread to wait for")
+        for _ in range(3):
+            out = np.zeros(2, np.int64)
+            taken.clear()
+            parallel_items(slow, 2, out)
+            assert out.sum() == 1      # the pool thread's item, written before parallel_items returned
+
+        def failing(counters, n):
+            if threading.current_thread() is not threading.main_thread():
+                counters[0] = n
+                raise ValueError("a pool thread failed")
+            time.sleep(0.2)
+            return 0                   # nothing done: parallel_items must look at the pool thread
+
+        with pytest.raises(ValueError, match="pool thread failed"):
+            parallel_items(failing, 3)
+    finally:
+        numba.set_num_threads(old)
 
 
 def test_texture_handle_sees_its_storage_and_keeps_it_alive():

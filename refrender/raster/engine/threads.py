@@ -16,6 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 import itertools
 
 import numba
+import numpy as np
 
 _POOL: ThreadPoolExecutor | None = None
 _POOL_SIZE = 0
@@ -64,3 +65,34 @@ def parallel_chunks(kernel, n_items: int, *args, min_chunk: int = 1,
     futures = [pool.submit(work) for _ in range(threads)]
     for f in futures:
         f.result()
+
+
+def parallel_items(kernel, n_items: int, *args) -> None:
+    """kernel(counters, n_items, *args) on this thread and on up to (threads - 1) pool threads
+    at once; returns when all n_items items are done.
+
+    The kernel takes its items one at a time with ``k = fetch_add(counters, 0, 1)``
+    (engine/atomic.py) until k >= n_items, adds 1 to ``counters[1]`` after each item it
+    finishes and returns ``fetch_add(counters, 1, 0)``, the items done so far. Every thread
+    makes one call, so a draw pays numba's dispatcher (about 15 us for a tile kernel's
+    arguments) once a thread, not once a chunk, and this thread works too instead of waking
+    two pool threads and waiting for them: on this machine a small draw's tiles took ten
+    times longer on two threads than on one (0.39 against 0.04 ms, the bubbles), the pool's
+    hand-off being the difference. A pool thread that starts after this thread has taken the
+    last item finds nothing to take and returns; this thread waits for the pool only while
+    items are unfinished. Items are independent by the caller's contract, so which thread
+    does which does not change a byte.
+    """
+    if n_items <= 0:
+        return
+    counters = np.zeros(2, np.int64)           # [next item to take, items done]
+    helpers = min(numba.get_num_threads(), n_items) - 1
+    pool = _pool(helpers) if helpers > 0 else None
+    futures = [pool.submit(kernel, counters, n_items, *args) for _ in range(helpers)]
+    done = 0
+    try:
+        done = kernel(counters, n_items, *args)
+    finally:                                    # on an error too: no thread still writing
+        if done < n_items:
+            for f in futures:
+                f.result()
