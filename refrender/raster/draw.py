@@ -18,7 +18,7 @@ from refrender.raster import constants as C
 from refrender.raster.assembly import assemble_instances
 from refrender.raster.clip import clip_and_project
 from refrender.raster.engine.specialize import bind
-from refrender.raster.engine.threads import parallel_items
+from refrender.raster.engine import overlap
 from refrender.raster.fragment_ops import fragment_ops
 from refrender.raster.geometry import run_geometry
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
@@ -93,6 +93,9 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     last = state.provoking_vertex == C.LAST_VERTEX_CONVENTION
     attribs = as_attribs(attribs, int(vertex_ids.max()) if len(vertex_ids) else 0)
     uniforms = as_uniforms(uniforms)
+    # a pending draw (engine/overlap.py) that renders into what this one reads ends first
+    overlap.finish_if_sharing([attribs, uniforms] + [getattr(h, "keep", None) for h in textures
+                                                     if getattr(h, "keep", None) is not None])
     verts = shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures)
     n_shaded = len(vertex_ids)
     if prog.geometry is not None:
@@ -136,7 +139,8 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
                 render_targets(fb, state), trace_buf)
         if prog.lanes:
             _check_lanes(run, prog, args)
-        parallel_items(run, len(tile_ids), *args)
+        writes = [*fb.color] + ([fb.depth] if fb.depth is not None else [])
+        overlap.run_items(run, len(tile_ids), args, writes, wait=trace is not None)
     if trace is None:
         return None
     return _trace_rows(trace_buf, src2, prim_id, instance, planes, prog.interpolation)

@@ -11,6 +11,7 @@ import numpy as np
 
 from refrender.errors import UserError
 from refrender.raster import constants as C
+from refrender.raster.engine import overlap
 from refrender.raster.fragment_ops import clamp01, depth_to_unorm24, float_to_unorm8
 
 COLOR_FORMATS = {C.RGBA8: (np.uint8, 4), C.RGBA32F: (np.float32, 4),
@@ -96,6 +97,8 @@ class Framebuffer:
         fragment values: clamped and RNE-rounded for fixed-point attachments."""
         if len(color) != 4:
             raise UserError(f"raster Framebuffer.clear: color={color!r}; expected (r, g, b, a)")
+        # after every earlier draw into these attachments (engine/overlap.py)
+        overlap.finish_if_sharing(self.color + ([self.depth] if self.depth is not None else []))
         indices = range(len(self.color)) if buffers is None else buffers
         for i in indices:
             if not 0 <= i < len(self.color):
@@ -118,6 +121,7 @@ class Framebuffer:
         """The depth buffer as float64 values in [0, 1] (k / (2^24 - 1) for DEPTH24)."""
         if self.depth is None:
             raise UserError("raster Framebuffer.read_depth: the framebuffer has no depth buffer")
+        overlap.finish_if_sharing([self.depth])
         if self.depth_format == C.DEPTH_COMPONENT24:
             return self.depth.astype(np.float64) / _DEPTH24_MAX
         return self.depth.astype(np.float64)

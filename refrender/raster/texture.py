@@ -25,6 +25,7 @@ import numpy as np
 from refrender.errors import UserError
 from refrender.raster import constants as C
 from refrender.raster import sampling
+from refrender.raster.engine import overlap
 from refrender.raster.sampling import texel_fetch_2d, texel_fetch_3d, texture_2d, texture_3d, texture_cube
 
 # The import surface re-exported by refrender.raster (shaders call the sampling functions).
@@ -85,6 +86,7 @@ class Texture:
         formats take any float array and store it as float32.
         """
         data = np.asarray(data)
+        overlap.finish()                     # no pending draw still samples or writes it
         target = self.storage if layer is None else self.storage[layer]
         if layer is None and self.storage.shape[0] == 1 and data.ndim in (2, 3) and data.shape[:2] == target.shape[1:3]:
             target = self.storage[0]

@@ -59,9 +59,10 @@ class Scene:
                            objects=passes.ANIMATED_OBJECTS) -> gl.Framebuffer:
         size = int(size or self.cfg.winSize)
         g = self.gbuffer(size)
-        fb, _ = passes.final_pass(self, g, frame, yaw, pitch, size, terms)
-        if objects:
-            passes.animated_pass(self, fb, g, frame, yaw, pitch, objects)
+        with gl.overlapped():   # the seaweed is set up while the final pass's tiles run
+            fb, _ = passes.final_pass(self, g, frame, yaw, pitch, size, terms)
+            if objects:
+                passes.animated_pass(self, fb, g, frame, yaw, pitch, objects)
         return fb
 
     def render(self, frame=0, yaw=0.0, pitch=0.0, size=None, terms=SF.ALL_TERMS,

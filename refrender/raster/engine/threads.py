@@ -83,16 +83,36 @@ def parallel_items(kernel, n_items: int, *args) -> None:
     items are unfinished. Items are independent by the caller's contract, so which thread
     does which does not change a byte.
     """
-    if n_items <= 0:
-        return
+    start_items(kernel, n_items, *args).join()
+
+
+class Items:
+    """Items under way on the pool (start_items); join() takes part and waits for the rest."""
+
+    def __init__(self, kernel, n_items, args, counters, futures):
+        self.kernel, self.n_items, self.args = kernel, n_items, args
+        self.counters, self.futures = counters, futures
+
+    def join(self) -> None:
+        """Take the items left on this thread, then wait while any is unfinished (on an error
+        too: no thread is still writing when this returns or raises)."""
+        if self.n_items <= 0:
+            return
+        done = 0
+        try:
+            done = self.kernel(self.counters, self.n_items, *self.args)
+        finally:
+            if done < self.n_items:
+                for f in self.futures:
+                    f.result()
+        self.n_items = 0
+
+
+def start_items(kernel, n_items: int, *args) -> Items:
+    """parallel_items's first half: up to (threads - 1) pool threads start taking items, and
+    this thread goes on; Items.join() is the second half."""
     counters = np.zeros(2, np.int64)           # [next item to take, items done]
-    helpers = min(numba.get_num_threads(), n_items) - 1
+    helpers = min(numba.get_num_threads(), n_items) - 1 if n_items > 0 else 0
     pool = _pool(helpers) if helpers > 0 else None
     futures = [pool.submit(kernel, counters, n_items, *args) for _ in range(helpers)]
-    done = 0
-    try:
-        done = kernel(counters, n_items, *args)
-    finally:                                    # on an error too: no thread still writing
-        if done < n_items:
-            for f in futures:
-                f.result()
+    return Items(kernel, n_items, args, counters, futures)

@@ -138,26 +138,27 @@ def gbuffer_pass(scene, size: int, trace=None, clip_offset=None, stop=None) -> t
     records = []
     buffers = scene.assets.buffers
     issued = 0
-    for face in range(6):
-        if stop is not None and issued >= stop:
-            break
-        fb = gl.Framebuffer(size, size, colors=[g.color.storage[face], g.normal.storage[face],
-                                                g.position.storage[face]], depth=g.depth[face])
-        fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
-        issued += 1
-        u = SCENE_PROGRAMS["sea"].interface.pack_uniforms(face_uniforms(face, scene.cfg, clip_offset))
-        t = tuple(trace[1:]) if trace is not None and trace[0] == face else None
-        for draw in draws("static"):
-            n = instance_count(draw, scene.cfg)
-            if n == 0:
-                continue   # no rocks (the offsets texture still has 1 texel)
+    with gl.overlapped():   # a draw's tiles run on the threads while the next is set up
+        for face in range(6):
             if stop is not None and issued >= stop:
                 break
+            fb = gl.Framebuffer(size, size, colors=[g.color.storage[face], g.normal.storage[face],
+                                                    g.position.storage[face]], depth=g.depth[face])
+            fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
             issued += 1
-            rows = _issue(fb, draw, buffers[draw.vertices], buffers[draw.indices], u,
-                          _textures(scene, draw.textures), n, t)
-            if t is not None:
-                records.append((draw.object, rows))
+            u = SCENE_PROGRAMS["sea"].interface.pack_uniforms(face_uniforms(face, scene.cfg, clip_offset))
+            t = tuple(trace[1:]) if trace is not None and trace[0] == face else None
+            for draw in draws("static"):
+                n = instance_count(draw, scene.cfg)
+                if n == 0:
+                    continue   # no rocks (the offsets texture still has 1 texel)
+                if stop is not None and issued >= stop:
+                    break
+                issued += 1
+                rows = _issue(fb, draw, buffers[draw.vertices], buffers[draw.indices], u,
+                              _textures(scene, draw.textures), n, t)
+                if t is not None:
+                    records.append((draw.object, rows))
     return g, records
 
 
@@ -230,20 +231,21 @@ def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: 
     state = scene.animation.at(frame)
     frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
     records = []
-    for draw in draws("animated"):
-        if draw.object not in objects:
-            continue
-        attribs = frame_buffers.get(draw.vertices, scene.assets.buffers.get(draw.vertices))
-        indices = scene.assets.buffers[draw.indices] if draw.indices else None
-        n = instance_count(draw, cfg)
-        if n == 0 or len(attribs) == 0 or (indices is not None and len(indices) == 0):
-            continue
-        values = animated_uniform_values(scene, state, yaw, pitch, getattr(cfg, FOG_KEYWORD[draw.object]),
-                                         clip_offset)
-        u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
-        rows = _issue(fb, draw, attribs, indices, u, _textures(scene, draw.textures, gbuffer), n, trace)
-        if trace is not None:
-            records.append((draw.object, rows))
+    with gl.overlapped():   # a draw's tiles run on the threads while the next is set up
+        for draw in draws("animated"):
+            if draw.object not in objects:
+                continue
+            attribs = frame_buffers.get(draw.vertices, scene.assets.buffers.get(draw.vertices))
+            indices = scene.assets.buffers[draw.indices] if draw.indices else None
+            n = instance_count(draw, cfg)
+            if n == 0 or len(attribs) == 0 or (indices is not None and len(indices) == 0):
+                continue
+            values = animated_uniform_values(scene, state, yaw, pitch, getattr(cfg, FOG_KEYWORD[draw.object]),
+                                             clip_offset)
+            u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
+            rows = _issue(fb, draw, attribs, indices, u, _textures(scene, draw.textures, gbuffer), n, trace)
+            if trace is not None:
+                records.append((draw.object, rows))
     return records
 
 
