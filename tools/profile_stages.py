@@ -11,6 +11,12 @@ writes, on threads: one kernel, so these are not split further here), and
 other (what the pass spends outside those stages: uniform packing, Python per draw,
 clears). Prints one JSON object: per pass, the median over --repeat of each stage's
 seconds and its share of the pass, with the size, thread count and load average.
+
+Timed this way the stages run one after another: each draw's tile stage is run to its
+end inside the draw (raster.overlapped() would otherwise leave it running while the
+next draw is set up, and its time would land in whichever stage finishes it). The
+pass as it runs, overlapped and not instrumented, is `overlapped_s`, timed in the same
+rounds.
 """
 
 from __future__ import annotations
@@ -24,15 +30,19 @@ from collections import defaultdict
 
 STAGES = {"shade_vertices": "vertex", "run_geometry": "geometry", "assemble_instances": "assembly",
           "clip_and_project": "clip", "setup_triangles": "setup", "bin_triangles": "bin",
-          "parallel_items": "tiles"}
+          "run_items": "tiles"}
 
 
 def _instrument(acc):
-    """Wrap the stage functions refrender.raster.draw calls, adding their time to acc."""
+    """Wrap the stage functions refrender.raster.draw calls, adding their time to acc;
+    returns a function that takes the wrappers out again."""
     from refrender.raster import draw
+    from refrender.raster.engine import overlap
 
     def timed(fn, stage):
         def run(*args, **kw):
+            if stage == "tiles":
+                kw["wait"] = True             # to its end here: its own time
             t = time.perf_counter()
             try:
                 return fn(*args, **kw)
@@ -40,8 +50,12 @@ def _instrument(acc):
                 acc[stage] += time.perf_counter() - t
         return run
 
+    saved = {}
     for name, stage in STAGES.items():
-        setattr(draw, name, timed(getattr(draw, name), stage))
+        owner = overlap if name == "run_items" else draw
+        saved[name] = (owner, getattr(owner, name))
+        setattr(owner, name, timed(getattr(owner, name), stage))
+    return lambda: [setattr(owner, name, fn) for name, (owner, fn) in saved.items()]
 
 
 def main(argv=None) -> int:
@@ -59,31 +73,38 @@ def main(argv=None) -> int:
     scene = Scene(load_config().replace(winSize=args.size))
     scene.render(frame=0)                                   # warm-up: everything compiled
     acc = defaultdict(float)
-    _instrument(acc)
     runs = defaultdict(list)
     for k in range(args.repeat):
         frame = 10 + k
-        for name, fn in (("static", lambda: passes.gbuffer_pass(scene, args.size)),
-                         ("final", lambda: passes.final_pass(scene, g, frame, 0.0, -10.0, args.size)),
-                         ("animated", lambda: passes.animated_pass(scene, fb, g, frame, 0.0, -10.0))):
-            acc.clear()
-            t = time.perf_counter()
-            out = fn()
-            total = time.perf_counter() - t
-            if name == "static":
-                g = out[0]
-            elif name == "final":
-                fb = out[0]
-            row = dict(acc, total=total)
-            row["other"] = total - sum(acc.values())
-            runs[name].append(row)
+        for instrumented in (True, False):
+            remove = _instrument(acc) if instrumented else None
+            for name, fn in (("static", lambda: passes.gbuffer_pass(scene, args.size)),
+                             ("final", lambda: passes.final_pass(scene, g, frame, 0.0, -10.0, args.size)),
+                             ("animated", lambda: passes.animated_pass(scene, fb, g, frame, 0.0, -10.0))):
+                acc.clear()
+                t = time.perf_counter()
+                out = fn()
+                total = time.perf_counter() - t
+                if name == "static":
+                    g = out[0]
+                elif name == "final":
+                    fb = out[0]
+                if instrumented:
+                    row = dict(acc, total=total)
+                    row["other"] = total - sum(acc.values())
+                    runs[name].append(row)
+                else:
+                    runs[name][-1]["overlapped_s"] = total
+            if remove:
+                remove()
     result = {"size": args.size, "repeat": args.repeat, "numba_threads": numba.get_num_threads(),
               "load_average_start": round(load_start, 2), "passes": {}}
     for name, rows in runs.items():
-        keys = sorted({k for r in rows for k in r}, key=lambda k: (k == "total", k == "other", k))
+        keys = sorted({k for r in rows for k in r} - {"overlapped_s"}, key=lambda k: (k == "total", k == "other", k))
         med = {k: statistics.median(r.get(k, 0.0) for r in rows) for k in keys}
         result["passes"][name] = {"seconds": {k: round(v, 4) for k, v in med.items()},
-                                  "share": {k: round(v / med["total"], 3) for k, v in med.items() if k != "total"}}
+                                  "share": {k: round(v / med["total"], 3) for k, v in med.items() if k != "total"},
+                                  "overlapped_s": round(statistics.median(r["overlapped_s"] for r in rows), 4)}
     result["load_average_end"] = round(os.getloadavg()[0], 2)
     print(json.dumps(result, indent=1))
     return 0
