@@ -47,7 +47,7 @@ def _run(overlapped: bool, threads: int, seen_pending: list):
         textures = (cube.handle(), vol.handle(), target.handle())
 
         def pending():
-            seen_pending.append(overlap._pending is not None)
+            seen_pending.append(overlap.pending())
 
         # a float target whose pixels, 8 floats a vertex, are the next draw's vertices
         fb_v = gl.Framebuffer(2 * 60, 90, colors=[gl.RGBA32F], depth=None)
@@ -69,7 +69,7 @@ def _run(overlapped: bool, threads: int, seen_pending: list):
             gl.draw_arrays(fb_v, opaque, colours, gl.TRIANGLES, 0, len(a1), attribs=a1)
             vertices = fb_v.color[0].reshape(-1, 8)[:5400]  # a view: render to vertex buffer
             gl.draw_arrays(fb_a, state, colours, gl.TRIANGLES, 0, len(vertices), attribs=vertices)
-        assert overlap._pending is None
+        assert not overlap.pending()
         return [a.copy() for a in (*fb_a.color, fb_a.depth, *fb_b.color, fb_b.depth, depth_a)]
     finally:
         numba.set_num_threads(old)
@@ -109,10 +109,10 @@ def test_a_draw_reading_what_the_pending_stage_writes_finishes_it_first(monkeypa
     target = np.zeros((4, 8, 8, 4), np.uint8)
     for reads, finishes in (([target[1]], True), ([target[2, 3:5]], True), ([np.zeros(3)], False), ([], False)):
         stage = _Recorded()
-        monkeypatch.setattr(overlap, "_pending", stage)
-        monkeypatch.setattr(overlap, "_writes", (target[1:3],))
+        monkeypatch.setattr(overlap._state, "pending", stage)
+        monkeypatch.setattr(overlap._state, "writes", (target[1:3],))
         overlap.finish_if_sharing(reads)
-        assert stage.joined == finishes and (overlap._pending is None) == finishes
+        assert stage.joined == finishes and overlap.pending() != finishes
 
 
 def test_an_error_in_a_pending_stage_is_raised_by_the_call_that_finishes_it():
@@ -131,7 +131,28 @@ def test_an_error_in_a_pending_stage_is_raised_by_the_call_that_finishes_it():
         with pytest.raises(ValueError, match="a tile failed"):
             with gl.overlapped():
                 overlap.run_items(failing, 4, (), ())
-                assert overlap._pending is not None
-        assert overlap._pending is None
+                assert overlap.pending()
+        assert not overlap.pending()
     finally:
         numba.set_num_threads(old)
+
+
+def test_each_calling_thread_has_its_own_pending_stage():
+    """A stage left pending by one thread is not finished, or seen, by another's calls."""
+    seen = {}
+
+    def other():
+        seen["pending"] = overlap.pending()
+        with gl.overlapped():
+            seen["inside"] = overlap.pending()
+
+    stage = _Recorded()
+    overlap._state.pending, overlap._state.writes = stage, ()
+    try:
+        t = threading.Thread(target=other)
+        t.start()
+        t.join()
+        assert seen == {"pending": False, "inside": False} and not stage.joined and overlap.pending()
+    finally:
+        overlap.finish()
+    assert stage.joined

@@ -22,57 +22,69 @@ At most one stage is pending and stages start in submission order, so each pixel
 its fragments in primitive order and the bytes are those of running every draw to its
 end before the next (the goldens and tests/raster/test_overlap.py compare). Inside the
 block, the caller's own reads and writes of attachments and textures belong after
-``finish()``. An error in a pending stage is raised by the call that finishes it.
+``finish()``. An error in a pending stage is raised by the call that finishes it. The
+pending stage and the block belong to the calling thread: two threads drawing at once
+(into different framebuffers: the raster API is not shared safely otherwise) each order
+only their own draws.
 """
 
 from __future__ import annotations
 
+import threading
 from contextlib import contextmanager
 
 import numpy as np
 
 from refrender.raster.engine.threads import start_items
 
-_pending = None          # the Items of the stage under way, or None
-_writes: tuple = ()      # the arrays it writes (attachments)
-_depth = 0               # how many overlapped() blocks are open
+
+class _State(threading.local):
+    """Per calling thread (two threads drawing at once each order their own draws)."""
+    pending = None       # the Items of the stage under way, or None
+    writes: tuple = ()   # the arrays it writes (attachments)
+    depth = 0            # how many overlapped() blocks are open
+
+
+_state = _State()
 
 
 @contextmanager
 def overlapped():
     """Within the block, draws return once their tile stage has started (module docstring);
     leaving the outermost block finishes it (an inner one leaves it to the outer block)."""
-    global _depth
-    _depth += 1
+    _state.depth += 1
     try:
         yield
     finally:
-        _depth -= 1
-        if _depth == 0:
+        _state.depth -= 1
+        if _state.depth == 0:
             finish()
+
+
+def pending() -> bool:
+    """Whether a tile stage of this thread is under way."""
+    return _state.pending is not None
 
 
 def finish() -> None:
     """The pending tile stage, if any, to its end (glFinish)."""
-    global _pending, _writes
-    items, _pending, _writes = _pending, None, ()
+    items, _state.pending, _state.writes = _state.pending, None, ()
     if items is not None:
         items.join()
 
 
 def finish_if_sharing(arrays) -> None:
     """finish() when one of `arrays` may share memory with the pending stage's attachments."""
-    if _pending is not None and any(np.may_share_memory(a, w) for a in arrays for w in _writes):
+    if _state.pending is not None and any(np.may_share_memory(a, w) for a in arrays for w in _state.writes):
         finish()
 
 
 def run_items(kernel, n_items: int, args: tuple, writes: tuple, wait: bool = False) -> None:
     """A tile stage, kernel(counters, n_items, *args) as engine/threads.parallel_items runs
     it, after the pending one; inside overlapped() (unless wait) it is left pending."""
-    global _pending, _writes
     finish()
     items = start_items(kernel, n_items, *args)
-    if _depth and not wait and items.futures:
-        _pending, _writes = items, tuple(writes)
+    if _state.depth and not wait and items.futures:
+        _state.pending, _state.writes = items, tuple(writes)
     else:   # on one thread nothing would run meanwhile: the tiles now, while their data is cached
         items.join()
