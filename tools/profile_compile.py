@@ -15,7 +15,9 @@ the compilations it triggers. Prints one JSON object:
   with their seconds: what one compilation per plain signature would save;
 - top_functions: the --top functions by seconds (frontend + LLVM), with their events.
 The render's own output goes to a temporary file. numba's compiler holds a global lock,
-so these compilations run one after another whatever the thread count.
+so these compilations run one after another whatever the thread count. The compile
+helper process (refrender/precompile.py) is turned off, so that every compilation of
+the render happens, and is counted, here.
 """
 
 from __future__ import annotations
@@ -69,6 +71,7 @@ def _recorder():
 def profile(size: int, top: int, extra: list[str]) -> dict:
     folder = tempfile.mkdtemp(prefix="refrender-compile-")
     os.environ["REFRENDER_CACHE_DIR"] = folder
+    os.environ["REFRENDER_COMPILE_HELPER"] = "0"
     os.environ.pop("NUMBA_CACHE_DIR", None)
     from numba.core import event
 
