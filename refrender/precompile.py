@@ -19,9 +19,9 @@ with the scene's config and camera on its stdin, and share the work:
 Nothing the command writes depends on the helper: the machine code is the same whichever
 process compiles it, a kernel the helper did not reach (a program none of its views shows)
 is compiled by the command when it first needs it, and a helper that cannot start, fails
-or runs past ``HELPER_TIMEOUT_S`` is stopped and ignored. The helper prints one line per program it
-compiles, which the command's compile notice counts (refrender/compile_notice.py), and it
-exits when the command does. ``REFRENDER_COMPILE_HELPER=0`` turns it off.
+or runs past ``HELPER_TIMEOUT_S`` is stopped and ignored. The helper prints one line per
+program it compiles, which the command's compile notice counts (refrender/compile_notice.py),
+and it exits when the command does. ``REFRENDER_COMPILE_HELPER=0`` turns it off.
 """
 
 from __future__ import annotations

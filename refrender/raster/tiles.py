@@ -2,9 +2,9 @@
 per-fragment operations (GL 4.3 §14.6.1 coverage, §15 fragment shaders, §17.3).
 
 Tiles (64x64) are independent, so several threads shade them at once, each taking the
-next tile from an atomic counter (engine/threads.parallel_items); inside a tile the triangles are walked in submission order, so
-each pixel sees its fragments in primitive order and the bytes do not depend on the
-thread count (§2.1, §17).
+next tile from an atomic counter (engine/threads.parallel_items); inside a tile the
+triangles are walked in submission order, so each pixel sees its fragments in primitive
+order and the bytes do not depend on the thread count (§2.1, §17).
 
 A triangle's covered pixels in a tile are found row by row, each row's span solved
 exactly from the three integer edge functions (covered_span), and packed in that

@@ -77,6 +77,38 @@ def test_parallel_chunks_runs_every_item_once(n, threads):
     assert np.all(seen == 1)
 
 
+def test_parallel_chunks_does_not_wait_for_a_pool_thread_busy_elsewhere():
+    """With every pool thread busy (a tile stage left running, engine/overlap.py), this thread
+    runs all the chunks and returns, instead of waiting for a pool thread to come free."""
+    import threading
+    import time
+
+    from refrender.raster.engine import threads as T
+
+    old = numba.get_num_threads()
+    numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+    try:
+        if numba.get_num_threads() < 2:
+            pytest.skip("one thread: no pool")
+        pool = T._pool(1)
+        release = threading.Event()
+        blockers = [pool.submit(release.wait, 10) for _ in range(T._POOL_SIZE)]
+        seen = np.zeros(50, np.int64)
+
+        def kernel(lo, hi, arr):
+            arr[lo:hi] += 1
+
+        start = time.perf_counter()
+        parallel_chunks(kernel, 50, seen)
+        elapsed = time.perf_counter() - start
+        release.set()
+        for b in blockers:
+            b.result()
+        assert np.all(seen == 1) and elapsed < 5
+    finally:
+        numba.set_num_threads(old)
+
+
 @njit(nogil=True)
 def _take_items(counters, n, seen, spin):
     """A parallel_items kernel: each item marked once, with a little work so threads overlap."""

@@ -35,9 +35,12 @@ def parallel_chunks(kernel, n_items: int, *args, min_chunk: int = 1,
     """kernel(lo, hi, *args) over [0, n_items) in chunks; returns when all are done.
 
     Chunks are independent by the caller's contract, so the result does not depend
-    on how many threads run them or in which order they finish. Each thread takes the
-    next chunk not yet taken. Every thread gets the same arguments: texture handles hold no
-    reference count (sampling.TextureHandle), so sharing them costs nothing.
+    on how many threads run them or in which order they finish. Each thread, this one and
+    (threads - 1) of the pool's, takes the next chunk not yet taken. Every thread gets the
+    same arguments: texture handles hold no reference count (sampling.TextureHandle), so
+    sharing them costs nothing. This thread waits only for pool threads that have started:
+    one that starts later (the pool busy with a tile stage left running, engine/overlap.py)
+    finds every chunk taken.
     """
     if n_items <= 0:
         return
@@ -61,10 +64,16 @@ def parallel_chunks(kernel, n_items: int, *args, min_chunk: int = 1,
                 return
             kernel(bounds[k], bounds[k + 1], *args)
 
-    pool = _pool(threads)
-    futures = [pool.submit(work) for _ in range(threads)]
-    for f in futures:
-        f.result()
+    pool = _pool(threads - 1)
+    futures = [pool.submit(work) for _ in range(threads - 1)]
+    try:
+        work()
+    finally:        # every chunk is taken: wait for those still being run
+        for f in futures:
+            if f.running() or f.done():
+                f.result()
+            else:
+                f.cancel()
 
 
 def parallel_items(kernel, n_items: int, *args) -> None:
