@@ -235,37 +235,40 @@ def depth_write_batch(depth_format, depth_mask, depth24, depthf, n, frag_x, frag
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def blend_unorm8_batch(target, o, equation, src_f, dst_f, n, frag_x, frag_y, out_row, keep_row):
-    """§17.3.8 in 8-bit integers (fragment_ops.blend_unorm8) for the kept fragments."""
+def blend_unorm8_batch(target, equation, src_f, dst_f, n, frag_x, frag_y, src8, keep_row):
+    """§17.3.8 in 8-bit integers (fragment_ops.blend_unorm8) for the kept fragments, whose
+    outputs src8 holds converted (eq. 2.3)."""
     nc = target.shape[2]
     for j in range(n):
         if keep_row[j] == KEPT:
             x, y = frag_x[j], frag_y[j]
-            s_a = np.int64(float_to_unorm8(out_row[o, 3, j]))
+            s_a = np.int64(src8[3, j])
             d_a = np.int64(target[y, x, 3]) if nc == 4 else np.int64(255)
             for c in range(nc):
-                s_c = np.int64(float_to_unorm8(out_row[o, c, j]))
-                target[y, x, c] = blend_unorm8(equation, src_f, dst_f, s_c, s_a, np.int64(target[y, x, c]), d_a)
+                target[y, x, c] = blend_unorm8(equation, src_f, dst_f, np.int64(src8[c, j]), s_a,
+                                               np.int64(target[y, x, c]), d_a)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
-def write_unorm8_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, keep_row):
-    """A UNORM8 target: eq. 2.3's conversion, then §17.3.8 blending in 8-bit integers
-    (fragment_ops.blend_unorm8) when blending is on for it."""
+def write_unorm8_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, src8, keep_row):
+    """A UNORM8 target: eq. 2.3's conversion of output o (all four components, every fragment
+    of the batch, into src8: a loop that LLVM vectorizes), then the kept fragments' bytes, or
+    §17.3.8 blending in 8-bit integers (fragment_ops.blend_unorm8) when blending is on for it."""
+    for c in range(4):
+        for j in range(n):
+            src8[c, j] = float_to_unorm8(out_row[o, c, j])
     nc = target.shape[2]
     if not blending:
         for j in range(n):
             if keep_row[j] == KEPT:
                 for c in range(nc):
-                    target[frag_y[j], frag_x[j], c] = float_to_unorm8(out_row[o, c, j])
+                    target[frag_y[j], frag_x[j], c] = src8[c, j]
     elif ops.blend_equation == C.FUNC_ADD and ops.blend_src == C.SRC_ALPHA and ops.blend_dst == C.ONE_MINUS_SRC_ALPHA:
         # the scene's blend function (and GL's usual one) passed as constants: LLVM folds table
         # 17.2's choice of factors out of the loop. The same function on the same integers.
-        blend_unorm8_batch(target, o, C.FUNC_ADD, C.SRC_ALPHA, C.ONE_MINUS_SRC_ALPHA, n, frag_x, frag_y, out_row,
-                           keep_row)
+        blend_unorm8_batch(target, C.FUNC_ADD, C.SRC_ALPHA, C.ONE_MINUS_SRC_ALPHA, n, frag_x, frag_y, src8, keep_row)
     else:
-        blend_unorm8_batch(target, o, ops.blend_equation, ops.blend_src, ops.blend_dst, n, frag_x, frag_y, out_row,
-                           keep_row)
+        blend_unorm8_batch(target, ops.blend_equation, ops.blend_src, ops.blend_dst, n, frag_x, frag_y, src8, keep_row)
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
@@ -353,11 +356,13 @@ def shade_tiles(fs, counters, n_tiles, bins, tris, interp, uniforms, textures, n
     in_mem = np.empty((n_in, BATCH + WIDTH), np.float32)
     out_row_mem = np.zeros((n_outputs, 4, BATCH + WIDTH), np.float32)
     keep_mem = np.zeros(BATCH + WIDTH, np.uint8)
+    src8_mem = np.empty((4, BATCH + WIDTH), np.uint8)          # an output as UNORM8 (eq. 2.3)
     fc_mem = np.empty((4, BATCH + WIDTH), np.float32)           # gl_FragCoord of the batch, for lanes
     frag_coord, inputs, out = borrowed(frag_coord_mem), borrowed(inputs_mem), borrowed(out_mem)
     frag_x, frag_y, frag_xy = borrowed(frag_x_mem), borrowed(frag_y_mem), borrowed(frag_xy_mem)
     rows, z24_row, in_row = borrowed(rows_mem), borrowed(z24_mem), borrowed(in_mem)
     out_row, keep_row, fc_row = borrowed(out_row_mem), borrowed(keep_mem), borrowed(fc_mem)
+    src8 = borrowed(src8_mem)
     z_row, oow_row, w_row, zf_row = rows[0], rows[1], rows[2], rows[3]
     while True:
         k = fetch_add(counters, 0, 1)
@@ -425,12 +430,12 @@ def shade_tiles(fs, counters, n_tiles, bins, tris, interp, uniforms, textures, n
                 for a in range(len(outputs8)):            # colour writes (§17.4.1 draw buffers)
                     if outputs8[a] < n_outputs:
                         write_unorm8_batch(colors8[a], outputs8[a], blend_on8[a] != 0, ops, n, frag_x, frag_y,
-                                           out_row, keep_row)
+                                           out_row, src8, keep_row)
                 for a in range(len(outputsf)):
                     if outputsf[a] < n_outputs:
                         write_float_batch(colorsf[a], outputsf[a], blendf[a] != 0, ops, n, frag_x, frag_y, out_row,
                                           keep_row)
         fetch_add(counters, 1, 1)
     keep_alive(frag_coord_mem, inputs_mem, out_mem, frag_x_mem, frag_y_mem, frag_xy_mem, rows_mem, z24_mem, in_mem,
-               out_row_mem, keep_mem, fc_mem)
+               out_row_mem, keep_mem, fc_mem, src8_mem)
     return fetch_add(counters, 1, 0)
