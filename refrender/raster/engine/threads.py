@@ -69,11 +69,15 @@ def parallel_chunks(kernel, n_items: int, *args, min_chunk: int = 1,
     try:
         work()
     finally:        # every chunk is taken: wait for those still being run
-        for f in futures:
-            if f.running() or f.done():
-                f.result()
-            else:
-                f.cancel()
+        _settle(futures, wait=True)
+
+
+def _settle(futures, wait: bool) -> None:
+    """Cancel the pool tasks that have not started (they could take no work now); with wait,
+    wait for those that did, raising their errors."""
+    for f in futures:
+        if not f.cancel() and wait:
+            f.result()
 
 
 def parallel_items(kernel, n_items: int, *args) -> None:
@@ -87,9 +91,9 @@ def parallel_items(kernel, n_items: int, *args) -> None:
     arguments) once a thread, not once a chunk, and this thread works too instead of waking
     two pool threads and waiting for them: on this machine a small draw's tiles took ten
     times longer on two threads than on one (0.39 against 0.04 ms, the bubbles), the pool's
-    hand-off being the difference. A pool thread that starts after this thread has taken the
-    last item finds nothing to take and returns; this thread waits for the pool only while
-    items are unfinished. Items are independent by the caller's contract, so which thread
+    hand-off being the difference. This thread waits for the pool only while items are
+    unfinished; otherwise the pool tasks not started yet (they would find nothing to take)
+    are cancelled. Items are independent by the caller's contract, so which thread
     does which does not change a byte.
     """
     start_items(kernel, n_items, *args).join()
@@ -111,9 +115,11 @@ class Items:
         try:
             done = self.kernel(self.counters, self.n_items, *self.args)
         finally:
-            if done < self.n_items:
+            if done < self.n_items:         # a pool task is on an item, or failed
                 for f in self.futures:
                     f.result()
+            else:                           # nothing left to take for a task not yet started
+                _settle(self.futures, wait=False)
         self.n_items = 0
 
 
