@@ -37,7 +37,8 @@ import time
 
 
 def _cli(size: int, cache_dir: str, out: str, **extra_env) -> tuple[float, float]:
-    """(seconds, peak resident MiB) of one `refrender render` process (its own rusage)."""
+    """(seconds, peak resident MiB) of one `refrender render` process (wait4's rusage: its
+    own, or its compile helper's where that is larger)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, **extra_env)
     cmd = [sys.executable, "-m", "refrender", "render", "--size", str(size), "-q", "-o", out]
     t = time.perf_counter()

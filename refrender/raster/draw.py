@@ -94,8 +94,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     attribs = as_attribs(attribs, int(vertex_ids.max()) if len(vertex_ids) else 0)
     uniforms = as_uniforms(uniforms)
     # a pending draw (engine/overlap.py) that renders into what this one reads ends first
-    overlap.finish_if_sharing([attribs, uniforms] + [getattr(h, "keep", None) for h in textures
-                                                     if getattr(h, "keep", None) is not None])
+    overlap.finish_if_sharing([attribs, uniforms] + [h.keep for h in textures if hasattr(h, "keep")])
     verts = shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures)
     n_shaded = len(vertex_ids)
     if prog.geometry is not None:
