@@ -11,7 +11,15 @@ compiled code could read). An edit to one of them selects a fresh, empty cache, 
 code from one version is never mixed with another's; an edit to a module no
 compiled code can see (the commands, the golden harness, the port) leaves the
 cache warm. The folder is ``$REFRENDER_CACHE_DIR/numba/<hash>`` (default
-``~/.cache/refrender``). A ``NUMBA_CACHE_DIR`` set by the user is left alone.
+``~/.cache/refrender``), and the modules refrender generates for numba to cache
+(refrender/raster/engine/specialize.py) go to ``kernels/<hash>`` beside it. A
+``NUMBA_CACHE_DIR`` set by the user is left alone.
+
+Every edit of those sources would leave another 20-50 MB version behind, so the cache
+is bounded: each run stamps its version's folder (its mtime), and the first run of a new
+version deletes all but the ``KEEP_VERSIONS`` most recently used versions (``prune``).
+A process still running an older version loses nothing it has loaded; numba recreates
+the folder if it saves again.
 
 This runs when ``refrender`` is imported, before any numba function of it is
 defined.
@@ -35,6 +43,8 @@ import hashlib
 import importlib.abc
 import importlib.machinery
 import os
+import re
+import shutil
 import sys
 from contextlib import contextmanager
 from functools import lru_cache
@@ -144,12 +154,67 @@ def package_digest() -> str:
     return h.hexdigest()
 
 
+def version() -> str:
+    """The cache's name for this version of the compiled sources (package_digest, shortened)."""
+    return package_digest()[:16]
+
+
+def kernels_dir() -> Path:
+    """Where this version's generated kernel modules go (refrender/raster/engine/specialize.py)."""
+    return base_dir() / "kernels" / version()
+
+
+# --- a bounded cache: the most recently used versions only ------------------------------------
+
+KEEP_VERSIONS = 4
+_VERSION_NAME = re.compile(r"[0-9a-f]{16}")
+_FLAT_KERNEL = re.compile(r"\w+_[0-9a-f]{24}\.py")   # kernels/<stem>.py, the layout before versions
+
+
+def prune(base: Path, current: str, keep: int = KEEP_VERSIONS) -> None:
+    """Stamp ``base/numba/current`` as used now; when it is new, delete the versions
+    (``numba/<v>`` and ``kernels/<v>``) beyond the ``keep`` most recently used, counting the
+    current one, kernel folders whose version has no numba folder, and flat kernel files of
+    the older layout. Names that are not a version's are left alone; errors are ignored
+    (a cache that cannot be tidied still works)."""
+    numba_root, kernels_root = base / "numba", base / "kernels"
+    mine = numba_root / current
+    try:
+        if mine.is_dir():
+            os.utime(mine)
+            return
+        mine.mkdir(parents=True, exist_ok=True)
+        used = []
+        for entry in numba_root.iterdir():
+            if entry.name != current and _VERSION_NAME.fullmatch(entry.name) and entry.is_dir():
+                used.append((entry.stat().st_mtime, entry.name))
+    except OSError:
+        return
+    for _, name in sorted(used, reverse=True)[keep - 1:]:
+        shutil.rmtree(numba_root / name, ignore_errors=True)
+    try:
+        entries = list(kernels_root.iterdir())
+    except OSError:
+        return
+    for entry in entries:
+        if _VERSION_NAME.fullmatch(entry.name) and entry.name != current:
+            if not (numba_root / entry.name).is_dir():
+                shutil.rmtree(entry, ignore_errors=True)
+        elif _FLAT_KERNEL.fullmatch(entry.name) and entry.is_file():
+            try:
+                entry.unlink()
+            except OSError:
+                pass
+
+
 def configure() -> None:
-    """Name numba's cache folder (unless the user did) and lock its files (always)."""
+    """Name numba's cache folder (unless the user did), keep the cache bounded (prune) and
+    lock its files (always)."""
     _lock_when_imported()
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
-    folder = base_dir() / "numba" / package_digest()[:16]
+    prune(base_dir(), version())
+    folder = base_dir() / "numba" / version()
     os.environ["NUMBA_CACHE_DIR"] = str(folder)
     config = sys.modules.get("numba.core.config")
     if config is not None:  # numba was imported first: tell it too

@@ -1,6 +1,8 @@
-"""The numba cache's folder is named after every source compiled code can depend on
-(refrender/jitcache.py): expected sets written by hand."""
+"""The numba cache's folder is named after every source compiled code can depend on, and
+holds a bounded number of versions (refrender/jitcache.py): expected sets written by hand."""
 
+import os
+import time
 from pathlib import Path
 
 from refrender import jitcache
@@ -80,3 +82,70 @@ def test_the_lock_is_installed_whichever_is_imported_first():
     check = "from numba.core.caching import IndexDataCacheFile as I; assert I._refrender_locked"
     for first in ("import refrender; import numba", "import numba.core.caching; import refrender"):
         subprocess.run([sys.executable, "-c", f"{first}; {check}"], check=True)
+
+
+# --- a bounded cache (refrender.jitcache.prune) ------------------------------------------------
+
+def _version(i: int) -> str:
+    return f"{i:016x}"
+
+
+def _versions(base: Path, count: int, kernels: bool = True) -> None:
+    """numba/<v> (and kernels/<v>) for v = 0..count-1, version i last used at time 1000 + i."""
+    for i in range(count):
+        for root in ("numba", "kernels") if kernels else ("numba",):
+            folder = base / root / _version(i)
+            folder.mkdir(parents=True)
+            (folder / "entry").write_text("x")
+        os.utime(base / "numba" / _version(i), (1000 + i, 1000 + i))
+
+
+def test_a_new_version_keeps_the_three_most_recently_used_before_it(tmp_path):
+    _versions(tmp_path, 6)
+    (tmp_path / "kernels" / _version(99)).mkdir()                        # no numba folder
+    (tmp_path / "kernels" / f"run_tiles_{'a' * 24}.py").write_text("")    # the flat layout
+    (tmp_path / "numba" / "notes").mkdir()                               # not a version: kept
+    (tmp_path / "kernels" / "README.txt").write_text("")
+    new = "f" * 16
+    jitcache.prune(tmp_path, new, keep=4)
+    assert sorted(p.name for p in (tmp_path / "numba").iterdir()) == sorted(
+        [_version(3), _version(4), _version(5), new, "notes"])
+    assert sorted(p.name for p in (tmp_path / "kernels").iterdir()) == sorted(
+        [_version(3), _version(4), _version(5), "README.txt"])
+
+
+def test_the_order_is_last_use_not_name(tmp_path):
+    _versions(tmp_path, 3)
+    os.utime(tmp_path / "numba" / _version(0), (5000, 5000))   # the oldest name, used last
+    jitcache.prune(tmp_path, "f" * 16, keep=2)
+    assert sorted(p.name for p in (tmp_path / "numba").iterdir()) == [_version(0), "f" * 16]
+
+
+def test_a_known_version_is_stamped_and_nothing_is_deleted(tmp_path):
+    _versions(tmp_path, 6)
+    before = time.time()
+    jitcache.prune(tmp_path, _version(0), keep=2)
+    assert len(list((tmp_path / "numba").iterdir())) == 6
+    assert len(list((tmp_path / "kernels").iterdir())) == 6
+    assert (tmp_path / "numba" / _version(0)).stat().st_mtime >= before - 1
+
+
+def test_configure_names_and_prunes_the_cache_under_refrender_cache_dir(tmp_path, monkeypatch):
+    import numba.core.config
+
+    _versions(tmp_path, jitcache.KEEP_VERSIONS + 2)
+    monkeypatch.setenv("REFRENDER_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setattr(numba.core.config, "CACHE_DIR", numba.core.config.CACHE_DIR)
+    jitcache.configure()
+    mine = tmp_path / "numba" / jitcache.version()
+    assert os.environ["NUMBA_CACHE_DIR"] == str(mine) == numba.core.config.CACHE_DIR
+    assert mine.is_dir() and len(list((tmp_path / "numba").iterdir())) == jitcache.KEEP_VERSIONS
+
+
+def test_a_numba_cache_dir_of_the_users_own_is_not_pruned(tmp_path, monkeypatch):
+    _versions(tmp_path, 6)
+    monkeypatch.setenv("REFRENDER_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
+    jitcache.configure()
+    assert len(list((tmp_path / "numba").iterdir())) == 6

@@ -18,8 +18,9 @@ the shaders' module files, so an edit to any of them makes a new file (numba's
 cache only watches the file a function is defined in). Shaders that cannot be
 imported by name (defined in ``__main__`` or inside a function) are bound
 directly and that instance is not cached on disk. Files go to
-``$REFRENDER_CACHE_DIR/kernels`` (default ``~/.cache/refrender/kernels``); numba's
-compiled code goes to its cache folder (refrender/jitcache.py).
+``$REFRENDER_CACHE_DIR/kernels/<version>`` (default ``~/.cache/refrender``), which
+refrender/jitcache.py prunes with numba's folder of the same version; numba's compiled
+code goes to that folder.
 
 Kernels are compiled ``nogil`` and not ``parallel``: stages run them on threads
 (refrender/raster/engine/threads.py).
@@ -38,14 +39,10 @@ import tempfile
 from functools import lru_cache
 from pathlib import Path
 
-from refrender.jitcache import base_dir, package_digest
+from refrender.jitcache import kernels_dir, package_digest
 
 _BOUND: dict[str, tuple] = {}  # shaders bound directly (not importable), by module stem
 _RUNNERS: dict[tuple, object] = {}
-
-
-def cache_dir() -> Path:
-    return base_dir() / "kernels"
 
 
 @lru_cache(maxsize=None)
@@ -135,7 +132,7 @@ def bind(kernel, *shaders, constants=None):
         header.append("from refrender.raster.engine.specialize import _BOUND")
         header += [f"{name} = _BOUND[{stem!r}][{i}]" for i, name in enumerate(bound_names)]
     text = "\n".join(header + ["", "", f'@njit(cache={cacheable}, nogil=True, error_model="numpy")', body, ""])
-    folder = cache_dir() if cacheable else _scratch_dir()
+    folder = kernels_dir() if cacheable else _scratch_dir()
     path = folder / f"{stem}.py"
     try:
         _write_once(path, text)
