@@ -7,11 +7,16 @@ than the scene has programs and the process may use two cores or more, ``refrend
 render`` and ``refrender animate`` start a helper, ``python -m refrender.precompile``,
 with the scene's config and camera on its stdin, and share the work:
 
-- the command builds the assets and renders the static pass (programs sea, sand, rock),
-  then draws the seaweed once over a throwaway framebuffer (program seaweed);
-- the helper builds the same assets and draws, at frame 0, the final pass and then the
-  bubbles and the rays, from the command's camera and from six views along the axes, into
-  throwaway framebuffers over a G-buffer of zeros (programs final, bubble, ray);
+- the command starts the helper as soon as it has the config (before check_scene, whose
+  generators it compiles meanwhile), builds the assets and renders the static pass
+  (programs sea, sand, rock), then draws the seaweed once over a throwaway framebuffer
+  (program seaweed);
+- the helper draws, at frame 0, the final pass and then the bubbles and the rays, from the
+  command's camera and from six views along the axes, into throwaway framebuffers over a
+  G-buffer of zeros (programs final, bubble, ray). It generates no texture: it samples
+  1-texel stand-ins of the same formats and parameters (``stand_in_textures``), which
+  give the kernels the same types, so it does not compile the asset generators the
+  command compiles at the same time;
 - both save what they compile into numba's disk cache (locked against exactly this:
   refrender/jitcache.py), and the command waits for the helper before its own final pass,
   whose kernels it then loads from the cache.
@@ -111,13 +116,14 @@ class _NoHelper:
 
 
 @contextmanager
-def compile_helper(cfg, yaw: float = 0.0, pitch: float = 0.0):
+def compile_helper(cfg, yaw: float = 0.0, pitch: float = 0.0, start: bool = True):
     """``with compile_helper(cfg, yaw, pitch) as helper:`` build the scene and its G-buffer,
     then ``helper.own_share(scene, gbuffer, yaw, pitch)`` and ``helper.wait()`` before the
-    first final pass. Without a helper (a warm cache, one core, REFRENDER_COMPILE_HELPER=0)
-    both do nothing."""
+    first final pass. Without a helper (start=False, a warm cache, one core,
+    REFRENDER_COMPILE_HELPER=0) both do nothing. Enter it as early as the config is known:
+    the helper's work is the longer of the two."""
     helper = _NoHelper()
-    if wanted():
+    if start and wanted():
         try:
             helper = Helper(cfg, yaw, pitch)
         except OSError:   # no interpreter to start (an embedded Python): compile in this process
@@ -169,9 +175,15 @@ def main() -> int:
     _report_programs()
     from refrender import raster as gl
     from refrender.scene.frame import passes
+    from refrender.scene.generate import assets as A
     from refrender.scene.render import Scene
 
-    scene = Scene(cfg)
+    # Stand-in textures: the command generates the real ones (and compiles the generators);
+    # the kernels only need their types. The buffers these draws read are the real ones
+    # (numpy, milliseconds), so the bubbles and rays land where they are and reach the tiles.
+    buffers = {"full_screen_quad": A.FULL_SCREEN_QUAD, **A.particle_starts(cfg),
+               "bubble_generators": A.geometry.bubble_generators(cfg, A.stream(cfg.seed, "bubble_generators"))}
+    scene = Scene(cfg, A.Assets(config=cfg, textures=A.stand_in_textures(cfg), buffers=buffers))
     gbuffer = passes.GBuffer(HELPER_SIZE)
     fb, _ = passes.final_pass(scene, gbuffer, 0, yaw, pitch, HELPER_SIZE)
     for view_yaw, view_pitch in ((yaw, pitch), *AXIS_VIEWS):

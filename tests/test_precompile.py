@@ -102,3 +102,28 @@ def test_no_interpreter_to_start_means_no_helper(monkeypatch):
     monkeypatch.setattr(precompile, "wanted", lambda: True)
     with precompile.compile_helper(load_config(None)) as helper:
         assert isinstance(helper, precompile._NoHelper)
+
+
+@pytest.mark.parametrize("command", ["render", "animate"])
+def test_a_config_the_scene_refuses_stops_the_helper_started_before_the_check(tmp_path, monkeypatch,
+                                                                               capsys, command):
+    """The helper starts before check_scene (its generators compile meanwhile): a config that
+    check_scene refuses still ends in one line and exit 2, writes nothing, and stops it."""
+    started = []
+    real = precompile.Helper
+
+    class Watched(real):
+        def __init__(self, *args):
+            super().__init__(*args)
+            started.append(self)
+
+    monkeypatch.setattr(precompile, "Helper", Watched)
+    monkeypatch.setattr(precompile, "wanted", lambda: True)
+    cfg = tmp_path / "crowded.cfg"
+    cfg.write_text("rocksNum=1000\nrockSize=40.0\n")
+    out = tmp_path / ("u.png" if command == "render" else "u.gif")
+    assert main([command, "--config", str(cfg), "--size", "24", "-q", "-o", str(out)]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith(compile_notice.MESSAGE)]
+    assert len(err) == 1 and "rockSize" in err[0] and "fit" in err[0]
+    assert not out.exists()
+    assert len(started) == 1 and started[0].proc.poll() is not None

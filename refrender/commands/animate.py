@@ -76,6 +76,7 @@ def check_args(args, cfg, fmt) -> None:
 
 
 def run(args) -> int:
+    from refrender.precompile import compile_helper
     from refrender.scene.config.limits import check_scene
     from refrender.scene.output import FRAME_NAME, OutputFolder, animation_target
 
@@ -83,23 +84,24 @@ def run(args) -> int:
     path, fmt = animation_target(args.output)
     check_args(args, cfg, fmt)
     folder = OutputFolder(path, owns=FRAME_NAME.fullmatch, what="frame_*.png files") if fmt == "FOLDER" else None
-    check_scene(cfg)
-    with Progress(args.frames + 1, "animate", enabled=False if args.quiet else None) as bar:
-        if folder is not None:
-            with folder as tmp:
-                size = _render(args, cfg, bar, lambda i, image: _save_frame(tmp, i, image), png=True)
-        else:
-            images = []
-            size = _render(args, cfg, bar, lambda i, image: images.append(_rgb(image)))
-            _save_file(path, fmt, images, args.fps)
+    # the compile helper starts first: check_scene's generators compile meanwhile, here
+    with compile_helper(cfg, args.yaw, args.pitch, start=not args.dask) as helper:
+        check_scene(cfg)
+        with Progress(args.frames + 1, "animate", enabled=False if args.quiet else None) as bar:
+            if folder is not None:
+                with folder as tmp:
+                    size = _render(args, cfg, bar, helper, lambda i, image: _save_frame(tmp, i, image), png=True)
+            else:
+                images = []
+                size = _render(args, cfg, bar, helper, lambda i, image: images.append(_rgb(image)))
+                _save_file(path, fmt, images, args.fps)
     print(f"{shown_path(path)}: {args.frames} frames ({fmt.lower()}), {size}x{size}")
     return 0
 
 
-def _render(args, cfg, bar, keep, png=False) -> int:
+def _render(args, cfg, bar, helper, keep, png=False) -> int:
     """Render every frame, handing each to keep(index, image) as soon as it is made (with
     --dask and png, the image comes as PNG bytes, encoded by the worker)."""
-    from refrender.precompile import compile_helper
     from refrender.scene.render import Scene
 
     if args.dask:
@@ -107,10 +109,9 @@ def _render(args, cfg, bar, keep, png=False) -> int:
 
         return render_on(args.dask, args, cfg, bar, keep, png)
 
-    with compile_helper(cfg, args.yaw, args.pitch) as helper:
-        scene = Scene(cfg)
-        helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
-        helper.wait()
+    scene = Scene(cfg)
+    helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
+    helper.wait()
     bar.advance(note="G-buffer")
     simulate_to(scene, args.start, args.quiet)
     for i, k in enumerate(range(args.start, args.start + args.frames)):

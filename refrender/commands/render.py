@@ -57,17 +57,18 @@ def run(args) -> int:
     cfg = scene_config(args)
     out = check_image_path(args.output)
     frame = frame_from_args(args, cfg)
-    check_scene(cfg)
-    with Progress(3, "render", enabled=False if args.quiet else None) as bar, \
-            compile_helper(cfg, args.yaw, args.pitch) as helper:
-        scene = Scene(cfg)
-        bar.advance(note="assets")
-        helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
-        helper.wait()
-        bar.advance(note="G-buffer")
-        simulate_to(scene, frame, args.quiet)
-        image = scene.render(frame=frame, yaw=args.yaw, pitch=args.pitch)
-        bar.advance(note="frame")
+    # the compile helper starts first: check_scene's generators compile meanwhile, here
+    with compile_helper(cfg, args.yaw, args.pitch) as helper:
+        check_scene(cfg)
+        with Progress(3, "render", enabled=False if args.quiet else None) as bar:
+            scene = Scene(cfg)
+            bar.advance(note="assets")
+            helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
+            helper.wait()
+            bar.advance(note="G-buffer")
+            simulate_to(scene, frame, args.quiet)
+            image = scene.render(frame=frame, yaw=args.yaw, pitch=args.pitch)
+            bar.advance(note="frame")
     info = provenance(cfg, size=cfg.winSize, frame=frame, yaw=args.yaw, pitch=args.pitch,
                       command=f"refrender render --size {cfg.winSize} --frame {frame} --yaw {args.yaw:g} "
                               f"--pitch {args.pitch:g}")

@@ -16,7 +16,7 @@ from PIL import Image
 from refrender import raster as gl
 from refrender.cli import main
 from refrender.errors import UserError
-from refrender.scene.generate.assets import build_assets, export_assets, load_bundle
+from refrender.scene.generate.assets import build_assets, export_assets, load_bundle, stand_in_textures
 from refrender.scene.config import Config
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -102,6 +102,25 @@ def test_sea_cube_winding(default):
     for a, b_, c in default.buffers["sea_indices"].reshape(-1, 3):
         normal = np.cross(v[b_] - v[a], v[c] - v[a])
         assert normal @ (-v[a]) < 0          # the normal points away from the origin
+
+
+def test_stand_in_textures_give_kernels_the_real_textures_types(small):
+    """The compile helper (refrender/precompile.py) compiles against these: a kernel compiled
+    for another type would be of no use to the command, which would compile its own."""
+    from numba import typeof
+
+    from refrender.scene.render import upload_texture
+
+    stand_ins = stand_in_textures(small.config)
+    assert set(stand_ins) == set(small.textures) - {"rock_offsets"}
+    for name, fake in stand_ins.items():
+        real = small.textures[name]
+        assert fake.data.shape == (1, 1, 1, 4) and not fake.data.any()
+        assert (fake.target, fake.internal_format, fake.min_filter, fake.mag_filter, fake.wrap_s, fake.wrap_t,
+                fake.wrap_r, fake.border_color, fake.meaning) == (
+                real.target, real.internal_format, real.min_filter, real.mag_filter, real.wrap_s, real.wrap_t,
+                real.wrap_r, real.border_color, real.meaning), name
+        assert typeof(upload_texture(fake).handle()) == typeof(upload_texture(real).handle()), name
 
 
 def test_two_builds_are_byte_identical(small):

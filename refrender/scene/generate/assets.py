@@ -148,32 +148,47 @@ def _texture(name, target, data, filt, wraps, meaning, fmt=gl.RGBA8, border=(0.0
                         wraps[0], wraps[1], wraps[2], tuple(float(b) for b in border), meaning)
 
 
-def build_textures(cfg) -> dict:
-    """Every texture, by name (docs/assets.md)."""
+def _texture_recipes(cfg) -> list:
+    """(name, target, filter, wraps, meaning, border, generator) of every RGBA8 texture but
+    rock_offsets (build_assets makes that one); a generator runs only when called."""
     seed, size = cfg.seed, cfg.texSize
     rep, clamp = (gl.REPEAT,) * 3, (gl.CLAMP_TO_EDGE,) * 3
     sw_height = max(cfg.swTexSize, int(np.ceil(cfg.sHeight)))
-    ray_border = textures.RAY_COLOR + (0.0,)
-    whd = cfg.textureWHD
-    out = [
-        _texture("sand", gl.TEXTURE_2D, textures.sand_texture(size, perm(seed, "sand_tex_tone"), perm(seed, "sand_tex_grain")),
-                 gl.LINEAR, rep, "sand colour, opaque"),
-        _texture("green", gl.TEXTURE_2D, textures.green_texture(size, perm(seed, "green_tex_patch"),
-                                                       perm(seed, "green_tex_shade")),
-                 gl.LINEAR, rep, "dark green; alpha = patch coverage mixed over the sand"),
-        _texture("rock", gl.TEXTURE_2D, textures.rock_texture(size, perm(seed, "rock_tex_brown"), perm(seed, "rock_tex_grey"),
-                                                     perm(seed, "rock_tex_green")),
-                 gl.LINEAR, rep, "rock: brown, grey and green layers already mixed, opaque"),
-        _texture("seaweed", gl.TEXTURE_2D, textures.seaweed_texture(stream(seed, "seaweed_tex"), cfg.swTexSize, sw_height,
-                                                           cfg.swObj, cfg.sWidth, cfg.sHeight),
-                 gl.LINEAR, clamp, "seaweed strands on transparent; u across a quad, v up"),
-        _texture("bubble", gl.TEXTURE_2D, textures.bubble_texture(cfg.bubbleTexSize), gl.LINEAR, clamp,
-                 "bubble disc, eq. 25 alpha"),
-        _texture("ray", gl.TEXTURE_2D, textures.ray_texture(cfg.rayTexSize, cfg.rayTexSize), gl.LINEAR,
-                 (gl.CLAMP_TO_BORDER,) * 3, "sun-ray strip: s across the ray, t along it", border=ray_border),
-        _texture("caustics", gl.TEXTURE_3D, voronoi.caustics_texture(stream(seed, "caustics"), whd, cfg.pointsNum),
-                 gl.LINEAR, rep, "Voronoi caustic intensity in alpha (RGB white); sample at P * stretch"),
+    none = (0.0, 0.0, 0.0, 0.0)
+    return [
+        ("sand", gl.TEXTURE_2D, gl.LINEAR, rep, "sand colour, opaque", none,
+         lambda: textures.sand_texture(size, perm(seed, "sand_tex_tone"), perm(seed, "sand_tex_grain"))),
+        ("green", gl.TEXTURE_2D, gl.LINEAR, rep, "dark green; alpha = patch coverage mixed over the sand", none,
+         lambda: textures.green_texture(size, perm(seed, "green_tex_patch"), perm(seed, "green_tex_shade"))),
+        ("rock", gl.TEXTURE_2D, gl.LINEAR, rep, "rock: brown, grey and green layers already mixed, opaque", none,
+         lambda: textures.rock_texture(size, perm(seed, "rock_tex_brown"), perm(seed, "rock_tex_grey"),
+                                       perm(seed, "rock_tex_green"))),
+        ("seaweed", gl.TEXTURE_2D, gl.LINEAR, clamp, "seaweed strands on transparent; u across a quad, v up", none,
+         lambda: textures.seaweed_texture(stream(seed, "seaweed_tex"), cfg.swTexSize, sw_height, cfg.swObj,
+                                          cfg.sWidth, cfg.sHeight)),
+        ("bubble", gl.TEXTURE_2D, gl.LINEAR, clamp, "bubble disc, eq. 25 alpha", none,
+         lambda: textures.bubble_texture(cfg.bubbleTexSize)),
+        ("ray", gl.TEXTURE_2D, gl.LINEAR, (gl.CLAMP_TO_BORDER,) * 3, "sun-ray strip: s across the ray, t along it",
+         textures.RAY_COLOR + (0.0,), lambda: textures.ray_texture(cfg.rayTexSize, cfg.rayTexSize)),
+        ("caustics", gl.TEXTURE_3D, gl.LINEAR, rep,
+         "Voronoi caustic intensity in alpha (RGB white); sample at P * stretch", none,
+         lambda: voronoi.caustics_texture(stream(seed, "caustics"), cfg.textureWHD, cfg.pointsNum)),
     ]
+
+
+def build_textures(cfg) -> dict:
+    """Every texture, by name (docs/assets.md)."""
+    out = [_texture(name, target, make(), filt, wraps, meaning, border=border)
+           for name, target, filt, wraps, meaning, border, make in _texture_recipes(cfg)]
+    return {t.name: t for t in out}
+
+
+def stand_in_textures(cfg) -> dict:
+    """build_textures' textures as 1-texel zeros, generating nothing: the same targets, formats
+    and parameters, so a kernel compiled against them has the types of the real ones
+    (refrender/precompile.py compiles that way, without the generators)."""
+    out = [_texture(name, target, np.zeros((1, 1, 1, 4), np.uint8), filt, wraps, meaning, border=border)
+           for name, target, filt, wraps, meaning, border, _ in _texture_recipes(cfg)]
     return {t.name: t for t in out}
 
 
