@@ -22,7 +22,10 @@ A process still running an older version loses nothing it has loaded; numba recr
 the folder if it saves again.
 
 This runs when ``refrender`` is imported, before any numba function of it is
-defined.
+defined. Finding those modules means parsing every file of the package (0.4 s); the
+result is kept in ``compiled-sources.json`` beside the cache folders, under a hash of
+every package file's path and contents, so a command's start reads and hashes the files
+(milliseconds) and parses them again only after an edit.
 
 numba's cache is not safe for two processes that compile at once (numba issues #4807 and
 #10128): ``IndexDataCacheFile.save`` reads a function's index, picks the first free data
@@ -42,10 +45,12 @@ from __future__ import annotations
 import hashlib
 import importlib.abc
 import importlib.machinery
+import json
 import os
 import re
 import shutil
 import sys
+import tempfile
 from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
@@ -144,13 +149,60 @@ def compiled_sources() -> list[Path]:
     return sorted(seen)
 
 
+ANALYSIS_NAME = "compiled-sources.json"
+
+
+def _package_files() -> dict[Path, bytes]:
+    return {path: path.read_bytes() for path in sorted(PACKAGE_ROOT.rglob("*.py"))}
+
+
+def _files_key(files: dict[Path, bytes]) -> str:
+    """sha256 of every package file's path and contents, each length-prefixed."""
+    h = hashlib.sha256()
+    for path, data in files.items():
+        for part in (path.relative_to(PACKAGE_ROOT).as_posix().encode(), data):
+            h.update(len(part).to_bytes(8, "little"))
+            h.update(part)
+    return h.hexdigest()
+
+
+def _remembered_compiled_sources(files: dict[Path, bytes]) -> list[Path]:
+    """compiled_sources(), kept in ``base_dir()/compiled-sources.json`` under _files_key: the
+    result depends on nothing but those files, and parsing them all took 0.4 s of every
+    command's start (``refrender --help`` included), where reading and hashing them takes
+    a few milliseconds. A record that is missing, unreadable or for other files is
+    recomputed and rewritten (atomically; not at all where the folder cannot be written)."""
+    key = _files_key(files)
+    record = base_dir() / ANALYSIS_NAME
+    try:
+        saved = json.loads(record.read_text(encoding="utf-8"))
+        if saved["key"] == key:
+            paths = [PACKAGE_ROOT / rel for rel in saved["sources"]]
+            if all(path in files for path in paths):
+                return paths
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    paths = compiled_sources()
+    text = json.dumps({"key": key, "sources": [p.relative_to(PACKAGE_ROOT).as_posix() for p in paths]})
+    try:
+        record.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=record.parent, prefix=ANALYSIS_NAME, suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, record)
+    except OSError:
+        pass
+    return paths
+
+
 @lru_cache(maxsize=None)
 def package_digest() -> str:
     """sha256 of the sources compiled code can depend on (compiled_sources: paths and contents)."""
+    files = _package_files()
     h = hashlib.sha256()
-    for path in compiled_sources():
+    for path in _remembered_compiled_sources(files):
         h.update(str(path.relative_to(PACKAGE_ROOT)).encode())
-        h.update(path.read_bytes())
+        h.update(files[path])
     return h.hexdigest()
 
 

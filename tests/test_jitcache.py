@@ -1,6 +1,7 @@
 """The numba cache's folder is named after every source compiled code can depend on, and
 holds a bounded number of versions (refrender/jitcache.py): expected sets written by hand."""
 
+import json
 import os
 import time
 from pathlib import Path
@@ -40,6 +41,39 @@ def test_the_shipped_package_keys_the_pipeline_and_not_the_commands():
             "scene/shaders/final.py", "scene/shaders/glsl.py"} <= names
     assert not any(n.startswith("commands/") for n in names)
     assert "cli.py" not in names and "progress.py" not in names
+
+
+
+def test_the_analysis_is_remembered_for_exactly_the_same_files(tmp_path, monkeypatch):
+    """package_digest keeps compiled_sources' result under a hash of every package file: a
+    record is used for the same files only; an edit anywhere, or a damaged record, recomputes."""
+    root = tmp_path / "pkg"
+    _tree(root, {"__init__.py": "", "kernel.py": "from numba import njit\nfrom refrender import consts\n",
+                 "consts.py": "K = 1\n", "command.py": "from refrender import kernel\n"})
+    monkeypatch.setattr(jitcache, "PACKAGE_ROOT", root)
+    monkeypatch.setenv("REFRENDER_CACHE_DIR", str(tmp_path / "cache"))
+    record = tmp_path / "cache" / jitcache.ANALYSIS_NAME
+
+    def digest():
+        jitcache.package_digest.cache_clear()
+        return jitcache.package_digest()
+
+    try:
+        first = digest()
+        assert json.loads(record.read_text())["sources"] == ["__init__.py", "consts.py", "kernel.py"]
+        saved = json.loads(record.read_text())
+        record.write_text(json.dumps(dict(saved, sources=["kernel.py"])))
+        assert digest() != first                              # the record is what is used
+        (root / "command.py").write_text("from refrender import kernel  # edited\n")
+        assert digest() == first                              # other files: computed again
+        assert json.loads(record.read_text())["key"] != saved["key"]
+        record.write_text("{not json")
+        assert digest() == first
+        (root / "consts.py").write_text("K = 2\n")
+        assert digest() != first
+    finally:
+        monkeypatch.undo()
+        jitcache.package_digest.cache_clear()
 
 
 # --- two processes saving to one numba cache (refrender.jitcache.lock_index_files) ----------
