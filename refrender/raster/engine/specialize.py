@@ -101,7 +101,7 @@ def bind(kernel, *shaders, constants=None):
         return _RUNNERS[key][0]
     py = kernel.py_func
     params = list(inspect.signature(py).parameters)
-    bound_names, rest = params[:len(shaders)], params[len(shaders):]
+    bound_names = params[:len(shaders)]
     src = inspect.getsource(py)
     lines = src.splitlines()
     while lines and not lines[0].startswith("def "):
