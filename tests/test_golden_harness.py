@@ -361,6 +361,28 @@ def test_plugin_unused_goldens(pytester):
     assert run(pytester, "--strict-goldens").ret == 0
 
 
+
+def test_plugin_unused_goldens_under_xdist(pytester):
+    """Under pytest -n (the README's command, and CI's) only the controller sees the whole
+    run: it merges the cases the workers checked, so the check still runs and still holds."""
+    make_project(pytester)
+    run(pytester, "--update-goldens=missing").assert_outcomes(passed=2)
+
+    def xdist(*args):
+        return pytester.runpytest_subprocess("-p", "refrender.golden.pytest_plugin", "-p", "no:cacheprovider",
+                                             "-p", "no:hypothesispytest", "-p", "no:benchmark", "-n", "2",
+                                             "--strict-goldens", *args)
+
+    both = xdist()                                  # two workers, one case each: nothing unused
+    both.assert_outcomes(passed=2)
+    assert both.ret == 0 and "not checked" not in both.stdout.str()
+    pytester.makepyfile(test_demo=TEST_MODULE.format(one=1).split("def test_two")[0])
+    one = xdist()
+    assert one.ret == pytest.ExitCode.TESTS_FAILED
+    one.stdout.fnmatch_lines(["*1 golden(s)*not checked*", "*demo/two*"])
+    assert xdist("-k", "one").ret == 0              # not a full run: no verdict
+
+
 # -- GPU-port expectations ---------------------------------------------------------------
 EXPECTATIONS = """
 default_profile = "edges"

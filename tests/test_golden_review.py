@@ -174,10 +174,11 @@ def test_pytest_help_leaves_the_summary_alone(pytester):
 def test_workers_records_are_merged(tmp_path):
     from refrender.golden import summary
 
-    summary.write_fragment(tmp_path, "gw1", [{"case": "b/two", "test": "t.py::b", "outcome": "passed"}])
-    summary.write_fragment(tmp_path, "gw0", [{"case": "a/one", "test": "t.py::a", "outcome": "failed"}])
-    merged = summary.collect_records(tmp_path, [])
+    summary.write_fragment(tmp_path, "gw1", [{"case": "b/two", "test": "t.py::b", "outcome": "passed"}], 2)
+    summary.write_fragment(tmp_path, "gw0", [{"case": "a/one", "test": "t.py::a", "outcome": "failed"}], 3)
+    merged, deselected = summary.collect_fragments(tmp_path, [])
     assert [r["case"] for r in merged] == ["a/one", "b/two"]  # by worker name: a fixed order
+    assert deselected == 5
     assert not (tmp_path / ".run").exists()
 
 

@@ -21,9 +21,10 @@ summary.json (summary.py); an update run also leaves review.html (review.py).
 
 No state lives in this module: everything hangs off the config, so in-process
 pytester runs and xdist workers each get their own store. Under xdist the
-manifest writes are merged under a file lock (manifest.py), the workers' records
-are merged into one summary by the controller, and the unused-golden check is
-skipped on workers, which each see only part of the run.
+manifest writes are merged under a file lock (manifest.py), and the workers' records
+are merged by the controller into one summary and into the unused-golden check, which
+only the controller makes (a worker sees part of the run): the run is full when as many
+tests finished as the workers collected and no worker deselected any.
 """
 
 from __future__ import annotations
@@ -77,6 +78,7 @@ def pytest_configure(config):
                                       expectations=expectations_file)
     config.stash[EXPECTATIONS] = expectations
     config.stash[RUN] = {"deselected": 0, "finished": 0}
+    config.pluginmanager.register(_FinishedTests(config))
 
 
 @pytest.hookimpl(tryfirst=True)  # before xdist starts its workers
@@ -137,21 +139,27 @@ def pytest_deselected(items):
         items[0].config.stash[RUN]["deselected"] += len(items)
 
 
-@pytest.hookimpl(wrapper=True)
-def pytest_runtest_protocol(item, nextitem):
-    result = yield
-    item.config.stash[RUN]["finished"] += 1
-    return result
+class _FinishedTests:
+    """Counts the tests that finished, in this process or (under xdist, on the controller)
+    in the workers. pytest_runtest_logfinish has no config argument, so each config gets
+    an instance of its own (registered at pytest_configure)."""
+
+    def __init__(self, config):
+        self.config = config
+
+    def pytest_runtest_logfinish(self, nodeid, location):
+        self.config.stash[RUN]["finished"] += 1
 
 
 def _is_full_run(session) -> bool:
-    """Every collected test ran, nothing was deselected, the arguments name the whole suite."""
+    """Every collected test ran (session.testscollected: under xdist, a worker's collection),
+    nothing was deselected, the arguments name the whole suite."""
     config = session.config
     run = config.stash[RUN]
     if _is_worker(config) or run["deselected"] or config.option.keyword \
             or config.option.markexpr or session.shouldstop or session.shouldfail:
         return False
-    if run["finished"] != len(session.items) or not session.items:
+    if run["finished"] != session.testscollected or not session.testscollected:
         return False
     whole = {config.rootpath} | {config.rootpath / p for p in config.getini("testpaths")}
     here = config.invocation_params.dir
@@ -164,20 +172,23 @@ def pytest_sessionfinish(session, exitstatus):
     store = config.stash.get(STORE, None)
     if store is None:
         return
+    run = config.stash[RUN]
+    if _is_worker(config):
+        summary.write_fragment(store.results_dir, config.workerinput["workerid"], store.records,
+                               run["deselected"])
+        return
+    records, deselected = summary.collect_fragments(store.results_dir, store.records)
+    run["deselected"] += deselected
     unused = []
-    if _is_full_run(session) and (store.touched or store.manifest.cases()):
-        unused = store.unused()
+    if _is_full_run(session) and (records or store.manifest.cases()):
+        unused = store.unused({r["case"] for r in records})
         if unused and store.update == "all":
             for case in unused:
                 store.remove_golden(case)
             unused = []
         elif unused and config.getoption("strict_goldens") and session.exitstatus == 0:
             session.exitstatus = pytest.ExitCode.TESTS_FAILED
-    config.stash[RUN]["unused"] = unused
-    if _is_worker(config):
-        summary.write_fragment(store.results_dir, config.workerinput["workerid"], store.records)
-        return
-    records = summary.collect_records(store.results_dir, store.records)
+    run["unused"] = unused
     config.stash[RUN]["failed"] = sum(r["outcome"] == "failed" for r in records)
     page = review.write_review_page(store.results_dir, f"this update run ({store.update})", store.commands) \
         if store.update else None

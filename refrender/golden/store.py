@@ -163,9 +163,10 @@ class GoldenStore:
         self.manifest.set(case, None)
         self.removed.append(case)
 
-    def unused(self) -> list[str]:
-        """Manifest cases no check touched in this session."""
-        return [case for case in self.manifest.cases() if case not in self.touched]
+    def unused(self, checked) -> list[str]:
+        """Manifest cases not among ``checked`` (the cases a run checked: under xdist, the
+        workers' records; this store's own ``touched`` holds only this process's)."""
+        return [case for case in self.manifest.cases() if case not in checked]
 
     # -- checking ------------------------------------------------------------------
     def check(self, case, image=None, arrays=None, params=None, compare=None, nodeid=None) -> str:

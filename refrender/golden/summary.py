@@ -46,18 +46,23 @@ def start_run(results_dir) -> None:
             "session ends. If it stays, the session was interrupted: run it again.</p>")))
 
 
-def write_fragment(results_dir, worker: str, records: list) -> None:
-    _write(Path(results_dir) / FRAGMENTS / f"{worker}.json", json.dumps(records) + "\n")
+def write_fragment(results_dir, worker: str, records: list, deselected: int = 0) -> None:
+    """A worker's records, and how many tests it deselected (the controller's full-run test)."""
+    _write(Path(results_dir) / FRAGMENTS / f"{worker}.json",
+           json.dumps({"records": records, "deselected": deselected}) + "\n")
 
 
-def collect_records(results_dir, records: list) -> list:
-    """This process's records and every worker's, in a fixed order."""
+def collect_fragments(results_dir, records: list) -> tuple[list, int]:
+    """This process's records and every worker's, in a fixed order, and the tests the
+    workers deselected."""
     folder = Path(results_dir) / FRAGMENTS
-    merged = list(records)
+    merged, deselected = list(records), 0
     for path in sorted(folder.glob("*.json")):
-        merged += json.loads(path.read_text(encoding="utf-8"))
+        fragment = json.loads(path.read_text(encoding="utf-8"))
+        merged += fragment["records"]
+        deselected += fragment["deselected"]
     shutil.rmtree(folder, ignore_errors=True)
-    return merged
+    return merged, deselected
 
 
 def _rel(path: Path, results_dir: Path) -> str:
