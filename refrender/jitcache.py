@@ -185,16 +185,36 @@ def _remembered_compiled_sources(files: dict[Path, bytes]) -> list[Path]:
     except (OSError, ValueError, KeyError, TypeError):
         pass
     paths = compiled_sources()
-    text = json.dumps({"key": key, "sources": [p.relative_to(PACKAGE_ROOT).as_posix() for p in paths]})
     try:
-        record.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=record.parent, prefix=ANALYSIS_NAME, suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, record)
+        write_cache_file(record, json.dumps({"key": key, "sources": [p.relative_to(PACKAGE_ROOT).as_posix()
+                                                                      for p in paths]}))
     except OSError:
         pass
     return paths
+
+
+def write_cache_file(path: Path, text: str) -> None:
+    """Write one of refrender's cache files: only when its content differs (numba's cache
+    keys a generated module on its mtime), creating its folder, and atomically (a temporary
+    file beside it, then os.replace), so that another process never reads half of it.
+    Raises OSError where it cannot be written."""
+    try:
+        if path.read_text(encoding="utf-8") == text:
+            return
+    except (OSError, UnicodeDecodeError):
+        pass
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
 
 
 @lru_cache(maxsize=None)

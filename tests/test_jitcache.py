@@ -76,6 +76,18 @@ def test_the_analysis_is_remembered_for_exactly_the_same_files(tmp_path, monkeyp
         jitcache.package_digest.cache_clear()
 
 
+
+def test_a_cache_file_is_written_whole_and_only_when_it_changes(tmp_path):
+    path = tmp_path / "new" / "k.py"
+    jitcache.write_cache_file(path, "a = 1\n")
+    os.utime(path, (1000, 1000))
+    jitcache.write_cache_file(path, "a = 1\n")                 # the same: mtime kept (numba keys on it)
+    assert path.stat().st_mtime == 1000
+    jitcache.write_cache_file(path, "a = 2\n")
+    assert path.read_text() == "a = 2\n" and path.stat().st_mtime > 1000
+    assert [p.name for p in path.parent.iterdir()] == ["k.py"]  # no temporary file left
+
+
 # --- two processes saving to one numba cache (refrender.jitcache.lock_index_files) ----------
 
 SAVER = """

@@ -39,7 +39,7 @@ import tempfile
 from functools import lru_cache
 from pathlib import Path
 
-from refrender.jitcache import kernels_dir, package_digest
+from refrender.jitcache import kernels_dir, package_digest, write_cache_file
 
 _BOUND: dict[str, tuple] = {}  # shaders bound directly (not importable), by module stem
 _RUNNERS: dict[tuple, object] = {}
@@ -68,17 +68,6 @@ def _importable(fn) -> tuple[str, str] | None:
 def _scratch_dir() -> Path:
     """A per-user temporary folder for generated modules that are not (or cannot be) kept."""
     return Path(tempfile.gettempdir()) / f"refrender-kernels-{os.getuid() if hasattr(os, 'getuid') else 0}"
-
-
-def _write_once(path: Path, text: str) -> None:
-    """Write atomically, and only when the content differs (numba's cache keys on mtime)."""
-    if path.exists() and path.read_text(encoding="utf-8") == text:
-        return
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w", encoding="utf-8") as f:
-        f.write(text)
-    os.replace(tmp, path)
 
 
 def bind(kernel, *shaders, constants=None):
@@ -135,10 +124,10 @@ def bind(kernel, *shaders, constants=None):
     folder = kernels_dir() if cacheable else _scratch_dir()
     path = folder / f"{stem}.py"
     try:
-        _write_once(path, text)
+        write_cache_file(path, text)
     except OSError:  # an unwritable cache folder: keep working, from a scratch folder
         path = _scratch_dir() / f"{stem}.py"
-        _write_once(path, text)
+        write_cache_file(path, text)
     name = f"refrender_kernels.{stem}"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
