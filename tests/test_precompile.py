@@ -57,19 +57,24 @@ def test_programs_compiled_elsewhere_are_counted_while_a_notice_is_active():
     assert out.getvalue().splitlines() == [f"{compile_notice.MESSAGE}: {k}/7 programs" for k in (0, 1, 2)]
 
 
-@pytest.mark.parametrize("command", ["render", "animate"])
-def test_a_render_with_the_helper_gives_the_same_bytes(tmp_path, monkeypatch, command):
-    """The helper is forced on (the suite's cache is warm, so it compiles little or nothing):
-    the command starts it, does its own share, waits, and writes what it writes without it."""
-    started = []
-    real = precompile.Helper
+@pytest.fixture
+def started(monkeypatch):
+    """The helpers the test's commands start, in order (precompile.Helper, watched)."""
+    helpers = []
 
-    class Watched(real):
+    class Watched(precompile.Helper):
         def __init__(self, *args):
             super().__init__(*args)
-            started.append(self)
+            helpers.append(self)
 
     monkeypatch.setattr(precompile, "Helper", Watched)
+    return helpers
+
+
+@pytest.mark.parametrize("command", ["render", "animate"])
+def test_a_render_with_the_helper_gives_the_same_bytes(tmp_path, monkeypatch, started, command):
+    """The helper is forced on (the suite's cache is warm, so it compiles little or nothing):
+    the command starts it, does its own share, waits, and writes what it writes without it."""
     outputs = []
     for helper in (True, False):
         monkeypatch.setattr(precompile, "wanted", lambda: helper)
@@ -105,19 +110,10 @@ def test_no_interpreter_to_start_means_no_helper(monkeypatch):
 
 
 @pytest.mark.parametrize("command", ["render", "animate"])
-def test_a_config_the_scene_refuses_stops_the_helper_started_before_the_check(tmp_path, monkeypatch,
-                                                                               capsys, command):
+def test_a_config_the_scene_refuses_stops_the_helper_started_before_the_check(tmp_path, monkeypatch, capsys,
+                                                                               started, command):
     """The helper starts before check_scene (its generators compile meanwhile): a config that
     check_scene refuses still ends in one line and exit 2, writes nothing, and stops it."""
-    started = []
-    real = precompile.Helper
-
-    class Watched(real):
-        def __init__(self, *args):
-            super().__init__(*args)
-            started.append(self)
-
-    monkeypatch.setattr(precompile, "Helper", Watched)
     monkeypatch.setattr(precompile, "wanted", lambda: True)
     cfg = tmp_path / "crowded.cfg"
     cfg.write_text("rocksNum=1000\nrockSize=40.0\n")
