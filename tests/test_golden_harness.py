@@ -380,7 +380,9 @@ def test_plugin_unused_goldens_under_xdist(pytester):
     one = xdist()
     assert one.ret == pytest.ExitCode.TESTS_FAILED
     one.stdout.fnmatch_lines(["*1 golden(s)*not checked*", "*demo/two*"])
-    assert xdist("-k", "one").ret == 0              # not a full run: no verdict
+    pytester.makepyfile(test_demo=TEST_MODULE.format(one=1))
+    # a worker deselected a test: not a full run, no verdict (the workers' fragments say so)
+    assert xdist("--deselect", "test_demo.py::test_two").ret == 0
 
 
 # -- GPU-port expectations ---------------------------------------------------------------
