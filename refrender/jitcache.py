@@ -12,7 +12,8 @@ code from one version is never mixed with another's; an edit to a module no
 compiled code can see (the commands, the CLI, the web pages, the golden report and
 summary pages) leaves the cache warm. (The golden harness's store, manifest and
 comparisons are in: its fuzzy comparison is a numba kernel, and importing it runs the
-package's ``__init__``, which imports them; likewise the port's run and variants.) The folder is ``$REFRENDER_CACHE_DIR/numba/<hash>`` (default
+package's ``__init__``, which imports them; likewise the port's run and variants.)
+The folder is ``$REFRENDER_CACHE_DIR/numba/<hash>`` (default
 ``~/.cache/refrender``), and the modules refrender generates for numba to cache
 (refrender/raster/engine/specialize.py) go to ``kernels/<hash>`` beside it. A
 ``NUMBA_CACHE_DIR`` set by the user is left alone.
