@@ -9,7 +9,7 @@ import signal
 import sys
 
 from refrender import __version__
-from refrender.compile_notice import compile_notice
+from refrender.compile_notice import SCENE_PROGRAMS, compile_notice
 from refrender.errors import Terminated, UserError, one_line
 from refrender.signals import handled
 
@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "command", None):
         parser.print_help()
         return 0
-    notice = compile_notice(programs=getattr(args, "programs", 7), enabled=not getattr(args, "quiet", False))
+    notice = compile_notice(programs=getattr(args, "programs", SCENE_PROGRAMS), enabled=not getattr(args, "quiet", False))
     with handled() as arrived, notice:
         try:
             return int(args.run(args) or 0)

@@ -22,6 +22,7 @@ import threading
 from contextlib import contextmanager
 
 MESSAGE = "compiling the pipeline (first run only, cached afterwards)"
+SCENE_PROGRAMS = 7  # the scene's programs (refrender.scene.shaders.programs; tests/test_compile_notice.py checks)
 TILE_KERNEL = "shade_tiles_"   # engine/specialize.bind names a program's tile kernel module so
 
 
@@ -66,7 +67,7 @@ class _Counter:
 
 
 @contextmanager
-def compile_notice(programs: int = 7, enabled: bool = True, stream=None):
+def compile_notice(programs: int = SCENE_PROGRAMS, enabled: bool = True, stream=None):
     """Within the block, say on ``stream`` (stderr) when numba compiles, with a count out of
     ``programs`` (the scene has seven: refrender.scene.shaders.programs)."""
     if not enabled:

@@ -39,7 +39,8 @@ import threading
 from contextlib import contextmanager
 from pathlib import Path
 
-PROGRAMS = 7                  # the scene's programs (refrender.scene.shaders.programs)
+from refrender.compile_notice import SCENE_PROGRAMS
+
 HELPER_TIMEOUT_S = 600.0      # far beyond a cold compile (about 30 s); a stuck helper is stopped
 HELPER_SIZE = 64              # the helper's framebuffers, pixels (big enough to cover bubbles)
 DONE = "compiled"             # the helper's line for each program compiled
@@ -60,7 +61,7 @@ def cached_tile_kernels() -> int:
 def wanted() -> bool:
     """Whether a command that renders whole frames should start the helper now."""
     return (os.environ.get("REFRENDER_COMPILE_HELPER", "1") != "0" and _cores() >= 2
-            and cached_tile_kernels() < PROGRAMS)
+            and cached_tile_kernels() < SCENE_PROGRAMS)
 
 
 class Helper:

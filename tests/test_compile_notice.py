@@ -47,3 +47,12 @@ def test_quiet_says_nothing():
     with compile_notice(enabled=False) as counter:
         thrice(1)
     assert counter is None
+
+
+def test_the_notice_counts_the_scenes_programs():
+    """compile_notice.SCENE_PROGRAMS is written out so that the notice and the compile helper
+    need not import the scene; it must stay the scene's count."""
+    from refrender.compile_notice import SCENE_PROGRAMS
+    from refrender.scene.shaders.programs import SCENE_PROGRAMS as programs
+
+    assert SCENE_PROGRAMS == len(programs)

@@ -10,6 +10,7 @@ import pytest
 from PIL import Image
 
 from refrender import compile_notice, precompile
+from refrender.compile_notice import SCENE_PROGRAMS
 from refrender.cli import main
 from refrender.scene.config import load_config
 
@@ -21,10 +22,10 @@ def test_the_helper_starts_only_on_a_cold_cache_with_two_cores(tmp_path, monkeyp
     assert precompile.wanted()                                   # no cache folder yet
     kernels = tmp_path / "numba" / "kernels_ab"
     kernels.mkdir(parents=True)
-    for k in range(precompile.PROGRAMS - 1):
+    for k in range(SCENE_PROGRAMS - 1):
         (kernels / f"shade_tiles_{k:024x}.run-10.py311.nbi").write_bytes(b"")
     (kernels / "shade_vertex_rows_0.run-5.py311.nbi").write_bytes(b"")   # not a tile kernel
-    assert precompile.cached_tile_kernels() == precompile.PROGRAMS - 1 and precompile.wanted()
+    assert precompile.cached_tile_kernels() == SCENE_PROGRAMS - 1 and precompile.wanted()
     (kernels / "shade_tiles_last.run-10.py311.nbi").write_bytes(b"")
     assert not precompile.wanted()                               # every program cached
     (kernels / "shade_tiles_last.run-10.py311.nbi").unlink()
