@@ -182,8 +182,7 @@ def main() -> int:
     # Stand-in textures: the command generates the real ones (and compiles the generators);
     # the kernels only need their types. The buffers these draws read are the real ones
     # (numpy, milliseconds), so the bubbles and rays land where they are and reach the tiles.
-    buffers = {"full_screen_quad": A.FULL_SCREEN_QUAD, **A.particle_starts(cfg),
-               "bubble_generators": A.geometry.bubble_generators(cfg, A.stream(cfg.seed, "bubble_generators"))}
+    buffers = {"full_screen_quad": A.FULL_SCREEN_QUAD, **A.particle_buffers(cfg)}
     scene = Scene(cfg, A.Assets(config=cfg, textures=A.stand_in_textures(cfg), buffers=buffers))
     gbuffer = passes.GBuffer(HELPER_SIZE)
     fb, _ = passes.final_pass(scene, gbuffer, 0, yaw, pitch, HELPER_SIZE)

@@ -214,9 +214,16 @@ def build_assets(cfg) -> Assets:
         cfg, stream(seed, "seaweed_layout"), sand, offsets, geometry.rock_footprint(b["rock_vertices"]))
     b["seaweed_indices"] = geometry.back_to_front(layout_order, b["seaweed_vertices"])
     b["full_screen_quad"] = FULL_SCREEN_QUAD
-    b["bubble_generators"] = geometry.bubble_generators(cfg, stream(seed, "bubble_generators"))
-    b.update(particle_starts(cfg))
+    b.update(particle_buffers(cfg))
     return assets
+
+
+def particle_buffers(cfg) -> dict:
+    """The buffers the bubbles' and rays' draws read besides each frame's particles: the
+    bubble generators and the particle sets at frame 0 (numpy, milliseconds; the compile
+    helper, refrender/precompile.py, builds only these)."""
+    return {"bubble_generators": geometry.bubble_generators(cfg, stream(cfg.seed, "bubble_generators")),
+            **particle_starts(cfg)}
 
 
 def particle_starts(cfg) -> dict:
