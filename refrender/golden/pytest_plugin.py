@@ -189,13 +189,13 @@ def pytest_sessionfinish(session, exitstatus):
         elif unused and config.getoption("strict_goldens") and session.exitstatus == 0:
             session.exitstatus = pytest.ExitCode.TESTS_FAILED
     run["unused"] = unused
-    config.stash[RUN]["failed"] = sum(r["outcome"] == "failed" for r in records)
+    run["failed"] = sum(r["outcome"] == "failed" for r in records)
     page = review.write_review_page(store.results_dir, f"this update run ({store.update})", store.commands) \
         if store.update else None
-    config.stash[RUN]["review"] = page
+    run["review"] = page
     if records or store.removed or (store.results_dir / summary.REPORT).exists():
         built = summary.build_summary(store, records, unused, review=page is not None)
-        config.stash[RUN]["report"] = summary.write_summary(store.results_dir, built)
+        run["report"] = summary.write_summary(store.results_dir, built)
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
