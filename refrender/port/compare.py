@@ -61,9 +61,10 @@ def compare_run(run, profile, select=None, advance=None) -> Outcome:
     scene = scene_for(run.cfg)
     ref = reference_stages(scene, run.size, run.frame, run.yaw, run.pitch, select, advance=advance)
     bits = run.meta["gl"].get("GL_SUBPIXEL_BITS")
-    cands = variants.candidates(scene, run.size, run.frame, run.yaw, run.pitch, select, profile, bits, advance)
+    cands = variants.candidates(scene, run.size, run.frame, run.yaw, run.pitch, select, profile, bits, advance,
+                                port_arrays=run.arrays)
     shift = profile.snap_shift(bits) if profile.raster else None
-    reach = variants.reach(shift) if shift else 0.0
+    reach = variants.reach(shift, profile.grid) if shift else 0.0
     results = [judge(stage, ref[stage.name], run.arrays[stage.name], profile, cands.get(stage.name, ()), reach)
                for stage in select]
     return Outcome(run, profile, results, ref, shift)

@@ -80,24 +80,58 @@ def judge(stage, ref: np.ndarray, port: np.ndarray, profile, candidates=(), reac
     within = exact if not np.any(tol) else (np.abs(p - r) <= tol).all(axis=-1)
     slack = reach * local_slope(r) if reach else 0.0
     lo, hi = r - slack, r + slack
-    for array, admit in candidates:
-        c = _channels(array).astype(np.float64)
-        if admit is None:
-            c_slack = reach * local_slope(c) if reach else 0.0
-            np.minimum(lo, c - c_slack, out=lo)
-            np.maximum(hi, c + c_slack, out=hi)
-        else:
-            np.minimum(lo, np.where(admit[..., None], c, r), out=lo)
-            np.maximum(hi, np.where(admit[..., None], c, r), out=hi)
+    spread = np.zeros_like(r)        # how far the candidates' own values lie from refrender's
+    for cand in candidates:
+        c = _channels(cand.values).astype(np.float64)
+        c_hi = c if cand.high is None else _channels(cand.high).astype(np.float64)
+        c_slack = reach * local_slope(c) if (reach and cand.widen and cand.high is None) else 0.0
+        c_lo, c_hi = c - c_slack, c_hi + c_slack
+        if cand.admit is not None:
+            c_lo = np.where(cand.admit[..., None], c_lo, r)
+            c_hi = np.where(cand.admit[..., None], c_hi, r)
+        np.minimum(lo, c_lo, out=lo)
+        np.maximum(hi, c_hi, out=hi)
+        far = np.maximum(np.abs(c - r), np.abs(c_hi - r))
+        np.maximum(spread, far if cand.admit is None else np.where(cand.admit[..., None], far, 0.0), out=spread)
     in_range = ((p >= lo - tol) & (p <= hi + tol)).all(axis=-1) if len(candidates) else within
+    # partial: where refrender's own candidates disagree beyond the tolerance (an edge within the
+    # snapping distance, a texture footprint, a texel border): dEQP's COVERAGE_PARTIAL
+    partial = (spread > tol).any(axis=-1) if len(candidates) else np.zeros(exact.shape, bool)
     mask = np.full(exact.shape, FAILED, np.uint8)
     mask[in_range] = LENIENT
     mask[within] = WITHIN
     mask[exact] = EXACT
-    failed = int((mask == FAILED).sum())
+    failing = mask == FAILED
+    failed = int(failing.sum())
+    failed_partial = int((failing & partial).sum())
+    budget = int(np.floor(profile.partial_per_size * mask.shape[0]))
     figures = _figures(stage, ref, port, mask, r, p)
     figures["failed"] = failed
-    return StageResult(stage, failed <= profile.max_failing, mask, figures)
+    figures["failed_partial"] = failed_partial
+    figures["partial"] = int(partial.sum())
+    figures["partial_budget"] = budget
+    figures["failures"] = _failures(stage, ref, port, mask, lo - tol, hi + tol)
+    figures["bias"] = bias = _bias(stage, r, p, ~partial, profile)
+    passed = (failed - failed_partial <= profile.max_failing and failed_partial <= budget
+              and bias.get("passed", True))
+    return StageResult(stage, passed, mask, figures)
+
+
+def _bias(stage, r, p, tight, profile) -> dict:
+    """The systematic-error test of an 8-bit stage (docs/porting.md, "The bias test"): the mean
+    of port - refrender per channel over the values whose envelope is tight (not partial) must
+    lie within +-profile.bias_mean LSB, when there are at least profile.bias_values of them."""
+    if stage.fmt != "unorm8" or not profile.bias_values:
+        return {}
+    n = int(tight.sum())
+    out = {"values": n, "bound": profile.bias_mean, "min_values": profile.bias_values}
+    if n < profile.bias_values:
+        out["passed"] = True
+        return out
+    mean = (p - r)[tight].mean(axis=0)
+    out["mean"] = {c: float(m) for c, m in zip(CHANNELS["unorm8"], mean)}
+    out["passed"] = bool(np.all(np.abs(mean) <= profile.bias_mean))
+    return out
 
 
 def _first(stage, ref, port, where: np.ndarray):
@@ -107,6 +141,22 @@ def _first(stage, ref, port, where: np.ndarray):
     row, x = (int(v) for v in hits[0])
     return {"x": x, "row": row, "where": stage.where(x, row, ref.shape[0]),
             "refrender": _channels(ref)[row, x].tolist(), "port": _channels(port)[row, x].tolist()}
+
+
+FAILURES_LISTED = 20
+
+
+def _failures(stage, ref, port, mask, low, high) -> list:
+    """The first FAILURES_LISTED failing values (row-major): place, both values and the range
+    the profile allowed there (per channel)."""
+    out = []
+    for row, x in np.argwhere(mask == FAILED)[:FAILURES_LISTED]:
+        row, x = int(row), int(x)
+        out.append({"x": x, "row": row, "where": stage.where(x, row, ref.shape[0]),
+                    "refrender": _channels(ref)[row, x].tolist(), "port": _channels(port)[row, x].tolist(),
+                    "low": [float(v) for v in np.broadcast_to(low, _channels(ref).shape)[row, x]],
+                    "high": [float(v) for v in np.broadcast_to(high, _channels(ref).shape)[row, x]]})
+    return out
 
 
 def _figures(stage, ref, port, mask, r, p) -> dict:

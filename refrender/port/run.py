@@ -47,22 +47,25 @@ def port_stages(port, size: int, frame: int, yaw: float, pitch: float, select=No
     return out
 
 
-def reference_image(scene, g, stage, size, frame, yaw, pitch, clip_offset=None) -> np.ndarray:
+def reference_image(scene, g, stage, size, frame, yaw, pitch, clip_offset=None, coverage_offset=None) -> np.ndarray:
     """One window stage by refrender from G-buffer g (clip_offset moves the animated objects'
-    geometry, passes.clip_shift)."""
+    geometry, passes.clip_shift; coverage_offset grows or shrinks their coverage, passes._issue)."""
     fb, _ = passes.final_pass(scene, g, frame, yaw, pitch, size, stage.terms)
     if stage.objects:
-        passes.animated_pass(scene, fb, g, frame, yaw, pitch, stage.objects, clip_offset=clip_offset)
+        passes.animated_pass(scene, fb, g, frame, yaw, pitch, stage.objects, clip_offset=clip_offset,
+                             coverage_offset=coverage_offset)
     return _upright(fb.color[0])
 
 
 def reference_stages(scene, size: int, frame: int, yaw: float, pitch: float, select=None, g=None,
-                     clip_offset=None, advance=None) -> dict:
-    """The selected stages rendered by refrender (G-buffer g, or the scene's own)."""
+                     clip_offset=None, advance=None, coverage_offset=None) -> dict:
+    """The selected stages rendered by refrender (G-buffer g, or the scene's own; clip_offset
+    and coverage_offset: see reference_image, applied to the static pass too when g is None)."""
     advance = advance or (lambda note="": None)
     select = select or layout.stages()
     if g is None:
-        g = scene.gbuffer(size) if clip_offset is None else passes.gbuffer_pass(scene, size, clip_offset=clip_offset)[0]
+        g = (scene.gbuffer(size) if clip_offset is None and not coverage_offset else
+             passes.gbuffer_pass(scene, size, clip_offset=clip_offset, coverage_offset=coverage_offset)[0])
     advance("static pass")
     arrays = g.arrays()
     out = {}
@@ -70,7 +73,7 @@ def reference_stages(scene, size: int, frame: int, yaw: float, pitch: float, sel
         if stage.is_face:
             out[stage.name] = np.ascontiguousarray(arrays[stage.attachment][stage.face])
         else:
-            out[stage.name] = reference_image(scene, g, stage, size, frame, yaw, pitch, clip_offset)
+            out[stage.name] = reference_image(scene, g, stage, size, frame, yaw, pitch, clip_offset, coverage_offset)
             advance(stage.name)
     return out
 

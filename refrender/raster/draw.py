@@ -118,7 +118,8 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
                                      prog.geometry is None)
     cull_front, cull_back, front_is_ccw = cull_flags(state)
     edges, bias, bbox, area, planes, src2, front = setup_triangles(
-        pos, var, src, prog.interpolation, cull_front, cull_back, front_is_ccw, bounds, last)
+        pos, var, src, prog.interpolation, cull_front, cull_back, front_is_ccw, bounds, last,
+        np.float64(state.coverage_offset))
     offsets, tile_tris, tiles_x = bin_triangles(bbox, fb.width, fb.height)
     trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
     trace_buf[:2] = (-1, -1) if trace is None else trace

@@ -37,11 +37,16 @@ def _ceil_div256(v):
 
 @njit(cache=True, error_model="numpy")
 def setup_triangles(pos, var, src, interp, cull_front, cull_back, front_is_ccw, bounds,
-                    last_convention):
+                    last_convention, coverage_offset=0.0):
     """Snap, cull and orient window-space triangles; compute edge functions and bounds.
 
     pos: float32 (K, 3, 4) from clip.clip_and_project; var: float32 (K, 3, nv).
     bounds: int64[4] = (x0, y0, x1, y1), the pixels that may be written (half-open).
+    coverage_offset: pixels (State.coverage_offset; 0 is GL's rule): every edge moves by this
+    much along its outward normal, so that a centre is covered when its distance to the
+    snapped triangle, outside (> 0) or inside (< 0), is at most |offset| (dilated) or at
+    least (shrunk): E_k gains ceil(|offset| * 256 * |edge|) with the offset's sign, and the
+    bounding box grows by ceil(256 * offset) sub-pixels when the offset is positive.
     Returns the kept triangles, counter-clockwise, in input order:
       edges int64 (M, 3, 3): (A, B, C) of edge k (opposite vertex k) with
              E_k(px, py) = A*256*px + B*256*py + C;
@@ -89,10 +94,11 @@ def setup_triangles(pos, var, src, interp, cull_front, cull_back, front_is_ccw, 
         x0, y0 = xs[order[0]], ys[order[0]]
         x1, y1 = xs[order[1]], ys[order[1]]
         x2, y2 = xs[order[2]], ys[order[2]]
-        bx0 = max(_ceil_div256(min(x0, min(x1, x2))), bounds[0])
-        by0 = max(_ceil_div256(min(y0, min(y1, y2))), bounds[1])
-        bx1 = min(max(x0, max(x1, x2)) >> 8, bounds[2] - 1)
-        by1 = min(max(y0, max(y1, y2)) >> 8, bounds[3] - 1)
+        grow = np.int64(np.ceil(coverage_offset * 256.0)) if coverage_offset > 0.0 else np.int64(0)
+        bx0 = max(_ceil_div256(min(x0, min(x1, x2)) - grow), bounds[0])
+        by0 = max(_ceil_div256(min(y0, min(y1, y2)) - grow), bounds[1])
+        bx1 = min((max(x0, max(x1, x2)) + grow) >> 8, bounds[2] - 1)
+        by1 = min((max(y0, max(y1, y2)) + grow) >> 8, bounds[3] - 1)
         if bx0 > bx1 or by0 > by1:
             continue
         for k in range(3):
@@ -106,6 +112,10 @@ def setup_triangles(pos, var, src, interp, cull_front, cull_back, front_is_ccw, 
             edges[m, k, 2] = dy * xs[ia] - dx * ys[ia]
             owns = dy < 0 or (dy == 0 and dx > 0)
             bias[m, k] = 0 if owns else -1
+            if coverage_offset != 0.0:
+                # distance (pixels) of p from the edge's line: E_k / (256 |edge|), |edge| in 1/256 px
+                move = np.int64(np.ceil(abs(coverage_offset) * 256.0 * np.sqrt(np.float64(dx * dx + dy * dy))))
+                bias[m, k] += move if coverage_offset > 0.0 else -move
         bbox[m, 0], bbox[m, 1], bbox[m, 2], bbox[m, 3] = bx0, by0, bx1, by1
         area[m] = a2
         # plane equations in llvmpipe's vertex order (lp_setup_tri.c triangle_both:

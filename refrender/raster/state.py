@@ -34,7 +34,8 @@ class State:
                  depth_test=False, depth_func=C.LESS, depth_mask=True,
                  cull_face=False, cull_mode=C.BACK, front_face=C.CCW,
                  provoking_vertex=C.LAST_VERTEX_CONVENTION,
-                 blend=False, blend_src=C.ONE, blend_dst=C.ZERO, blend_equation=C.FUNC_ADD):
+                 blend=False, blend_src=C.ONE, blend_dst=C.ZERO, blend_equation=C.FUNC_ADD,
+                 coverage_offset=0.0):
         if viewport is not None:
             if len(viewport) != 4 or int(viewport[2]) <= 0 or int(viewport[3]) <= 0:
                 raise UserError(f"raster State: viewport={viewport!r}, expected (x, y, w, h) "
@@ -61,6 +62,13 @@ class State:
         self.blend_src = _check(blend_src, BLEND_FACTORS, "blend_src")
         self.blend_dst = _check(blend_dst, BLEND_FACTORS, "blend_dst")
         self.blend_equation = _check(blend_equation, BLEND_EQUATIONS, "blend_equation")
+        # Not GL 4.3 state: refrender's conservative rasterization for the port judge
+        # (refrender.port.variants), after NV_conservative_raster_dilate. A pixel centre is
+        # covered when it lies inside the triangle grown (> 0) or shrunk (< 0) by this many
+        # pixels along every edge's normal. 0, the default, is GL's rule (rasterize.py).
+        self.coverage_offset = float(coverage_offset)
+        if not abs(self.coverage_offset) <= 1.0:
+            raise UserError(f"raster State: coverage_offset={coverage_offset!r}, expected -1 to 1 pixel")
 
     def blend_enabled(self, i):
         """Whether blending is on for draw buffer i."""

@@ -19,8 +19,10 @@ SCHEMA = {
     "float32": {"ulps": (int, 0, 1 << 22)},
     "depth24": {"units": (int, 0, 1 << 24)},
     "raster": {"enabled": (bool, None, None), "subpixel_bits": (int, 0, 16),
-               "reference_subpixel_bits": (int, 0, 16), "uvw_bits": (int, 0, 16)},
-    "verdict": {"max_failing": (int, 0, 1 << 30)},
+               "reference_subpixel_bits": (int, 0, 16), "uvw_bits": (int, 0, 16), "grid": (int, 1, 4),
+               "texel_radius": (int, 0, 8)},
+    "verdict": {"max_failing": (int, 0, 1 << 30), "partial_per_size": (float, 0.0, 1024.0)},
+    "bias": {"mean": (float, 0.0, 255.0), "values": (int, 0, 1 << 30)},
 }
 REQUIRED = {"raster": ("enabled",)}    # in a [raster] table; an absent table means exact comparison
 
@@ -37,7 +39,12 @@ class Profile:
     subpixel_bits: int
     reference_subpixel_bits: int
     uvw_bits: int
+    grid: int
+    texel_radius: int
     max_failing: int
+    partial_per_size: float
+    bias_mean: float
+    bias_values: int
     reasons: dict
 
     def snap_shift(self, port_subpixel_bits=None) -> float:
@@ -52,7 +59,7 @@ class Profile:
                 "unorm8_tolerance": self.unorm8, "float32_ulps": self.ulps, "depth24_units": self.depth24,
                 "raster": self.raster, "subpixel_bits_default": self.subpixel_bits,
                 "reference_subpixel_bits": self.reference_subpixel_bits, "uvw_bits": self.uvw_bits,
-                "max_failing": self.max_failing, "reasons": self.reasons}
+                "grid": self.grid, "texel_radius": self.texel_radius, "max_failing": self.max_failing, "reasons": self.reasons}
 
 
 def shipped_profiles() -> list[str]:
@@ -84,6 +91,10 @@ def _value(data, table, key, source):
         if not isinstance(value, bool):
             raise UserError(f"{source}: [{table}] {key}: expected true or false, got {value!r}")
         return value
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+            raise UserError(f"{source}: [{table}] {key}: expected a number {lo} to {hi}, got {value!r}")
+        return float(value)
     if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
         raise UserError(f"{source}: [{table}] {key}: expected an integer {lo} to {hi}, got {value!r}")
     return value
@@ -125,5 +136,8 @@ def parse_profile(text: str, source: str) -> Profile:
                    depth24=get("depth24", "units", 0), raster=raster,
                    subpixel_bits=get("raster", "subpixel_bits", 4),
                    reference_subpixel_bits=get("raster", "reference_subpixel_bits", 8),
-                   uvw_bits=get("raster", "uvw_bits", 6), max_failing=get("verdict", "max_failing", 0),
+                   uvw_bits=get("raster", "uvw_bits", 6), grid=get("raster", "grid", 2),
+                   texel_radius=get("raster", "texel_radius", 2), max_failing=get("verdict", "max_failing", 0),
+                   partial_per_size=get("verdict", "partial_per_size", 0.0), bias_mean=get("bias", "mean", 0.0),
+                   bias_values=get("bias", "values", 0),
                    reasons=reasons)

@@ -15,6 +15,8 @@ looked at, tested and diffed against a GPU port on its own.
 
 from __future__ import annotations
 
+import copy
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,13 +70,18 @@ def instance_count(draw: Draw, cfg) -> int:
     return draw.instances if isinstance(draw.instances, int) else getattr(cfg, draw.instances)
 
 
-def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trace):
-    """One draw call (glDrawArrays/ElementsInstanced) of a DRAWS row."""
+def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trace, coverage_offset=None):
+    """One draw call (glDrawArrays/ElementsInstanced) of a DRAWS row. coverage_offset: the
+    row's state with raster.State.coverage_offset set (only refrender.port.variants uses it)."""
     prog = PROGRAMS[draw.program]
+    state = draw.state
+    if coverage_offset:
+        state = copy.copy(state)
+        state.coverage_offset = float(coverage_offset)
     if indices is None:
-        return gl.draw_arrays(fb, draw.state, prog, draw.mode, 0, len(attribs), attribs=attribs,
+        return gl.draw_arrays(fb, state, prog, draw.mode, 0, len(attribs), attribs=attribs,
                               uniforms=uniforms, textures=textures, instance_count=instances, trace=trace)
-    return gl.draw_elements(fb, draw.state, prog, draw.mode, indices, attribs=attribs, uniforms=uniforms,
+    return gl.draw_elements(fb, state, prog, draw.mode, indices, attribs=attribs, uniforms=uniforms,
                             textures=textures, instance_count=instances, trace=trace)
 
 
@@ -126,12 +133,14 @@ def _textures(scene, names, gbuffer=None):
                  for n in names)
 
 
-def gbuffer_pass(scene, size: int, trace=None, clip_offset=None, stop=None) -> tuple[GBuffer, list]:
+def gbuffer_pass(scene, size: int, trace=None, clip_offset=None, stop=None,
+                 coverage_offset=None, objects=None) -> tuple[GBuffer, list]:
     """Render sea, sand and rocks into the six faces (glFramebufferTexture2D per face).
 
     Returns (G-buffer, records): with trace=(face, x, y), records lists (object, fragments)
     per static draw, raster's pixel-trace records of that texel; else it is empty.
-    clip_offset: see clip_shift. stop=k issues only the pass's first k GL commands (per face
+    clip_offset: see clip_shift; coverage_offset: see _issue; objects: only the static draws of
+    these objects (None: all; refrender.port.variants draws sand and rocks apart). stop=k issues only the pass's first k GL commands (per face
     a glClear, then its draws; frame/events.py numbers them), leaving the rest of the
     G-buffer as allocated (zeros), to show the G-buffer as it stood after one of them."""
     g = GBuffer(size)
@@ -150,13 +159,13 @@ def gbuffer_pass(scene, size: int, trace=None, clip_offset=None, stop=None) -> t
             t = tuple(trace[1:]) if trace is not None and trace[0] == face else None
             for draw in draws("static"):
                 n = instance_count(draw, scene.cfg)
-                if n == 0:
+                if n == 0 or (objects is not None and draw.object not in objects):
                     continue   # no rocks (the offsets texture still has 1 texel)
                 if stop is not None and issued >= stop:
                     break
                 issued += 1
                 rows = _issue(fb, draw, buffers[draw.vertices], buffers[draw.indices], u,
-                              _textures(scene, draw.textures), n, t)
+                              _textures(scene, draw.textures), n, t, coverage_offset)
                 if t is not None:
                     records.append((draw.object, rows))
     return g, records
@@ -223,10 +232,11 @@ FOG_KEYWORD = {"seaweed": "swFogPos", "bubbles": "srFog", "rays": "srFog"}
 
 
 def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: float,
-                  pitch: float, objects=ANIMATED_OBJECTS, trace=None, clip_offset=None) -> list:
+                  pitch: float, objects=ANIMATED_OBJECTS, trace=None, clip_offset=None,
+                  coverage_offset=None) -> list:
     """Seaweed, then bubbles, then rays, each back to front, blended over ``fb`` (docs/scene.md).
     Returns the records: with trace=(x, y), (object, fragments) per draw issued.
-    clip_offset: see clip_shift."""
+    clip_offset: see clip_shift; coverage_offset: see _issue."""
     cfg = scene.cfg
     state = scene.animation.at(frame)
     frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
@@ -243,7 +253,8 @@ def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: 
             values = animated_uniform_values(scene, state, yaw, pitch, getattr(cfg, FOG_KEYWORD[draw.object]),
                                              clip_offset)
             u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
-            rows = _issue(fb, draw, attribs, indices, u, _textures(scene, draw.textures, gbuffer), n, trace)
+            rows = _issue(fb, draw, attribs, indices, u, _textures(scene, draw.textures, gbuffer), n, trace,
+                          coverage_offset)
             if trace is not None:
                 records.append((draw.object, rows))
     return records
