@@ -65,7 +65,8 @@ def compare_run(run, profile, select=None, advance=None) -> Outcome:
                                 port_arrays=run.arrays)
     shift = profile.snap_shift(bits) if profile.raster else None
     reach = variants.reach(shift, profile.grid) if shift else 0.0
-    results = [judge(stage, ref[stage.name], run.arrays[stage.name], profile, cands.get(stage.name, ()), reach)
+    far = variants.farthest(profile, bits) if shift else 0.0
+    results = [judge(stage, ref[stage.name], run.arrays[stage.name], profile, cands.get(stage.name, ()), reach, far)
                for stage in select]
     return Outcome(run, profile, results, ref, shift)
 

@@ -67,11 +67,14 @@ def local_slope(a: np.ndarray) -> np.ndarray:
     return axis_slope(0) + axis_slope(1)
 
 
-def judge(stage, ref: np.ndarray, port: np.ndarray, profile, candidates=(), reach: float = 0.0) -> StageResult:
+def judge(stage, ref: np.ndarray, port: np.ndarray, profile, candidates=(), reach: float = 0.0,
+          far: float = 0.0) -> StageResult:
     """The verdict and figures of one stage (module doc). reach: how far (pixels) the port's
     sample point on a surface may lie from refrender's or a displaced render's on the same
     surface (refrender.port.variants); the range around each of them grows by reach times
-    its local slope."""
+    its local slope. far: the farthest of those sample points (pixels): a candidate farther
+    from refrender's value than the tolerance plus far times the local slope shows a jump (an
+    edge, a footprint, a tie), and makes the value partial (docs/porting.md, "The verdict")."""
     r = _channels(ref).astype(np.float64)
     p = _channels(port).astype(np.float64)
     tol = tolerance(stage, ref, profile)
@@ -91,12 +94,13 @@ def judge(stage, ref: np.ndarray, port: np.ndarray, profile, candidates=(), reac
             c_hi = np.where(cand.admit[..., None], c_hi, r)
         np.minimum(lo, c_lo, out=lo)
         np.maximum(hi, c_hi, out=hi)
-        far = np.maximum(np.abs(c - r), np.abs(c_hi - r))
-        np.maximum(spread, far if cand.admit is None else np.where(cand.admit[..., None], far, 0.0), out=spread)
+        gap = np.maximum(np.abs(c - r), np.abs(c_hi - r))
+        np.maximum(spread, gap if cand.admit is None else np.where(cand.admit[..., None], gap, 0.0), out=spread)
     in_range = ((p >= lo - tol) & (p <= hi + tol)).all(axis=-1) if len(candidates) else within
     # partial: where refrender's own candidates disagree beyond the tolerance (an edge within the
     # snapping distance, a texture footprint, a texel border): dEQP's COVERAGE_PARTIAL
-    partial = (spread > tol).any(axis=-1) if len(candidates) else np.zeros(exact.shape, bool)
+    smooth = tol + far * local_slope(r) if far else tol
+    partial = (spread > smooth).any(axis=-1) if len(candidates) else np.zeros(exact.shape, bool)
     mask = np.full(exact.shape, FAILED, np.uint8)
     mask[in_range] = LENIENT
     mask[within] = WITHIN

@@ -54,6 +54,13 @@ def sample_points(shift_px: float, snap_px: float, grid: int) -> list[tuple[floa
             if (i or j) and (i * i + j * j) ** 0.5 * d <= keep]
 
 
+def farthest(profile, port_subpixel_bits=None) -> float:
+    """The largest distance (pixels) of sample_points from the pixel centre."""
+    shift = profile.snap_shift(port_subpixel_bits)
+    return max(np.hypot(dx, dy) for dx, dy in sample_points(shift, snap_distance(profile, port_subpixel_bits),
+                                                             profile.grid))
+
+
 def reach(shift_px: float, grid: int) -> float:
     """How far (pixels) the port's sample point on a surface may lie from the nearest of
     refrender's sample points on that surface (sample_points): d / sqrt 2."""
