@@ -17,7 +17,7 @@ process touched, so parallel pytest workers (xdist) never lose each other's upda
 from __future__ import annotations
 
 import contextlib
-import fcntl
+import errno
 import hashlib
 import json
 import os
@@ -29,6 +29,15 @@ from importlib import metadata
 from pathlib import Path
 
 from refrender.errors import UserError
+
+try:  # POSIX: flock. Windows has no fcntl: msvcrt's lock on the lock file's first byte
+    import fcntl
+except ImportError:
+    fcntl = None
+try:
+    import msvcrt
+except ImportError:
+    msvcrt = None
 
 MANIFEST_FORMAT = 1
 NUMBER = r"\s*-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?"
@@ -104,11 +113,11 @@ class Manifest:
         key = hashlib.sha256(str(self.path.resolve()).encode()).hexdigest()[:16]
         lock_path = Path(tempfile.gettempdir()) / f"refrender-golden-manifest-{key}.lock"
         with open(lock_path, "w") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)
+            _lock(lock)
             try:
                 yield
             finally:
-                fcntl.flock(lock, fcntl.LOCK_UN)
+                _unlock(lock)
 
     def _write(self, cases: dict) -> None:
         text = json.dumps({"format": MANIFEST_FORMAT, "cases": cases}, indent=1, sort_keys=True)
@@ -117,6 +126,31 @@ class Manifest:
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         tmp.write_text(text + "\n", encoding="utf-8")
         os.replace(tmp, self.path)
+
+
+def _lock(file) -> None:
+    """Wait for the exclusive lock of an open file (another process's lock holds it off)."""
+    if fcntl is not None:
+        fcntl.flock(file, fcntl.LOCK_EX)
+        return
+    if msvcrt is None:
+        raise RuntimeError("cannot lock the golden manifest: this platform has neither fcntl nor msvcrt")
+    while True:  # LK_LOCK tries for about 10 s, then gives up with EDEADLK: wait on, as flock does
+        try:
+            file.seek(0)
+            msvcrt.locking(file.fileno(), msvcrt.LK_LOCK, 1)
+            return
+        except OSError as exc:
+            if exc.errno != errno.EDEADLK:
+                raise
+
+
+def _unlock(file) -> None:
+    if fcntl is not None:
+        fcntl.flock(file, fcntl.LOCK_UN)
+    else:
+        file.seek(0)
+        msvcrt.locking(file.fileno(), msvcrt.LK_UNLCK, 1)
 
 
 def _version(package: str) -> str | None:
