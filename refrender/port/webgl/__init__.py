@@ -1,0 +1,9 @@
+"""The scene ported to WebGL2 / GLSL ES 3.00 (docs/porting.md, "The WebGL2 port").
+
+    port.js       the port: an ES module, renderRun(gl, bundle, inputs, size, stages, {shaders})
+    harness.html  the page that runs it headless and POSTs the read-back
+    shaders/      the GLSL ES 3.00 files (declarations are generated from the bundle's interfaces)
+    driver.py     Chromium through Playwright: serves the bundle and the frame's inputs, reads back
+
+`refrender port run --backend webgl` is the command.
+"""

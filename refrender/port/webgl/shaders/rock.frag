@@ -1,0 +1,4 @@
+// Rocks: the three layers are mixed when the texture is built.
+void main() {
+    writeGBuffer(texture(rockTex, vUV).rgb, 1.0);
+}
