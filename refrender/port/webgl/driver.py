@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import time
 from importlib import resources
 from types import SimpleNamespace
@@ -144,13 +145,11 @@ def _files(cfg, frame, yaw, pitch, shaders):
     return files
 
 
-def webgl_stages(cfg, size: int, frame: int, yaw: float, pitch: float, select, angle: str = "swiftshader",
-                 browser: str | None = None, shaders=None, timeout: float = DEFAULT_TIMEOUT, advance=None):
-    """Render the selected stages (layout.Stage list) in headless Chromium with the WebGL2 port.
-
-    Returns (arrays in the exchange layout, a twin-like object for run.json's gl (renderer,
-    version, vendor, subpixel_bits), notes for run.json's provenance). shaders: a folder of
-    ES 3.00 files (None: the shipped ones). timeout: seconds for the whole page."""
+def read_back(cfg, size: int, frame: int, yaw: float, pitch: float, names, angle: str = "swiftshader",
+              browser: str | None = None, shaders=None, timeout: float = DEFAULT_TIMEOUT, advance=None):
+    """What the page POSTs for the stages `names`: (gl info, {name: 1-D array}, the browser's
+    path, its version). Depth stages are the floats texelFetch returned; the calibration's
+    two entries come with them (port.js)."""
     advance = advance or (lambda note="": None)
     if angle not in ANGLE_FLAGS:
         raise UserError(f"--angle {angle}: expected one of {', '.join(ANGLE_BACKENDS)}")
@@ -165,7 +164,6 @@ def webgl_stages(cfg, size: int, frame: int, yaw: float, pitch: float, select, a
     size = int(size)
     files = _files(cfg, frame, yaw, pitch, texts)
     advance("inputs")
-    names = [s.name for s in select]
     state = {"result": None, "error": None}
 
     def handle(route):
@@ -209,8 +207,27 @@ def webgl_stages(cfg, size: int, frame: int, yaw: float, pitch: float, select, a
         finally:
             chromium.close()
     if state["error"] is not None:
-        raise UserError(f"the WebGL2 port failed in {os.path.basename(path)} (ANGLE {angle}): {state['error']}")
+        # name each shader file as the user knows it: in --shaders DIR, or the shipped one
+        where = (lambda name: os.path.join(str(shaders), name)) if shaders is not None else \
+            (lambda name: f"refrender/port/webgl/shaders/{name}")
+        message = re.sub(r"(?<![\w/.])([\w.-]+\.(?:vert|frag|glsl)):(\d+): error:",
+                         lambda m: f"{where(m.group(1))}:{m.group(2)}: error:", state["error"])
+        raise UserError(f"the WebGL2 port failed in {os.path.basename(path)} (ANGLE {angle}): {message}")
     info, raw = _unpack(state["result"])
+    return info, raw, path, version
+
+
+def webgl_stages(cfg, size: int, frame: int, yaw: float, pitch: float, select, angle: str = "swiftshader",
+                 browser: str | None = None, shaders=None, timeout: float = DEFAULT_TIMEOUT, advance=None):
+    """Render the selected stages (layout.Stage list) in headless Chromium with the WebGL2 port.
+
+    Returns (arrays in the exchange layout, a twin-like object for run.json's gl (renderer,
+    version, vendor, subpixel_bits), notes for run.json's provenance). shaders: a folder of
+    ES 3.00 files (None: the shipped ones). timeout: seconds for the whole page."""
+    advance = advance or (lambda note="": None)
+    size = int(size)
+    info, raw, path, version = read_back(cfg, size, frame, yaw, pitch, [s.name for s in select], angle, browser,
+                                         shaders, timeout, advance)
     advance("read-back")
     arrays = {}
     depth_notes = {"calibrated": 0, "rounded": 0, "ambiguous": 0}

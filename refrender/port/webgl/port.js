@@ -201,7 +201,7 @@ export function composeSource(program, stage, iface, shaders, arraySizes = {}) {
     if (!(name in shaders)) throw new PortError(`${name}: no such ES 3.00 shader file`);
     lines.push(`// ---- ${name}`);
     starts.push([lines.length, name]);
-    lines.push(shaders[name]);
+    lines.push(...shaders[name].replace(/\n$/, "").split("\n"));
   }
   return { source: lines.join("\n"), starts };
 }
