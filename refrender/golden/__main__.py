@@ -34,7 +34,7 @@ from refrender.golden.commands import DEFAULT_GOLDEN_DIR, DEFAULT_RESULTS_DIR, C
 from refrender.golden.encoding import array_sha256, read_npz, read_png
 from refrender.golden.review import diff_revision
 from refrender.golden.store import GoldenStore, refuse_under_ci, validate_case
-from refrender.golden.summary import REPORT, SUMMARY, mark_accepted, render
+from refrender.golden.summary import NOTHING_CHECKED, REPORT, SUMMARY, mark_accepted, read_json, render
 
 
 def _store(args, need_goldens=True) -> GoldenStore:
@@ -160,8 +160,8 @@ def cmd_remove(args) -> int:
 
 def cmd_report(args) -> int:
     path = args.results_dir / SUMMARY
-    summary = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
-    if summary.get("status") != "complete":
+    summary = read_json(path)
+    if not isinstance(summary, dict) or summary.get("status") not in ("complete", NOTHING_CHECKED):
         raise UserError(f"{path}: no complete run summary there (run the golden tests first)")
     (args.results_dir / REPORT).write_text(render(args.results_dir, summary), encoding="utf-8")
     print(args.results_dir / REPORT)

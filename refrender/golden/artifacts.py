@@ -63,8 +63,10 @@ def artifact_cases(results_dir) -> list[str]:
 def clear_case_results(results_dir, case: str) -> None:
     """Remove a case's old artifacts (after it passes, or before new ones are written)."""
     path = case_results_dir(results_dir, case)
-    if path.is_dir():
+    if path.is_dir() and not path.is_symlink():
         shutil.rmtree(path)
+    elif path.exists() or path.is_symlink():  # a file (or link) where the folder goes: not ours to keep
+        path.unlink()
 
 
 def write_artifacts(results_dir, case: str, *, expected_image, actual_image, comparison,

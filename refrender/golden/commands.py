@@ -63,6 +63,11 @@ class Commands:
                 options += [flag, self.path(folder)]
         return " ".join([CLI] + [shlex.quote(w) for w in options + list(words)])
 
+    def restore(self, case: str) -> str:
+        """git's command that restores a case's committed golden files (its PNG and .npz)."""
+        suite, case_id = case.split("/")
+        return f"git checkout -- {shlex.quote(self.path(self.golden_dir / suite))}/{case_id}.*"
+
     def review(self) -> str:
         golden = shlex.quote(self.path(self.golden_dir))
         return f"git diff {golden} (and git status {golden} for new files)"

@@ -14,6 +14,10 @@ Files are written canonically so that rewriting an unchanged golden changes no
 byte: PNGs through Pillow with a fixed zlib level and no metadata chunks (no tIME,
 tEXt, pHYs ...), arrays as .npz zip archives with fixed member order, timestamps
 and compression level.
+
+Reading never trusts a file: a PNG or .npz that does not decode (truncated, another
+format, a member that is not a plain numeric .npy: pickled objects are never loaded)
+raises ``CorruptFile``, a UserError naming the file, whatever the decoder raised.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import io
 import os
 import struct
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +39,20 @@ PNG_ZLIB_LEVEL = 9  # fixed: the same pixels always give the same PNG bytes
 NPZ_ZLIB_LEVEL = 6
 ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)  # the earliest time a zip entry can hold
 IMAGE_MODES = {3: "RGB", 4: "RGBA"}
+ZIP_MAGIC = b"PK\x03\x04"
+# What the decoders raise for a damaged file (pillow: OSError "image file is truncated",
+# SyntaxError "broken PNG file", struct.error; zipfile and numpy: BadZipFile, EOFError,
+# zlib.error, ValueError for a pickled member under allow_pickle=False).
+DECODE_ERRORS = (OSError, ValueError, SyntaxError, EOFError, struct.error, zlib.error, zipfile.BadZipFile,
+                 KeyError, IndexError, TypeError, Image.DecompressionBombError)
+
+
+class CorruptFile(UserError):
+    """A golden (or artifact) file that cannot be decoded as what it should be."""
+
+
+def _name(source) -> str:
+    return str(getattr(source, "name", None) or source) if not isinstance(source, io.BytesIO) else "<bytes>"
 
 
 def canonical_array(array: np.ndarray) -> np.ndarray:
@@ -98,12 +117,16 @@ def write_png(path, image: np.ndarray) -> None:
 
 
 def read_png(path) -> np.ndarray:
-    """Decode a PNG to uint8 (h, w, 3|4), row 0 = top."""
-    with Image.open(path) as img:
-        if img.mode not in ("RGB", "RGBA"):
-            has_alpha = "A" in img.getbands() or "transparency" in img.info
-            img = img.convert("RGBA" if has_alpha else "RGB")
-        return np.array(img, dtype=np.uint8)
+    """Decode a PNG to uint8 (h, w, 3|4), row 0 = top; CorruptFile if it does not decode."""
+    try:
+        with Image.open(path, formats=["PNG"]) as img:
+            img.load()
+            if img.mode not in ("RGB", "RGBA"):
+                has_alpha = "A" in img.getbands() or "transparency" in img.info
+                img = img.convert("RGBA" if has_alpha else "RGB")
+            return np.array(img, dtype=np.uint8)
+    except DECODE_ERRORS as exc:
+        raise CorruptFile(f"{_name(path)}: not a whole PNG ({type(exc).__name__}: {exc})") from None
 
 
 def png_chunk_types(data: bytes) -> list[str]:
@@ -137,8 +160,22 @@ def write_npz(path, arrays: dict) -> None:
 
 
 def read_npz(path) -> dict:
-    with np.load(path, allow_pickle=False) as data:
-        return {name: data[name] for name in data.files}
+    """The arrays of an .npz by name (member "NAME.npy"); CorruptFile unless it is a whole zip
+    archive of plain numeric .npy members (objects are never unpickled)."""
+    try:
+        data = path.getvalue() if isinstance(path, io.BytesIO) else Path(path).read_bytes()
+        if data[:4] != ZIP_MAGIC:
+            raise ValueError("not a zip archive")
+        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+            arrays = {}
+            for member in archive.files:
+                array = archive[member]
+                if not isinstance(array, np.ndarray) or array.dtype.hasobject or array.dtype.fields:
+                    raise ValueError(f"member {member!r} is not a plain numeric .npy array")
+                arrays[member] = array
+            return arrays
+    except DECODE_ERRORS as exc:
+        raise CorruptFile(f"{_name(path)}: not a whole .npz of arrays ({type(exc).__name__}: {exc})") from None
 
 
 def write_npy(path, array: np.ndarray) -> None:

@@ -64,6 +64,46 @@ def parse_manifest(text: str, where) -> dict:
     return data["cases"]
 
 
+SHA256 = re.compile(r"[0-9a-f]{64}")
+
+
+def _record_problem(record, what: str) -> str | None:
+    if not isinstance(record, dict):
+        return f"{what} is {json.dumps(record)[:40]}, expected an object with sha256, shape and dtype"
+    if not isinstance(record.get("sha256"), str) or not SHA256.fullmatch(record["sha256"]):
+        return f"{what}'s sha256 is {json.dumps(record.get('sha256'))[:80]}, expected 64 hex digits"
+    shape = record.get("shape")
+    if not isinstance(shape, list) or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0
+                                              for n in shape):
+        return f"{what}'s shape is {json.dumps(shape)[:40]}, expected a list of sizes"
+    if not isinstance(record.get("dtype"), str):
+        return f"{what}'s dtype is {json.dumps(record.get('dtype'))[:40]}, expected a numpy dtype name"
+    return None
+
+
+def entry_problem(entry) -> str | None:
+    """What is wrong with one case's manifest entry (module doc), else None: a hand edit or a
+    merge can leave one that no check could read."""
+    if not isinstance(entry, dict):
+        return f"the entry is {json.dumps(entry)[:40]}, expected an object"
+    if "image" in entry:
+        problem = _record_problem(entry["image"], "its image")
+        if problem:
+            return problem
+    arrays = entry.get("arrays", {})
+    if not isinstance(arrays, dict):
+        return f"its arrays are {json.dumps(arrays)[:40]}, expected an object name -> record"
+    for name, record in arrays.items():
+        problem = _record_problem(record, f"its array {name!r}")
+        if problem:
+            return problem
+    if "image" not in entry and not arrays:
+        return "it has neither an image nor arrays"
+    if not isinstance(entry.get("params", {}), dict):
+        return "its params are not an object"
+    return None
+
+
 def entry_hashes(entry: dict | None) -> tuple:
     """What a case's content is: the image's sha256 and each array's."""
     entry = entry or {}

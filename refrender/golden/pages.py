@@ -27,6 +27,7 @@ section.created, section.rewritten, section.removed { border-color: #26c; }
 section.passed, section.accepted { border-color: #2a2; }
 .banner { background: #fde8e8; border: 2px solid #c22; padding: .5em 1em; }
 .banner.ok { background: #e8f6e8; border-color: #2a2; }
+.banner.none { background: #eef0f4; border-color: #667; }
 code, .cmd { background: #eee; padding: 1px 4px; overflow-wrap: anywhere; }
 .cmd { display: block; white-space: pre-wrap; padding: .4em; margin: .3em 0; font-family: monospace; }
 p, li { overflow-wrap: anywhere; }

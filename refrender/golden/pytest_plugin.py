@@ -17,7 +17,14 @@ ini keys ``golden_dir`` (default tests/golden) and ``golden_results_dir``
 (default results/golden), relative to the rootdir.
 
 Every session that checks a golden case leaves results/golden/report.html and
-summary.json (summary.py); an update run also leaves review.html (review.py).
+summary.json (summary.py); an update run also leaves review.html (review.py). A
+session that checks none, after one that did, says so and carries the last checking
+run's counts: it never shows "all passed" by omission.
+
+Nothing in the goldens crashes the host's pytest: an invalid manifest.json is a usage
+error at the session's start (the file, the line, how to restore or regenerate it);
+a damaged manifest entry, PNG or .npz fails its case with the files and the command
+that regenerates it (store.py), and the update modes failed and all rewrite it.
 
 No state lives in this module: everything hangs off the config, so in-process
 pytester runs and xdist workers each get their own store. Under xdist the
@@ -84,9 +91,17 @@ def pytest_configure(config):
 @pytest.hookimpl(tryfirst=True)  # before xdist starts its workers
 def pytest_sessionstart(session):
     store = session.config.stash.get(STORE, None)
-    if store is None or _is_worker(session.config):
+    if store is None:
         return
-    summary.start_run(store.results_dir)  # not at configure: pytest --help runs no session
+    try:  # read once, here: an invalid manifest stops the session before any test (not at
+        store.manifest  # configure: pytest --help runs no session)
+    except UserError as exc:
+        raise pytest.UsageError(f"{exc}; restore it (git checkout -- {store.commands.path(store.manifest_path)}), "
+                                "or delete it and regenerate every golden: "
+                                f"{store.commands.pytest('all')}") from None
+    if _is_worker(session.config):
+        return
+    session.config.stash[RUN]["last"] = summary.start_run(store.results_dir)
     if store.update:
         review.clear_review(store.results_dir)
 
@@ -193,9 +208,11 @@ def pytest_sessionfinish(session, exitstatus):
     page = review.write_review_page(store.results_dir, f"this update run ({store.update})", store.commands) \
         if store.update else None
     run["review"] = page
-    if records or store.removed or (store.results_dir / summary.REPORT).exists():
+    if records or store.removed:
         built = summary.build_summary(store, records, unused, review=page is not None)
         run["report"] = summary.write_summary(store.results_dir, built)
+    elif (store.results_dir / summary.REPORT).exists():  # the placeholder: this run checked nothing
+        run["report"] = summary.write_summary(store.results_dir, summary.nothing_checked(store, run.get("last")))
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):

@@ -3,7 +3,9 @@
 The failure message lists the artifact paths, the key numbers (max |Δ| per
 channel, how many pixels differ, the first one), how the golden's provenance
 differs from this run's, and ends with the commands that regenerate or accept the
-case (commands.py writes them for the user's folder). A GPU port's run (a tolerance
+case (commands.py writes them for the user's folder). A corrupt golden (its manifest
+entry or files cannot be read) gets the files, the regenerate command and the git
+command that restores the committed golden. A GPU port's run (a tolerance
 profile) gets no such commands: its output never becomes a golden.
 """
 
@@ -73,6 +75,16 @@ def failure_message(stats: dict, out_dir: str, commands, nodeid) -> str:
                  f"  this run's output, to look at first: {out_dir}/  ({files})"]
         lines.append(f"  or accept exactly that output: {accept}" if reference else PORT_RUN)
         return "\n".join(lines)
+    if stats["verdict"] == "corrupt":
+        lines = [f"golden case {case} is CORRUPT: its golden cannot be read as the manifest says"]
+        lines += [f"  {problem}" for problem in stats["problems"]]
+        lines.append(f"  this run's output: {out_dir}/  ({files})")
+        if not reference:
+            return "\n".join(lines + [PORT_RUN])
+        lines.append(f"  regenerate it from the CPU reference: {commands.pytest('failed', nodeid)}")
+        if stats["golden"]:  # the entry is whole: the files are what is damaged
+            lines.append(f"  or restore the committed files: {commands.restore(case)}")
+        return "\n".join(lines + [f"  or accept this run's output: {accept}"])
     lines = [f"golden case {case} differs from its golden ({stats['run']['profile']['mode']} comparison):"]
     lines += [f"  {problem}" for problem in stats["problems"]]
     if stats["image"] is not None:

@@ -7,8 +7,11 @@ A check, in order:
 1. canonicalise the inputs (uint8 (h, w, 3|4) image, plain numeric arrays);
 2. no manifest entry, or a golden file gone: *missing*; it FAILS with the command
    that creates it, unless the update mode (missing, failed or all) writes it;
-3. decode the golden's files and check they hash to the manifest (a hand-edited
-   PNG or manifest is *corrupt* and fails);
+3. check the manifest entry and decode the golden's files, and check they hash to
+   the manifest: an entry no check can read, a file that does not decode (truncated,
+   another format, a pickled .npz member: never unpickled) or does not hash to the
+   manifest (a hand edit) is *corrupt*: it FAILS with the files and the command that
+   regenerates it, and the update modes failed and all rewrite it;
 4. fast path: the sha256 of the actual pixels and arrays equal the manifest's:
    pass; the case's old artifacts are removed;
 5. otherwise compare fully under the profile (exact by default); the update modes
@@ -31,9 +34,9 @@ from refrender.errors import UserError
 from refrender.golden.artifacts import REVIEW_DIR, clear_case_results, write_artifacts
 from refrender.golden.commands import ENV_VAR, Commands, shown
 from refrender.golden.compare import Exact, compare_arrays, compare_images, profile_description
-from refrender.golden.encoding import (array_sha256, canonical_array, canonical_image, describe,
+from refrender.golden.encoding import (CorruptFile, array_sha256, canonical_array, canonical_image, describe,
                                        read_npz, read_png, write_npz, write_png)
-from refrender.golden.manifest import Manifest, current_provenance, entry_hashes, jsonable
+from refrender.golden.manifest import Manifest, current_provenance, entry_hashes, entry_problem, jsonable
 from refrender.golden.switch import UPDATE_MODES, refuse_under_ci, resolve_update_mode
 
 __all__ = ["ENV_VAR", "UPDATE_MODES", "GoldenFailure", "GoldenStore", "GoldenWarning", "make_case_id",
@@ -114,9 +117,13 @@ class GoldenStore:
     failed = property(lambda self: self._cases("failed"))
 
     @property
+    def manifest_path(self) -> Path:
+        return self.golden_dir / "manifest.json"
+
+    @property
     def manifest(self) -> Manifest:
         if self._manifest is None:
-            self._manifest = Manifest(self.golden_dir / "manifest.json")
+            self._manifest = Manifest(self.manifest_path)
         return self._manifest
 
     @property
@@ -153,7 +160,7 @@ class GoldenStore:
 
     def remove_golden(self, case: str) -> None:
         if self.update:  # an update run shows what it removed on its review page
-            self._review(case, "removed", self.manifest.get(case), None, None, (None, {}))
+            self._review(case, "removed", _readable(self.manifest.get(case)), None, None, (None, {}))
         for path in self.paths(case):
             if path.exists():
                 path.unlink()
@@ -187,13 +194,21 @@ class GoldenStore:
                "arrays": {name: describe(a) for name, a in sorted(arrays.items())}}
         entry = self.manifest.get(case)
         png, npz = self.paths(case)
+        bad_entry = None if entry is None else entry_problem(entry)
+        if bad_entry is not None:
+            if self.update in ("failed", "all"):
+                return self._write(case, "rewritten", nodeid, None, (None, {}), image, arrays, params)
+            return self._fail(case, "corrupt", nodeid, profile, image, arrays, None, {}, None, now,
+                              [f"{shown(self.manifest.path)}: the entry of {case}: {bad_entry}"])
         missing = entry is None or ("image" in entry and not png.exists()) \
             or (bool(entry.get("arrays")) and not npz.exists())
         if missing:
             if self.update:
                 return self._write(case, "created", nodeid, entry, (None, {}), image, arrays, params)
             return self._fail(case, "missing", nodeid, profile, image, arrays, None, {}, entry, now, [])
-        golden_image, golden_arrays, problems = self._load(case, entry)
+        golden_image, golden_arrays, problems, undecodable = self._load(case, entry)
+        if undecodable and self.update not in ("failed", "all"):
+            return self._fail(case, "corrupt", nodeid, profile, image, arrays, None, {}, entry, now, problems)
         same = not problems and entry_hashes(entry) == entry_hashes(now)
         if same and params == entry.get("params"):
             return self._record(case, nodeid, "passed")
@@ -235,24 +250,35 @@ class GoldenStore:
         from refrender.golden.review import write_review_case
 
         if old is None:  # a removal: the golden's files are still there to read
-            old = self._load(case, old_entry)[:2]
+            old = self._load(case, old_entry)[:2] if old_entry is not None else (None, {})
         write_review_case(self.results_dir, case, change, old_entry, new_entry, old, new, nodeid)
 
     def _load(self, case, entry):
-        """Decode the golden's files; list every way they disagree with the manifest."""
+        """Decode the golden's files (a readable entry); (image, arrays, every way they disagree
+        with the manifest, whether a file does not decode at all)."""
         png, npz = self.paths(case)
-        problems, golden_image, golden_arrays = [], None, {}
+        problems, golden_image, golden_arrays, undecodable = [], None, {}, False
         if "image" in entry:
-            golden_image = read_png(png)
-            if array_sha256(golden_image) != entry["image"]["sha256"]:
-                problems.append(f"{shown(png)} does not decode to the manifest's sha256 "
-                                "(the file or the manifest was changed by hand)")
+            try:
+                golden_image = read_png(png)
+            except CorruptFile:
+                problems.append(f"{shown(png)} does not decode: not a whole PNG (truncated or overwritten)")
+                undecodable = True
+            else:
+                if array_sha256(golden_image) != entry["image"]["sha256"]:
+                    problems.append(f"{shown(png)} does not decode to the manifest's sha256 "
+                                    "(the file or the manifest was changed by hand)")
         if entry.get("arrays"):
-            golden_arrays = read_npz(npz)
-            for name, record in entry["arrays"].items():
-                if name not in golden_arrays or array_sha256(golden_arrays[name]) != record["sha256"]:
-                    problems.append(f"{shown(npz)}: array {name!r} does not decode to the manifest's sha256")
-        return golden_image, golden_arrays, problems
+            try:
+                golden_arrays = read_npz(npz)
+            except CorruptFile as exc:
+                problems.append(f"{shown(npz)} does not decode: {str(exc).partition(': ')[2]}")
+                undecodable = True
+            else:
+                for name, record in entry["arrays"].items():
+                    if name not in golden_arrays or array_sha256(golden_arrays[name]) != record["sha256"]:
+                        problems.append(f"{shown(npz)}: array {name!r} does not decode to the manifest's sha256")
+        return golden_image, golden_arrays, problems, undecodable
 
     @staticmethod
     def _compare(golden_image, image, golden_arrays, arrays, profile, problems):
@@ -290,6 +316,11 @@ class GoldenStore:
                               comparison=image_cmp, actual_arrays=arrays, stats=stats)
         self._record(case, nodeid, "failed", verdict=verdict)
         raise GoldenFailure(failure_message(stats, self.commands.path(out), self.commands, nodeid))
+
+
+def _readable(entry):
+    """A manifest entry the review can show, else None (entry_problem)."""
+    return entry if entry is not None and entry_problem(entry) is None else None
 
 
 def _canonical_arrays(case, arrays) -> dict:

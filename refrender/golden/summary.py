@@ -9,8 +9,12 @@ provenance and switches; a banner with the command that regenerates the failures
 Each run leaves a summary of *that* run. At the start of a session an earlier
 summary is replaced by a placeholder ("in progress"), so an interrupted run never
 leaves the previous run's page behind with its images gone. A session that checks
-no golden case writes none, unless it replaced one. Under pytest-xdist each worker
-writes its records to results/golden/.run/, and the controller merges them.
+no golden case (``-k`` matching none, a run of other tests) writes none, unless it
+replaced one: then it writes a page of status "nothing checked" that says so ("0
+cases checked in this run") and carries the last run that checked cases, whole,
+under "last_checked" (its counts lead the page: never a green "all passed" by
+omission). Under pytest-xdist each worker writes its records to
+results/golden/.run/, and the controller merges them.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from refrender.golden.pages import array_numbers, case_figures, esc, image_numbe
 REPORT, SUMMARY, FRAGMENTS, REVIEW_PAGE = "report.html", "summary.json", ".run", "review.html"
 ORDER = ("failed", "passed-within-tolerance", "created", "rewritten", "accepted", "passed")
 FORMAT = 1
+NOTHING_CHECKED = "nothing checked"
 
 
 def _write(path: Path, text: str) -> None:
@@ -35,15 +40,35 @@ def _write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def start_run(results_dir) -> None:
-    """Replace an earlier run's summary by a placeholder; forget stale worker records."""
+def read_json(path: Path):
+    """A JSON file this harness wrote, or None where it is gone or damaged."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def last_checked(summary) -> dict | None:
+    """The summary of the last run that checked cases, from an earlier summary.json's object."""
+    if not isinstance(summary, dict):
+        return None
+    if summary.get("status") == NOTHING_CHECKED:
+        return last_checked(summary.get("last_checked"))
+    return summary if summary.get("status") == "complete" and isinstance(summary.get("counts"), dict) else None
+
+
+def start_run(results_dir) -> dict | None:
+    """Replace an earlier run's summary by a placeholder; forget stale worker records. Returns
+    the summary of the last run that checked cases (None: none is known)."""
     results_dir = Path(results_dir)
     shutil.rmtree(results_dir / FRAGMENTS, ignore_errors=True)
+    last = last_checked(read_json(results_dir / SUMMARY))
     if (results_dir / REPORT).exists() or (results_dir / SUMMARY).exists():
         _write(results_dir / SUMMARY, json.dumps({"format": FORMAT, "status": "in progress"}) + "\n")
         _write(results_dir / REPORT, page("refrender golden images: run in progress", (
             "<h1>Golden images: a run is in progress</h1><p>This page is replaced when the pytest "
             "session ends. If it stays, the session was interrupted: run it again.</p>")))
+    return last
 
 
 def write_fragment(results_dir, worker: str, records: list, deselected: int = 0) -> None:
@@ -58,9 +83,12 @@ def collect_fragments(results_dir, records: list) -> tuple[list, int]:
     folder = Path(results_dir) / FRAGMENTS
     merged, deselected = list(records), 0
     for path in sorted(folder.glob("*.json")):
-        fragment = json.loads(path.read_text(encoding="utf-8"))
+        fragment = read_json(path)
+        if not isinstance(fragment, dict) or not isinstance(fragment.get("records"), list):
+            deselected += 1  # a worker's records lost: not a full run, whatever else it shows
+            continue
         merged += fragment["records"]
-        deselected += fragment["deselected"]
+        deselected += fragment.get("deselected", 0)
     shutil.rmtree(folder, ignore_errors=True)
     return merged, deselected
 
@@ -99,6 +127,14 @@ def build_summary(store, records: list, unused=(), review=False) -> dict:
     return summary
 
 
+def nothing_checked(store, last: dict | None) -> dict:
+    """The summary.json of a session that checked no case: zero counts, this run's switches and
+    provenance, and the last run that checked cases (None: none is known)."""
+    summary = build_summary(store, [])
+    summary.update(status=NOTHING_CHECKED, earlier=[], last_checked=last)
+    return summary
+
+
 def write_summary(results_dir, summary: dict) -> Path:
     results_dir = Path(results_dir)
     _write(results_dir / SUMMARY, json.dumps(summary, indent=1, sort_keys=True) + "\n")
@@ -108,9 +144,9 @@ def write_summary(results_dir, summary: dict) -> Path:
 
 def mark_accepted(results_dir, accepted) -> None:
     """After ``accept``: those cases' artifacts are gone; the summary says they were accepted."""
-    path = Path(results_dir) / SUMMARY
-    summary = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
-    if summary.get("status") != "complete":
+    outer = read_json(Path(results_dir) / SUMMARY)
+    summary = last_checked(outer)
+    if summary is None:
         return
     for case in summary["cases"]:
         if case["case"] in accepted and case["outcome"] == "failed":
@@ -121,7 +157,7 @@ def mark_accepted(results_dir, accepted) -> None:
     summary["earlier"] = [c for c in summary["earlier"] if c not in accepted]
     if not summary["counts"]["failed"]:
         summary["commands"] = {}
-    write_summary(results_dir, summary)
+    write_summary(results_dir, outer)  # the last checking run's, or the page that carries it
 
 
 def _banner(summary: dict) -> str:
@@ -147,9 +183,10 @@ def _section(results_dir: Path, case: dict) -> str:
     title = f"<h2>{esc(case['case'])}</h2><p>{esc(case['outcome'])}" + \
         (f" ({esc(case['verdict'])})" if case.get("verdict") else "") + f" · test {esc(case.get('test'))}</p>"
     body = ""
-    stats_path = results_dir / (case.get("artifacts") or "-") / "stats.json"
-    if case.get("artifacts") and stats_path.exists():
-        stats = json.loads(stats_path.read_text(encoding="utf-8"))
+    stats = read_json(results_dir / case["artifacts"] / "stats.json") if case.get("artifacts") else None
+    if case.get("artifacts") and not isinstance(stats, dict):
+        body = f"<p>{esc(case['artifacts'])}/stats.json is gone or damaged: run the case again.</p>"
+    elif stats is not None:
         numbers = image_numbers(stats.get("image")) + array_numbers(stats.get("arrays") or {}) + stats["problems"]
         body = f"<p>{lines_html(numbers)}</p>" + case_figures(case["artifacts"], stats)
         if case.get("accept"):
@@ -166,7 +203,34 @@ def _passed_list(cases: list) -> str:
     return f"<h2>Passed ({len(cases)})</h2><ul class=\"cases\">{items}</ul>" if cases else ""
 
 
+def _render_nothing_checked(results_dir: Path, summary: dict) -> str:
+    last = summary.get("last_checked")
+    if last is None:
+        said, style = "No earlier run that checked cases is known.", "banner none"
+    elif last["counts"]["failed"]:
+        said, style = (f"<strong>The last run that checked cases failed: {last['counts']['failed']} of "
+                       f"{last['counts']['cases']} golden case(s).</strong> Its summary follows."), "banner"
+    else:
+        said, style = (f"The last run that checked cases passed all {last['counts']['cases']} golden case(s). "
+                       "Its summary follows."), "banner none"
+    body = (f"<h1>Golden images: 0 cases checked in this run</h1><div class=\"{style}\">0 cases checked in "
+            f"this run (no test that checks a golden was selected). {said}</div>")
+    if last is not None:
+        inner = _body(results_dir, last).replace("<h1>", "<h2>").replace("</h1>", "</h2>")
+        body += f"<h2>The last run that checked cases</h2>{inner}"
+    return page("refrender golden images: 0 checked in this run"
+                + (f"; the last run that checked cases: {last['counts']['failed']} failed" if last else ""), body)
+
+
 def render(results_dir: Path, summary: dict) -> str:
+    if summary.get("status") == NOTHING_CHECKED:
+        return _render_nothing_checked(results_dir, summary)
+    counts = summary["counts"]
+    return page(f"refrender golden images: {counts['failed']} failed of {counts['cases']}",
+                _body(results_dir, summary))
+
+
+def _body(results_dir: Path, summary: dict) -> str:
     run, counts = summary["run"], summary["counts"]
     facts = [f"{o}: {counts[o]}" for o in ORDER if counts[o]] + \
         [f"{k}: {counts[k]}" for k in ("removed", "unused") if counts[k]]
@@ -192,4 +256,4 @@ def render(results_dir: Path, summary: dict) -> str:
               "position deviation or fuzzy search, red = failed.</p>"
             + "".join(_section(results_dir, c) for c in shown)
             + _passed_list([c for c in summary["cases"] if c["outcome"] == "passed"]) + extra)
-    return page(f"refrender golden images: {counts['failed']} failed of {counts['cases']}", body)
+    return body
