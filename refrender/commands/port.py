@@ -8,7 +8,7 @@ import shlex
 
 from refrender.commands._common import add_scene_options, scene_config
 from refrender.errors import UserError
-from refrender.port.webgl.driver import ANGLE_BACKENDS, BROWSER_ENV, CHROMIUM, DEFAULT_TIMEOUT
+from refrender.port.webgl import ANGLE_BACKENDS, BROWSER_ENV, CHROMIUM, DEFAULT_TIMEOUT
 
 BACKENDS = ("glsl", "webgl")
 

@@ -103,6 +103,48 @@ def test_depth_calibration_falls_back_and_flags_ambiguity():
     assert notes == {"calibrated": 1, "rounded": 2, "ambiguous": 1}
 
 
+# --------------------------------------------------------------------- port.js without a browser
+
+def test_port_js_reads_npz_as_numpy_writes_it_and_names_every_stage(tmp_path):
+    """port.js's zip + NPY reader on an npz numpy writes (deflated and stored members), and its
+    stage list against the layout's (node runs the module; skipped without node)."""
+    import subprocess
+    import zipfile
+    from pathlib import Path
+
+    node = shutil.which("node")
+    if node is None:
+        pytest.skip("no node to run port.js outside a browser")
+    arrays = {"f": np.arange(24, dtype="<f4").reshape(2, 3, 4) / 7, "u": np.array([0, 1, 2 ** 32 - 1], "<u4"),
+              "b": np.arange(5, dtype="|u1"), "empty": np.zeros((0, 4), "<f4")}
+    np.savez_compressed(tmp_path / "deflated.npz", **arrays)
+    np.savez(tmp_path / "stored.npz", **arrays)            # members stored, not deflated
+    with zipfile.ZipFile(tmp_path / "stored.npz") as zf:
+        assert {i.compress_type for i in zf.infolist()} == {zipfile.ZIP_STORED}
+    module = Path(__file__).resolve().parents[2] / "refrender" / "port" / "webgl" / "port.js"
+    script = f"""
+      import {{ readNpz, stageNames }} from {json.dumps(module.as_uri())};
+      import {{ readFileSync }} from "node:fs";
+      const out = {{ stages: stageNames() }};
+      for (const name of ["deflated", "stored"]) {{
+        const got = await readNpz(readFileSync({json.dumps(str(tmp_path))} + "/" + name + ".npz"));
+        out[name] = Object.fromEntries(Object.entries(got).map(([k, a]) => [k, {{ dtype: a.dtype, shape: a.shape,
+                                                                              data: Array.from(a.data) }}]));
+      }}
+      console.log(JSON.stringify(out));
+    """
+    done = subprocess.run([node, "--input-type=module", "-e", script], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    got = json.loads(done.stdout)
+    assert got["stages"] == [s.name for s in layout.stages()]
+    for name in ("deflated", "stored"):
+        assert sorted(got[name]) == sorted(arrays)
+        for key, a in arrays.items():
+            entry = got[name][key]
+            assert entry["dtype"] == a.dtype.str and entry["shape"] == list(a.shape)
+            assert np.array_equal(np.array(entry["data"], a.dtype), a.ravel()), (name, key)
+
+
 # --------------------------------------------------------------------- runs in Chromium
 
 @pytest.fixture(scope="session")

@@ -7,3 +7,13 @@
 
 `refrender port run --backend webgl` is the command.
 """
+
+# what `refrender port run --backend webgl` offers (here, so that building the CLI's parser imports nothing more)
+CHROMIUM = ("/usr/bin/chromium-headless-shell", "/usr/bin/chromium")
+BROWSER_ENV = "REFRENDER_BROWSER"
+ANGLE_FLAGS = {
+    "swiftshader": ["--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
+    "gl-egl": ["--use-gl=angle", "--use-angle=gl-egl", "--ignore-gpu-blocklist"],
+}
+ANGLE_BACKENDS = tuple(ANGLE_FLAGS)
+DEFAULT_TIMEOUT = 300.0

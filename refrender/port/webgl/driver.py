@@ -26,19 +26,12 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from refrender.errors import UserError
+from refrender.port.webgl import ANGLE_BACKENDS, ANGLE_FLAGS, BROWSER_ENV, CHROMIUM, DEFAULT_TIMEOUT
 
 ORIGIN = "http://refrender-port.invalid"
-CHROMIUM = ("/usr/bin/chromium-headless-shell", "/usr/bin/chromium")
-BROWSER_ENV = "REFRENDER_BROWSER"
-ANGLE_FLAGS = {
-    "swiftshader": ["--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-    "gl-egl": ["--use-gl=angle", "--use-angle=gl-egl", "--ignore-gpu-blocklist"],
-}
-ANGLE_BACKENDS = tuple(ANGLE_FLAGS)
 BASE_FLAGS = ["--headless", "--no-sandbox", "--disable-background-networking", "--disable-component-update",
               "--disable-sync", "--no-first-run", "--disable-extensions", "--disable-default-apps"]
 DEPTH24_MAX = 2 ** 24 - 1
-DEFAULT_TIMEOUT = 300.0
 _MIME = {".html": "text/html", ".js": "text/javascript", ".json": "application/json"}
 
 
