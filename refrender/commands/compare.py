@@ -52,20 +52,39 @@ def add_parser(subparsers) -> None:
 
 
 def _selection(args, folder):
-    from refrender.errors import UserError
     from refrender.port import layout
 
     if args.stages:
         return layout.select_stages(args.stages.split(","))
     meta, _ = layout.read_meta(folder)
-    listed = meta.get("stages")
-    if listed is None:
-        return layout.stages()
-    unknown = [n for n in listed if n not in layout.STAGES] if isinstance(listed, list) else [listed]
-    if unknown or not listed:
-        raise UserError(f"{folder}/run.json: \"stages\": expected a non-empty list of stage names "
-                        f"(docs/porting.md), got {unknown or listed}")
-    return [s for s in layout.stages() if s.name in listed]
+    return layout.listed_stages(meta, f"{folder}/run.json") or layout.stages()
+
+
+def _check_report(report) -> None:
+    """UserError unless OUT.html and OUT.json can be written where --report says (checked
+    before the long work, by creating and removing a file there)."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    from refrender.errors import UserError, shown_path
+
+    if not report.endswith(".html"):
+        raise UserError(f"--report {shown_path(report)}: expected a file name ending in .html")
+    path = Path(report)
+    parent = path.resolve().parent
+    if not parent.is_dir():
+        raise UserError(f"--report {shown_path(report)}: folder {shown_path(path.parent)} does not exist")
+    for target in (path, path.with_suffix(".json")):
+        if target.is_dir():
+            raise UserError(f"--report {shown_path(report)}: {shown_path(target)} is a folder")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=parent)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UserError(f"--report {shown_path(report)}: cannot write in {shown_path(parent)} "
+                        f"({exc.strerror or exc})") from None
 
 
 def _table(outcome) -> str:
@@ -80,19 +99,16 @@ def _table(outcome) -> str:
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    from refrender.errors import UserError
+    from refrender.errors import UserError, shown_path
+    from refrender.inputfiles import for_terminal
     from refrender.port.compare import compare_run, reproduce_commands, stage_work
     from refrender.port.layout import read_run
     from refrender.port.profiles import load_profile
     from refrender.progress import Progress
 
     profile = load_profile(args.profile)
-    if args.report and not args.report.endswith(".html"):
-        raise UserError(f"--report {args.report}: expected a file name ending in .html")
-    if args.report and not Path(args.report).resolve().parent.is_dir():
-        raise UserError(f"--report {args.report}: folder {Path(args.report).parent} does not exist")
+    if args.report:
+        _check_report(args.report)
     if len(args.folder) > 1 or args.dask:
         return _run_cases(args, profile)
     args.folder = args.folder[0]
@@ -107,14 +123,18 @@ def run(args) -> int:
     if args.report:
         from refrender.port.report import write_report
 
-        html_path, json_path = write_report(args.report, outcome)
-        print(f"report: {html_path} (summary {json_path})")
+        try:
+            html_path, json_path = write_report(args.report, outcome)
+        except OSError as exc:  # the place became unwritable since _check_report
+            raise UserError(f"--report {shown_path(args.report)}: cannot write it ({exc.strerror or exc})") from None
+        print(f"report: {for_terminal(html_path)} (summary {for_terminal(json_path)})")
     n = len(outcome.results)
     if outcome.passed:
-        print(f"PASS: {n} of {n} stages within profile '{profile.name}' ({run_folder.meta['gl']['GL_RENDERER']})")
+        print(f"PASS: {n} of {n} stages within profile '{for_terminal(profile.name)}' "
+              f"({for_terminal(run_folder.meta['gl']['GL_RENDERER'])})")
         return 0
     bad = outcome.failing()
-    print(f"FAIL: {len(bad)} of {n} stages outside profile '{profile.name}': {', '.join(bad)}")
+    print(f"FAIL: {len(bad)} of {n} stages outside profile '{for_terminal(profile.name)}': {', '.join(bad)}")
     return 1
 
 

@@ -21,13 +21,13 @@ from __future__ import annotations
 import fnmatch
 import math
 import re
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from refrender.errors import UserError, shown
+from refrender.errors import UserError, shown, shown_path
+from refrender.inputfiles import CAPS, InputError, parse_toml, read_text
 
-MAX_SPEC_BYTES = 2 ** 20
+MAX_SPEC_BYTES = CAPS["sweep file"]
 MAX_CONFIGS = 64
 MAX_ITEMS = 10_000
 MAX_VALUES = 10_000  # entries of sizes, frames or cameras
@@ -81,19 +81,11 @@ def load_spec(path) -> list[Item]:
     """The items of a sweep file, every one checked; UserError at the first problem."""
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_SPEC_BYTES:
-            raise UserError(f"{path}: {path.stat().st_size:,} bytes, expected at most {MAX_SPEC_BYTES:,} "
-                            "for a sweep file")
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise UserError(f"{path}: no such sweep file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise UserError(f"{path}: cannot read it as UTF-8 text ({exc})") from None
+        text = read_text(path, "a sweep file (docs/distributed.md, 'Sweep files')", MAX_SPEC_BYTES)
+    except InputError as exc:
+        raise UserError(f"{shown_path(path)}: no such sweep file" if exc.code == "missing" else str(exc)) from None
     spec = Spec(path, text)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise UserError(f"{path}: not valid TOML ({exc})") from None
+    data = parse_toml(text, path, "a sweep file")
     for key in data:
         if key not in TOP_KEYS:
             spec.fail(key, f"unknown key; expected {', '.join(TOP_KEYS)}")

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import fnmatch
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -29,7 +30,9 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from refrender.errors import UserError
+from refrender.errors import UserError, shown, shown_path
+from refrender.inputfiles import InputError, load_json, npy_cap, png_cap, read_npy, read_png_rgba8
+from refrender.scene.config import BY_NAME
 from refrender.scene.shaders import final as SF
 
 FORMAT, VERSION = "refrender-port-run", 1
@@ -43,6 +46,11 @@ ANIMATED_OBJECTS = ("seaweed", "bubbles", "rays")
 FORMATS = {"color": "unorm8", "normal": "unorm8", "position": "float32", "depth": "depth24"}
 SUFFIX = {"unorm8": ".png", "float32": ".npy", "depth24": ".npy"}
 DTYPE = {"unorm8": np.dtype("|u1"), "float32": np.dtype("<f4"), "depth24": np.dtype("<u4")}
+MAX_SIZE = BY_NAME["winSize"].hi  # a run's size is its config's winSize
+# the most bytes of a stage file at MAX_SIZE, refused before anything is read (refrender.inputfiles)
+NPY_CAP = {fmt: npy_cap(DTYPE[fmt], (MAX_SIZE, MAX_SIZE, 4) if fmt == "float32" else (MAX_SIZE, MAX_SIZE))
+           for fmt in ("float32", "depth24")}
+PNG_CAP = png_cap(MAX_SIZE)
 
 
 @dataclass(frozen=True)
@@ -201,50 +209,120 @@ class Run:
     arrays: dict          # stage name -> array
 
 
+MAX_STRING = 1000  # characters of a run.json string (GL_RENDERER, port, command, ...)
+TEXT_KEYS = {"port": "who wrote the run (free text)", "command": "the command that makes the run again"}
+GL_TEXT_KEYS = ("GL_RENDERER", "GL_VERSION", "GL_VENDOR")
+
+
 def _field(meta, path, key, kinds, what):
     value = meta.get(key)
     if value is None or isinstance(value, bool) or not isinstance(value, kinds):
-        raise UserError(f"{path}: \"{key}\": expected {what}, got {json.dumps(value)}")
+        raise UserError(f"{path}: \"{key}\": expected {what}, got {_shown_json(value)}")
     return value
 
 
-def read_meta(folder) -> tuple[dict, object]:
-    """(run.json as a dict, its Config); UserError names the key and what was expected."""
+def _shown_json(value) -> str:
+    """A run.json value for a message: JSON, escaped and cut."""
+    from refrender.errors import cut, escaped
+
+    return cut(escaped(json.dumps(value)), 60)
+
+
+def _integer(meta, path, key, lo, hi, what) -> int:
+    """An integer (not a bool) lo to hi; ``what`` says what it is ("the animation frame")."""
+    value = _field(meta, path, key, int, f"{what}, an integer {'>= 0' if lo == 0 else f'{lo:,} to {hi:,}'}")
+    if not lo <= value <= hi:
+        shown = f"{value:,}" if abs(value) < 10 ** 30 else f"an integer of {len(str(abs(value))):,} digits"
+        raise UserError(f"{path}: \"{key}\": expected {what}, an integer {lo:,} to {hi:,}, got {shown}")
+    return value
+
+
+def _text(table, path, key, what, required=True) -> str | None:
+    value = table.get(key)
+    if value is None and not required:
+        return None
+    _field(table, path, key, str, what)
+    if len(value) > MAX_STRING:
+        raise UserError(f"{path}: \"{key}\": {len(value):,} characters, expected {what} of at most {MAX_STRING:,}")
+    return value
+
+
+def _angle(camera, path, key, limit) -> float:
+    value = _field(camera, path, key, (int, float), f"a number of degrees from -{limit:g} to {limit:g}")
+    if not (math.isfinite(value) and -limit <= value <= limit):
+        raise UserError(f"{path}: \"{key}\": expected a number of degrees from -{limit:g} to {limit:g}, "
+                        f"got {_shown_json(value)}")
+    return float(value)
+
+
+def run_json_path(folder) -> Path:
+    """folder/run.json, once folder is known to be a folder."""
     folder = Path(folder)
-    path = folder / "run.json"
     if not folder.is_dir():
-        raise UserError(f"{folder}: no such folder (expected a port run: docs/porting.md)")
+        raise UserError(f"{shown_path(folder)}: no such folder (expected a port run: docs/porting.md)")
+    return folder / "run.json"
+
+
+def read_meta(folder) -> tuple[dict, object]:
+    """(run.json as a dict, its Config); UserError names the key and what was expected. run.json
+    is read at the input boundary (refrender.inputfiles: a regular file inside the folder, at
+    most CAPS["run.json"] bytes, JSON of bounded depth) and every value checked as the CLI
+    checks its options."""
+    from refrender.commands._common import PITCH_MAX, YAW_MAX  # the CLI's own camera limits
+    from refrender.scene.config.limits import MAX_FRAME, check_frame
+
+    path = run_json_path(folder)
     try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise UserError(f"{path}: missing; a port run folder starts with run.json (docs/porting.md)") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        line = getattr(exc, "lineno", None)
-        raise UserError(f"{path}{f' line {line}' if line else ''}: not valid UTF-8 JSON ({exc})") from None
+        meta = load_json(path, "a port run's run.json (docs/porting.md)", "run.json", within=folder)
+    except InputError as exc:
+        if exc.reason == "missing":
+            raise UserError(f"{shown_path(path)}: missing; a port run folder starts with run.json "
+                            "(docs/porting.md)") from None
+        raise
+    path = shown_path(path)
     if not isinstance(meta, dict):
         raise UserError(f"{path}: expected a JSON object")
-    if meta.get("format") != FORMAT or meta.get("version") != VERSION:
+    version = meta.get("version")
+    if meta.get("format") != FORMAT or type(version) is not int or version != VERSION:
         raise UserError(f"{path}: expected \"format\": \"{FORMAT}\", \"version\": {VERSION}; got "
-                        f"{json.dumps(meta.get('format'))}, {json.dumps(meta.get('version'))}")
-    size = _field(meta, path, "size", int, "the image and cube-face size in pixels, an integer 1 to 4096")
-    if not 1 <= size <= 4096:
-        raise UserError(f"{path}: \"size\": expected 1 to 4096 pixels, got {size}")
-    frame = _field(meta, path, "frame", int, "the animation frame, an integer >= 0")
-    if frame < 0:
-        raise UserError(f"{path}: \"frame\": expected an integer >= 0, got {frame}")
+                        f"{_shown_json(meta.get('format'))}, {_shown_json(version)}")
+    size = _integer(meta, path, "size", 1, MAX_SIZE, "the image and cube-face size in pixels")
+    frame = _integer(meta, path, "frame", 0, MAX_FRAME, "the animation frame")
     camera = _field(meta, path, "camera", dict, "{\"yaw\": degrees, \"pitch\": degrees}")
-    for key in ("yaw", "pitch"):
-        _field(camera, f"{path}: \"camera\"", key, (int, float), "a number of degrees")
+    _angle(camera, f"{path}: \"camera\"", "yaw", YAW_MAX)
+    _angle(camera, f"{path}: \"camera\"", "pitch", PITCH_MAX)
     gl = _field(meta, path, "gl", dict, "{\"GL_RENDERER\": ..., \"GL_VERSION\": ...}")
-    for key in ("GL_RENDERER", "GL_VERSION"):
-        _field(gl, f"{path}: \"gl\"", key, str, "the string glGetString returns")
+    for key in GL_TEXT_KEYS:
+        _text(gl, f"{path}: \"gl\"", key, "the string glGetString returns", required=key != "GL_VENDOR")
     bits = gl.get("GL_SUBPIXEL_BITS")
     if bits is not None and (isinstance(bits, bool) or not isinstance(bits, int) or not 0 <= bits <= 16):
-        raise UserError(f"{path}: \"gl\": \"GL_SUBPIXEL_BITS\": expected glGetIntegerv's integer, got {bits!r}")
+        raise UserError(f"{path}: \"gl\": \"GL_SUBPIXEL_BITS\": expected glGetIntegerv's integer 0 to 16, "
+                        f"got {_shown_json(bits)}")
+    for key, what in TEXT_KEYS.items():
+        _text(meta, path, key, what, required=False)
+    listed_stages(meta, path)
     cfg = config_from_json(_field(meta, path, "config", dict, "every config keyword with its value"), path)
     if cfg.winSize != size:
         raise UserError(f"{path}: \"size\" {size} differs from \"config\" winSize {cfg.winSize}")
+    check_frame(cfg, frame, f"{path}: \"frame\": {frame:,}")
     return meta, cfg
+
+
+def listed_stages(meta: dict, path) -> list | None:
+    """run.json's "stages" as Stages in the layout's order (None when absent); UserError unless
+    it is a non-empty list of distinct stage names."""
+    listed = meta.get("stages")
+    if listed is None:
+        return None
+    if not isinstance(listed, list) or not listed or len(listed) > len(STAGES):
+        bad = listed
+    else:
+        bad = [n for n in listed if not isinstance(n, str) or n not in STAGES] \
+            or (listed if len(set(listed)) < len(listed) else None)
+    if bad:
+        raise UserError(f"{path}: \"stages\": expected a non-empty list of stage names (docs/porting.md), "
+                        f"each once, got {_shown_json(bad)}")
+    return [s for s in stages() if s.name in listed]
 
 
 def config_from_json(values: dict, path) -> object:
@@ -254,6 +332,8 @@ def config_from_json(values: dict, path) -> object:
     named = {}
     for name, value in values.items():
         kw = lookup_keyword(name, f"{path}: \"config\"")
+        if kw.name in named:
+            raise UserError(f"{path}: \"config\": {kw.name} given twice (as {shown(name)} and its other name)")
         named[kw.name] = check_value(kw, value, f"{path}: \"config\"")
     missing = [kw.name for kw in KEYWORDS if kw.name not in named]
     if missing:
@@ -263,26 +343,16 @@ def config_from_json(values: dict, path) -> object:
 
 
 def read_stage(folder: Path, stage: Stage, size: int):
-    """The stage's array, or a string saying what is wrong with its file."""
-    path = folder / stage.file
-    if not path.is_file():
-        return "missing"
-    want = stage.shape(size)
-    if stage.fmt == "unorm8":
-        try:
-            with Image.open(path) as img:
-                if img.format != "PNG" or img.mode != "RGBA" or img.size != (size, size):
-                    return f"expected a {size}x{size} RGBA 8-bit PNG, got {img.format} {img.mode} {img.size[0]}x{img.size[1]}"
-                return np.asarray(img, np.uint8).copy()
-        except (OSError, SyntaxError) as exc:
-            return f"not a readable PNG ({exc})"
+    """The stage's array, or a string saying what is wrong with its file (read at the input
+    boundary: a regular file inside the folder, within the stage's cap, its header checked
+    against the layout before anything is allocated)."""
+    path = Path(folder) / stage.file
     try:
-        array = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        return f"not a readable .npy file ({exc})"
-    if array.dtype != DTYPE[stage.fmt] or array.shape != want:
-        return f"expected {DTYPE[stage.fmt].str} {want}, got {array.dtype.str} {array.shape}"
-    return array
+        if stage.fmt == "unorm8":
+            return read_png_rgba8(path, size, PNG_CAP, within=folder)
+        return read_npy(path, DTYPE[stage.fmt], stage.shape(size), NPY_CAP[stage.fmt], within=folder)
+    except InputError as exc:
+        return exc.reason
 
 
 def read_run(folder, select=None) -> Run:
@@ -299,6 +369,6 @@ def read_run(folder, select=None) -> Run:
         else:
             arrays[stage.name] = got
     if problems:
-        raise UserError(f"{folder}: {len(problems)} stage file(s) unusable: {'; '.join(problems)}")
+        raise UserError(f"{shown_path(folder)}: {len(problems)} stage file(s) unusable: {'; '.join(problems)}")
     camera = meta["camera"]
     return Run(folder, meta, cfg, size, meta["frame"], float(camera["yaw"]), float(camera["pitch"]), arrays)

@@ -6,12 +6,12 @@ docs/porting.md, "Profiles", gives every bound's reason).
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from refrender.errors import UserError
+from refrender.errors import UserError, shown, shown_path
+from refrender.inputfiles import CAPS, parse_toml, read_text
 
 # table -> key -> (type, lowest, highest); every table also takes "reason" (a string)
 SCHEMA = {
@@ -66,14 +66,11 @@ def load_profile(spec: str) -> Profile:
         text = resources.files(__package__).joinpath(f"{spec}.toml").read_text(encoding="utf-8")
     else:
         path = Path(spec)
-        if not path.is_file():
-            raise UserError(f"--profile {spec}: neither a shipped profile ({', '.join(shipped_profiles())}) "
-                            "nor a TOML file")
-        source = str(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise UserError(f"{path}: cannot read the profile ({exc})") from None
+        if not path.exists():
+            raise UserError(f"--profile {shown_path(spec)}: neither a shipped profile "
+                            f"({', '.join(shipped_profiles())}) nor a TOML file")
+        source = shown_path(path)
+        text = read_text(path, "a profile TOML file", CAPS["profile"])
     return parse_profile(text, source)
 
 
@@ -91,10 +88,7 @@ def _value(data, table, key, source):
 
 def parse_profile(text: str, source: str) -> Profile:
     """A Profile from TOML text; UserError names the table, key and what was expected."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise UserError(f"{source}: not valid TOML ({exc})") from None
+    data = parse_toml(text, source, "a profile (docs/porting.md, \"Profiles\")")
     for key in data:
         if key not in SCHEMA and key not in ("name", "summary"):
             raise UserError(f"{source}: unknown table or key {key!r}; expected name, summary, "

@@ -178,10 +178,18 @@ def read_back(cfg, size: int, frame: int, yaw: float, pitch: float, names, angle
 
     console = []
     deadline = time.monotonic() + float(timeout)
+
+    def left_ms():
+        return 1000 * max(deadline - time.monotonic(), 1.0)
+
+    def too_slow():
+        return UserError(f"the WebGL2 port did not finish within {timeout:g} s (--timeout)"
+                         + (f"; the page said: {console[-1]}" if console else ""))
+
     with sync_playwright() as pw:
         try:
             chromium = pw.chromium.launch(executable_path=path, args=BASE_FLAGS + ANGLE_FLAGS[angle],
-                                          timeout=60_000)
+                                          timeout=left_ms())
         except PlaywrightError as exc:
             raise UserError(f"{path} did not start: {str(exc).strip().splitlines()[0]}") from None
         try:
@@ -190,13 +198,16 @@ def read_back(cfg, size: int, frame: int, yaw: float, pitch: float, names, angle
             page.on("pageerror", lambda exc: console.append(str(exc)))
             page.on("console", lambda msg: console.append(msg.text) if msg.type == "error" else None)
             query = f"size={size}&frame={int(frame)}&stages={','.join(names)}"
-            page.goto(f"{ORIGIN}/harness.html?{query}", timeout=60_000)
+            page.goto(f"{ORIGIN}/harness.html?{query}", timeout=left_ms())
             while state["result"] is None and state["error"] is None:
                 if time.monotonic() > deadline:
-                    raise UserError(f"the WebGL2 port did not finish within {timeout:g} s (--timeout)"
-                                    + (f"; the page said: {console[-1]}" if console else ""))
+                    raise too_slow()
                 page.wait_for_timeout(50)
             version = chromium.version
+        except PlaywrightError as exc:
+            if time.monotonic() > deadline:
+                raise too_slow() from None
+            raise UserError(f"{path}: the page of the WebGL2 port broke off: {str(exc).strip().splitlines()[0]}") from None
         finally:
             chromium.close()
     if state["error"] is not None:

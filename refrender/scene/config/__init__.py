@@ -42,12 +42,13 @@ import re
 from pathlib import Path
 
 from refrender.errors import UserError, cut, escaped, shown
+from refrender.inputfiles import CAPS, InputError, read_bytes
 from refrender.scene.config.values import check_value, format_value, limits_phrase, parse_value
 from refrender.scene.config.keywords import KEYWORDS, Keyword
 from refrender.scene.config.limits import check_config, combined_markdown
 
 DEFAULT_PATH = Path(__file__).resolve().parents[2] / "data" / "default.cfg"
-MAX_FILE_BYTES = 2 ** 20  # the shipped default, every keyword with a comment, is 6 kB
+MAX_FILE_BYTES = CAPS["config"]  # 1 MiB; the shipped default, every keyword with a comment, is 6 kB
 
 # keyword or alias -> its Keyword
 BY_NAME: dict[str, Keyword] = {}
@@ -224,20 +225,13 @@ def load_config(path: str | Path | None = None) -> Config:
     """Read a config file (None: the shipped default, refrender/data/default.cfg)."""
     path = DEFAULT_PATH if path is None else path
     name = escaped(str(path))
-    if Path(path).is_dir():
-        raise UserError(f"{name}: is a directory, expected a config file")
     try:
-        with open(path, "rb") as fh:
-            data = fh.read(MAX_FILE_BYTES + 1)  # /dev/zero would never end
-    except FileNotFoundError:
-        raise UserError(f"{name}: no such config file") from None
-    except OSError as exc:
-        raise UserError(f"{name}: cannot read the config file ({exc.strerror or exc})") from None
-    except ValueError:  # a NUL byte in the name
-        raise UserError(f"{name}: not a valid file name") from None
-    if len(data) > MAX_FILE_BYTES:
-        raise UserError(f"{name}: more than {MAX_FILE_BYTES:,} bytes, expected a config file "
-                        "(one short keyword=value line a setting)")
+        data = read_bytes(path, "a config file", MAX_FILE_BYTES)  # a regular file: a FIFO or /dev/zero is refused unread
+    except InputError as exc:
+        worded = {"missing": "no such config file", "folder": "is a directory, expected a config file",
+                  "too large": f"more than {MAX_FILE_BYTES:,} bytes, expected a config file (one short "
+                               "keyword=value line a setting)"}
+        raise UserError(f"{name}: {worded.get(exc.code, exc.reason)}") from None
     values, origins = read_settings(data, name)
     return Config(**values, source=name, origins=origins)
 
