@@ -1,11 +1,15 @@
 """The comparison report: one self-contained HTML page (images inline as PNG data, no
 network) and the JSON summary beside it (docs/porting.md, "The report").
 
-Per stage: refrender, port, difference and mask at full resolution with a zoom, a flip
-view that toggles between refrender and the port (a button; key F flips every row), a
-magnified crop around the first failure (else the first difference), and the figures.
+Per stage: refrender, port, difference and mask at full resolution with a zoom, each
+framed, on one grid of columns for every stage; a flip view that toggles between refrender
+and the port (a button; key F flips every row); rings over each region of failing values
+on the difference and the mask; the first failing values listed with both sides' values;
+a magnified crop around the first failure (else the first difference), and the figures.
 The page starts with the verdict, the profile, the GL of the port, the commands that
-reproduce the comparison and the provenance of both sides.
+reproduce the comparison, the provenance of both sides and a table of every stage's
+shares, failing count and largest difference. Every string from run.json is escaped, its
+control characters shown as \\xNN.
 """
 
 from __future__ import annotations
@@ -14,16 +18,33 @@ import base64
 import html
 import io
 import json
+import re
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
 from refrender.golden.artifacts import mask_image
+from refrender.golden.compare import FAILED
+from refrender.port.judge import tolerance
 from refrender.port.layout import atomic_file_text
 
 CROP = 16          # texels around the first difference
 CROP_ZOOM = 8
+LISTED = 20        # failing values listed per stage
+RINGED = 24        # at most this many regions of failing values are ringed (more: plainly red)
+
+# C0 and C1 controls but tab and newline, and lone surrogates (json.loads lets "\ud800" through)
+UNSHOWABLE = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\ud800-\udfff]")
+
+
+def esc(value) -> str:
+    """Text for the page from any string (run.json's too): HTML-escaped, with every control
+    character and lone surrogate written as a visible escape (\\x1b, \\ud800)."""
+    def visible(m):
+        code = ord(m.group())
+        return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+    return html.escape(UNSHOWABLE.sub(visible, str(value)))
 
 
 def _png(rgb: np.ndarray) -> str:
@@ -69,31 +90,89 @@ def _crop_box(result, size):
 
 
 def _img(src, alt, size, cls="z", ident=None, zoom=None):
-    """An <img> at the page's zoom (class z: width = size x --zoom) or at a fixed zoom."""
+    """An <img> at the page's zoom (class z: width = --n x --zoom) or at a fixed zoom."""
     ident = f' id="{ident}"' if ident else ""
     src = f' src="{src}"' if src else ""
     width = size * zoom if zoom else size
-    style = "" if zoom else f' style="--n: {size}"'
-    return f'<img class="{cls}"{ident}{src} alt="{html.escape(alt)}" width="{width}" height="{width}"{style}>'
+    return f'<img class="{cls}"{ident}{src} alt="{esc(alt)}" width="{width}" height="{width}">'
 
 
 def _figure(caption, img) -> str:
     return f"<figure><figcaption>{caption}</figcaption>{img}</figure>"
 
 
+def _max_diff(f, fmt=".4g") -> str:
+    """The largest |difference| per channel (and in ulps for positions), as the terminal shows it."""
+    diff = ", ".join(f"{k} {v:{fmt}}" if isinstance(v, float) else f"{k} {v}" for k, v in f["max_abs_diff"].items())
+    return diff + (f"; {f['max_ulps']} ulp" if "max_ulps" in f else "")
+
+
 def _figures_html(result) -> str:
     f = result.figures
     c = f["counts"]
-    diff = ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in f["max_abs_diff"].items())
     rows = [("bit-identical", f"{100 * f['identical_share']:.3f}% ({c['exact']} of {f['values']})"),
             ("within the profile", f"{100 * f['within_share']:.3f}% (within {c['within']}, by the raster rule "
                                    f"{c['lenient']}, failed {c['failed']})"),
-            ("max |difference|", diff + (f"; {f['max_ulps']} ulp" if "max_ulps" in f else ""))]
+            ("max |difference|", _max_diff(f))]
     for key, label in (("first_failure", "first failure"), ("first_difference", "first difference")):
         if f[key]:
             rows.append((label, f"{f[key]['where']}: refrender {f[key]['refrender']}, port {f[key]['port']}"))
-    return "<table class=fig>" + "".join(f"<tr><th>{html.escape(a)}</th><td>{html.escape(b)}</td></tr>"
-                                          for a, b in rows) + "</table>"
+    return "<table class=fig>" + "".join(f"<tr><th>{esc(a)}</th><td>{esc(b)}</td></tr>" for a, b in rows) + "</table>"
+
+
+def _value(stage, v: np.ndarray) -> str:
+    """One value's channels as written: integers, or float32 at their shortest round trip."""
+    return " ".join(str(np.float32(c)) if stage.fmt == "float32" else str(int(c)) for c in np.atleast_1d(v))
+
+
+def _failures_html(result, ref, port, profile) -> str:
+    """The first LISTED failing values: place, both sides, |difference| and the profile's bound."""
+    stage, size = result.stage, ref.shape[0]
+    hits = np.argwhere(result.mask == FAILED)
+    if not len(hits):
+        return ""
+    bound = np.broadcast_to(tolerance(stage, ref, profile), ref.shape[:2] + (1,))
+    rows = []
+    for row, x in hits[:LISTED]:
+        r, p = ref[row, x], port[row, x]
+        d = np.abs(np.atleast_1d(p).astype(np.float64) - np.atleast_1d(r))
+        if stage.fmt == "float32":
+            magnitude = np.abs(r[:3]).max()
+            ulp = float(np.spacing(magnitude))
+            diff = " ".join(f"{v:.3g}" for v in d) + f" (max {d[:3].max() / ulp:.4g} ulp)"
+            allowed = f"{float(bound[row, x, 0]):.3g} ({profile.ulps} ulp of {float(magnitude):.6g})"
+        else:
+            diff, allowed = " ".join(str(int(v)) for v in d), str(int(bound[row, x, 0]))
+        rows.append(f"<tr><td>{esc(stage.where(int(x), int(row), size))}</td><td>{esc(_value(stage, r))}</td>"
+                    f"<td>{esc(_value(stage, p))}</td><td>{esc(diff)}</td><td>{esc(allowed)}</td></tr>")
+    more = f"the first {LISTED} of {len(hits)}" if len(hits) > LISTED else f"all {len(hits)}"
+    return (f"<details class=failures open><summary>failing values: {more}</summary><table class=failures>"
+            "<tr><th>where</th><th>refrender</th><th>port</th><th>|difference|</th><th>tolerance</th></tr>"
+            + "".join(rows) + "</table><p class=note>tolerance: the profile's bound per channel around "
+            "refrender's value; the raster rule's wider range is not in the judge's figures.</p></details>")
+
+
+def _rings(result) -> tuple[str, str]:
+    """The SVG overlay of the difference and the mask (a ring around each region of failing
+    values, 8-connected, padded at display scale: for the few that are hard to find; beyond
+    RINGED regions the mask is plainly red and rings would hide it) and the caption's note."""
+    from scipy import ndimage
+
+    failed = result.mask == FAILED
+    if not failed.any():
+        return "", ""
+    labels, count = ndimage.label(failed, structure=np.ones((3, 3), bool))
+    if count > RINGED:
+        return "", f"; {count} failing regions (not ringed)"
+    boxes = ndimage.find_objects(labels)
+    n = failed.shape[0]
+    rects = "".join(f'<rect style="--x:{c.start};--y:{r.start};--w:{c.stop - c.start};--h:{r.stop - r.start}"/>'
+                    for r, c in boxes)
+    # a black ring under a magenta one: one of the two shows on any pixel (<use> clones would
+    # not take the page's geometry rules in Chromium, so the rectangles are written twice)
+    svg = (f'<svg class=rings viewBox="0 0 {n} {n}" preserveAspectRatio=none aria-hidden=true>'
+           f'<g class=under>{rects}</g><g class=over>{rects}</g></svg>')
+    return svg, f"; rings: {count} failing region{'s' if count != 1 else ''}"
 
 
 def _crop_html(result, name, images) -> str:
@@ -105,45 +184,65 @@ def _crop_html(result, name, images) -> str:
     figures = "".join(_figure(label, _img(_png(np.ascontiguousarray(a[rows, cols])), f"{name} {label} crop",
                                           cols.stop - cols.start, "crop", zoom=CROP_ZOOM))
                       for label, a in images)
-    return (f"<div class=crop><p>around the first {what}: {html.escape(first['where'])} (crop x {cols.start}.."
+    return (f"<div class=crop><p>around the first {what}: {esc(first['where'])} (crop x {cols.start}.."
             f"{cols.stop - 1}, rows {rows.start}..{rows.stop - 1}, x{CROP_ZOOM})</p>{figures}</div>")
 
 
-def _stage_html(result, ref, port, i) -> str:
+def _stage_html(result, ref, port, i, profile) -> str:
     stage, size = result.stage, ref.shape[0]
     r, p, d, what = views(stage, ref, port)
     m = mask_image(result.mask)
+    rings, note = _rings(result)
     flip = (f'<button type=button class=flip aria-pressed=false data-a="r{i}" data-b="p{i}" data-target="f{i}">'
             f'flip: showing <b>refrender</b></button>')
     cells = [_figure("refrender", _img(_png(r), f"{stage.name} refrender", size, ident=f"r{i}")),
              _figure("port", _img(_png(p), f"{stage.name} port", size, ident=f"p{i}")),
-             _figure(f"difference: {html.escape(what)}", _img(_png(d), f"{stage.name} difference", size)),
-             _figure("mask", _img(_png(m), f"{stage.name} mask", size, "z mask")),
+             _figure(f"difference: {esc(what)}", "<span class=view>" + _img(_png(d), f"{stage.name} difference",
+                                                                             size, "z diff") + rings + "</span>"),
+             _figure("mask" + note, "<span class=view>" + _img(_png(m), f"{stage.name} mask", size, "z mask")
+                     + rings + "</span>"),
              # the flip view takes its pixels from the two images above by id: no copy in the file
              _figure(flip, _img(None, f"{stage.name} flip view", size, "z flipview", ident=f"f{i}"))]
     crop = _crop_html(result, stage.name, (("refrender", r), ("port", p), ("difference", d), ("mask", m)))
     verdict = "pass" if result.passed else "fail"
-    return (f'<section class="{verdict}" id="s{i}"><h2>{html.escape(stage.name)} <span class=badge>{verdict.upper()}'
-            f'</span> <small>{html.escape(stage.file)}</small></h2>{_figures_html(result)}'
-            f'<div class=row>{"".join(cells)}</div>{crop}</section>')
+    return (f'<section class="{verdict}" id="s{i}"><h2>{esc(stage.name)} <span class=badge>{verdict.upper()}'
+            f'</span> <small>{esc(stage.file)}</small></h2>{_figures_html(result)}'
+            f'<div class=row>{"".join(cells)}</div>{_failures_html(result, ref, port, profile)}{crop}</section>')
 
 
 STYLE = """
-:root { --zoom: 1; }
+/* --pad: the rings' gap around a region, 8 screen pixels at any zoom (whole pixels: crisp) */
+:root { --zoom: 1; --n: NSIZE; --pad: calc(8px / var(--zoom)); }
 body { font: 14px system-ui, sans-serif; margin: 1em 2em; background: #f4f4f4; color: #111; }
 header, section { background: white; margin: 1em 0; padding: .5em 1em; border-left: 6px solid #2a2; }
 header.fail, section.fail { border-color: #c22; }
 body.failonly section.pass { display: none; }
 .badge { font-size: 12px; padding: 1px 6px; border-radius: 3px; background: #2a2; color: white; }
 section.fail .badge { background: #c22; }
-.row { display: flex; flex-wrap: wrap; gap: 1em; align-items: flex-start; }
-figure { margin: 0; }
-figcaption { font-size: 12px; color: #444; max-width: 32em; }
-img { image-rendering: pixelated; background: repeating-conic-gradient(#ccc 0 25%, #fff 0 50%) 0 0 / 16px 16px; }
+/* one column width for every stage (all are n x n): the columns line up from row to row */
+.row { display: grid; gap: 1em;
+       grid-template-columns: repeat(auto-fill, max(calc(var(--n) * var(--zoom) * 1px + 2px), 12em)); }
+figure { margin: 0; display: flex; flex-direction: column; }
+figcaption { flex: 1 0 auto; font-size: 12px; color: #444; padding-bottom: 2px; }
+/* a mid-grey frame shows on the white card and against black or white pixels */
+img { display: block; border: 1px solid #777; image-rendering: pixelated;
+      background: repeating-conic-gradient(#ccc 0 25%, #fff 0 50%) 0 0 / 16px 16px; }
 img.z { width: calc(var(--n) * var(--zoom) * 1px); height: auto; }
-.crop figure { display: inline-block; margin-right: 1em; }
-table.fig th { text-align: left; font-weight: normal; color: #555; padding-right: 1em; }
-table.stages td, table.stages th { padding: 0 .6em; text-align: left; }
+.view { position: relative; display: block; width: max-content; }
+svg.rings { position: absolute; left: 1px; top: 1px; width: calc(100% - 2px); height: calc(100% - 2px);
+            overflow: visible; pointer-events: none; }
+svg.rings rect { fill: none; vector-effect: non-scaling-stroke;
+                 x: calc(var(--x) * 1px - var(--pad)); y: calc(var(--y) * 1px - var(--pad));
+                 width: calc(var(--w) * 1px + 2 * var(--pad)); height: calc(var(--h) * 1px + 2 * var(--pad)); }
+svg.rings g.under { stroke: black; stroke-width: 4px; }
+svg.rings g.over { stroke: #f0f; stroke-width: 2px; }
+.crop figure { display: inline-block; margin-right: 1em; vertical-align: top; }
+table.fig th { text-align: left; font-weight: normal; color: #555; padding-right: 1em; white-space: nowrap; }
+table.stages td, table.stages th, table.failures td, table.failures th { padding: 0 .6em; text-align: left; }
+table.stages tr.fail td { color: #c22; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; }
+.failures { margin: .5em 0; font-size: 13px; }
+.note { font-size: 12px; color: #555; }
 code, pre { background: #eee; padding: 1px 4px; }
 pre { padding: .5em; overflow-x: auto; }
 .controls button, button.flip { font: inherit; }
@@ -188,7 +287,7 @@ setZoom(zoom);
 
 def _pre(value) -> str:
     text = value if isinstance(value, str) else json.dumps(value, indent=1, sort_keys=True)
-    return f"<pre>{html.escape(text)}</pre>"
+    return f"<pre>{esc(text)}</pre>"
 
 
 def _header(outcome, summary) -> str:
@@ -200,11 +299,11 @@ def _header(outcome, summary) -> str:
                f"FAIL: {len(bad)} of {n} stages outside profile '{prof.name}'")
     gl = run.meta["gl"]
     cmds = summary["commands"]
-    lines = [f"<h1>refrender compare: {html.escape(verdict)}</h1>",
-             f"<p>Port: {html.escape(str(run.meta.get('port', 'unnamed')))} on <b>{html.escape(gl['GL_RENDERER'])}"
-             f"</b> ({html.escape(gl['GL_VERSION'])}); {run.size} px, frame {run.frame}, yaw {run.yaw:g}, "
-             f"pitch {run.pitch:g}; folder <code>{html.escape(str(run.folder))}</code>.</p>",
-             f"<p>Profile <b>{html.escape(prof.name)}</b> ({html.escape(prof.source)}): {html.escape(prof.summary)}"
+    lines = [f"<h1>refrender compare: {esc(verdict)}</h1>",
+             f"<p>Port: {esc(str(run.meta.get('port', 'unnamed')))} on <b>{esc(gl['GL_RENDERER'])}"
+             f"</b> ({esc(gl['GL_VERSION'])}); {run.size} px, frame {run.frame}, yaw {run.yaw:g}, "
+             f"pitch {run.pitch:g}; folder <code>{esc(str(run.folder))}</code>.</p>",
+             f"<p>Profile <b>{esc(prof.name)}</b> ({esc(prof.source)}): {esc(prof.summary)}"
              + (f" Raster variants displaced by {outcome.snap_shift_px:g} px." if outcome.snap_shift_px else "")
              + "</p>",
              "<h3>Reproduce</h3>", _pre("\n".join(c for c in (cmds.get("port"), cmds["compare"]) if c)),
@@ -219,21 +318,23 @@ def _header(outcome, summary) -> str:
              '<button type=button id=flipall>flip every row (F)</button> '
              '<label><input type=checkbox id=failonly> failing stages only</label> '
              '<small>keys: F flips, + and - zoom</small></p>']
-    rows = "".join(f'<tr><td><a href="#s{i}">{html.escape(r.stage.name)}</a></td><td>{"pass" if r.passed else "FAIL"}'
-                   f'</td><td>{100 * r.figures["identical_share"]:.3f}%</td><td>{100 * r.figures["within_share"]:.3f}%'
-                   f'</td></tr>' for i, r in enumerate(outcome.results))
-    lines.append("<table class=stages><tr><th>stage</th><th>verdict</th><th>bit-identical</th><th>within</th></tr>"
-                 + rows + "</table>")
+    rows = "".join(f'<tr class={"pass" if r.passed else "fail"}><td><a href="#s{i}">{esc(r.stage.name)}</a></td>'
+                   f'<td>{"pass" if r.passed else "FAIL"}</td><td class=num>{100 * r.figures["identical_share"]:.3f}%'
+                   f'</td><td class=num>{100 * r.figures["within_share"]:.3f}%</td><td class=num>'
+                   f'{r.figures["counts"]["failed"]}</td><td>{esc(_max_diff(r.figures, ".3g"))}</td></tr>'
+                   for i, r in enumerate(outcome.results))
+    lines.append("<table class=stages><tr><th>stage</th><th>verdict</th><th>bit-identical</th><th>within</th>"
+                 "<th>failing</th><th>max |difference| per channel</th></tr>" + rows + "</table>")
     return f'<header class="{"fail" if bad else "pass"}">' + "".join(lines) + "</header>"
 
 
 def render_html(outcome, summary) -> str:
     size = outcome.run.size
-    sections = [_stage_html(r, outcome.reference[r.stage.name], outcome.run.arrays[r.stage.name], i)
+    sections = [_stage_html(r, outcome.reference[r.stage.name], outcome.run.arrays[r.stage.name], i, outcome.profile)
                 for i, r in enumerate(outcome.results)]
     zoom = 1 << max(0, min(3, (256 // size).bit_length() - 1))   # a power of two: whole pixels on screen
     return ("<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8><title>refrender compare: "
-            f"{html.escape(str(outcome.run.folder))}</title><style>{STYLE}</style></head><body>"
+            f"{esc(outcome.run.folder)}</title><style>{STYLE.replace('NSIZE', str(size))}</style></head><body>"
             + _header(outcome, summary) + "".join(sections)
             + f"<script>{SCRIPT.replace('ZOOM0', str(zoom))}</script></body></html>\n")
 
