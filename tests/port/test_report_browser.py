@@ -23,7 +23,7 @@ from tests.port.conftest import edit_run_json
 
 BLOCK = (slice(28, 40), slice(6, 26))      # rows, columns of the fog stage made wrong (240 pixels)
 TEXEL = (20, 33)                           # row, column of the depth texel made wrong
-RENDERER = "evil <script>window.pwned = 1</script>\u001b[31m & \"q\"\u0007"
+RENDERER = "evil <script>window.pwned = 1</script>\u001b[31m & \"q\"\u0007\ud800"
 MAGENTA, RED = (255, 0, 255), (255, 0, 0)
 
 
@@ -210,5 +210,5 @@ def test_run_json_strings_stay_text(report, browser_page):
     assert page.evaluate("window.pwned") is None
     assert page.evaluate("document.scripts.length") == 1
     header = page.locator("header").inner_text()
-    assert "evil <script>window.pwned = 1</script>\\x1b[31m & \"q\"\\x07" in header
+    assert "evil <script>window.pwned = 1</script>\\x1b[31m & \"q\"\\x07\\ud800" in header
     assert "\x1b" not in path.read_text(encoding="utf-8")
