@@ -7,6 +7,13 @@ stage's array. A rerun reuses an item whose run.json says the same (refrender ve
 source digest, library versions, config, size, frame, camera, stages) and whose files
 still hash to what it records; everything else is rendered again. A failed item is
 recorded in the index with its error, and the others go on.
+
+Resuming does not need the index: an interrupted first run has none, so a folder is
+taken as a sweep's when it has index.json or when everything in it is an item folder
+(its run.json names the folder as a sweep item) or refrender's own temporary
+(refrender.scene.output.OWN_TEMPORARY). Each run starts by removing the temporaries
+that killed runs left in the folder (``remove_stale``: only refrender's names, only
+those whose process is gone).
 """
 
 from __future__ import annotations
@@ -64,10 +71,14 @@ def render_item(job: ItemJob) -> dict:
 
 
 def write_item(folder: Path, meta: dict, files: dict) -> None:
-    """The item's run folder, written whole (refrender.port.layout.atomic_folder)."""
-    from refrender.port.layout import atomic_folder
+    """The item's run folder, written whole (refrender.scene.output.OutputFolder: a temporary
+    named after this process, renamed into place; an earlier output of the item, with its
+    run.json, replaced whole). The sweep's folder is tidied once, at the start."""
+    from refrender.scene.output import OutputFolder
 
-    with atomic_folder(folder, "run.json") as tmp:
+    item = OutputFolder(folder, owns=lambda name: True, what="a sweep item's files", marker="run.json",
+                        trees=True, tidy=False)
+    with item as tmp:
         for name, data in files.items():
             (tmp / name).parent.mkdir(parents=True, exist_ok=True)
             (tmp / name).write_bytes(data)
@@ -104,11 +115,39 @@ def reusable(folder: Path, meta: dict) -> dict | None:
     return hashes
 
 
-def check_sweep_folder(out: Path) -> None:
-    """UserError unless out can hold this sweep: new, empty, or an earlier sweep's (index.json)."""
-    from refrender.port.layout import check_output
+def is_item_folder(path: Path) -> bool:
+    """Whether path is a sweep item's folder: its run.json says it is that item."""
+    try:
+        meta = json.loads((path / "run.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(meta, dict) and isinstance(meta.get("sweep"), dict) and meta["sweep"].get("item") == path.name
 
-    check_output(out, INDEX)
+
+def check_sweep_folder(out: Path) -> None:
+    """UserError unless out can hold this sweep: new, empty, an earlier sweep's (index.json), or an
+    interrupted sweep's (nothing but item folders and refrender's own temporaries)."""
+    from refrender.errors import UserError, shown_path
+    from refrender.scene.output import OWN_TEMPORARY
+
+    if out.exists() and not out.is_dir():
+        raise UserError(f"{shown_path(out)}: exists and is not a folder")
+    if not out.exists():
+        if not _folder_of(out).is_dir():
+            raise UserError(f"{shown_path(out)}: folder {shown_path(_folder_of(out))} does not exist")
+        return
+    if (out / INDEX).is_file():
+        return
+    others = sorted(p.name for p in out.iterdir() if not (OWN_TEMPORARY.fullmatch(p.name) or is_item_folder(p)))
+    if others:
+        listed = ", ".join(shown_path(n) for n in others[:3]) + (", ..." if len(others) > 3 else "")
+        raise UserError(f"{shown_path(out)}: exists, is not empty and has no {INDEX}: not an earlier output of "
+                        f"this command (it holds {listed}; an interrupted sweep's folder holds only item "
+                        "folders); choose another -o")
+
+
+def _folder_of(path: Path) -> Path:
+    return path.parent if str(path.parent) else Path(".")
 
 
 def item_jobs(items, skip):
@@ -133,7 +172,10 @@ def item_jobs(items, skip):
 
 def run_sweep(items, out: Path, executor, advance=lambda note="": None) -> list[dict]:
     """Render (or reuse) every item into out/<item id>/; the index entries, in the items' order."""
+    from refrender.scene.output import remove_stale
+
     out.mkdir(exist_ok=True)
+    remove_stale(out)  # what killed runs left: their process is gone
     by_id = {item.id: item for item in items}
     entries, metas = {}, {}
 
@@ -168,10 +210,10 @@ def _entry(item, status: str, **more) -> dict:
 
 def write_index(out: Path, spec_path: Path, entries: list[dict]) -> Path:
     """out/index.json: the sweep's items with their status, atomically."""
-    from refrender.port.layout import atomic_file_text
     from refrender.provenance import provenance
+    from refrender.scene.output import save_bytes
 
     counts = {s: sum(e["status"] == s for e in entries) for s in ("rendered", "reused", "failed")}
     index = {"format": INDEX_FORMAT, "version": INDEX_VERSION, "spec": str(spec_path), "provenance": provenance(),
              "counts": counts, "items": entries}
-    return atomic_file_text(out / INDEX, json.dumps(index, indent=1) + "\n")
+    return save_bytes(out / INDEX, (json.dumps(index, indent=1) + "\n").encode("utf-8"))

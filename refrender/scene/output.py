@@ -12,15 +12,23 @@ whole, and cube-cross layouts.
   ``animation_target``, ``OutputFolder``); an OSError while writing is a
   UserError naming the path; a failure or an interrupt (KeyboardInterrupt,
   refrender.errors.Terminated) at any step leaves nothing behind.
+- What a kill (SIGKILL, a lost machine) leaves, the next write of the same output
+  removes: every temporary is named ``.<output name>.<pid>-<host>.<random>.tmp``
+  (``.old`` for a replaced folder on its way out, ``temporary_prefix``), and
+  ``remove_stale`` removes the temporaries of an output whose process is gone on this
+  host (the pid is no live process; another host's are left alone). Nothing else
+  is ever removed: only those names, only of that output.
 """
 
 from __future__ import annotations
 
+import hashlib
 import io
 import json
 import os
 import re
 import shutil
+import socket
 import tempfile
 from pathlib import Path
 
@@ -32,6 +40,9 @@ from refrender.signals import deferred_signals
 
 ANIMATION_FORMATS = {".gif": "GIF", ".png": "PNG", ".apng": "PNG", ".webp": "WEBP"}
 FRAME_NAME = re.compile(r"frame_[0-9]{5,}\.png")
+
+# A temporary of refrender's own (module doc): output name, pid, host, mkstemp's random part.
+OWN_TEMPORARY = re.compile(r"\.(?P<name>.+)\.(?P<pid>[0-9]{1,10})-(?P<host>[0-9a-f]{8})\.[a-z0-9_]{8}\.(?:tmp|old)")
 
 # Unfolded cube: (row, column) of each face (GL order) in a 3 x 4 grid of face-sized cells.
 # Each face is shown in texture layout (s to the right, t downward); neighbours share edges.
@@ -52,6 +63,53 @@ def _folder_of(path: Path) -> Path:
     return path.parent if str(path.parent) else Path(".")
 
 
+def _host() -> str:
+    return hashlib.sha256(socket.gethostname().encode("utf-8", "replace")).hexdigest()[:8]
+
+
+def temporary_prefix(name: str) -> str:
+    """The start of the name of a temporary of output ``name`` made by this process (module doc)."""
+    return f".{name}.{os.getpid()}-{_host()}."
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's live process
+        return True
+    except OverflowError:  # no pid is that large
+        return False
+    return True
+
+
+def stale_temporaries(folder: Path, name: str | None = None) -> list[Path]:
+    """refrender's own temporaries in folder (of output ``name``, or of any) whose process is
+    gone: made on this host by a pid that is no live process."""
+    host, found = _host(), []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return []
+    for entry in entries:
+        m = OWN_TEMPORARY.fullmatch(entry.name)
+        if m and (name is None or m["name"] == name) and m["host"] == host and not _alive(int(m["pid"])):
+            found.append(Path(folder) / entry.name)
+    return found
+
+
+def remove_stale(folder: Path, name: str | None = None) -> list[Path]:
+    """Remove stale_temporaries(folder, name); the paths removed."""
+    removed = stale_temporaries(folder, name)
+    for path in removed:
+        if path.is_dir() and not path.is_symlink():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+    return removed
+
+
 def check_writable(folder: Path, path) -> None:
     """UserError unless a file can be created in folder (an existing folder): found before rendering."""
     if not folder.is_dir():
@@ -70,9 +128,11 @@ def _atomic_write(path: Path, write) -> Path:
     folder = _folder_of(path)
     if not folder.is_dir():
         raise UserError(f"{shown_path(path)}: folder {shown_path(folder)} does not exist")
+    if not OWN_TEMPORARY.fullmatch(Path(os.path.abspath(folder)).name):  # a fresh temporary folder has none
+        remove_stale(folder, path.name)
     tmp = None
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+        fd, tmp = tempfile.mkstemp(prefix=temporary_prefix(path.name), suffix=".tmp", dir=folder)
         os.close(fd)
         write(tmp)
         os.chmod(tmp, 0o666 & ~umask())
@@ -175,13 +235,17 @@ class OutputFolder:
 
     ``owns(name)`` says whether a file of an existing folder is one this writer writes:
     the folder is replaced only if all of its entries are (and, with ``marker``, if the
-    marker file is among them: a folder of someone's PNGs is not a previous bundle).
+    marker file is among them: a folder of someone's PNGs is not a previous bundle);
+    with ``trees``, an owned entry may be a folder too. Entering removes what killed
+    writers of the same folder left (``remove_stale``), unless ``tidy`` is False (a caller
+    that tidies the parent once for many folders).
     """
 
-    def __init__(self, path, owns, what: str, marker: str | None = None):
+    def __init__(self, path, owns, what: str, marker: str | None = None, trees: bool = False,
+                 tidy: bool = True):
         self.final = Path(os.path.abspath(path))
         self.shown = shown_path(path)
-        self.owns, self.what, self.marker = owns, what, marker
+        self.owns, self.what, self.marker, self.trees, self.tidy = owns, what, marker, trees, tidy
         self.tmp: Path | None = None
         self._check_target()
         self.base = self.final.parent
@@ -200,7 +264,8 @@ class OutputFolder:
         if final == Path(final.anchor) or Path.cwd().is_relative_to(final):
             raise UserError(f"{self.shown}: is the current folder or holds it; give a new folder")
         names = [p.name for p in final.iterdir()]
-        others = sorted(n for n in names if not ((final / n).is_file() and self.owns(n)))
+        kept = (lambda p: p.is_file() or p.is_dir() and not p.is_symlink()) if self.trees else Path.is_file
+        others = sorted(n for n in names if not (kept(final / n) and self.owns(n)))
         if names and self.marker and self.marker not in names:
             others = others or sorted(names)
         if others:
@@ -210,7 +275,10 @@ class OutputFolder:
 
     def __enter__(self) -> Path:
         try:
-            self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.final.name}.", suffix=".tmp", dir=self.base))
+            if self.tidy:
+                remove_stale(self.base, self.final.name)
+            self.tmp = Path(tempfile.mkdtemp(prefix=temporary_prefix(self.final.name), suffix=".tmp",
+                                             dir=self.base))
             os.chmod(self.tmp, 0o777 & ~umask())
         except BaseException as exc:
             self._discard()
@@ -251,7 +319,7 @@ class OutputFolder:
                     os.rmdir(parent)
                 raise
             return
-        old = Path(tempfile.mkdtemp(prefix=f".{self.final.name}.", suffix=".old", dir=self.base))
+        old = Path(tempfile.mkdtemp(prefix=temporary_prefix(self.final.name), suffix=".old", dir=self.base))
         try:
             os.rename(self.final, old / "folder")  # the old folder, whole, out of the way
         except BaseException:
