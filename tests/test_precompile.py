@@ -97,7 +97,7 @@ def test_a_helper_that_fails_is_ignored(tmp_path, monkeypatch):
     monkeypatch.setattr(precompile, "wanted", lambda: True)
     out = tmp_path / "u.png"
     assert main(["render", "--size", "24", "-q", "-o", str(out)]) == 0
-    assert np.asarray(Image.open(out)).shape == (24, 24, 4)
+    assert np.asarray(Image.open(out)).shape == (24, 24, 3)
 
 
 def test_no_interpreter_to_start_means_no_helper(monkeypatch):

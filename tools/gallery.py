@@ -5,6 +5,9 @@
 Writes one PNG per figure and docs/gallery.md listing them with what each shows.
 Everything is rendered by refrender itself from the default config (with the
 overrides each figure names), so the gallery is as deterministic as the goldens.
+Every image is opaque, as a window or `refrender render` shows it: a frame's RGB
+(its alpha is no opacity), a texture with alpha drawn the way the scene draws it
+(the green patches mixed over the sand, a bubble or a seaweed strand blended over black).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import numpy as np
 from refrender.scene.shaders import final as SF
 from refrender.scene.config import load_config
 from refrender.scene.gbuffer_export import previews
-from refrender.scene.output import save_png
+from refrender.scene.output import save_png, window_image
 from refrender.scene.render import Scene
 
 PITCH_DOWN = -20.0  # a view over the bottom
@@ -28,6 +31,19 @@ PITCH_UP = 35.0  # a view of the surface and the rays
 def _texture_image(asset) -> np.ndarray:
     """A 2D texture asset (row 0 = t 0) as an upright image."""
     return np.ascontiguousarray(asset.data[0][::-1])
+
+
+def _over_black(rgba: np.ndarray) -> np.ndarray:
+    """An RGBA8 texture blended SRC_ALPHA, ONE_MINUS_SRC_ALPHA over black: rgb * alpha."""
+    alpha = rgba[..., 3:].astype(np.uint32)
+    return ((rgba[..., :3] * alpha + 127) // 255).astype(np.uint8)
+
+
+def _mixed(base: np.ndarray, over: np.ndarray) -> np.ndarray:
+    """mix(base, vec4(over.rgb, 1), over.a), as the sand's shader mixes the green patches in."""
+    a = over[..., 3:].astype(np.float32) / np.float32(255)
+    rgb = base[..., :3] * (np.float32(1) - a) + over[..., :3] * a
+    return np.clip(np.rint(rgb), 0, 255).astype(np.uint8)
 
 
 def _slices(asset, n: int = 4, tile: int = 128) -> np.ndarray:
@@ -46,6 +62,8 @@ def build(size: int, out: Path) -> list[tuple[str, str]]:
     rows = []
 
     def put(name, image, caption):
+        if image.ndim == 3 and image.shape[2] == 4:  # a frame: what a window shows
+            image = window_image(image)
         save_png(out / f"{name}.png", image)
         rows.append((name, caption))
         print(f"{out / name}.png", file=sys.stderr)
@@ -55,11 +73,12 @@ def build(size: int, out: Path) -> list[tuple[str, str]]:
         if name != "depth":
             put(f"gbuffer-{name}", img, f"G-buffer {name} texture, unfolded cube (texture layout of each face)")
     t = scene.assets.textures
-    put("texture-sand-green", np.concatenate([_texture_image(t["sand"]), _texture_image(t["green"])], axis=1),
+    sand = _texture_image(t["sand"])
+    put("texture-sand-green", np.concatenate([sand[..., :3], _mixed(sand, _texture_image(t["green"]))], axis=1),
         "sand texture and the green patches mixed over it (alpha = Perlin noise)")
-    put("texture-rock", _texture_image(t["rock"]), "three-layer rock texture: brown, grey, green")
-    put("texture-bubble", _texture_image(t["bubble"]), "bubble disc, eq. 25")
-    put("texture-seaweed", _texture_image(t["seaweed"]), "seaweed strands traced by particles")
+    put("texture-rock", _texture_image(t["rock"])[..., :3], "three-layer rock texture: brown, grey, green")
+    put("texture-bubble", _over_black(_texture_image(t["bubble"])), "bubble disc, eq. 25")
+    put("texture-seaweed", _over_black(_texture_image(t["seaweed"])), "seaweed strands traced by particles")
     put("lit-fog", scene.render(0, 0.0, PITCH_DOWN, terms=SF.LIGHT | SF.FOG, objects=()),
         "sand + rocks + lighting + fog")
     put("caustics-rays-surface", scene.render(40, 0.0, PITCH_UP, objects=("rays",)),

@@ -17,7 +17,8 @@ DESCRIPTION = f"""\
 Render frames 0..N-1 (or from --start) of the skybox and write them as one
 animated file, chosen by the output's extension: .gif, .png or .apng (APNG),
 .webp (lossless), or a folder (a name without extension, or any name ending in
-'/') of frame_00000.png ... The static G-buffer is rendered once; each frame
+'/') of frame_00000.png ..., all RGB: what a window shows (the framebuffer's
+alpha is not opacity). The static G-buffer is rendered once; each frame
 redraws the lighting pass and the moving objects. Simulated time is
 frame * timeStep, whatever --fps says: --fps only sets the playback speed.
 
@@ -122,17 +123,18 @@ def _render(args, cfg, bar, helper, keep, png=False) -> int:
 
 def _rgb(image):
     """A frame as the animated file takes it (RGB, 3 bytes a pixel: the RGBA array is not kept)."""
-    import numpy as np
     from PIL import Image
 
-    return Image.fromarray(np.ascontiguousarray(image[..., :3]))
+    from refrender.scene.output import window_image
+
+    return Image.fromarray(window_image(image))
 
 
 def _save_frame(folder, index: int, image) -> None:
-    from refrender.scene.output import save_bytes, save_png
+    from refrender.scene.output import save_bytes, save_png, window_image
 
     path = folder / f"frame_{index:05d}.png"
-    save_bytes(path, image) if isinstance(image, bytes) else save_png(path, image)
+    save_bytes(path, image) if isinstance(image, bytes) else save_png(path, window_image(image))
 
 
 def _save_file(path, fmt, images, fps) -> None:

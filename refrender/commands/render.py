@@ -18,7 +18,8 @@ G-buffer, the lighting pass (caustics, water surface, fog), then the animated
 sun rays, bubbles and seaweed blended on top. The image is deterministic: the
 same config, size, frame and camera give the same bytes on every run. The PNG
 holds one text chunk, "refrender": JSON of the full config, size, frame, camera,
-refrender version and source digest (how to reproduce it).
+refrender version and source digest (how to reproduce it). The PNG is RGB, what
+a window shows: the framebuffer's alpha is not opacity.
 Reaching frame k simulates frames 0..k-1, so k has a limit that depends on the
 config (at most {MAX_FRAME:,}; the error says it). The output folder is checked
 before anything is rendered.
@@ -51,7 +52,7 @@ def run(args) -> int:
     from refrender.precompile import compile_helper
     from refrender.provenance import provenance
     from refrender.scene.config.limits import check_scene
-    from refrender.scene.output import check_image_path, save_png
+    from refrender.scene.output import check_image_path, save_png, window_image
     from refrender.scene.render import Scene
 
     cfg = scene_config(args)
@@ -72,6 +73,6 @@ def run(args) -> int:
     info = provenance(cfg, size=cfg.winSize, frame=frame, yaw=args.yaw, pitch=args.pitch,
                       command=f"refrender render --size {cfg.winSize} --frame {frame} --yaw {args.yaw:g} "
                               f"--pitch {args.pitch:g}")
-    save_png(out, image, info)
+    save_png(out, window_image(image), info)  # RGB: what a window shows
     print(f"{shown_path(out)}: {image.shape[1]}x{image.shape[0]}, frame {frame}, yaw {args.yaw:g}, pitch {args.pitch:g}")
     return 0

@@ -31,7 +31,7 @@ class FramesJob:
     count: int
     state: bytes  # SimState.to_bytes() at frame start
     client: dict  # the client's refrender identity (refrender.distributed.worker.identity)
-    png: bool = False  # frames as PNG bytes (refrender.scene.output.png_bytes), else RGBA arrays
+    png: bool = False  # frames as RGB PNG bytes (output.window_image), else RGBA arrays
 
 
 def chunk_frames(frames: int, size: int, workers: int) -> int:
@@ -43,19 +43,19 @@ def chunk_frames(frames: int, size: int, workers: int) -> int:
 
 
 def render_chunk(job: FramesJob) -> list:
-    """The task: the chunk's frames as RGBA images (row 0 = top) or their PNG files, in order.
+    """The task: the chunk's frames as RGBA images (row 0 = top) or their RGB PNG files, in order.
     Encoding on the worker takes the PNG encoder off the client, which otherwise bounds the
     frame rate at large sizes (about as slow as rendering)."""
     from refrender.distributed.worker import cached_scene, check_identity
     from refrender.scene.frame.animation import SimState
-    from refrender.scene.output import png_bytes
+    from refrender.scene.output import png_bytes, window_image
 
     check_identity(job.client)
     scene = cached_scene(job.config_text, job.config_digest)
     scene.animation.restore(SimState.from_bytes(job.state))
     frames = (scene.render(frame=k, yaw=job.yaw, pitch=job.pitch, size=job.size)
               for k in range(job.start, job.start + job.count))
-    return [png_bytes(image) for image in frames] if job.png else list(frames)
+    return [png_bytes(window_image(image)) for image in frames] if job.png else list(frames)
 
 
 def frame_jobs(cfg, start: int, frames: int, yaw: float, pitch: float, chunk: int, png: bool = False):

@@ -146,6 +146,14 @@ def _atomic_write(path: Path, write) -> Path:
     return path
 
 
+def window_image(image: np.ndarray) -> np.ndarray:
+    """What a window shows of an (h, w, 4) RGBA8 frame: its RGB, (h, w, 3). The framebuffer's
+    alpha is no opacity (the blending leaves it below 255 where seaweed is), so the images made
+    for people (`refrender render`, `animate`, the gallery) drop it; the exchange layout, the
+    goldens and Scene.render keep the RGBA."""
+    return np.ascontiguousarray(image[..., :3])
+
+
 def png_bytes(image: np.ndarray, info: dict | None = None, compress_level: int = 6) -> bytes:
     """An (h, w, 3|4) uint8 image (row 0 = top) as PNG, with no time chunk. With ``info``
     (refrender.provenance.provenance(...)), one tEXt chunk, keyword "refrender", holds it as
@@ -206,8 +214,7 @@ def animation_target(raw) -> tuple[Path, str]:
 
 def save_animation(path: Path, fmt: str, frames, fps: float) -> Path:
     """Write RGB(A) frames (arrays or pillow images) as one animated file (GIF, APNG, WebP)."""
-    images = [f if isinstance(f, Image.Image) else Image.fromarray(np.ascontiguousarray(f[..., :3]))
-              for f in frames]
+    images = [f if isinstance(f, Image.Image) else Image.fromarray(window_image(f)) for f in frames]
     duration = int(round(1000.0 / fps))
     kwargs = dict(format=fmt, save_all=True, append_images=images[1:], duration=duration, loop=0)
     if fmt == "WEBP":

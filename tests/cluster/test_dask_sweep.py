@@ -42,13 +42,15 @@ def test_sweep_on_dask_is_byte_identical_to_serial_renders(tmp_path, address):
         png = tmp_path / "render.png"
         assert main(["render", "-q", "--size", str(item["size"]), "--frame", str(item["frame"]), "--yaw",
                      str(item["yaw"]), "--pitch", str(item["pitch"]), "-o", str(png)]) == 0
-        # the same pixels; the render's file adds its provenance chunk (tEXt "refrender"), the
+        # the same pixels (the render's file is RGB, what a window shows; the stage file keeps the
+        # framebuffer's RGBA); the render's file adds its provenance chunk (tEXt "refrender"), the
         # sweep's stage file is the plain encoding (its provenance is the item's run.json)
         swept = Image.open(tmp_path / "out" / item["folder"] / "frame.png")
         rendered = Image.open(png)
-        assert np.array_equal(np.asarray(swept), np.asarray(rendered)), item["id"]
+        assert swept.mode == "RGBA" and rendered.mode == "RGB"
+        assert np.array_equal(np.asarray(swept)[..., :3], np.asarray(rendered)), item["id"]
         assert "refrender" in rendered.text and not swept.text
-        plain = png_bytes(np.asarray(rendered))
+        plain = png_bytes(np.asarray(swept))
         assert (tmp_path / "out" / item["folder"] / "frame.png").read_bytes() == plain, item["id"]
     rc, serial = sweep(tmp_path, out="serial")
     for item in index["items"]:

@@ -17,7 +17,7 @@ def test_render_writes_png(tmp_path, capsys):
     out = tmp_path / "u.png"
     assert main(["render", "--size", SIZE, "-q", "-o", str(out), "--frame", "3", "--yaw", "10"]) == 0
     img = np.asarray(Image.open(out))
-    assert img.shape == (24, 24, 4) and img.dtype == np.uint8
+    assert img.shape == (24, 24, 3) and img.dtype == np.uint8  # RGB: what a window shows
     # --time picks the nearest frame: 3 * 0.04 s
     out2 = tmp_path / "t.png"
     assert main(["render", "--size", SIZE, "-q", "-o", str(out2), "--time", "0.12", "--yaw", "10"]) == 0
@@ -28,6 +28,24 @@ def test_render_writes_png(tmp_path, capsys):
     assert (info["size"], info["frame"], info["yaw"], info["pitch"]) == (24, 3, 10.0, 0.0)
     assert info["config"]["winSize"] == 24 and info["config"]["timeStep"] == 0.04
     assert {"refrender", "source_digest", "config_digest"} <= set(info)
+
+
+def test_render_writes_what_a_window_shows_not_the_framebuffers_alpha(tmp_path):
+    """The frame's alpha is below 255 where seaweed is blended (SRC_ALPHA, ONE_MINUS_SRC_ALPHA
+    writes alpha too); a window shows no alpha, and neither does the PNG: colour type 2 (RGB,
+    PNG spec 11.2.2), no tRNS chunk, and the framebuffer's RGB unchanged."""
+    from refrender.scene.config import load_config
+    from refrender.scene.render import Scene
+
+    out = tmp_path / "u.png"
+    assert main(["render", "--size", SIZE, "-q", "-o", str(out), "--frame", "3", "--yaw", "10"]) == 0
+    frame = Scene(load_config().replace(winSize=int(SIZE))).render(frame=3, yaw=10)
+    assert frame[..., 3].min() < 255  # the case this test is about
+    data = out.read_bytes()
+    assert data[12:16] == b"IHDR" and data[25] == 2 and b"tRNS" not in data
+    with Image.open(out) as im:
+        assert im.mode == "RGB" and "transparency" not in im.info
+        assert np.array_equal(np.asarray(im), frame[..., :3])
 
 
 def test_render_default_output_name(tmp_path, monkeypatch):
