@@ -18,12 +18,12 @@ import base64
 import html
 import io
 import json
-import re
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
+from refrender.errors import escaped
 from refrender.golden.artifacts import mask_image
 from refrender.golden.compare import FAILED
 from refrender.port.judge import tolerance
@@ -34,17 +34,13 @@ CROP_ZOOM = 8
 LISTED = 20        # failing values listed per stage
 RINGED = 24        # at most this many regions of failing values are ringed (more: plainly red)
 
-# C0 and C1 controls but tab and newline, and lone surrogates (json.loads lets "\ud800" through)
-UNSHOWABLE = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\ud800-\udfff]")
 
-
-def esc(value) -> str:
-    """Text for the page from any string (run.json's too): HTML-escaped, with every control
-    character and lone surrogate written as a visible escape (\\x1b, \\ud800)."""
-    def visible(m):
-        code = ord(m.group())
-        return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
-    return html.escape(UNSHOWABLE.sub(visible, str(value)))
+def esc(value, lines: bool = False) -> str:
+    """Text for the page from any string (run.json's too): HTML-escaped, every non-printable
+    character (controls, line separators, bidi overrides, lone surrogates) written as a
+    visible escape (\\x1b, \\ud800); with lines, newlines stay (in a <pre>)."""
+    parts = str(value).split("\n") if lines else [str(value)]
+    return "\n".join(html.escape(escaped(part)) for part in parts)
 
 
 def _png(rgb: np.ndarray) -> str:
@@ -287,7 +283,7 @@ setZoom(zoom);
 
 def _pre(value) -> str:
     text = value if isinstance(value, str) else json.dumps(value, indent=1, sort_keys=True)
-    return f"<pre>{esc(text)}</pre>"
+    return f"<pre>{esc(text, lines=True)}</pre>"
 
 
 def _header(outcome, summary) -> str:
