@@ -6,6 +6,7 @@ that would hang or take gigabytes run in a child under an address-space limit an
 import json
 import os
 import shutil
+import tempfile
 import zlib
 
 import numpy as np
@@ -113,9 +114,17 @@ def test_for_terminal_escapes_every_control_character():
 
 
 def test_report_onto_an_unwritable_place_is_one_line(capsys, reference_run, tmp_path):
-    """/sys refuses new files even to root (a read-only file system answers the same way)."""
-    if os.access("/sys", os.W_OK) and not os.path.ismount("/sys"):
-        pytest.skip("no unwritable folder here")
+    """/sys refuses new files even to root (a read-only file system answers the same way:
+    'cannot write in DIR (Read-only file system)')."""
+    try:
+        fd, probe = tempfile.mkstemp(dir="/sys")
+    except OSError:
+        if not os.path.isdir("/sys"):
+            pytest.skip("no /sys here")
+    else:
+        os.close(fd)
+        os.unlink(probe)
+        pytest.skip("/sys takes new files here")
     rc, out, err = cli(capsys, "compare", reference_run, "--report", "/sys/report.html", "-q")
     lines = err.strip().splitlines()
     assert rc == 2 and out == "" and len(lines) == 1 and "Traceback" not in err
