@@ -4,8 +4,9 @@ A run folder that `refrender compare` judges comes from another machine or perso
 config, a sweep file or a profile is named on the command line. Each is read under the
 same rules (docs/porting.md, "Security and limits"):
 
-- **Regular files only.** The file is opened with O_NONBLOCK (so a FIFO never hangs the
-  open) and checked with fstat: a FIFO, a device, a socket or a folder is refused.
+- **Regular files only.** The path is checked with stat, then opened with O_NONBLOCK (so
+  a FIFO never hangs the open) and checked again with fstat: a FIFO, a device, a socket
+  or a folder is refused, a device without being opened.
 - **Symlinks stay inside their folder.** Given ``within`` (a run folder), the path is
   resolved and refused when it leaves that folder, and the resolved path is opened with
   O_NOFOLLOW. Files named on the command line (a config, a sweep file, a profile, and the
@@ -108,7 +109,10 @@ def open_input(path, what: str, max_bytes: int, within=None) -> tuple[int, int]:
     if within is not None:
         flags |= getattr(os, "O_NOFOLLOW", 0)
     try:
-        fd = os.open(target, flags)
+        mode = os.stat(target).st_mode  # a device is refused before it is even opened
+        if not stat.S_ISREG(mode):
+            raise InputError(path, f"{_kind(mode)} ({expected})", "folder" if stat.S_ISDIR(mode) else "not regular")
+        fd = os.open(target, flags)  # O_NONBLOCK: should a FIFO take the file's place meanwhile, no hang
     except FileNotFoundError:
         raise InputError(path, "missing", "missing") from None
     except IsADirectoryError:

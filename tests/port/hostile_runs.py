@@ -206,6 +206,8 @@ CASES = [
     Case("stage-link-outside", link_to(PNG, None), PNG, "outside the folder"),
     Case("run-json-link-passwd", link_to("run.json", "/etc/passwd"), "run.json", "a link to /etc/passwd, outside"),
     Case("folder-link-outside", link_to("gbuffer/posz", None), "gbuffer/posz/color.png", "outside the folder"),
+    Case("stage-link-loop", link_to(PNG, PNG), PNG, "Too many levels of symbolic links"),
+    Case("stage-dangling-link", link_to(PNG, "nothere.png"), PNG, "frame.png (missing)"),
     # not regular files
     Case("run-json-fifo", fifo("run.json"), "run.json", "a FIFO", limited=True),
     Case("stage-fifo", fifo(DEPTH), DEPTH, "a FIFO", limited=True),
