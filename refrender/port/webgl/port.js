@@ -601,7 +601,7 @@ class Port {
     out["calibration/depth24_value"] = values;
   }
 
-  windowStage(name, cubes, target, fb) {
+  windowStage(name, cubes, fb) {
     const gl = this.gl;
     const n = this.n;
     const doc = this.inputs.doc;
@@ -653,7 +653,7 @@ export async function renderRun(gl, bundle, inputs, size, stages, options = {}) 
     const target = port.target2d(gl.RGBA8, size, size);
     const fb = port.framebuffer([[gl.TEXTURE_2D, target]], null);
     for (const s of windowStages) {
-      out[s] = port.windowStage(s, cubes, target, fb);
+      out[s] = port.windowStage(s, cubes, fb);
       progress(s);
     }
   }
