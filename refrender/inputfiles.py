@@ -162,8 +162,16 @@ def read_text(path, what: str, max_bytes: int, within=None) -> str:
 
 # ----------------------------------------------------------------------------- JSON and TOML
 
-_JSON_SKIP = re.compile(r'"(?:[^"\\]|\\.)*"', re.S)
-_TOML_SKIP = re.compile(r'"""(?:\\[\s\S]|[^\\])*?"{3,5}|\'\'\'[\s\S]*?\'{3,5}|"(?:[^"\\\n]|\\.)*"|\'[^\'\n]*\'|#[^\n]*')
+# Strings (and TOML comments), each matched from its opening quote to its closing one or,
+# unterminated, to the end of its line or text: every match that starts succeeds, and the
+# quantifiers are possessive, so one pass over the text whatever it holds (a text of escaped
+# quotes would otherwise be rescanned from every quote: quadratic).
+_JSON_SKIP = re.compile(r'"(?:[^"\\]++|\\[\s\S]?)*+(?:"|\Z)')
+_TOML_SKIP = re.compile(r'"""(?:[^"\\]++|\\[\s\S]?|"(?!""))*+(?:"{3,5}|\Z)'
+                        r"|'''(?:[^']++|'(?!''))*+(?:'{3,5}|\Z)"
+                        r'|"(?:[^"\\\n]++|\\[^\n]?)*+(?:"|(?=\n)|\Z)'
+                        r"|'[^'\n]*+(?:'|(?=\n)|\Z)"
+                        r"|#[^\n]*+")
 
 
 def nesting_depth(text: str, skip: re.Pattern) -> int:

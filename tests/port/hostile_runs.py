@@ -221,6 +221,8 @@ CASES = [
     # run.json's JSON
     Case("run-json-nested-100k", replace_json_text('"provenance": ', '"provenance": ' + "[" * DEEP + "]" * DEEP + ', "x": '),
          "run.json", "nested 100,001 deep"),
+    Case("run-json-1mib-of-escaped-quotes", write_file("run.json", b'"' + b'\\"' * (2 ** 19 - 1)), "run.json",
+         "not valid UTF-8 JSON (Unterminated string", limited=True),  # one pass, not one scan a quote
     Case("run-json-not-utf8", append_bytes("run.json", b"\n\xff"), "run.json", "byte 0xff at offset"),
     Case("run-json-5000-digits", replace_json_text('"size": 48', '"size": ' + "9" * 5000), "run.json",
          "a number of 5,000 characters"),
@@ -288,6 +290,8 @@ CASES = [
          "sweep.toml", "nested 200,000 deep"),
     Case("sweep-dotted-keys-20k", spec_argv(text_file("sizes." + "a." * 20_000 + "b = 1\n[configs.default]\n")),
          "sweep.toml", "nested 20,002 deep"),  # the file, sizes, 20,000 tables: no bracket at all
+    Case("sweep-1mib-of-escaped-quotes", spec_argv(text_file('a = "' + '\\"' * (2 ** 19 - 3))), "sweep.toml",
+         "not valid TOML", limited=True),
     Case("sweep-dev-zero", spec_argv(dev_zero), "/dev/zero", "a character device", limited=True),
     Case("sweep-fifo", spec_argv(fifo_file), "sweep.toml", "a FIFO", limited=True),
 ]
