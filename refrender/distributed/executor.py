@@ -14,12 +14,18 @@ naming the extra.
 
 Dask retries a task whose worker dies (up to the scheduler's
 ``distributed.scheduler.allowed-failures``, 3 by default): the tasks are pure functions of
-their job, so a retry gives the same bytes.
+their job, so a retry gives the same bytes. Nothing waits on the cluster unboundedly
+(docs/distributed.md, "Faults"): a LocalCluster that cannot start (a worker process died
+while starting) is a UserError at once; a worker lost while the workers are checked or
+warmed is skipped (its replacement checks itself in every task); a result is awaited only
+while the cluster has a worker, or had one less than CONNECT_TIMEOUT_S ago; stopping the
+cluster takes at most CLOSE_TIMEOUT_S.
 """
 
 from __future__ import annotations
 
 import re
+import time
 from collections import deque
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -28,9 +34,17 @@ from refrender.distributed.worker import WorkerMismatch, identity, mismatch, war
 from refrender.errors import UserError, shown
 
 MAX_LOCAL_WORKERS = 256
-CONNECT_TIMEOUT_S = 30  # to reach a scheduler, and for it to have a worker
+CONNECT_TIMEOUT_S = 30  # to reach a scheduler, for it to have a worker, and to get one back
+WARM_TIMEOUT_S = 300  # warming is an optimisation: past this, the tasks wait on the compile instead
+CLOSE_TIMEOUT_S = 30  # for the client and a LocalCluster to stop
+POLL_S = 0.25  # how often the warming looks at the cluster's workers
+RESULT_POLL_S = 1.0  # how often a wait for a result does
 EXTRA = "pip install 'refrender[dask]' (or pip install 'dask[distributed]')"
 _ADDRESS = re.compile(r"(tcp|tls)://[^\s/]+:[0-9]{1,5}")
+
+
+class NoWorkers(UserError):
+    """The cluster lost every worker and got none back in time: no task can finish."""
 
 
 @dataclass
@@ -119,11 +133,15 @@ class DaskExecutor:
         self.cluster = None
         if spec.startswith("local:"):
             n = int(spec[6:])
-            with _sigint_ignored():  # the workers inherit it: Ctrl-C is the client's to handle
-                self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                                        dashboard_address=":0",  # any free port
-                                                        silence_logs=50,
-                                                        env={"NUMBA_NUM_THREADS": str(pipeline_threads(n))})
+            try:
+                with _sigint_ignored():  # the workers inherit it: Ctrl-C is the client's to handle
+                    self.cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                                            dashboard_address=":0",  # any free port
+                                                            silence_logs=50,
+                                                            env={"NUMBA_NUM_THREADS": str(pipeline_threads(n))})
+            except Exception as exc:  # noqa: BLE001 (whatever a dying start raised; the cluster closed itself)
+                raise UserError(f"--dask {spec}: the local cluster did not start ({_cause(exc)}; was a worker "
+                                "process killed?); run it again") from None
             self.client = distributed.Client(self.cluster)
             self.where = f"{n} local worker process(es)"
         else:
@@ -134,9 +152,12 @@ class DaskExecutor:
             self.where = spec
         self.identity = identity()
 
+    def _addresses(self) -> set:
+        return set(self.client.scheduler_info(n_workers=-1)["workers"])
+
     @property
     def workers(self) -> int:
-        return max(1, len(self.client.scheduler_info(n_workers=-1)["workers"]))
+        return max(1, len(self._addresses()))
 
     def prepare(self) -> None:
         """Wait for a worker, refuse workers that run another refrender, warm every worker."""
@@ -144,16 +165,56 @@ class DaskExecutor:
             self.client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
         except TimeoutError:
             raise UserError(f"--dask {self.spec}: the scheduler has no worker (waited {CONNECT_TIMEOUT_S} s)") from None
+        checked = []
         for address, theirs in self.client.run(identity, on_error="return").items():
+            if isinstance(theirs, (OSError, TimeoutError)):  # lost meanwhile; a replacement checks in its tasks
+                continue
             if isinstance(theirs, BaseException):  # e.g. a refrender without this module
                 raise WorkerMismatch(f"worker {address} cannot tell which refrender it runs ({type(theirs).__name__}: "
                                      f"{theirs}); install the client's refrender {self.identity['refrender']} there")
             problem = mismatch(address, theirs, self.identity)
             if problem:
                 raise WorkerMismatch(problem)
-        warming = [self.client.submit(warm, workers=[a], allow_other_workers=False, pure=False)
-                   for a in self.client.scheduler_info(n_workers=-1)["workers"]]
-        self.client.gather(warming)
+            checked.append(address)
+        self._warm(checked)
+
+    def _warm(self, addresses) -> None:
+        """Warm each worker (a task pinned to it), waiting at most WARM_TIMEOUT_S and never on a
+        worker that is gone: its pinned task would wait for it for ever."""
+        pending = {self.client.submit(warm, workers=[a], allow_other_workers=False, pure=False): a
+                   for a in addresses}
+        deadline = time.monotonic() + WARM_TIMEOUT_S
+        try:
+            while pending and time.monotonic() < deadline:
+                time.sleep(POLL_S)
+                live = self._addresses()
+                for future, address in list(pending.items()):
+                    if future.status == "error":
+                        future.result()  # raises the worker's error
+                    if future.done() or address not in live:
+                        del pending[future]
+        finally:
+            self.client.cancel(list(pending))
+
+    def _result(self, future):
+        """The future's result, waited for while the cluster has a worker (or lost its last one
+        less than CONNECT_TIMEOUT_S ago: a nanny or a job queue may bring one back)."""
+        distributed = _distributed()
+        lost_since = None
+        while True:
+            try:
+                distributed.wait([future], timeout=RESULT_POLL_S)
+                return future.result()
+            except TimeoutError:
+                if future.done():  # the task's own TimeoutError
+                    raise
+            if self._addresses():
+                lost_since = None
+            elif lost_since is None:
+                lost_since = time.monotonic()
+            elif time.monotonic() - lost_since > CONNECT_TIMEOUT_S:
+                raise NoWorkers(f"--dask {self.spec}: the cluster has had no worker for {CONNECT_TIMEOUT_S} s "
+                                "(they died or left); start workers and run it again") from None
 
     def map_ordered(self, fn, jobs, window: int | None = None):
         window = max(1, window or 2 * self.workers)
@@ -173,11 +234,10 @@ class DaskExecutor:
         finally:
             self.client.cancel([f for _, f in pending])
 
-    @staticmethod
-    def _collect(job, future) -> Done:
+    def _collect(self, job, future) -> Done:
         try:
-            return Done(job, future.result())
-        except WorkerMismatch:
+            return Done(job, self._result(future))
+        except (WorkerMismatch, NoWorkers):
             raise
         except Exception as exc:  # noqa: BLE001 (the caller reports it; KilledWorker after the retries)
             return Done(job, error=exc)
@@ -185,9 +245,21 @@ class DaskExecutor:
             future.release()
 
     def close(self) -> None:
-        self.client.close()
-        if self.cluster is not None:
-            self.cluster.close()
+        """Stop the client and a LocalCluster, each within CLOSE_TIMEOUT_S; the outputs are written
+        by then, so a worker lost while stopping changes nothing."""
+        for part in (self.client, self.cluster):
+            try:
+                if part is not None:
+                    part.close(timeout=CLOSE_TIMEOUT_S)
+            except (OSError, TimeoutError, RuntimeError):
+                pass
+
+
+def _cause(exc: BaseException) -> str:
+    """The innermost cause of a cluster's failure, as "Type: message"."""
+    while exc.__cause__ is not None:
+        exc = exc.__cause__
+    return f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
 
 
 def task_failure(error: BaseException, what: str) -> BaseException:

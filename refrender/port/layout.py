@@ -209,7 +209,7 @@ class Run:
     arrays: dict          # stage name -> array
 
 
-MAX_STRING = 1000  # characters of a run.json string (GL_RENDERER, port, command, ...)
+MAX_STRING = 4096  # characters of a run.json string (GL_RENDERER, port, command, ...)
 TEXT_KEYS = {"port": "who wrote the run (free text)", "command": "the command that makes the run again"}
 GL_TEXT_KEYS = ("GL_RENDERER", "GL_VERSION", "GL_VENDOR")
 

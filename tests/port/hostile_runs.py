@@ -244,7 +244,7 @@ CASES = [
     Case("stage-name-a-dict", edit_json(lambda m: m.update(stages=[{"name": "frame"}])), "run.json",
          '"stages": expected a non-empty list of stage names'),
     Case("renderer-5000-characters", edit_json(lambda m: m["gl"].update(GL_RENDERER="x" * 5000)), "run.json",
-         '"GL_RENDERER": 5,000 characters'),
+         '"GL_RENDERER": 5,000 characters, expected the string glGetString returns of at most 4,096'),
     Case("config-not-a-table", edit_json(lambda m: m.update(config=[1, 2])), "run.json", '"config": expected'),
     # .npy stages: the header against the layout before any allocation
     Case("npy-10-to-the-12-elements", write_file(POSITION, npy_bytes((10 ** 6, 10 ** 6, 4))), POSITION,
