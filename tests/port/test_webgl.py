@@ -197,6 +197,7 @@ def test_gl_egl_control_is_exact(capsys, webgl_runs, tmp_path):
     meta = json.loads((run / "run.json").read_text())
     assert "llvmpipe" in meta["gl"]["GL_RENDERER"]
     assert meta["provenance"]["webgl"]["depth_read_back"]["texels"]["rounded"] == 0
+    assert meta["provenance"]["webgl"]["refused_requests"] == []     # the page asked for nothing else
     assert compare(capsys, run, "exact", tmp_path) == (0, [])
 
 

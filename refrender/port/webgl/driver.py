@@ -142,7 +142,8 @@ def read_back(cfg, size: int, frame: int, yaw: float, pitch: float, names, angle
               browser: str | None = None, shaders=None, timeout: float = DEFAULT_TIMEOUT, advance=None):
     """What the page POSTs for the stages `names`: (gl info, {name: 1-D array}, the browser's
     path, its version). Depth stages are the floats texelFetch returned; the calibration's
-    two entries come with them (port.js)."""
+    two entries come with them (port.js). The gl info's "refused_requests" lists what the page
+    asked for beyond the served files (refused: aborted, or 404 on the origin)."""
     advance = advance or (lambda note="": None)
     if angle not in ANGLE_FLAGS:
         raise UserError(f"--angle {angle}: expected one of {', '.join(ANGLE_BACKENDS)}")
@@ -157,12 +158,13 @@ def read_back(cfg, size: int, frame: int, yaw: float, pitch: float, names, angle
     size = int(size)
     files = _files(cfg, frame, yaw, pitch, texts)
     advance("inputs")
-    state = {"result": None, "error": None}
+    state = {"result": None, "error": None, "refused": []}
 
     def handle(route):
         request = route.request
         parts = urlsplit(request.url)
         if f"{parts.scheme}://{parts.netloc}" != ORIGIN:
+            state["refused"].append(request.url[:200])
             return route.abort("blockedbyclient")
         if request.method == "POST" and parts.path in ("/result", "/error"):
             body = request.post_data_buffer or b""
@@ -174,6 +176,7 @@ def read_back(cfg, size: int, frame: int, yaw: float, pitch: float, names, angle
         if request.method == "GET" and parts.path in files:
             body, kind = files[parts.path]
             return route.fulfill(status=200, body=body, content_type=kind)
+        state["refused"].append(request.url[:200])
         return route.fulfill(status=404, body=b"not found", content_type="text/plain")
 
     console = []
@@ -218,6 +221,7 @@ def read_back(cfg, size: int, frame: int, yaw: float, pitch: float, names, angle
                          lambda m: f"{where(m.group(1))}:{m.group(2)}: error:", state["error"])
         raise UserError(f"the WebGL2 port failed in {os.path.basename(path)} (ANGLE {angle}): {message}")
     info, raw = _unpack(state["result"])
+    info["refused_requests"] = state["refused"]
     return info, raw, path, version
 
 
@@ -248,5 +252,6 @@ def webgl_stages(cfg, size: int, frame: int, yaw: float, pitch: float, select, a
     twin = SimpleNamespace(renderer=info["GL_RENDERER"], version=info["GL_VERSION"], vendor=info.get("GL_VENDOR"),
                            subpixel_bits=info.get("GL_SUBPIXEL_BITS"))
     notes = {"browser": path, "browser_version": version, "angle": angle, "flags": ANGLE_FLAGS[angle],
+             "refused_requests": info["refused_requests"],
              "depth_read_back": {"texels": depth_notes, "calibrated_k": 0 if cal_k is None else int(len(cal_k))}}
     return arrays, twin, notes
