@@ -25,7 +25,9 @@ frame * timeStep, whatever --fps says: --fps only sets the playback speed.
 Nothing is left half-written: a file is written under a temporary name and
 renamed; a folder is written as a temporary sibling and renamed when every frame
 is in it, replacing an existing folder as a whole (one that holds only
-frame_*.png files; any other folder is refused). An animated file holds every
+frame_*.png files; any other folder is refused). What a killed run leaves (a
+hidden .OUT.PID-HOST.RANDOM.tmp) the next run into OUT removes, once that process
+is gone. An animated file holds every
 frame until it is written, so frames x size^2 is at most {ANIMATION_PIXELS:,}
 pixels; a folder has no such limit. The last frame is at most {MAX_FRAME:,}
 (less for large particle counts: the error says how far).

@@ -22,7 +22,10 @@ whose folder holds the same provenance (refrender version and sources, library
 versions, config, size, frame, camera, stages) and files that still hash to what it
 recorded; the others are rendered again. A failed item is reported with its error
 and the others go on; the exit status is then 1. Each item's folder is written
-whole or not at all, so an interrupted sweep resumes where it stopped.
+whole or not at all, so an interrupted sweep resumes where it stopped, even one
+interrupted before it wrote its index: a folder of item folders is taken as a
+sweep's. What a killed run leaves in DIR (hidden .ITEM.PID-HOST.RANDOM.tmp folders)
+the next run removes, once that process is gone.
 """
 
 EPILOG = """\

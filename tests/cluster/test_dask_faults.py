@@ -1,6 +1,7 @@
 """A worker lost at any moment ends in the same bytes or one clear line, in bounded time
 (docs/distributed.md, "Faults"): while the workers are warmed, while a LocalCluster starts,
-and with no worker left at all. (A worker killed mid-task: test_dask_animate.py.)"""
+while it stops, and with no worker left at all. (A worker killed mid-task:
+test_dask_animate.py.)"""
 
 import os
 import signal
@@ -111,3 +112,23 @@ def test_no_worker_left_is_one_line_after_the_bound(monkeypatch):
     with pytest.raises(executor.NoWorkers, match=r"^--dask tcp://scheduler:8786: the cluster has had no worker "
                                                  r"for 0.2 s \(they died or left\)"):
         ex._collect("job", pending)
+
+
+def test_a_worker_killed_while_the_cluster_stops(tmp_path, monkeypatch):
+    """`--dask local:2` whose worker is killed just before the cluster is stopped: the frames are
+    written by then, the stop is bounded (CLOSE_TIMEOUT_S) and the command ends with them whole."""
+    import refrender.distributed.executor as executor
+
+    real_close = executor.DaskExecutor.close
+
+    def close_after_a_kill(self):
+        pids = self.client.run(os.getpid)
+        os.kill(pids[sorted(pids)[0]], signal.SIGKILL)
+        real_close(self)
+
+    args = ["animate", "-q", "--frames", "4", "--size", "16"]
+    assert main([*args, "-o", str(tmp_path / "serial")]) == 0
+    monkeypatch.setattr(executor.DaskExecutor, "close", close_after_a_kill)
+    assert main([*args, "--dask", "local:2", "-o", str(tmp_path / "dask")]) == 0
+    same_folders(tmp_path / "serial", tmp_path / "dask")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dask", "serial"]
