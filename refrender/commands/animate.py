@@ -17,14 +17,17 @@ DESCRIPTION = f"""\
 Render frames 0..N-1 (or from --start) of the skybox and write them as one
 animated file, chosen by the output's extension: .gif, .png or .apng (APNG),
 .webp (lossless), or a folder (a name without extension, or any name ending in
-'/') of frame_00000.png ... The static G-buffer is rendered once; each frame
+'/') of frame_00000.png ..., all RGB: what a window shows (the framebuffer's
+alpha is not opacity). The static G-buffer is rendered once; each frame
 redraws the lighting pass and the moving objects. Simulated time is
 frame * timeStep, whatever --fps says: --fps only sets the playback speed.
 
 Nothing is left half-written: a file is written under a temporary name and
 renamed; a folder is written as a temporary sibling and renamed when every frame
 is in it, replacing an existing folder as a whole (one that holds only
-frame_*.png files; any other folder is refused). An animated file holds every
+frame_*.png files; any other folder is refused). What a killed run leaves (a
+hidden .OUT.PID-HOST.RANDOM.tmp) the next run into OUT removes, once that process
+is gone. An animated file holds every
 frame until it is written, so frames x size^2 is at most {ANIMATION_PIXELS:,}
 pixels; a folder has no such limit. The last frame is at most {MAX_FRAME:,}
 (less for large particle counts: the error says how far).
@@ -122,17 +125,18 @@ def _render(args, cfg, bar, helper, keep, png=False) -> int:
 
 def _rgb(image):
     """A frame as the animated file takes it (RGB, 3 bytes a pixel: the RGBA array is not kept)."""
-    import numpy as np
     from PIL import Image
 
-    return Image.fromarray(np.ascontiguousarray(image[..., :3]))
+    from refrender.scene.output import window_image
+
+    return Image.fromarray(window_image(image))
 
 
 def _save_frame(folder, index: int, image) -> None:
-    from refrender.scene.output import save_bytes, save_png
+    from refrender.scene.output import save_bytes, save_png, window_image
 
     path = folder / f"frame_{index:05d}.png"
-    save_bytes(path, image) if isinstance(image, bytes) else save_png(path, image)
+    save_bytes(path, image) if isinstance(image, bytes) else save_png(path, window_image(image))
 
 
 def _save_file(path, fmt, images, fps) -> None:

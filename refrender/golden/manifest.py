@@ -17,7 +17,7 @@ process touched, so parallel pytest workers (xdist) never lose each other's upda
 from __future__ import annotations
 
 import contextlib
-import fcntl
+import errno
 import hashlib
 import json
 import os
@@ -29,6 +29,15 @@ from importlib import metadata
 from pathlib import Path
 
 from refrender.errors import UserError
+
+try:  # POSIX: flock. Windows has no fcntl: msvcrt's lock on the lock file's first byte
+    import fcntl
+except ImportError:
+    fcntl = None
+try:
+    import msvcrt
+except ImportError:
+    msvcrt = None
 
 MANIFEST_FORMAT = 1
 NUMBER = r"\s*-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?"
@@ -53,6 +62,46 @@ def parse_manifest(text: str, where) -> dict:
     if data.get("format") != MANIFEST_FORMAT:
         raise UserError(f"{where}: keyword 'format' is {data.get('format')!r}, expected {MANIFEST_FORMAT}")
     return data["cases"]
+
+
+SHA256 = re.compile(r"[0-9a-f]{64}")
+
+
+def _record_problem(record, what: str) -> str | None:
+    if not isinstance(record, dict):
+        return f"{what} is {json.dumps(record)[:40]}, expected an object with sha256, shape and dtype"
+    if not isinstance(record.get("sha256"), str) or not SHA256.fullmatch(record["sha256"]):
+        return f"{what}'s sha256 is {json.dumps(record.get('sha256'))[:80]}, expected 64 hex digits"
+    shape = record.get("shape")
+    if not isinstance(shape, list) or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0
+                                              for n in shape):
+        return f"{what}'s shape is {json.dumps(shape)[:40]}, expected a list of sizes"
+    if not isinstance(record.get("dtype"), str):
+        return f"{what}'s dtype is {json.dumps(record.get('dtype'))[:40]}, expected a numpy dtype name"
+    return None
+
+
+def entry_problem(entry) -> str | None:
+    """What is wrong with one case's manifest entry (module doc), else None: a hand edit or a
+    merge can leave one that no check could read."""
+    if not isinstance(entry, dict):
+        return f"the entry is {json.dumps(entry)[:40]}, expected an object"
+    if "image" in entry:
+        problem = _record_problem(entry["image"], "its image")
+        if problem:
+            return problem
+    arrays = entry.get("arrays", {})
+    if not isinstance(arrays, dict):
+        return f"its arrays are {json.dumps(arrays)[:40]}, expected an object name -> record"
+    for name, record in arrays.items():
+        problem = _record_problem(record, f"its array {name!r}")
+        if problem:
+            return problem
+    if "image" not in entry and not arrays:
+        return "it has neither an image nor arrays"
+    if not isinstance(entry.get("params", {}), dict):
+        return "its params are not an object"
+    return None
 
 
 def entry_hashes(entry: dict | None) -> tuple:
@@ -104,11 +153,11 @@ class Manifest:
         key = hashlib.sha256(str(self.path.resolve()).encode()).hexdigest()[:16]
         lock_path = Path(tempfile.gettempdir()) / f"refrender-golden-manifest-{key}.lock"
         with open(lock_path, "w") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)
+            _lock(lock)
             try:
                 yield
             finally:
-                fcntl.flock(lock, fcntl.LOCK_UN)
+                _unlock(lock)
 
     def _write(self, cases: dict) -> None:
         text = json.dumps({"format": MANIFEST_FORMAT, "cases": cases}, indent=1, sort_keys=True)
@@ -117,6 +166,31 @@ class Manifest:
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         tmp.write_text(text + "\n", encoding="utf-8")
         os.replace(tmp, self.path)
+
+
+def _lock(file) -> None:
+    """Wait for the exclusive lock of an open file (another process's lock holds it off)."""
+    if fcntl is not None:
+        fcntl.flock(file, fcntl.LOCK_EX)
+        return
+    if msvcrt is None:
+        raise RuntimeError("cannot lock the golden manifest: this platform has neither fcntl nor msvcrt")
+    while True:  # LK_LOCK tries for about 10 s, then gives up with EDEADLK: wait on, as flock does
+        try:
+            file.seek(0)
+            msvcrt.locking(file.fileno(), msvcrt.LK_LOCK, 1)
+            return
+        except OSError as exc:
+            if exc.errno != errno.EDEADLK:
+                raise
+
+
+def _unlock(file) -> None:
+    if fcntl is not None:
+        fcntl.flock(file, fcntl.LOCK_UN)
+    else:
+        file.seek(0)
+        msvcrt.locking(file.fileno(), msvcrt.LK_UNLCK, 1)
 
 
 def _version(package: str) -> str | None:
