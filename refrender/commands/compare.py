@@ -102,7 +102,7 @@ def run(args) -> int:
     from refrender.errors import UserError, shown_path
     from refrender.inputfiles import for_terminal
     from refrender.port.compare import compare_run, reproduce_commands, stage_work
-    from refrender.port.layout import read_run
+    from refrender.port.layout import read_run, stages
     from refrender.port.profiles import load_profile
     from refrender.progress import Progress
 
@@ -114,7 +114,9 @@ def run(args) -> int:
     args.folder = args.folder[0]
     select = _selection(args, args.folder)
     run_folder = read_run(args.folder, select)
-    with Progress(stage_work(select, profile), "compare", enabled=False if args.quiet else None) as bar:
+    work = stage_work(select, profile, run_folder.meta["gl"].get("GL_SUBPIXEL_BITS"),
+                      all(s.name in run_folder.arrays for s in stages() if s.is_face))
+    with Progress(work, "compare", enabled=False if args.quiet else None) as bar:
         outcome = compare_run(run_folder, profile, select, advance=lambda note="": bar.advance(note=note))
     outcome.commands = reproduce_commands(run_folder, args.profile, args.report,
                                           args.stages.split(",") if args.stages else None)

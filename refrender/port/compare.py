@@ -82,8 +82,21 @@ def reproduce_commands(run, profile_spec: str, report: str | None, stage_pattern
     return {"port": run.meta.get("command"), "compare": shlex.join(compare)}
 
 
-def stage_work(select, profile) -> int:
-    """How many progress steps compare_run makes (for refrender.progress.Progress)."""
+def stage_work(select, profile, port_subpixel_bits=None, port_gbuffer=True) -> int:
+    """How many progress steps compare_run makes (for refrender.progress.Progress): one per
+    pass that refrender renders (variants.candidates says which)."""
+    faces = any(s.is_face for s in select)
     images = sum(1 for s in select if not s.is_face)
-    renders = 1 + (4 + (4 if images else 0) if profile.raster else 0)
-    return renders * (1 + images)
+    animated = sum(1 for s in select if s.objects)
+    steps = 1 + images                                     # refrender's own stages
+    if not profile.raster:
+        return steps
+    bits = port_subpixel_bits
+    renders = len(variants.sample_points(profile.snap_shift(bits), variants.snap_distance(profile, bits),
+                                         profile.grid)) + 2    # sample points, grown and shrunk coverage
+    steps += renders * (int(faces) + (1 + images if images else 0))
+    steps += int(faces)                                    # sand and rocks apart (depth ties)
+    if images:
+        steps += 4 * animated if profile.texel_radius else 0
+        steps += (1 + images) * (4 + int(port_gbuffer))    # texel borders, the port's G-buffer
+    return steps

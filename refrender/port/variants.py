@@ -1,32 +1,32 @@
 """The values a conformant GPU may legitimately produce where refrender's own value is not
-the only one: refrender renders displaced by the rasterization freedoms GL leaves
-(docs/porting.md, "The gpu profile").
+the only one: refrender renders the stages again under the freedoms GL leaves
+(docs/porting.md, "The envelope"), and each render is a candidate.
 
-- Vertex snapping. A GL implementation snaps window coordinates to 2^-b of a pixel
-  (b = GL_SUBPIXEL_BITS); refrender, as llvmpipe, to 2^-8. Two snapped copies of a vertex
-  differ by at most s = 2^-(b+1) + 2^-9 per axis, so an edge moves by at most
-  s (|n_x| + |n_y|) <= 2 s max(|n_x|, |n_y|) along its normal n, and the value at a pixel
-  centre by at most 2 s max(|dv/dx|, |dv/dy|). The four renders with all geometry moved by
-  +-2s along x and along y (passes.clip_shift) therefore contain, per pixel, both sides of
-  every edge that passes within the snapping distance of the centre, with their depth test
-  (dEQP's verifyTriangleGroupRasterization: such a pixel may be covered or not) and the
-  interpolated values over that range (verifyTriangleGroupInterpolation's value range).
-- NEAREST cube-map texel selection. The final pass and the animated objects read the
-  G-buffer with NEAREST; where the lookup falls within 2^-uvw_bits texel of a texel border,
-  the neighbouring texel is as valid. Those pixels may take the value computed from the
-  G-buffer shifted by one texel towards that border.
+- Sample points. Two snapped copies of a vertex (the port's grid, 2^-GL_SUBPIXEL_BITS, and
+  refrender's, 2^-8) differ by at most s = 2^-(b+1) + 2^-9 per axis, delta = s sqrt 2 in
+  all, so a port's value at a pixel centre is refrender's surface at a point within delta of
+  it. sample_points covers that disc with a grid (passes.clip_shift moves the geometry).
+- Coverage. Every triangle grown and shrunk by delta (raster.State.coverage_offset): a
+  centre within delta of an edge may be covered or not (dEQP's COVERAGE_PARTIAL).
+- Depth ties: the sand and the rocks drawn alone, where their depths are within reach.
+- Texture footprints (refrender.port.footprint): the sand's uv box; the animated objects'
+  textures replaced by their texels' minima and maxima.
+- The port's own G-buffer: the window stages rendered over it (when the run has all 24
+  G-buffer stages), so each window stage is judged on its own pass.
+- NEAREST cube-map texel selection: where the final pass's lookup falls within
+  2^-uvw_bits texel of a texel border, the G-buffer shifted one texel towards it.
 
-candidates(...) -> {stage name: [(array, admit mask or None)]}: a value passes when it lies
-within the profile's tolerance of the range spanned by refrender's value and the admitted
-candidates (refrender.port.judge).
+candidates(...) -> {stage name: [Candidate]}: a value passes when it lies within the
+profile's tolerance of the range spanned by refrender's value and the candidates
+(refrender.port.judge).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
-
-from dataclasses import dataclass
 
 from refrender.port import footprint, layout
 from refrender.port.run import reference_image, reference_stages
@@ -196,22 +196,15 @@ def candidates(scene, size, frame, yaw, pitch, select, profile, port_subpixel_bi
         for stage in faces:
             out[stage.name].append(Candidate(np.ascontiguousarray(arrays[stage.attachment][stage.face]), why))
 
-    for offset in snap_offsets(shift, snap, profile.grid, size):
+    displaced = ([("shift", {"clip_offset": offset}) for offset in snap_offsets(shift, snap, profile.grid, size)]
+                 + [("coverage", {"coverage_offset": grow}) for grow in (snap, -snap)])
+    for why, how in displaced:
         if faces:
-            add_faces(passes.gbuffer_pass(scene, size, clip_offset=offset)[0], "shift")
+            add_faces(passes.gbuffer_pass(scene, size, **how)[0], why)
             advance("static pass")
         if images:
-            g = passes.gbuffer_pass(scene, size, clip_offset=offset)[0] if port_g is None else port_g
-            add(reference_stages(scene, size, frame, yaw, pitch, images, g=g, clip_offset=offset,
-                                 advance=advance), "shift")
-    for grow in (snap, -snap):
-        if faces:
-            add_faces(passes.gbuffer_pass(scene, size, coverage_offset=grow)[0], "coverage")
-            advance("static pass")
-        if images:
-            g = passes.gbuffer_pass(scene, size, coverage_offset=grow)[0] if port_g is None else port_g
-            add(reference_stages(scene, size, frame, yaw, pitch, images, g=g, coverage_offset=grow,
-                                 advance=advance), "coverage")
+            g = passes.gbuffer_pass(scene, size, **how)[0] if port_g is None else port_g
+            add(reference_stages(scene, size, frame, yaw, pitch, images, g=g, advance=advance, **how), why)
     if faces:
         _depth_ties(scene, size, faces, out, advance)
     colours = [s for s in faces if s.attachment == "color"]

@@ -111,11 +111,13 @@ def test_every_shipped_profile_gives_its_reasons():
     assert shipped_profiles() == ["exact", "gpu"]
     for name in shipped_profiles():
         p = load_profile(name)
-        assert set(p.reasons) == {"unorm8", "float32", "depth24", "raster", "verdict"}
+        assert set(p.reasons) == {"unorm8", "float32", "depth24", "raster", "verdict", "bias"}
     exact, gpu = load_profile("exact"), load_profile("gpu")
     assert (exact.unorm8, exact.ulps, exact.depth24, exact.raster, exact.max_failing) == (0, 0, 0, False, 0)
     assert (gpu.unorm8, gpu.ulps, gpu.depth24, gpu.raster, gpu.max_failing) == (2, 8, 4, True, 0)
     assert gpu.snap_shift(8) == 2 * (2 ** -9 + 2 ** -9) and gpu.snap_shift() == 2 * (2 ** -5 + 2 ** -9)
+    assert (gpu.grid, gpu.texel_radius, gpu.partial_per_size, gpu.bias_mean, gpu.bias_values) == (2, 2, 1.0, 1.0, 100)
+    assert (exact.partial_per_size, exact.bias_values) == (0.0, 0)
 
 
 def test_the_summary_json_beside_the_report(capsys, reference_run, tmp_path):

@@ -231,10 +231,23 @@ def test_swiftshader_run_is_deterministic(webgl_runs, chromium):
         assert np.array_equal(again[stage.name], first.arrays[stage.name]), stage.name
 
 
-@pytest.mark.xfail(strict=False, reason="the gpu judge is being rebuilt so that a conformant GPU such as "
-                   "SwiftShader (4 sub-pixel bits, its own LINEAR weights) passes it; until then it may not")
-def test_swiftshader_passes_gpu(capsys, webgl_runs, tmp_path):
-    assert compare(capsys, webgl_runs("swiftshader"), "gpu", tmp_path) == (0, [])
+SWIFTSHADER_CASES = [(48, tuple(VIEW)), (48, tuple(SECOND_VIEW)), (80, tuple(VIEW)), (80, tuple(SECOND_VIEW)),
+                     (256, tuple(VIEW)), (256, tuple(SECOND_VIEW))]
+
+
+@pytest.mark.parametrize("size, view", SWIFTSHADER_CASES, ids=lambda v: str(v) if isinstance(v, int) else
+                         "frame" + v[1])
+def test_swiftshader_passes_gpu(capsys, webgl_runs, tmp_path, size, view):
+    """A correct port on a conformant GL that is not Mesa (SwiftShader: 4 sub-pixel bits, plane
+    equations from snapped vertices, float LINEAR weights, float blending, no DEPTH24) passes
+    the gpu profile at every size, and is far from identical to refrender (so the test means
+    something): its G-buffer colour faces differ from refrender's in a fifth of the texels or more."""
+    run = webgl_runs("swiftshader", size, view)
+    rc, failing = compare(capsys, run, "gpu", tmp_path)
+    summary = json.loads((tmp_path / "gpu.json").read_text())
+    assert (rc, failing) == (0, []), failing
+    colour = [s for s in summary["stages"] if s["name"].endswith("/color") and s["name"] != "gbuffer/posy/color"]
+    assert max(s["identical_share"] for s in colour) < 0.8
 
 
 def test_wrong_webgl_port_fails_exact_and_gpu(capsys, webgl_runs, tmp_path_factory, tmp_path):
@@ -251,6 +264,9 @@ def test_wrong_webgl_port_fails_exact_and_gpu(capsys, webgl_runs, tmp_path_facto
     for profile in ("exact", "gpu"):
         rc, failing = compare(capsys, run, profile, tmp_path)
         assert rc == 1 and sorted(failing) == sorted(FOG_STAGES), (profile, failing)
+    # and on SwiftShader, whose envelope is the loosest (4 bits): the same stages fail gpu
+    rc, failing = compare(capsys, webgl_runs("swiftshader", shaders=shaders), "gpu", tmp_path)
+    assert rc == 1 and sorted(failing) == sorted(FOG_STAGES), failing
 
 
 def test_errors_are_one_line(capsys, chromium, tmp_path):
