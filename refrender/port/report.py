@@ -128,6 +128,7 @@ def _failures_html(result, ref, port, profile) -> str:
     if not len(hits):
         return ""
     bound = np.broadcast_to(tolerance(stage, ref, profile), ref.shape[:2] + (1,))
+    ranges = {(f["row"], f["x"]): (f["low"], f["high"]) for f in result.figures.get("failures", ())}
     rows = []
     for row, x in hits[:LISTED]:
         r, p = ref[row, x], port[row, x]
@@ -139,13 +140,18 @@ def _failures_html(result, ref, port, profile) -> str:
             allowed = f"{float(bound[row, x, 0]):.3g} ({profile.ulps} ulp of {float(magnitude):.6g})"
         else:
             diff, allowed = " ".join(str(int(v)) for v in d), str(int(bound[row, x, 0]))
+        low, high = ranges.get((int(row), int(x)), (None, None))
+        span = "" if low is None else " ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in zip(low, high))
         rows.append(f"<tr><td>{esc(stage.where(int(x), int(row), size))}</td><td>{esc(_value(stage, r))}</td>"
-                    f"<td>{esc(_value(stage, p))}</td><td>{esc(diff)}</td><td>{esc(allowed)}</td></tr>")
+                    f"<td>{esc(_value(stage, p))}</td><td>{esc(diff)}</td><td>{esc(allowed)}</td>"
+                    f"<td>{esc(span)}</td></tr>")
     more = f"the first {LISTED} of {len(hits)}" if len(hits) > LISTED else f"all {len(hits)}"
     return (f"<details class=failures open><summary>failing values: {more}</summary><table class=failures>"
-            "<tr><th>where</th><th>refrender</th><th>port</th><th>|difference|</th><th>tolerance</th></tr>"
+            "<tr><th>where</th><th>refrender</th><th>port</th><th>|difference|</th><th>tolerance</th>"
+            "<th>allowed range</th></tr>"
             + "".join(rows) + "</table><p class=note>tolerance: the profile's bound per channel around "
-            "refrender's value; the raster rule's wider range is not in the judge's figures.</p></details>")
+            "refrender's value; allowed range: per channel, the envelope with the tolerance "
+            "(docs/porting.md, \"The envelope\"), for the first values the judge lists.</p></details>")
 
 
 def _rings(result) -> tuple[str, str]:

@@ -3,7 +3,10 @@ a triangle grown (d > 0) or shrunk (d < 0) by |d| pixel along every edge's norma
 
 The expected coverage is plane geometry in float64, independent of the rasterizer: the
 snapped vertices (RNE of (x_w - 0.5) * 256, as GL's rule), and a pixel centre is covered
-when its signed distance to each edge's line (positive inside) is at least -d. Centres
+when its signed distance to each edge's line (positive inside) is at least -d and, for
+d > 0, it lies in the snapped bounding box grown by d (so the grown triangle is the mitred
+offset triangle with its spikes cut: it still holds every point within d of the triangle,
+which is what the port judge needs, and a sliver does not grow without bound). Centres
 within 1/256 pixel of that boundary are left out (the rule rounds the moved edge up to the
 next 1/65536 of a sub-pixel step), and so are centres on an edge for d = 0 (the fill rule)."""
 
@@ -18,7 +21,8 @@ SIZE = 24
 
 
 def expected(tri_window, d):
-    """(covered, decided) bool (SIZE, SIZE) arrays, row = window y."""
+    """(covered, decided) bool (SIZE, SIZE) arrays, row = window y. (Exact ties of the box
+    test fall on 1/256 multiples, which the random vertices do not hit.)"""
     snapped = np.rint((np.asarray(tri_window, np.float64) - 0.5) * 256.0) / 256.0 + 0.5
     a, b, c = snapped
     area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
@@ -32,6 +36,10 @@ def expected(tri_window, d):
     dist = np.stack(dist)
     covered = (dist >= -d).all(axis=0)
     decided = (np.abs(dist + d) > 1.0 / 256.0).all(axis=0)
+    if d > 0:
+        g = np.ceil(256.0 * d) / 256.0
+        lo, hi = np.minimum(np.minimum(a, b), c) - g, np.maximum(np.maximum(a, b), c) + g
+        covered &= (xs >= lo[0]) & (xs <= hi[0]) & (ys >= lo[1]) & (ys <= hi[1])
     return covered, decided
 
 
