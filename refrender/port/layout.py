@@ -275,7 +275,7 @@ def read_meta(folder) -> tuple[dict, object]:
     try:
         meta = load_json(path, "a port run's run.json (docs/porting.md)", "run.json", within=folder)
     except InputError as exc:
-        if exc.reason == "missing":
+        if exc.code == "missing":
             raise UserError(f"{shown_path(path)}: missing; a port run folder starts with run.json "
                             "(docs/porting.md)") from None
         raise
@@ -314,12 +314,9 @@ def listed_stages(meta: dict, path) -> list | None:
     listed = meta.get("stages")
     if listed is None:
         return None
-    if not isinstance(listed, list) or not listed or len(listed) > len(STAGES):
-        bad = listed
-    else:
-        bad = [n for n in listed if not isinstance(n, str) or n not in STAGES] \
-            or (listed if len(set(listed)) < len(listed) else None)
-    if bad:
+    unknown = [n for n in listed if not isinstance(n, str) or n not in STAGES] if isinstance(listed, list) else None
+    if not isinstance(listed, list) or not listed or unknown or len(set(listed)) < len(listed):
+        bad = unknown or listed
         raise UserError(f"{path}: \"stages\": expected a non-empty list of stage names (docs/porting.md), "
                         f"each once, got {_shown_json(bad)}")
     return [s for s in stages() if s.name in listed]
