@@ -51,6 +51,7 @@ RUN = {"python", "sh", "bash"}
 SHELL = {"sh", "bash"}
 TEST_FUNCTION = re.compile(r"^def test_\w*\(", re.M)
 NEEDS_OPENGL = re.compile(r"^\s*refrender port run\b", re.M)
+SHELL_TIMEOUT = 900  # s: a cold numba cache compiles the pipeline first (minutes on 2 busy cores)
 
 
 @dataclass
@@ -153,9 +154,10 @@ def run_shell(snippet: Snippet, workdir: Path) -> str | None:
     try:
         done = subprocess.run(["bash", "-xeuo", "pipefail", "-c", snippet.code], cwd=workdir, env=shell_env(),
                               stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                              text=True, timeout=600)
+                              text=True, timeout=SHELL_TIMEOUT)
     except subprocess.TimeoutExpired:
-        return f"{snippet.where}: still running after 600 s (mark it: <!-- snippet: skip (why) -->)"
+        return (f"{snippet.where}: still running after {SHELL_TIMEOUT} s (make it smaller, or mark it: "
+                "<!-- snippet: skip (why) -->)")
     if done.returncode == 0:
         return None
     tail = "\n".join(done.stdout.splitlines()[-30:])
