@@ -14,7 +14,7 @@ With --rss, the process's resident memory instead (Linux, /proc/self/statm) unde
 of sizes through App.handle, `--repeat` times: rss_mib_start after the scene is built,
 rss_mib_warm after one request at the largest size served, then per request the size, its
 status, the RSS and the cache's MiB, and the peaks. The cache holds at most --cache-mib of
-G-buffers; malloc is set up as `refrender serve` sets it (server.return_freed_blocks).
+G-buffers.
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def rss_sweep(app, sizes: list[int], repeat: int) -> dict:
 def main() -> None:
     from refrender.scene.config import load_config   # first: refrender points numba at its cache (jitcache)
     from refrender.web.app import CACHE_MIB, App, png
-    from refrender.web.server import make_server, return_freed_blocks
+    from refrender.web.server import make_server
 
     import numba
 
@@ -77,7 +77,6 @@ def main() -> None:
     args = ap.parse_args()
     sizes = [int(s) for s in (args.sizes or ("128,192,256,320,384,448,512,576,640,704,768,800" if args.rss
                                               else "256,512,800")).split(",")]
-    return_freed_blocks()   # as refrender serve does
     app = App(load_config(args.config), cache_bytes=args.cache_mib << 20)
     if args.rss:
         print(json.dumps(rss_sweep(app, sizes, args.repeat)))

@@ -27,7 +27,6 @@ one request at a time), hardened as a local development server should be (docs/e
 
 from __future__ import annotations
 
-import ctypes
 import ipaddress
 import json
 import re
@@ -49,21 +48,6 @@ MAX_CONNECTIONS = 32
 DISCARD_MAX = 64 * 1024   # bytes of a body read and dropped for a request that takes none
 IDLE, HEADER, BODY, BUSY = "idle", "header", "body", "busy"   # a connection's states
 PORT = re.compile(r"[0-9]{1,5}")
-MMAP_THRESHOLD = 1 << 20   # bytes: blocks this large come from mmap, so freeing them returns the memory
-M_MMAP_THRESHOLD = -3      # glibc's mallopt parameter (malloc.h)
-
-
-def return_freed_blocks() -> bool:
-    """Have glibc's malloc serve every block of MMAP_THRESHOLD bytes or more by mmap, for the
-    process's life, so that an evicted G-buffer's memory goes back to the system. By default
-    glibc raises that threshold to the size of each large block freed (up to 32 MiB); the
-    G-buffer's arrays then stay in the heap, fragmented, and RSS crept past the cache's budget
-    (471 to 538 MiB over five sweeps, against 463 MiB steady with it). False where the C
-    library has no mallopt (not glibc)."""
-    try:
-        return bool(ctypes.CDLL(None).mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD))
-    except (OSError, AttributeError, TypeError):   # TypeError: Windows' CDLL takes no None
-        return False
 
 
 def is_loopback(host: str) -> bool:
@@ -92,8 +76,8 @@ def host_key(value: str) -> tuple[str, int] | None:
         if end < 0 or not isinstance(_ip(name), ipaddress.IPv6Address):
             return None
     else:
-        name, _, port = value.partition(":")
-        rest = ":" + port if _ else ""
+        name, colon, port = value.partition(":")
+        rest = colon + port
         if not name or not all(c.isascii() and (c.isalnum() or c in "-.") for c in name):
             return None
     if rest and not (rest.startswith(":") and PORT.fullmatch(rest[1:])):
@@ -413,7 +397,6 @@ def same_origin(headers, host: str) -> str | None:
 
 
 def serve(app: App, host: str, port: int) -> None:
-    return_freed_blocks()
     server = make_server(app, host, port, log=sys.stderr)
     print(f"refrender serve: http://{literal(host)}:{server.server_address[1]}/ (Ctrl-C to stop)", flush=True)
     try:
