@@ -39,7 +39,10 @@ from refrender.scene.config import BY_NAME
 from refrender.scene.output import png_bytes
 
 STATIC = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js", "text/javascript; charset=utf-8"),
-          "/style.css": ("style.css", "text/css; charset=utf-8")}
+          "/style.css": ("style.css", "text/css; charset=utf-8"),
+          "/validate": ("validate.html", "text/html; charset=utf-8"),      # refrender.web.validate's page
+          "/validate.js": ("validate.js", "text/javascript; charset=utf-8"),
+          "/validate.css": ("validate.css", "text/css; charset=utf-8")}
 MAX_SIZE = BY_NAME["winSize"].hi
 CACHE_MIB = 256   # the default budget of App.cache (refrender serve --cache-mib)
 INTEGER = re.compile(r"-?[0-9]{1,20}")                                # [0-9]: ASCII digits only
@@ -171,6 +174,15 @@ class App:
         self.default_size = min(cfg.winSize, 256, self.max_size)
         self.post_routes: dict[str, PostRoute] = {}
         self.lock = threading.Lock()   # one render at a time: the scene's caches are not shared safely
+        self.get_prefixes: dict[str, Callable[[str, str], tuple[int, str, bytes]]] = {}
+        from refrender.web import validate
+
+        validate.install(self)   # /validate's routes (refrender.web.validate)
+
+    def add_get_prefix(self, prefix: str, handler) -> None:
+        """Serve GET (and HEAD) of every path under `prefix` by handler(path, query), outside the
+        render lock (the handler keeps its own); HttpError and UserError become 4xx JSON."""
+        self.get_prefixes[prefix] = handler
 
     def add_post_route(self, path: str, max_body: int, handler) -> None:
         """Serve POST `path` (PostRoute): a body of at most `max_body` bytes, handler(query, body)."""
@@ -196,6 +208,9 @@ class App:
             if url.path in STATIC:
                 name, kind = STATIC[url.path]
                 return 200, kind, resources.files(__package__).joinpath("static", name).read_bytes()
+            for prefix, handler in self.get_prefixes.items():
+                if url.path.startswith(prefix):
+                    return handler(url.path, url.query)
             if url.path not in ROUTE_PARAMS:
                 raise HttpError(404, f"{url.path[:200]}: no such page (try / or /api/info)")
             params = self._params(url.path, url.query)
@@ -211,12 +226,13 @@ class App:
         except Exception as exc:  # noqa: BLE001 (the server stays up; the reason goes back in one line)
             return 500, "application/json", _error(f"internal error: {type(exc).__name__}: {one_line(str(exc))}")
 
-    def _params(self, route: str, query: str) -> dict:
+    def _params(self, route: str, query: str, allowed: tuple | None = None) -> dict:
+        """The parameters of `query` (those of ROUTE_PARAMS[route], or `allowed`), parsed and checked."""
         try:
             raw = parse_qs(query, keep_blank_values=True, strict_parsing=bool(query), max_num_fields=20)
         except ValueError as exc:
             raise HttpError(400, f"query {query[:100]!r}: malformed ({exc})") from None
-        allowed = ROUTE_PARAMS[route]
+        allowed = ROUTE_PARAMS[route] if allowed is None else allowed
         out = {}
         for name, values in raw.items():
             if name not in allowed:
