@@ -94,6 +94,29 @@ def test_only_loopback_by_default():
     assert is_loopback("127.0.0.1") and is_loopback("::1") and not is_loopback("0.0.0.0")
 
 
+@pytest.mark.parametrize("argv, words", [
+    (["--cache-mib", "0"], "--cache-mib 0: expected 1 to"),
+    (["--port", "70000"], "--port 70000: expected 0 to 65535"),
+    (["--max-size", "0"], "--max-size 0: expected 1 to"),
+])
+def test_bad_options_are_one_line_and_status_2(argv, words, capsys):
+    from refrender.cli import main
+
+    assert main(["serve"] + argv) == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count("\n") == 1
+
+
+def test_the_default_cache_budget():
+    from refrender.commands.serve import add_parser
+    from refrender.web.app import CACHE_MIB
+    import argparse
+
+    sub = argparse.ArgumentParser().add_subparsers()
+    add_parser(sub)
+    assert sub.choices["serve"].parse_args([]).cache_mib == CACHE_MIB == 256
+
+
 def view_pixels(page):
     return screenshot_pixels(page.locator("#view").screenshot())
 
