@@ -5,7 +5,7 @@ one request at a time), hardened as a local development server should be (docs/e
 - Host (RFC 9110 §7.2): a request must name this server, the bound literal host (or the
   address a bound name resolved to) and `localhost` when bound to loopback, with the port;
   another name is a DNS-rebinding page reading the server: 421. No Host, or two: 400. Bound
-  to a wildcard (0.0.0.0, ::), any IP literal with the port is accepted, never a name.
+  to a wildcard (0.0.0.0, ::), any IP literal and localhost with the port, no other name.
 - POST: Origin, when sent, must be this request's own origin (http://HOST), and
   Sec-Fetch-Site same-origin or none, else 403. Only the app's POST routes take POST.
 - Framing (RFC 9112 §6): a body is read completely, by Content-Length, before the request is
@@ -97,9 +97,9 @@ class HostCheck:
     def __init__(self, bound: str, address: str, port: int):
         self.port = port
         self.names = {key[0] for key in map(host_key, (literal(bound), literal(address))) if key}
-        if is_loopback(bound) or is_loopback(address):
+        self.any_ip = bool(_ip(address) and _ip(address).is_unspecified)   # 0.0.0.0, ::: loopback too
+        if is_loopback(bound) or is_loopback(address) or self.any_ip:
             self.names.add("localhost")
-        self.any_ip = bool(_ip(address) and _ip(address).is_unspecified)
         self.shown = f"{literal(address)}:{port}" if not self.any_ip else f"this machine's address, port {port}"
 
     def accepts(self, value: str) -> bool:

@@ -164,6 +164,24 @@ def test_the_names_of_the_server_are_answered(served):
     assert code == 200
 
 
+@pytest.mark.parametrize("bound, address, good, bad", [
+    ("127.0.0.1", "127.0.0.1", ["127.0.0.1:8000", "localhost:8000", "LOCALHOST:8000"],
+     ["127.0.0.2:8000", "127.0.0.1", "localhost:80", "[::1]:8000", "localhost.:8000", "127.0.0.1:8000:8000"]),
+    ("localhost", "127.0.0.1", ["localhost:8000", "127.0.0.1:8000"], ["evil.example:8000"]),
+    ("::1", "::1", ["[::1]:8000", "[0:0:0:0:0:0:0:1]:8000", "localhost:8000"], ["::1:8000", "[::1]", "127.0.0.1:8000"]),
+    ("192.0.2.7", "192.0.2.7", ["192.0.2.7:8000"], ["localhost:8000", "127.0.0.1:8000", "mybox.lan:8000"]),
+    ("0.0.0.0", "0.0.0.0", ["192.0.2.7:8000", "127.0.0.1:8000", "localhost:8000", "[2001:db8::1]:8000"],
+     ["mybox.lan:8000", "192.0.2.7:8001", "evil.example:8000"]),
+])
+def test_the_host_names_a_server_is_reached_by(bound, address, good, bad):
+    """RFC 9110 §7.2: Host is uri-host [":" port], the port 80 when left out; an IPv6 literal
+    in brackets (RFC 3986 §3.2.2), compared as an address; names case-insensitively."""
+    from refrender.web.server import HostCheck
+
+    check = HostCheck(bound, address, 8000)
+    assert all(check.accepts(h) for h in good) and not any(check.accepts(h) for h in bad)
+
+
 def test_a_request_without_one_host_is_400(served):
     port = port_of(served[0])
     for data in (request(port, host=False),
