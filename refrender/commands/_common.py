@@ -6,10 +6,9 @@ import math
 
 from refrender.errors import UserError
 from refrender.scene.config import BY_NAME, load_config, replace_from
+from refrender.scene.frame.camera import PITCH_MAX, YAW_MAX  # noqa: F401  (the camera's limits)
 
 MAX_SIZE = BY_NAME["winSize"].hi  # --size overrides winSize, so it has winSize's limit
-PITCH_MAX = 90.0  # straight up or down; beyond, the view would turn upside down
-YAW_MAX = 360.0  # a full turn either way
 
 
 def add_scene_options(parser, camera=True) -> None:

@@ -180,9 +180,9 @@ def _stages(spec, patterns) -> tuple:
 
 
 def _sizes(spec, value) -> list:
-    from refrender.commands._common import MAX_SIZE
+    from refrender.scene.config import BY_NAME
 
-    sizes = [_integer(spec, "sizes", v, 1, MAX_SIZE) for v in _list(spec, "sizes", value, "sizes in pixels")]
+    sizes = [_integer(spec, "sizes", v, 1, BY_NAME["winSize"].hi) for v in _list(spec, "sizes", value, "sizes in pixels")]
     return list(dict.fromkeys(sizes))
 
 
@@ -209,7 +209,7 @@ def _check_frames(spec, cfg, frames) -> None:
 
 
 def _cameras(spec, value) -> list:
-    from refrender.commands._common import PITCH_MAX, YAW_MAX
+    from refrender.scene.frame.camera import PITCH_MAX, YAW_MAX
 
     out = []
     for camera in _list(spec, "cameras", value, "{ yaw = DEG, pitch = DEG } tables"):

@@ -268,7 +268,7 @@ def read_meta(folder) -> tuple[dict, object]:
     is read at the input boundary (refrender.inputfiles: a regular file inside the folder, at
     most CAPS["run.json"] bytes, JSON of bounded depth) and every value checked as the CLI
     checks its options."""
-    from refrender.commands._common import PITCH_MAX, YAW_MAX  # the CLI's own camera limits
+    from refrender.scene.frame.camera import PITCH_MAX, YAW_MAX  # the camera's limits
     from refrender.scene.config.limits import MAX_FRAME, check_frame
 
     path = run_json_path(folder)

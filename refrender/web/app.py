@@ -252,7 +252,7 @@ class App:
         return out
 
     def _check(self, p: dict) -> None:
-        from refrender.commands._common import PITCH_MAX, YAW_MAX
+        from refrender.scene.frame.camera import PITCH_MAX, YAW_MAX
         from refrender.scene.config.limits import check_frame
 
         for name, limit in (("yaw", YAW_MAX), ("pitch", PITCH_MAX)):

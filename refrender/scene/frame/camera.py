@@ -23,6 +23,11 @@ from __future__ import annotations
 
 import math
 
+# The camera's limits, as every surface that takes a camera checks them (the CLI's --yaw and
+# --pitch, serve, sweep files, run.json): degrees.
+PITCH_MAX = 90.0  # straight up or down; beyond, the view would turn upside down
+YAW_MAX = 360.0  # a full turn either way
+
 import numpy as np
 
 # (direction, up) per cube face, GL face order +X, -X, +Y, -Y, +Z, -Z (docs/scene.md)
