@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from browser import REQUIRE, find_browser
+from browser import _unavailable, find_browser
 
 TIMEOUT = 120.0
 N = 48
@@ -50,10 +50,10 @@ def post(port, target, body=b"", headers=None, length=None, send_body=True):
     """(status, parsed JSON or bytes) of one POST on its own connection; with send_body=False
     only the headers are sent, so an answer proves the body was not waited for."""
     c = http.client.HTTPConnection("127.0.0.1", port, timeout=TIMEOUT)
+    length = len(body) if length is None else length
     try:
         c.putrequest("POST", target, skip_accept_encoding=True)
-        for name, value in {"Origin": f"http://127.0.0.1:{port}", "Content-Length": str(len(body) if length is None
-                                                                                          else length),
+        for name, value in {"Origin": f"http://127.0.0.1:{port}", "Content-Length": str(length),
                             **(headers or {})}.items():
             c.putheader(name, value)
         c.endheaders(body if send_body else None)
@@ -232,9 +232,10 @@ def test_the_page_is_handed_the_drivers_files(served, app):
     assert get(served, "/port/port.js")[2] == here.joinpath("port.js").read_bytes()
     for name in shipped_shaders():
         assert get(served, f"/port/shaders/{name}")[2] == here.joinpath("shaders", name).read_bytes()
-    for target in ("/port/shaders/../driver.py", "/port/driver.py", "/port/harness.html",
-                   f"/api/validate/view/{N}/10/0/-15/port.js", f"/api/validate/view/{N}/10/0/-15/inputs/frame_00011.json",
-                   "/api/validate/report/1x", "/api/validate/status/123456"):
+    view = f"/api/validate/view/{N}/10/0/-15"
+    for target in ("/port/shaders/../driver.py", "/port/driver.py", "/port/harness.html", f"{view}/port.js",
+                   f"{view}/harness.html", f"{view}/inputs/frame_00011.npz", "/api/validate/report/1x",
+                   "/api/validate/status/123456"):
         assert get(served, target)[0] == 404, target
     assert get(served, "/api/validate/view/64/10/0/-15/bundle/assets.json")[0] == 400
 
@@ -247,15 +248,18 @@ def swiftshader():
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        pytest.fail("REFRENDER_REQUIRE_BROWSER=1 but no playwright") if REQUIRE else pytest.skip("no playwright")
+        _unavailable("the playwright package is not installed (pip install playwright)")
     from refrender.port.webgl import ANGLE_FLAGS
     from refrender.port.webgl.driver import BASE_FLAGS
 
     path = find_browser()
     if path is None:
-        pytest.fail("REFRENDER_REQUIRE_BROWSER=1 but no Chromium") if REQUIRE else pytest.skip("no Chromium")
+        _unavailable("no Chromium at $REFRENDER_BROWSER or /usr/bin/chromium-headless-shell or /usr/bin/chromium")
     with sync_playwright() as pw:
-        chromium = pw.chromium.launch(executable_path=path, args=BASE_FLAGS + ANGLE_FLAGS["swiftshader"])
+        try:
+            chromium = pw.chromium.launch(executable_path=path, args=BASE_FLAGS + ANGLE_FLAGS["swiftshader"])
+        except Exception as exc:  # noqa: BLE001 (reported as the reason)
+            _unavailable(f"{path} did not start: {str(exc).splitlines()[0]}")
         yield chromium
         chromium.close()
 
