@@ -189,6 +189,7 @@ class Validations:
                 raise HttpError(409, f"validation {self.running} is being judged; one at a time")
             ident, self.next_id = self.next_id, self.next_id + 1
             self.running = ident
+            run.folder = Path(f"validation {ident} of /validate, in memory")   # what the report names
             self.results[ident] = {"id": ident, "state": "judging", "done": 0, "steps": 1, "note": "starting",
                                    "size": size, "frame": p["frame"], "yaw": p["yaw"], "pitch": p["pitch"],
                                    "gl": run.meta["gl"]}
