@@ -48,6 +48,30 @@ def test_render_writes_what_a_window_shows_not_the_framebuffers_alpha(tmp_path):
         assert np.array_equal(np.asarray(im), frame[..., :3])
 
 
+@pytest.mark.parametrize("name", ["frames", "swim.png"])
+def test_animate_writes_what_a_window_shows(tmp_path, name):
+    """A folder's PNGs and an APNG's frames are RGB too: the frames' RGB, unchanged."""
+    from refrender.scene.config import load_config
+    from refrender.scene.render import Scene
+
+    out = tmp_path / name
+    assert main(["animate", "--size", SIZE, "-q", "--frames", "4", "-o", str(out)]) == 0
+    scene = Scene(load_config().replace(winSize=int(SIZE)))
+    frames = [scene.render(frame=k) for k in range(4)]
+    assert min(f[..., 3].min() for f in frames) < 255
+    if out.is_dir():
+        written = [Image.open(out / f"frame_{k:05d}.png") for k in range(4)]
+    else:
+        with Image.open(out) as apng:
+            written = []
+            for k in range(4):
+                apng.seek(k)
+                written.append(apng.copy())
+            assert apng.mode == "RGB"
+    for k, im in enumerate(written):
+        assert im.mode == "RGB" and np.array_equal(np.asarray(im), frames[k][..., :3]), k
+
+
 def test_render_default_output_name(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["render", "--size", SIZE, "-q"]) == 0
