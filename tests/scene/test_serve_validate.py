@@ -243,25 +243,19 @@ def test_the_page_is_handed_the_drivers_files(served, app):
 # ----------------------------------------------------------------------------- the page
 
 @pytest.fixture(scope="module")
-def swiftshader():
-    """Chromium with WebGL2 on SwiftShader (refrender.port.webgl's flags for --angle swiftshader)."""
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError:
-        _unavailable("the playwright package is not installed (pip install playwright)")
+def swiftshader(browser):
+    """A second Chromium, from tests/browser.py's Playwright (one per process), with WebGL2 on
+    SwiftShader: refrender.port.webgl's flags for --angle swiftshader."""
     from refrender.port.webgl import ANGLE_FLAGS
     from refrender.port.webgl.driver import BASE_FLAGS
 
-    path = find_browser()
-    if path is None:
-        _unavailable("no Chromium at $REFRENDER_BROWSER or /usr/bin/chromium-headless-shell or /usr/bin/chromium")
-    with sync_playwright() as pw:
-        try:
-            chromium = pw.chromium.launch(executable_path=path, args=BASE_FLAGS + ANGLE_FLAGS["swiftshader"])
-        except Exception as exc:  # noqa: BLE001 (reported as the reason)
-            _unavailable(f"{path} did not start: {str(exc).splitlines()[0]}")
-        yield chromium
-        chromium.close()
+    try:
+        chromium = browser.browser_type.launch(executable_path=find_browser(),
+                                               args=BASE_FLAGS + ANGLE_FLAGS["swiftshader"])
+    except Exception as exc:  # noqa: BLE001 (reported as the reason)
+        _unavailable(f"{find_browser()} did not start with SwiftShader: {str(exc).splitlines()[0]}")
+    yield chromium
+    chromium.close()
 
 
 def shot(page, tmp_path, name):
