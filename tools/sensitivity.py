@@ -220,6 +220,8 @@ def compare(run: Path, report: Path) -> dict:
         tail = (proc.stderr.strip() or proc.stdout.strip()).splitlines()[-1:] or ["(no output)"]
         raise ToolError(f"compare {run}: exit status {proc.returncode} without a verdict: {tail[0]}")
     summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    if summary["verdict"] != ("pass" if proc.returncode == 0 else "fail"):
+        raise ToolError(f"compare {run}: exit status {proc.returncode} but the report says {summary['verdict']!r}")
     max_failing = summary["profile"]["max_failing"]
     failing = [{"stage": s["name"], "why": why_failed(s, max_failing), **stage_figures(s)}
                for s in summary["stages"] if not s["passed"]]
