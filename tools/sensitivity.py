@@ -239,24 +239,32 @@ def differing_stages(run: Path, baseline: Path) -> list[str]:
             if (run / layout.STAGES[n].file).read_bytes() != (baseline / layout.STAGES[n].file).read_bytes()]
 
 
+def stage_biases(stages) -> dict:
+    """{stage: the largest |mean(port - refrender)| of its channels}, for the stages the bias
+    test measured."""
+    return {s["name"]: round(max(abs(v) for v in s["bias"]["mean"].values()), 4)
+            for s in stages if (s.get("bias") or {}).get("mean")}
+
+
+def largest_bias(stages) -> dict | None:
+    bias = stage_biases(stages)
+    top = max(bias.items(), key=lambda kv: kv[1], default=None)
+    return top and {"stage": top[0], "value": top[1]}
+
+
 def margin(result: dict) -> dict:
     """A correct port's false-alarm margin from its compare report."""
     stages = result["summary"]["stages"]
-    bias = {}
     worst = None
     for s in stages:
-        mean = (s.get("bias") or {}).get("mean")
-        if mean:
-            bias[s["name"]] = round(max(abs(v) for v in mean.values()), 4)
         if s["partial_budget"]:
             ratio = s["failed_partial"] / s["partial_budget"]
             if worst is None or ratio > worst["ratio"]:
                 worst = {"stage": s["name"], "failed_partial": s["failed_partial"],
                          "partial_budget": s["partial_budget"], "ratio": round(ratio, 4)}
-    top = max(bias.items(), key=lambda kv: kv[1]) if bias else None
     return {"verdict": "pass" if result["exit"] == 0 else "fail", "failing": result["failing"],
-            "max_abs_bias": {"stage": top[0], "value": top[1]} if top else None,
-            "max_abs_bias_per_stage": bias, "max_partial_ratio": worst}
+            "max_abs_bias": largest_bias(stages), "max_abs_bias_per_stage": stage_biases(stages),
+            "max_partial_ratio": worst}
 
 
 def overall_margin(margins: dict) -> dict:
@@ -324,6 +332,7 @@ class Session:
         shutil.rmtree(glsl)
         figures = {st["name"]: st for st in result["summary"]["stages"]}
         return {"magnitude": m, "label": label, "verdict": "caught" if caught else "passed",
+                "max_abs_bias": largest_bias(result["summary"]["stages"]),
                 "stages_changed": {n: {"max_abs_diff": figures[n]["max_abs_diff"],
                                        "values_not_exact": figures[n]["values"] - figures[n]["counts"]["exact"]}
                                    for n in changed},
