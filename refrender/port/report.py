@@ -141,7 +141,7 @@ def _failures_html(result, ref, port, profile) -> str:
         else:
             diff, allowed = " ".join(str(int(v)) for v in d), str(int(bound[row, x, 0]))
         low, high = ranges.get((int(row), int(x)), (None, None))
-        span = "" if low is None else " ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in zip(low, high))
+        span = "" if low is None else " ".join(f"[{lo:.10g}, {hi:.10g}]" for lo, hi in zip(low, high))
         rows.append(f"<tr><td>{esc(stage.where(int(x), int(row), size))}</td><td>{esc(_value(stage, r))}</td>"
                     f"<td>{esc(_value(stage, p))}</td><td>{esc(diff)}</td><td>{esc(allowed)}</td>"
                     f"<td>{esc(span)}</td></tr>")

@@ -156,10 +156,11 @@ def test_the_single_failing_texel_is_listed_and_ringed(report, browser_page):
     _, ref, port = edits["gbuffer/posz/depth"]
     rows = section.locator("table.failures tr").all()
     assert len(rows) == 2
-    where, r, p, diff, _ = rows[1].locator("td").all_inner_texts()
+    where, r, p, diff, _, allowed = rows[1].locator("td").all_inner_texts()
     # the layout's words for file column 33, row 20 of face +Z (docs/porting.md, "Comparing")
     assert where == f"face +Z texel (s index {TEXEL[1]}, t index {TEXEL[0]})"
     assert (r, p, diff) == (str(ref[TEXEL]), str(port[TEXEL]), "500")
+    assert allowed == f"[{ref[TEXEL]}, {ref[TEXEL]}]"    # exact: the envelope is refrender's value
     section.scroll_into_view_if_needed()
     keep(page, "depth-texel", path)
     for zoom_steps in (0, 2):                      # the page's zoom (4x at 48 px), then 1x

@@ -138,6 +138,22 @@ def _files(cfg, frame, yaw, pitch, shaders):
     return files
 
 
+def _outside_any_event_loop(work):
+    """work() on this thread, or on a thread of its own when an asyncio loop runs on this one
+    (a notebook, or a Playwright the caller started: Playwright's sync API refuses to start
+    inside a running loop)."""
+    import asyncio
+
+    try:
+        asyncio.get_running_loop()
+    except RuntimeError:
+        return work()
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1, thread_name_prefix="refrender-webgl") as pool:
+        return pool.submit(work).result()
+
+
 def read_back(cfg, size: int, frame: int, yaw: float, pitch: float, names, angle: str = "swiftshader",
               browser: str | None = None, shaders=None, timeout: float = DEFAULT_TIMEOUT, advance=None):
     """What the page POSTs for the stages `names`: (gl info, {name: 1-D array}, the browser's
@@ -189,30 +205,32 @@ def read_back(cfg, size: int, frame: int, yaw: float, pitch: float, names, angle
         return UserError(f"the WebGL2 port did not finish within {timeout:g} s (--timeout)"
                          + (f"; the page said: {console[-1]}" if console else ""))
 
-    with sync_playwright() as pw:
-        try:
-            chromium = pw.chromium.launch(executable_path=path, args=BASE_FLAGS + ANGLE_FLAGS[angle],
-                                          timeout=left_ms())
-        except PlaywrightError as exc:
-            raise UserError(f"{path} did not start: {str(exc).strip().splitlines()[0]}") from None
-        try:
-            page = chromium.new_page(viewport={"width": 64, "height": 64})
-            page.route("**/*", handle)
-            page.on("pageerror", lambda exc: console.append(str(exc)))
-            page.on("console", lambda msg: console.append(msg.text) if msg.type == "error" else None)
-            query = f"size={size}&frame={int(frame)}&stages={','.join(names)}"
-            page.goto(f"{ORIGIN}/harness.html?{query}", timeout=left_ms())
-            while state["result"] is None and state["error"] is None:
+    def drive():
+        with sync_playwright() as pw:
+            try:
+                chromium = pw.chromium.launch(executable_path=path, args=BASE_FLAGS + ANGLE_FLAGS[angle],
+                                              timeout=left_ms())
+            except PlaywrightError as exc:
+                raise UserError(f"{path} did not start: {str(exc).strip().splitlines()[0]}") from None
+            try:
+                page = chromium.new_page(viewport={"width": 64, "height": 64})
+                page.route("**/*", handle)
+                page.on("pageerror", lambda exc: console.append(str(exc)))
+                page.on("console", lambda msg: console.append(msg.text) if msg.type == "error" else None)
+                query = f"size={size}&frame={int(frame)}&stages={','.join(names)}"
+                page.goto(f"{ORIGIN}/harness.html?{query}", timeout=left_ms())
+                while state["result"] is None and state["error"] is None:
+                    if time.monotonic() > deadline:
+                        raise too_slow()
+                    page.wait_for_timeout(50)
+                return chromium.version
+            except PlaywrightError as exc:
                 if time.monotonic() > deadline:
-                    raise too_slow()
-                page.wait_for_timeout(50)
-            version = chromium.version
-        except PlaywrightError as exc:
-            if time.monotonic() > deadline:
-                raise too_slow() from None
-            raise UserError(f"{path}: the page of the WebGL2 port broke off: {str(exc).strip().splitlines()[0]}") from None
-        finally:
-            chromium.close()
+                    raise too_slow() from None
+                raise UserError(f"{path}: the page of the WebGL2 port broke off: {str(exc).strip().splitlines()[0]}") from None
+            finally:
+                chromium.close()
+    version = _outside_any_event_loop(drive)
     if state["error"] is not None:
         # name each shader file as the user knows it: in --shaders DIR, or the shipped one
         where = (lambda name: os.path.join(str(shaders), name)) if shaders is not None else \
