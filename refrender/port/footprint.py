@@ -10,7 +10,9 @@ isLinearSampleResultValid: every texel quad the coordinate range reaches): the s
 is an affine function of the world position (one mapping over the whole bottom:
 geometry.SandSurface.mesh), so the uv of every sample point refrender rendered at a
 texel (its G-buffer positions) spans a box, and a LINEAR lookup anywhere in that box lies
-between the smallest and the largest texel of the texels its footprints touch. The sand
+between the smallest and the largest value the bilinear function takes over the box
+(_texel_range: found exactly; where the texture is minified, the extremes of the texels
+the box reaches; where it is magnified, far less). The sand
 texel's colour, mix(sand, vec4(green.rgb, 1), green.a).rgb (sand.frag), is bilinear in
 (sand, green, green.a) per channel, so its range over the three ranges is taken at their
 corners.
@@ -25,29 +27,49 @@ SAND_HEIGHT_EPSILON = 1e-3      # world units: a G-buffer position this close to
 
 
 @njit(cache=True)
-def _texel_range(tex, lo_s, hi_s, lo_t, hi_t, out_lo, out_hi):
-    """Per channel min and max over the texels (REPEAT) of every LINEAR footprint whose
-    coordinate (s, t) lies in [lo_s, hi_s] x [lo_t, hi_t] (normalised coordinates)."""
+def _bilinear(tex, u, v, c):
+    """Exact-weight LINEAR (GL 4.3 eq. 8.9, REPEAT) of channel c at texel-space (u, v) =
+    (s * w - 1/2, t * h - 1/2)."""
     h, w = tex.shape[0], tex.shape[1]
-    i0 = int(np.floor(lo_s * w - 0.5))
-    i1 = int(np.floor(hi_s * w - 0.5)) + 1
-    j0 = int(np.floor(lo_t * h - 0.5))
-    j1 = int(np.floor(hi_t * h - 0.5)) + 1
-    if i1 - i0 >= w:
-        i0, i1 = 0, w - 1
-    if j1 - j0 >= h:
-        j0, j1 = 0, h - 1
+    i0, j0 = int(np.floor(u)), int(np.floor(v))
+    a, b = u - i0, v - j0
+    i1, j1 = (i0 + 1) % w, (j0 + 1) % h
+    i0, j0 = i0 % w, j0 % h
+    return ((1.0 - a) * (1.0 - b) * tex[j0, i0, c] + a * (1.0 - b) * tex[j0, i1, c]
+            + (1.0 - a) * b * tex[j1, i0, c] + a * b * tex[j1, i1, c])
+
+
+@njit(cache=True)
+def _texel_range(tex, lo_s, hi_s, lo_t, hi_t, out_lo, out_hi):
+    """Per channel, the smallest and largest value LINEAR (REPEAT) takes anywhere in the box
+    [lo_s, hi_s] x [lo_t, hi_t] of normalised coordinates. The bilinear function is linear
+    along each texel row and column between texel centres, so its extremes over the box lie
+    at the box's corners, where its edges cross a texel centre's row or column, or at the
+    texel centres inside it (isLinearSampleResultValid's weight ranges, exactly): those are
+    the points evaluated. With exact weights; an implementation's 8-bit or 16-bit weights
+    differ by less than 1 LSB, which the profile's tolerance holds."""
+    h, w = tex.shape[0], tex.shape[1]
+    u0, u1 = lo_s * w - 0.5, hi_s * w - 0.5
+    v0, v1 = lo_t * h - 0.5, hi_t * h - 0.5
+    if u1 - u0 >= w:
+        u0, u1 = 0.0, float(w)
+    if v1 - v0 >= h:
+        v0, v1 = 0.0, float(h)
+    us = [u0, u1]
+    for k in range(int(np.ceil(u0)), int(np.floor(u1)) + 1):
+        us.append(float(k))
+    vs = [v0, v1]
+    for k in range(int(np.ceil(v0)), int(np.floor(v1)) + 1):
+        vs.append(float(k))
     for c in range(4):
-        out_lo[c] = 255.0
-        out_hi[c] = 0.0
-    for j in range(j0, j1 + 1):
-        jj = j % h
-        for i in range(i0, i1 + 1):
-            ii = i % w
+        out_lo[c] = 1e30
+        out_hi[c] = -1e30
+    for v in vs:
+        for u in us:
             for c in range(4):
-                v = np.float64(tex[jj, ii, c])
-                out_lo[c] = min(out_lo[c], v)
-                out_hi[c] = max(out_hi[c], v)
+                x = _bilinear(tex, u, v, c)
+                out_lo[c] = min(out_lo[c], x)
+                out_hi[c] = max(out_hi[c], x)
 
 
 @njit(cache=True)
