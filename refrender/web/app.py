@@ -37,6 +37,7 @@ from urllib.parse import parse_qs, urlsplit
 from refrender.errors import UserError, one_line, shown
 from refrender.scene.config import BY_NAME
 from refrender.scene.output import png_bytes
+from refrender.web.httperror import HttpError
 
 STATIC = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js", "text/javascript; charset=utf-8"),
           "/style.css": ("style.css", "text/css; charset=utf-8"),
@@ -70,12 +71,6 @@ PARAMS = {  # name: (parse, default); the ranges are checked in App._params
 ROUTE_PARAMS = {"/api/image": ("view", "attachment", "frame", "yaw", "pitch", "size", "event"),
                 "/api/history": ("x", "y", "frame", "yaw", "pitch", "size"), "/api/events": ("frame",),
                 "/api/info": ()}
-
-
-class HttpError(Exception):
-    def __init__(self, status: int, message: str):
-        super().__init__(message)
-        self.status = status
 
 
 def png(image) -> bytes:

@@ -36,6 +36,7 @@ import numpy as np
 
 from refrender.errors import UserError, one_line
 from refrender.port import layout
+from refrender.web.httperror import HttpError
 
 SIZES = (48, 80, 128)
 SIZES_SHOWN = "48, 80 or 128"
@@ -89,7 +90,6 @@ class Validations:
 
     def view(self, query: str) -> dict:
         """size, frame, yaw, pitch from a query (the app's parsing and ranges), size one of SIZES."""
-        from refrender.web.app import HttpError
 
         given = {name for name, _, _ in (part.partition("=") for part in query.split("&"))}
         if "size" not in given:
@@ -108,7 +108,6 @@ class Validations:
     def port_file(self, path: str, query: str) -> tuple[int, str, bytes]:
         """/port/port.js and /port/shaders/NAME: package data of refrender.port.webgl, by exact name."""
         from refrender.port.webgl.driver import shipped_shaders
-        from refrender.web.app import HttpError
 
         here = resources.files("refrender.port.webgl")
         if path in PORT_FILES:
@@ -120,7 +119,6 @@ class Validations:
         return 200, "text/plain; charset=utf-8", here.joinpath("shaders", name).read_bytes()
 
     def get(self, path: str, query: str) -> tuple[int, str, bytes]:
-        from refrender.web.app import HttpError
 
         parts = path.split("/")[3:]        # "", "api", "validate", ...
         if len(parts) == 2 and parts[0] in ("status", "report"):
@@ -132,7 +130,6 @@ class Validations:
     def view_file(self, values, name: str) -> tuple[int, str, bytes]:
         """A file the driver hands its page (bundle/, inputs/) for the view SIZE/FRAME/YAW/PITCH."""
         from refrender.port.webgl.driver import _files, shipped_shaders
-        from refrender.web.app import HttpError
 
         p = self.view(urlencode(dict(zip(VIEW_PARAMS, values))))
         key = (p["size"], p["frame"], p["yaw"], p["pitch"])
@@ -168,7 +165,6 @@ class Validations:
 
     def post(self, query: str, body: bytes) -> tuple[int, str, bytes]:
         """Check and decode the read-back, then judge it on a thread: 202 {"id", "status"}."""
-        from refrender.web.app import HttpError
 
         p = self.view(query)
         size = p["size"]
@@ -202,7 +198,6 @@ class Validations:
     def build_run(self, p: dict, arrays: dict, info: dict):
         """A layout.Run of the page's arrays; run.json's meta checked as `refrender compare` checks it."""
         from refrender.port.run import run_meta
-        from refrender.web.app import HttpError
 
         if not isinstance(info, dict):
             raise HttpError(400, "body: the header's \"gl\": expected an object of glGetString's strings")
@@ -283,7 +278,6 @@ def decode(body: bytes, size: int) -> tuple[dict, dict]:
     the driver's own reader (refrender.port.webgl.driver); HttpError 400 unless it holds exactly
     every stage at `size` and a depth calibration, in port.js's types."""
     from refrender.port.webgl.driver import _unpack, depth24_from_float
-    from refrender.web.app import HttpError
 
     head = int.from_bytes(body[:4], "little")
     if not 2 <= head <= HEADER_MAX or 4 + head > len(body):
@@ -322,7 +316,6 @@ def _ident(text: str) -> int | None:
 
 def _gone(ident: str, what: str):
     from refrender.errors import shown
-    from refrender.web.app import HttpError
 
     return HttpError(404, f"validation {shown(ident, 20)}: no such {what} (the last {KEEP} are kept, until the "
                           "server stops)")
