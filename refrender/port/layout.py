@@ -39,8 +39,7 @@ FORMAT, VERSION = "refrender-port-run", 1
 FACES = ("posx", "negx", "posy", "negy", "posz", "negz")
 FACE_LABELS = dict(zip(FACES, ("+X", "-X", "+Y", "-Y", "+Z", "-Z")))
 ATTACHMENTS = ("color", "normal", "position", "depth")
-FINAL_TERMS = {"albedo": 0, "lit": SF.LIGHT, "caustics": SF.LIGHT | SF.CAUSTICS, "surface": SF.SURFACE,
-               "fog": SF.LIGHT | SF.FOG, "all": SF.ALL_TERMS}
+FINAL_TERMS = SF.TERM_SETS      # final/<term>: the final pass's `terms` bits
 ANIMATED_OBJECTS = ("seaweed", "bubbles", "rays")
 # what each attachment holds: format, file suffix, dtype, channels (None: a 2D array)
 FORMATS = {"color": "unorm8", "normal": "unorm8", "position": "float32", "depth": "depth24"}

@@ -18,7 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from refrender.golden.store import make_case_id
-from refrender.port import layout
 from refrender.scene.shaders import final as SF
 
 GBUFFER_VIEWS = ("color", "normal", "position-depth")
@@ -67,7 +66,7 @@ class GoldenCase:
 def suite_cases(size: int) -> list[GoldenCase]:
     """Every case of the scene's golden suite at one size, in the suite's order."""
     cases = [GoldenCase("gbuffer", view, size) for view in GBUFFER_VIEWS]
-    cases += [GoldenCase("final", name, size, TERMS_FRAME, yaw, pitch, layout.FINAL_TERMS[name])
+    cases += [GoldenCase("final", name, size, TERMS_FRAME, yaw, pitch, SF.TERM_SETS[name])
               for name, (yaw, pitch) in FINAL_TERMS]
     cases += [GoldenCase("animated", obj, size, TERMS_FRAME, yaw, pitch) for obj, (yaw, pitch) in ANIMATED]
     cases += [GoldenCase("frame", None, size, frame, yaw, pitch)

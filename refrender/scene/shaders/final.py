@@ -57,6 +57,10 @@ T_COLOR, T_NORMAL, T_POSITION, T_CAUSTICS = (INTERFACE.unit(n) for n in ("gColor
 
 LIGHT, CAUSTICS, SURFACE, FOG = 1, 2, 4, 8
 ALL_TERMS = LIGHT | CAUSTICS | SURFACE | FOG
+# The final pass's terms shown one at a time (docs/scene.md "Final pass"): the exchange
+# layout's final/<name> stages and the golden cases of the same names draw these bits.
+TERM_SETS = {"albedo": 0, "lit": LIGHT, "caustics": LIGHT | CAUSTICS, "surface": SURFACE,
+             "fog": LIGHT | FOG, "all": ALL_TERMS}
 
 
 @glsl_inline
