@@ -67,7 +67,6 @@ class Family:
     ladder: tuple = (None,)             # magnitudes, smallest first; (None,) = no magnitude
     label: object = None                # m -> text for the table
     reverse_rays: bool = False          # the per-frame ray buffer drawn in reverse (not GLSL)
-    sizes: tuple = (48, 80, 256)
 
 
 def _percent(m):
@@ -93,7 +92,7 @@ FAMILIES = {
         "sand.frag: the sand texture (not the green patches) looked up at vUV + m / textureSize(sandTex, 0) "
         "along s and t (m texels; the size is the config's texSize, 256)",
         lambda m: [("sand.frag", SAND, f"vec4 sand = texture(sandTex, vUV + vec2({m!r}) / vec2(textureSize(sandTex, 0)));")],
-        (0.125, 0.25, 0.5), lambda m: f"{m:g} texel"),
+        (0.125, 0.25, 0.5, 1.0, 2.0), lambda m: f"{m:g} texel"),
     "renormalised-normals": Family(
         "gbuffer.glsl: the G-buffer normal renormalised on sand and rocks (the sea's zero normal left alone), "
         "as tests/port/test_wrong_ports.py",
@@ -387,7 +386,7 @@ def measure(args, work: Path) -> dict:
     for name in args.families:
         family = FAMILIES[name]
         sizes = {}
-        for size in (s for s in args.sizes if s in family.sizes):
+        for size in args.sizes:
             tried = []
             for m in family.ladder:
                 tried.append(session.case(name, family, m, size))
