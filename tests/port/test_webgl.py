@@ -21,7 +21,7 @@ from refrender.port import layout
 from refrender.port.webgl.driver import DEPTH24_MAX, depth24_from_float
 from tests.browser import CANDIDATES, REQUIRE, find_browser
 from tests.port.conftest import VIEW, cli
-from tests.port.test_wrong_ports import FOG_10
+from tests.port.test_wrong_ports import FOG_10, RENORMALISED
 
 FOG_STAGES = ["final/fog", "final/all", "animated/seaweed", "animated/bubbles", "animated/rays", "frame"]
 SECOND_VIEW = ["--frame", "40", "--yaw", "60", "--pitch", "-5"]
@@ -267,6 +267,20 @@ def test_wrong_webgl_port_fails_exact_and_gpu(capsys, webgl_runs, tmp_path_facto
     # and on SwiftShader, whose envelope is the loosest (4 bits): the same stages fail gpu
     rc, failing = compare(capsys, webgl_runs("swiftshader", shaders=shaders), "gpu", tmp_path)
     assert rc == 1 and sorted(failing) == sorted(FOG_STAGES), failing
+
+
+def test_wrong_webgl_normals_fail_gpu_on_swiftshader(capsys, webgl_runs, tmp_path_factory, tmp_path):
+    """The G-buffer normal renormalised in the ES 3.00 gbuffer.glsl: on SwiftShader, judged with
+    its own 4 sub-pixel bits, gpu fails G-buffer normal stages and nothing else (the final pass
+    renormalises the decoded normal, so the window stages move by 2 LSB at most)."""
+    shaders = tmp_path_factory.mktemp("es-normals") / "shaders"
+    assert cli(capsys, "port", "shaders", "--backend", "webgl", "-o", shaders)[0] == 0
+    text = (shaders / "gbuffer.glsl").read_text()
+    right, bad = RENORMALISED
+    assert text.count(right) == 1
+    (shaders / "gbuffer.glsl").write_text(text.replace(right, bad))
+    rc, failing = compare(capsys, webgl_runs("swiftshader", shaders=shaders), "gpu", tmp_path)
+    assert rc == 1 and failing and all(f.startswith("gbuffer/") and f.endswith("/normal") for f in failing), failing
 
 
 def test_errors_are_one_line(capsys, chromium, tmp_path):
