@@ -294,11 +294,13 @@ def measured_refrender() -> dict:
 
     def git(*args):
         proc = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True)
-        return proc.stdout.strip() if proc.returncode == 0 else None
+        return proc.stdout if proc.returncode == 0 else None
 
+    # porcelain lines are "XY PATH": X may be a space, so the output is not stripped
     status = git("status", "--porcelain", "--untracked-files=no", "--", "refrender")
-    return {"path": str(root), "commit": git("rev-parse", "HEAD"),
-            "modified": None if status is None else [line[3:] for line in status.splitlines()]}
+    commit = git("rev-parse", "HEAD")
+    return {"path": str(root), "commit": commit and commit.strip(),
+            "modified": None if status is None else [line[3:] for line in status.splitlines() if line]}
 
 
 @dataclass
