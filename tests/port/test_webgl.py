@@ -250,15 +250,22 @@ def test_swiftshader_passes_gpu(capsys, webgl_runs, tmp_path, size, view):
     assert max(s["identical_share"] for s in colour) < 0.8
 
 
+def edited_es_shaders(capsys, tmp_path_factory, file, edit):
+    """A copy of the shipped GLSL ES 3.00 files (`port shaders --backend webgl`) with one
+    (right, wrong) replacement made in `file`, where `right` occurs exactly once."""
+    shaders = tmp_path_factory.mktemp("es") / "shaders"
+    assert cli(capsys, "port", "shaders", "--backend", "webgl", "-o", shaders)[0] == 0
+    text = (shaders / file).read_text()
+    right, bad = edit
+    assert text.count(right) == 1
+    (shaders / file).write_text(text.replace(right, bad))
+    return shaders
+
+
 def test_wrong_webgl_port_fails_exact_and_gpu(capsys, webgl_runs, tmp_path_factory, tmp_path):
     """The fog 10% too strong, edited in the ES 3.00 fog.glsl (--shaders), fails both profiles
     on the six stages with fog (and only those) on the control GL."""
-    shaders = tmp_path_factory.mktemp("es") / "shaders"
-    assert cli(capsys, "port", "shaders", "--backend", "webgl", "-o", shaders)[0] == 0
-    text = (shaders / "fog.glsl").read_text()
-    right, bad = FOG_10
-    assert text.count(right) == 1
-    (shaders / "fog.glsl").write_text(text.replace(right, bad))
+    shaders = edited_es_shaders(capsys, tmp_path_factory, "fog.glsl", FOG_10)
     run = webgl_runs("gl-egl", shaders=shaders)
     assert "with the GLSL ES files of" in json.loads((run / "run.json").read_text())["port"]
     for profile in ("exact", "gpu"):
@@ -273,12 +280,7 @@ def test_wrong_webgl_normals_fail_gpu_on_swiftshader(capsys, webgl_runs, tmp_pat
     """The G-buffer normal renormalised in the ES 3.00 gbuffer.glsl: on SwiftShader, judged with
     its own 4 sub-pixel bits, gpu fails G-buffer normal stages and nothing else (the final pass
     renormalises the decoded normal, so the window stages move by 2 LSB at most)."""
-    shaders = tmp_path_factory.mktemp("es-normals") / "shaders"
-    assert cli(capsys, "port", "shaders", "--backend", "webgl", "-o", shaders)[0] == 0
-    text = (shaders / "gbuffer.glsl").read_text()
-    right, bad = RENORMALISED
-    assert text.count(right) == 1
-    (shaders / "gbuffer.glsl").write_text(text.replace(right, bad))
+    shaders = edited_es_shaders(capsys, tmp_path_factory, "gbuffer.glsl", RENORMALISED)
     rc, failing = compare(capsys, webgl_runs("swiftshader", shaders=shaders), "gpu", tmp_path)
     assert rc == 1 and failing and all(f.startswith("gbuffer/") and f.endswith("/normal") for f in failing), failing
 
