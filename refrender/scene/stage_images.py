@@ -75,12 +75,24 @@ def attachment_faces(arrays: dict, name: str, depth_lo_hi=None) -> tuple[np.ndar
                   f"object), white = hi = {hi / (2 ** 24 - 1):.6f} (the farthest object) and beyond (the sea cube, 1.0)")
 
 
+def cross_zoom(n: int, cell_min: int = CELL_MIN) -> int:
+    """How many image pixels a texel of an n x n face takes in labelled_cross (>= 1)."""
+    return max(1, -(-cell_min // n))
+
+
+def cross_box(n: int, face: int, i: int, j: int, cell_min: int = CELL_MIN) -> tuple[int, int, int, int]:
+    """(x, y, w, h): the image pixels of texel (i, j) (row j = t) of `face` in labelled_cross."""
+    zoom = cross_zoom(n, cell_min)
+    r, c = CROSS_CELLS[face]
+    return (c * n + i) * zoom, (r * n + j) * zoom, zoom, zoom
+
+
 def labelled_cross(faces: np.ndarray, pending=(), cell_min: int = CELL_MIN) -> np.ndarray:
     """The unfolded cube (output.cube_cross), magnified (nearest) to >= cell_min px a face, each
     face labelled with its GL name at its top-left corner where a face has LABEL_MIN px or more;
     faces in `pending` (not rendered yet) are left as background and say so."""
     n = faces.shape[1]
-    zoom = max(1, -(-cell_min // n))
+    zoom = cross_zoom(n, cell_min)
     cross = cube_cross(faces)
     shown = np.ones(faces.shape[:3] + (1,), np.uint8)
     shown[list(pending)] = 0
@@ -117,14 +129,66 @@ def render_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tup
     kind, _, name = view.partition(".")
     if kind == "gbuffer":
         return gbuffer_view(scene.gbuffer(size).arrays(), name)
+    image, how = window_view(scene, view, frame, yaw, pitch, size)
+    return image[..., :3], how
+
+
+def window_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tuple[np.ndarray, str]:
+    """(RGBA8 image, row 0 = top, how it is shown) of a view of the window (not gbuffer.*)."""
+    kind, _, name = view.partition(".")
     if kind == "term":
         terms = {t[0]: t for t in TERM_VIEWS}[name]
-        return scene.render(frame, yaw, pitch, size, terms[1], objects=())[..., :3], terms[2]
+        return scene.render(frame, yaw, pitch, size, terms[1], objects=()), terms[2]
     if kind == "object":
-        image = scene.render(frame, yaw, pitch, size, objects=(name,))
-        return image[..., :3], f"{name} alone, blended over the final pass"
-    image = scene.render(frame, yaw, pitch, size)
-    return image[..., :3], "the frame: the final pass with every animated object blended on top"
+        return scene.render(frame, yaw, pitch, size, objects=(name,)), f"{name} alone, blended over the final pass"
+    return scene.render(frame, yaw, pitch, size), "the frame: the final pass with every animated object blended on top"
+
+
+# The stored formats of texels() by view kind: (GL internal format, numpy little-endian dtype, channels)
+TEXEL_FORMATS = {"gbuffer.color": ("RGBA8", "<u1", 4), "gbuffer.normal": ("RGBA8", "<u1", 4),
+                 "gbuffer.position": ("RGBA32F", "<f4", 4), "gbuffer.depth": ("DEPTH_COMPONENT24", "<u4", 1),
+                 "window": ("RGBA8", "<u1", 4)}
+
+
+def texel_format(view: str) -> tuple[str, str, int]:
+    return TEXEL_FORMATS[view if view.startswith("gbuffer.") else "window"]
+
+
+def texels(scene, view: str, face=None, event=None, frame=0, yaw=0.0, pitch=0.0, size=None) -> np.ndarray:
+    """The stored values of a view, unconverted: for gbuffer.* one face (N, N, C) (row 0 = t 0)
+    of the G-buffer (after `event` where it is a static one, else the complete G-buffer), as
+    stored (RGBA8 bytes, RGBA32F floats, DEPTH24 integers as uint32); for a window view the
+    RGBA8 window (row 0 = top), after `event` where one is given. The dtype is
+    texel_format(view)'s, little-endian, so .tobytes() is the documented byte layout."""
+    if view not in VIEWS:
+        raise UserError(f"view {view!r}: expected one of {', '.join(VIEWS)}")
+    kind, _, name = view.partition(".")
+    _, dtype, channels = texel_format(view)
+    static = event is not None and scene.events(frame)[_event_index(scene, event, frame)]["pass"] == "static"
+    if kind == "gbuffer":
+        if face is None or not 0 <= face < 6:
+            raise UserError(f"view {view}: give a face, 0 to 5 ({', '.join(FACE_NAMES)})")
+        arrays = scene.after_event(event, frame, yaw, pitch, size) if static else scene.gbuffer(size).arrays()
+        a = arrays[name][face]
+    else:
+        if face is not None:
+            raise UserError(f"face {face}: the window ({view}) has no faces; give a face with a gbuffer.* view")
+        if event is None:
+            a = window_view(scene, view, frame, yaw, pitch, size)[0]
+        elif static or view != "frame":
+            raise UserError(f"event {event} with view {view}: the targets after an event are the G-buffer's "
+                            "(gbuffer.* views) for a static event, the window (view=frame) for the others")
+        else:
+            a = scene.after_event(event, frame, yaw, pitch, size)["frame"]
+    return np.ascontiguousarray(a.reshape(a.shape[:2] + (channels,)), dtype=dtype)
+
+
+def _event_index(scene, event, frame) -> int:
+    """`event` checked against the frame's events (UserError outside them)."""
+    n = len(scene.events(frame))
+    if isinstance(event, bool) or not isinstance(event, int) or not 0 <= event < n:
+        raise UserError(f"event {event!r}: expected an event number from 0 to {n - 1}")
+    return event
 
 
 def event_view(scene, event: int, attachment: str = "color", frame=0, yaw=0.0, pitch=0.0, size=None):

@@ -67,10 +67,10 @@ def ascii_float(text: str) -> float:
 PARAMS = {  # name: (parse, default); the ranges are checked in App._params
     "view": (str, "frame"), "attachment": (str, "color"), "frame": (ascii_int, 0), "yaw": (ascii_float, 0.0),
     "pitch": (ascii_float, 0.0), "size": (ascii_int, None), "event": (ascii_int, None), "x": (ascii_int, None),
-    "y": (ascii_int, None)}
+    "y": (ascii_int, None), "face": (ascii_int, None)}
 ROUTE_PARAMS = {"/api/image": ("view", "attachment", "frame", "yaw", "pitch", "size", "event"),
                 "/api/history": ("x", "y", "frame", "yaw", "pitch", "size"), "/api/events": ("frame",),
-                "/api/info": ()}
+                "/api/texels": ("view", "face", "event", "frame", "yaw", "pitch", "size"), "/api/info": ()}
 
 
 def png(image) -> bytes:
@@ -262,6 +262,8 @@ class App:
             if p["frame"] < 0:
                 raise HttpError(400, f"frame={p['frame']}: expected a frame number >= 0")
             check_frame(self.cfg, p["frame"], f"frame={p['frame']}")
+        if p.get("face") is not None and not 0 <= p["face"] < 6:
+            raise HttpError(400, f"face={p['face']}: expected a cube face 0 to 5 (+X, -X, +Y, -Y, +Z, -Z)")
         for name in ("x", "y"):
             if name in p and p[name] is None:
                 raise HttpError(400, f"parameter {name}: required (a pixel in window coordinates)")
@@ -270,9 +272,10 @@ class App:
 
     def api_info(self) -> tuple[int, str, bytes]:
         from refrender.scene.config.limits import max_frame
-        from refrender.scene.stage_images import ATTACHMENTS, VIEWS
+        from refrender.scene.stage_images import ATTACHMENTS, VIEWS, texel_format
 
         return _json({"views": list(VIEWS), "attachments": list(ATTACHMENTS), "size": self.default_size,
+                      "texel_formats": {v: dict(zip(("format", "dtype", "channels"), texel_format(v))) for v in VIEWS},
                       "max_size": self.max_size, "max_frame": max_frame(self.cfg),
                       "fps": 1.0 / self.cfg.timeStep, "config_size": self.cfg.winSize})
 
@@ -286,10 +289,18 @@ class App:
         return 200, "image/png", png(image)
 
     def api_history(self, x, y, frame, yaw, pitch, size) -> tuple[int, str, bytes]:
+        from refrender.scene.history.rows import history_rows
         from refrender.scene.history.text import history_text
 
         h = self.scene.pixel_history(x, y, frame, yaw, pitch, size)
-        return _json({"history": h, "text": history_text(h)})
+        return _json({"history": h, "text": history_text(h), "rows": history_rows(h, self.scene.events(frame))})
+
+    def api_texels(self, view, face, event, frame, yaw, pitch, size) -> tuple[int, str, bytes]:
+        """The stored values of a view (stage_images.texels), little-endian, row after row:
+        at most size * size * 16 bytes (RGBA32F), so within --max-size's square."""
+        from refrender.scene.stage_images import texels
+
+        return 200, "application/octet-stream", texels(self.scene, view, face, event, frame, yaw, pitch, size).tobytes()
 
     def api_events(self, frame) -> tuple[int, str, bytes]:
         return _json(self.scene.events(frame))

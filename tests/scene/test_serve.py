@@ -3,7 +3,6 @@
 a pixel history whose colour is Scene.render's pixel."""
 
 import json
-import threading
 import urllib.error
 import urllib.request
 
@@ -12,26 +11,7 @@ import pytest
 
 from browser import screenshot_pixels
 
-N = 48  # small_scene's size: the app's default image size
-
-
-@pytest.fixture(scope="module")
-def app(small_scene):
-    from refrender.web.app import App
-
-    return App(small_scene.cfg, scene=small_scene)
-
-
-@pytest.fixture(scope="module")
-def server(app):
-    from refrender.web.server import make_server
-
-    httpd = make_server(app, "127.0.0.1", 0)
-    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
-    thread.start()
-    yield f"http://127.0.0.1:{httpd.server_address[1]}/"
-    httpd.shutdown()
-    httpd.server_close()
+N = 48  # small_scene's size: the app's default image size (the app and server fixtures: conftest.py)
 
 
 def get(url):

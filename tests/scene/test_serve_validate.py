@@ -29,14 +29,7 @@ SHOTS = os.environ.get("REFRENDER_VALIDATE_SHOTS")   # a folder to keep the scre
 
 
 @pytest.fixture(scope="module")
-def app(small_scene):
-    from refrender.web.app import App
-
-    return App(small_scene.cfg, scene=small_scene)
-
-
-@pytest.fixture(scope="module")
-def served(app):
+def served(app):   # app: conftest.py's, one per module
     from refrender.web.server import make_server
 
     httpd = make_server(app, "127.0.0.1", 0)
