@@ -133,5 +133,5 @@ def test_the_page_in_a_browser(server, browser_page, small_scene, tmp_path):
     x, y = int(h.get_attribute("data-x")), int(h.get_attribute("data-y"))
     image = small_scene.render(frame=30, yaw=20.0, pitch=0.0)
     assert json.loads(h.get_attribute("data-color")) == image[N - 1 - y, x].tolist()
-    assert "Cube face" in h.inner_text() and "Final pass" in h.inner_text()
+    assert "Cube face" in h.text_content() and "Final pass" in h.text_content()   # in a closed <details>
     page.screenshot(path=tmp_path / "serve.png")

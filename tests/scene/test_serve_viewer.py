@@ -1,9 +1,16 @@
-"""refrender serve's viewer routes: /api/texels sends the stored values of the G-buffer and
-the window, /api/history's rows follow the pixel through every event that touched it. The app
-fixture is conftest.py's, on small_scene (48 px)."""
+"""refrender serve's viewer: /api/texels sends the stored values of the G-buffer and the
+window, /api/history's rows follow the pixel through every event that touched it; and the page
+in a real browser (tests/browser.py): the pixel history as a table whose rows are the API's,
+each row showing the targets after its event with the pixel marked; the texture viewer's value
+under the pointer, which must be the G-buffer's stored value (taken here from Scene.gbuffer, not
+from the page); the arrow and +/- keys; no horizontal overflow at 480 and 1280 px. The app and
+server fixtures are conftest.py's, on small_scene (48 px). REFRENDER_SCREENSHOTS=DIR keeps the
+screenshots there."""
 
 import io
 import json
+import os
+import urllib.request
 
 import numpy as np
 import pytest
@@ -12,6 +19,42 @@ from PIL import Image
 from refrender.scene.history.lookup import FACE_NAMES
 
 N = 48
+SHOTS = os.environ.get("REFRENDER_SCREENSHOTS")   # a folder to keep the screenshots in, else tmp_path
+
+
+def get_json(url):
+    with urllib.request.urlopen(url, timeout=120) as r:
+        return json.loads(r.read())
+
+
+def wait_rendered(page, after):
+    page.wait_for_function(f"Number(document.body.dataset.rendered) > {after}", timeout=120000)
+    return int(page.evaluate("document.body.dataset.rendered"))
+
+
+def shot(page, tmp_path, name):
+    folder = SHOTS or tmp_path
+    page.screenshot(path=os.path.join(folder, name), full_page=True)
+
+
+def hover_texel(page, i, j):
+    """Move the pointer to the centre of texel (i, j) of the texture viewer's canvas."""
+    page.locator("#tex").scroll_into_view_if_needed()
+    box = page.locator("#tex").bounding_box()
+    n = int(page.evaluate("document.getElementById('tex').width"))
+    page.mouse.move(box["x"] + (i + 0.5) * box["width"] / n, box["y"] + (j + 0.5) * box["height"] / n)
+    page.wait_for_function(f"document.getElementById('texel').dataset.i === '{i}' && "
+                           f"document.getElementById('texel').dataset.j === '{j}'", timeout=10000)
+    return page.locator("#texel")
+
+
+def show_texture(page, view, face=None):
+    page.select_option("#tex-source", view)
+    if face is not None:
+        page.select_option("#tex-face", str(face))
+    page.wait_for_function(f"(document.getElementById('tex').dataset.query || '').includes('view={view}')"
+                           + (f" && document.getElementById('tex').dataset.query.includes('face={face}')"
+                              if face is not None else ""), timeout=120000)
 
 
 DTYPES = {"color": ("<u1", 4), "normal": ("<u1", 4), "position": ("<f4", 4), "depth": ("<u4", 1)}
@@ -87,3 +130,87 @@ def test_history_rows_follow_the_pixel_through_the_frame(app, small_scene):
     face, (i, j) = h["static"]["face"], h["static"]["texel"]
     stored = small_scene.after_event(r["event"], 30)["color"][FACE_NAMES.index(face), j, i, :3]
     assert status == 200 and (image[by:by + bh, bx:bx + bw] == stored).all()
+
+
+def test_history_table_and_texture_viewer(server, browser_page, small_scene, tmp_path):
+    page = browser_page(1280, 900)
+    page.goto(server)
+    count = wait_rendered(page, 0)
+    box = page.locator("#view").bounding_box()
+    page.mouse.click(box["x"] + box["width"] * 0.45, box["y"] + box["height"] * 0.9)   # low: sand and objects
+    page.wait_for_function("document.querySelectorAll('#history-table tbody tr').length > 0", timeout=120000)
+    h = page.locator("#history")
+    x, y = int(h.get_attribute("data-x")), int(h.get_attribute("data-y"))
+    api = get_json(f"{server}api/history?x={x}&y={y}&frame=0&yaw=0&pitch=0&size={N}")
+    rows = page.locator("#history-table tbody tr")
+    assert rows.count() == len(api["rows"])
+    shown = [r.get_attribute("data-event") for r in rows.all()]
+    assert shown == ["" if r["event"] is None else str(r["event"]) for r in api["rows"]]
+    events = small_scene.events(0)
+    face = api["history"]["static"]["face"]
+    assert [events[int(e)]["face"] for e in shown[:2]] == [face, face]   # the clear and a draw of the pixel's face
+    assert events[int(shown[0])]["kind"] == "clear"
+    after = [json.loads(r.locator("td").nth(6).get_attribute("data-rgba")) for r in rows.all()]
+    assert after == [r["after"] for r in api["rows"]]
+    assert after[-1] == small_scene.render(frame=0)[N - 1 - y, x].tolist()   # the stored pixel, rendered apart
+    # the clicked pixel is outlined on the view (an overlay; the image is the render's PNG)
+    assert json.loads(page.locator("#mark").get_attribute("data-box")) == [x, N - 1 - y, 1, 1]
+    # a static draw's row shows the G-buffer after that event, the texel outlined in its cross
+    static = next(k for k, r in enumerate(api["rows"]) if r["pass"] == "static" and r["object"])
+    rows.nth(static).click()
+    count = wait_rendered(page, count)
+    assert page.evaluate("document.getElementById('event').value") == str(api["rows"][static]["event"])
+    assert page.evaluate("document.getElementById('show').value").startswith("gbuffer.")
+    page.wait_for_function("!document.getElementById('mark').hidden", timeout=10000)
+    assert json.loads(page.locator("#mark").get_attribute("data-box")) == api["rows"][static]["image"]["mark"]
+    shot(page, tmp_path, "viewer-1280-history.png")
+
+    # the texture viewer: the stored value under the pointer, for every attachment's format
+    page.select_option("#event", "")
+    arrays = small_scene.gbuffer(N).arrays()
+    on_object = np.argwhere(arrays["position"][..., 3] > 0)
+    f, j, i = (int(v) for v in on_object[len(on_object) // 2])
+    show_texture(page, "gbuffer.position", f)
+    out = hover_texel(page, i, j)
+    values = json.loads(out.get_attribute("data-values"))
+    expected = arrays["position"][f, j, i]
+    assert values == [float(v) for v in expected]
+    for v in expected:
+        assert f"0x{int(np.float32(v).view(np.uint32)):08x}" in out.inner_text()
+    shot(page, tmp_path, "viewer-1280-position.png")
+    show_texture(page, "gbuffer.depth", f)
+    assert json.loads(hover_texel(page, i, j).get_attribute("data-values")) == [int(arrays["depth"][f, j, i])]
+    show_texture(page, "gbuffer.color", f)
+    out = hover_texel(page, i, j)
+    assert json.loads(out.get_attribute("data-values")) == arrays["color"][f, j, i].tolist()
+    assert out.get_attribute("data-face") == str(f)
+    # with the default levels (black 0, white 255) the canvas shows the stored bytes themselves
+    drawn = page.evaluate(f"Array.from(document.getElementById('tex').getContext('2d')"
+                          f".getImageData({i}, {j}, 1, 1).data)")
+    assert drawn[:3] == arrays["color"][f, j, i, :3].tolist()
+
+    # arrow keys turn the camera (left: yaw + 5, up: pitch + 5)
+    page.locator("h1").click()
+    page.keyboard.press("ArrowLeft")
+    page.keyboard.press("ArrowUp")
+    page.wait_for_function("document.body.dataset.yaw === '5' && document.body.dataset.pitch === '5'", timeout=120000)
+    page.keyboard.press("Shift+ArrowRight")   # Shift: 1 degree; right turns right, yaw - 1
+    page.wait_for_function("document.body.dataset.yaw === '4'", timeout=120000)
+    # + and - step through the size list, which the page sorts (48, this config's, comes first)
+    page.keyboard.press("+")
+    page.wait_for_function("document.body.dataset.size === '128'", timeout=120000)
+    page.keyboard.press("-")
+    page.wait_for_function(f"document.body.dataset.size === '{N}'", timeout=120000)
+
+
+@pytest.mark.parametrize("width", [480, 1280])
+def test_the_layout_has_no_horizontal_overflow(server, browser_page, tmp_path, width):
+    page = browser_page(width, 900)
+    page.goto(server)
+    wait_rendered(page, 0)
+    box = page.locator("#view").bounding_box()
+    page.mouse.click(box["x"] + box["width"] * 0.5, box["y"] + box["height"] * 0.8)
+    page.wait_for_function("document.querySelectorAll('#history-table tbody tr').length > 0", timeout=120000)
+    page.wait_for_function("document.getElementById('tex').dataset.query", timeout=120000)
+    assert page.evaluate("document.documentElement.scrollWidth") <= width
+    shot(page, tmp_path, f"viewer-{width}.png")
