@@ -92,7 +92,25 @@ figure img{display:block;max-width:100%;height:auto;image-rendering:pixelated;bo
 figure img.small{width:256px}figure img.half{width:400px}figure.half{width:400px}
 figcaption{max-width:520px;font-size:13px;color:#444}
 table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}
-code{font-size:13px}"""
+code{font-size:13px}nav ul{margin:.2em 0;list-style:none;padding-left:1em}nav ul ul{font-size:13px}
+nav ul ul li{display:inline}nav ul ul li:not(:last-child)::after{content:" · "}"""
+
+
+def figure_id(f: Figure) -> str:
+    """The anchor of a figure in index.html: f- and its file name without .png (an id that
+    starts with a letter is also a CSS selector)."""
+    return "f-" + f.file.removesuffix(".png")
+
+
+def contents_html(pages, events: list) -> str:
+    """The table of contents: every section, and under it a link to each of its figures."""
+    esc = html.escape
+    parts = ["<nav aria-label=contents><h2>Contents</h2><ul>",
+             f'<li><a href="#events">Events</a>: the frame\'s {len(events)} GL commands</li>']
+    for k, (title, _, figures) in enumerate(pages, 1):
+        links = "".join(f'<li><a href="#{esc(figure_id(f))}">{esc(f.title)}</a></li>' for f in figures)
+        parts.append(f'<li><a href="#s{k}">{esc(title)}</a><ul>{links}</ul></li>')
+    return "".join(parts) + "</ul></nav>"
 
 
 def page_html(pages, info: dict, events: list) -> str:
@@ -101,7 +119,8 @@ def page_html(pages, info: dict, events: list) -> str:
              f"<style>{CSS}</style><h1>refrender stage book</h1>",
              f"<p>Frame {info['frame']}, yaw {info['yaw']:g}, pitch {info['pitch']:g}, {info['size']} x "
              f"{info['size']} px. Every pass and buffer in the order the pipeline runs.</p>",
-             f"<details><summary>Events: the frame's {len(events)} GL commands in submission order</summary>"
+             contents_html(pages, events),
+             f"<details id=events><summary>Events: the frame's {len(events)} GL commands in submission order</summary>"
              "<table><tr><th>#</th><th>pass</th><th>object</th><th>face</th><th>call</th>"
              "<th>depth</th><th>blend</th></tr>"]
     for e in events:
@@ -120,7 +139,7 @@ def page_html(pages, info: dict, events: list) -> str:
             half = f.file.startswith("02-")
             small = ' class="small"' if f.image.shape[1] < 256 else (' class="half"' if half else "")
             h, w = f.image.shape[:2]
-            parts.append(f'<figure{" class=half" if half else ""}><img src="{esc(f.file)}"{small} '
+            parts.append(f'<figure id="{esc(figure_id(f))}"{" class=half" if half else ""}><img src="{esc(f.file)}"{small} '
                          f'alt="{esc(f.title)}" width="{w}" height="{h}">'
                          f'<figcaption><b>{esc(f.title)}</b>: {esc(f.caption)}</figcaption></figure>')
         parts.append("</section>")

@@ -2,6 +2,7 @@
 every image decodes, in the pipeline's order, and the depth range is stated."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -48,6 +49,16 @@ def test_depth_is_shown_with_a_range_that_shows_the_geometry(book):
     assert "black = lo = 0.9" in (book / "index.html").read_text()
 
 
+def test_the_contents_link_every_section_and_figure(book):
+    page = (book / "index.html").read_text()
+    nav = page[page.index("<nav"):page.index("</nav>")]
+    targets = re.findall(r'href="#([^"]+)"', nav)
+    images = json.loads((book / "stages.json").read_text())["images"]
+    assert set(targets) == {"events"} | {f"s{k}" for k in range(1, 6)} | {"f-" + i["file"][:-4] for i in images}
+    for target in targets:   # each link's anchor is on the page once
+        assert len(re.findall(f'id="?{re.escape(target)}[" >]', page)) == 1, target
+
+
 def test_a_foreign_folder_is_not_replaced(tmp_path, capsys):
     (tmp_path / "mine.txt").write_text("keep")
     assert main(["stages", "-o", str(tmp_path), "--size", str(N), "-q"]) == 2
@@ -63,4 +74,7 @@ def test_the_book_in_a_browser(book, browser_page, tmp_path):
     page.wait_for_load_state("load")
     assert undecoded_images(page) == []
     assert page.locator("section h2").all_inner_texts()[0].startswith("1. Static pass")
+    page.locator("nav a", has_text="final pass: fog").click()   # the contents scroll to the figure
+    page.wait_for_function("location.hash === '#f-03-term-fog'")
+    assert abs(page.locator("#f-03-term-fog").bounding_box()["y"]) < 100
     page.screenshot(path=tmp_path / "book.png", full_page=True)
