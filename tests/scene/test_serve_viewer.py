@@ -10,6 +10,7 @@ screenshots there."""
 import io
 import json
 import os
+import re
 import urllib.request
 
 import numpy as np
@@ -164,6 +165,16 @@ def test_history_table_and_texture_viewer(server, browser_page, small_scene, tmp
     page.wait_for_function("!document.getElementById('mark').hidden", timeout=10000)
     assert json.loads(page.locator("#mark").get_attribute("data-box")) == api["rows"][static]["image"]["mark"]
     shot(page, tmp_path, "viewer-1280-history.png")
+    # the final pass's row shows the window after it, the pixel outlined where it is on screen
+    final = next(k for k, r in enumerate(api["rows"]) if r["pass"] == "final")
+    rows.nth(final).click()
+    count = wait_rendered(page, count)
+    assert page.evaluate("document.getElementById('show').value") == "frame"
+    page.wait_for_function("!document.getElementById('mark').hidden", timeout=10000)
+    mark, view = page.locator("#mark").bounding_box(), page.locator("#view").bounding_box()
+    centre = ((mark["x"] + mark["width"] / 2 - view["x"]) / view["width"] * N,
+              (mark["y"] + mark["height"] / 2 - view["y"]) / view["height"] * N)
+    assert (int(centre[0]), int(centre[1])) == (x, N - 1 - y)
 
     # the texture viewer: the stored value under the pointer, for every attachment's format
     page.select_option("#event", "")
@@ -175,8 +186,11 @@ def test_history_table_and_texture_viewer(server, browser_page, small_scene, tmp
     values = json.loads(out.get_attribute("data-values"))
     expected = arrays["position"][f, j, i]
     assert values == [float(v) for v in expected]
+    text = out.inner_text()   # the printed decimals read back to the stored float32s, and their bits
+    printed = re.search(r"RGBA32F \(([^)]*)\)", text).group(1).split(", ")
+    assert [float(p) for p in printed] == [float(v) for v in expected]   # exactly, as doubles
     for v in expected:
-        assert f"0x{int(np.float32(v).view(np.uint32)):08x}" in out.inner_text()
+        assert f"0x{int(np.float32(v).view(np.uint32)):08x}" in text
     shot(page, tmp_path, "viewer-1280-position.png")
     show_texture(page, "gbuffer.depth", f)
     assert json.loads(hover_texel(page, i, j).get_attribute("data-values")) == [int(arrays["depth"][f, j, i])]
