@@ -164,6 +164,14 @@ def test_history_table_and_texture_viewer(server, browser_page, small_scene, tmp
     assert page.evaluate("document.getElementById('show').value").startswith("gbuffer.")
     page.wait_for_function("!document.getElementById('mark').hidden", timeout=10000)
     assert json.loads(page.locator("#mark").get_attribute("data-box")) == api["rows"][static]["image"]["mark"]
+    # ... and pins that texel in the texture viewer: its colour after the event is the row's
+    f, i, j = api["rows"][static]["texel"]
+    page.wait_for_function(f"(document.getElementById('tex').dataset.query || '').includes("
+                           f"'face={f}&event={api['rows'][static]['event']}')", timeout=120000)
+    out = page.locator("#texel")
+    assert [out.get_attribute(k) for k in ("data-face", "data-i", "data-j")] == [str(f), str(i), str(j)]
+    assert json.loads(out.get_attribute("data-values")) == api["rows"][static]["after"]
+    assert not page.locator("#tex-mark").is_hidden()
     shot(page, tmp_path, "viewer-1280-history.png")
     # the final pass's row shows the window after it, the pixel outlined where it is on screen
     final = next(k for k, r in enumerate(api["rows"]) if r["pass"] == "final")

@@ -16,6 +16,7 @@ the window pixel (discarded, or blended), and what is stored at the end. Each ro
     source      the fragment's colour as RGBA8 (None for a clear)
     before, after   the target's RGBA8 colour before and after the event
     depth_before, depth_after   the DEPTH24 value before and after (static events only)
+    texel       [face, i, j]: the G-buffer texel a static row wrote (face 0 to 5), else None
     image       {"event", "attachment", "mark": [x, y, w, h]}: /api/image's targets after
                 the event, and the box of the pixel (or texel) in that image's pixels
 """
@@ -36,7 +37,7 @@ def _row(event: dict | None, target: str, image: dict | None, **values) -> dict:
     row = {"event": None if event is None else event["event"], "pass": event and event["pass"],
            "object": event and event["object"], "call": event and event["call"], "primitive": None,
            "instance": None, "target": target, "test": None, "source": None, "before": None, "after": None,
-           "depth_before": None, "depth_after": None, "image": image}
+           "depth_before": None, "depth_after": None, "texel": None, "image": image}
     row.update(values)
     return row
 
@@ -45,8 +46,9 @@ def history_rows(h: dict, events: list) -> list[dict]:
     p, s = h["pixel"], h["static"]
     face, (i, j) = s["face"], s["texel"]
     n = p["size"]
-    texel = f"gbuffer face {face} texel ({i}, {j})"
-    box = list(cross_box(n, FACE_NAMES.index(face), i, j))
+    in_gbuffer = f"gbuffer face {face} texel ({i}, {j})"
+    where = [FACE_NAMES.index(face), i, j]
+    box = list(cross_box(n, *where))
     window = f"window pixel ({p['x']}, {p['y']})"
     mark = [p["x"], p["image_row"], 1, 1]
 
@@ -54,7 +56,7 @@ def history_rows(h: dict, events: list) -> list[dict]:
         return {"event": event["event"], "attachment": attachment, "mark": box if event["pass"] == "static" else mark}
 
     clear = _event_of(events, "static", None, face)
-    rows = [_row(clear, texel, image(clear), outcome="cleared", before=None, after=CLEAR_COLOR,
+    rows = [_row(clear, in_gbuffer, image(clear), outcome="cleared", before=None, after=CLEAR_COLOR, texel=where,
                  depth_after=s["clear_depth"], test="glClear: colour (0, 0, 0, 0), depth 1.0")]
     color = CLEAR_COLOR
     for fr in s["fragments"]:
@@ -64,8 +66,8 @@ def history_rows(h: dict, events: list) -> list[dict]:
             test += "; discarded by the fragment shader"
         after = fr["albedo_bytes"] if fr["written"] else color
         outcome = {"written": "written", "depth_fail": "depth test failed"}.get(fr["result"], "discarded")
-        rows.append(_row(e, texel, image(e), primitive=fr["primitive"], instance=fr["instance"], test=test,
-                         outcome=outcome, source=fr.get("albedo_bytes"), before=color, after=after,
+        rows.append(_row(e, in_gbuffer, image(e), texel=where, primitive=fr["primitive"], instance=fr["instance"],
+                         test=test, outcome=outcome, source=fr.get("albedo_bytes"), before=color, after=after,
                          depth_before=fr["stored_before"], depth_after=fr["depth24"] if fr["written"] else
                          fr["stored_before"]))
         color = after

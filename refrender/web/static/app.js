@@ -179,6 +179,7 @@ function showEvent(r, tr) {
   }
   $("show").value = state.show;
   state.mark = {box: r.image.mark, image: imageQuery()};
+  pinTexel(r.texel, r.image.attachment);
   render();
 }
 
@@ -244,6 +245,7 @@ async function loadTexels() {
     (view === "gbuffer.depth" ? "; shown as k / (2^24 − 1)" : "");
   if (tex.levelsOf !== view) fitLevels();
   drawTexels();
+  showPin();
 }
 
 function texValue(k, c) {         // the value the levels apply to: depth as k / (2^24 - 1)
@@ -313,8 +315,11 @@ function showTexel(e) {
   const box = $("tex").getBoundingClientRect(), n = tex.n;
   const i = Math.min(n - 1, Math.floor((e.clientX - box.left) / box.width * n));
   const j = Math.min(n - 1, Math.floor((e.clientY - box.top) / box.height * n));
-  if (i < 0 || j < 0) return;
-  const c = tex.format.channels, values = Array.from(tex.data.slice((j * n + i) * c, (j * n + i + 1) * c));
+  if (i >= 0 && j >= 0) readTexel(i, j);
+}
+
+function readTexel(i, j) {          // the stored value of texel (i, j) (row j of the data), printed
+  const n = tex.n, c = tex.format.channels, values = Array.from(tex.data.slice((j * n + i) * c, (j * n + i + 1) * c));
   const where = tex.face === null ? `window pixel (${i}, ${n - 1 - j}) (image row ${j})`
                                   : `face ${FACE_NAMES[tex.face]} texel (${i}, ${j})`;
   let what;
@@ -326,6 +331,28 @@ function showTexel(e) {
   Object.assign(out.dataset, {view: tex.view, face: tex.face ?? "", i, j, values: JSON.stringify(values)});
 }
 
+// A static row of the pixel history pins its G-buffer texel: the viewer shows that face, the
+// texel outlined, and reads its value (after the row's event, as the main view shows it).
+function pinTexel(texel, attachment) {
+  tex.pin = texel && {face: texel[0], i: texel[1], j: texel[2]};
+  if (!tex.pin) { showPin(); return; }
+  const source = $("tex-source");
+  if (!source.value.startsWith("gbuffer.")) source.value = "gbuffer." + attachment;
+  $("tex-face").value = tex.pin.face;
+  $("tex-face").disabled = false;
+  showPin();
+}
+
+function showPin() {
+  const mark = $("tex-mark"), pin = tex.pin, zoom = Number($("tex-zoom").value);
+  const here = pin && tex.data && tex.face === pin.face;
+  mark.hidden = !here;
+  if (!here) return;
+  const size = Math.max(zoom, MARK_MIN), at = (k) => `${(k + 0.5) * zoom - size / 2}px`;
+  Object.assign(mark.style, {left: at(pin.i), top: at(pin.j), width: `${size}px`, height: `${size}px`});
+  readTexel(pin.i, pin.j);
+}
+
 function setupTexels() {
   const source = $("tex-source");
   for (const v of info.views) {
@@ -335,7 +362,8 @@ function setupTexels() {
   const reload = () => { $("tex-face").disabled = !source.value.startsWith("gbuffer."); loadTexels(); };
   source.onchange = $("tex-face").onchange = reload;
   for (const c of [0, 1, 2, 3]) $("ch-" + c).onchange = drawTexels;
-  $("tex-lo").oninput = $("tex-hi").oninput = $("tex-zoom").onchange = drawTexels;
+  $("tex-lo").oninput = $("tex-hi").oninput = drawTexels;
+  $("tex-zoom").onchange = () => { drawTexels(); showPin(); };
   $("tex-auto").onclick = () => { fitLevels(); drawTexels(); };
   $("tex").addEventListener("pointermove", showTexel);
   $("tex").addEventListener("pointerdown", showTexel);
