@@ -3,7 +3,6 @@
 a pixel history whose colour is Scene.render's pixel."""
 
 import json
-import threading
 import urllib.error
 import urllib.request
 
@@ -12,26 +11,7 @@ import pytest
 
 from browser import screenshot_pixels
 
-N = 48  # small_scene's size: the app's default image size
-
-
-@pytest.fixture(scope="module")
-def app(small_scene):
-    from refrender.web.app import App
-
-    return App(small_scene.cfg, scene=small_scene)
-
-
-@pytest.fixture(scope="module")
-def server(app):
-    from refrender.web.server import make_server
-
-    httpd = make_server(app, "127.0.0.1", 0)
-    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
-    thread.start()
-    yield f"http://127.0.0.1:{httpd.server_address[1]}/"
-    httpd.shutdown()
-    httpd.server_close()
+N = 48  # small_scene's size: the app's default image size (the app and server fixtures: conftest.py)
 
 
 def get(url):
@@ -153,5 +133,5 @@ def test_the_page_in_a_browser(server, browser_page, small_scene, tmp_path):
     x, y = int(h.get_attribute("data-x")), int(h.get_attribute("data-y"))
     image = small_scene.render(frame=30, yaw=20.0, pitch=0.0)
     assert json.loads(h.get_attribute("data-color")) == image[N - 1 - y, x].tolist()
-    assert "Cube face" in h.inner_text() and "Final pass" in h.inner_text()
+    assert "Cube face" in h.text_content() and "Final pass" in h.text_content()   # in a closed <details>
     page.screenshot(path=tmp_path / "serve.png")
