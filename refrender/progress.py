@@ -12,7 +12,8 @@ import time
 
 
 class Progress:
-    """``with Progress(total, "rendering") as bar: ... bar.advance()``"""
+    """``with Progress(total, "rendering") as bar: ... bar.advance()``; ``bar.note("...")``
+    shows what is under way without counting a step (the work before the first one)."""
 
     def __init__(self, total: int, label: str, enabled: bool | None = None, stream=None):
         self.total = max(int(total), 1)
@@ -35,6 +36,9 @@ class Progress:
 
     def advance(self, n: int = 1, note: str = ""):
         self.done = min(self.done + n, self.total)
+        self._draw(note)
+
+    def note(self, note: str):
         self._draw(note)
 
     def _draw(self, note: str = ""):

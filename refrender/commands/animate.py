@@ -90,7 +90,7 @@ def run(args) -> int:
     # the compile helper starts first: check_scene's generators compile meanwhile, here
     with compile_helper(cfg, args.yaw, args.pitch, start=not args.dask) as helper:
         check_scene(cfg)
-        with Progress(args.frames + 1, "animate", enabled=False if args.quiet else None) as bar:
+        with Progress(args.frames, "animate", enabled=False if args.quiet else None) as bar:
             if folder is not None:
                 with folder as tmp:
                     size = _render(args, cfg, bar, helper, lambda i, image: _save_frame(tmp, i, image), png=True)
@@ -115,7 +115,7 @@ def _render(args, cfg, bar, helper, keep, png=False) -> int:
     scene = Scene(cfg)
     helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
     helper.wait()
-    bar.advance(note="G-buffer")
+    bar.note("G-buffer")
     simulate_to(scene, args.start, args.quiet)
     for i, k in enumerate(range(args.start, args.start + args.frames)):
         keep(i, scene.render(frame=k, yaw=args.yaw, pitch=args.pitch))

@@ -92,7 +92,7 @@ def render_frames(executor, cfg, start: int, frames: int, yaw: float, pitch: flo
 
 def render_on(spec: str, args, cfg, bar, keep, png: bool = False) -> int:
     """`refrender animate --dask`: the frames of args on the executor for spec, each handed to
-    keep(index, image) in order; the bar advances once when the workers are ready, then once
+    keep(index, image) in order; the bar says when the workers are ready, then advances once
     a frame, as the serial run's does."""
     from refrender.distributed.executor import open_executor
 
@@ -101,6 +101,6 @@ def render_on(spec: str, args, cfg, bar, keep, png: bool = False) -> int:
         bar.advance(note=f"frame {args.start + index}")
 
     with open_executor(spec) as executor:
-        bar.advance(note=f"{executor.workers} worker(s) ready")
+        bar.note(f"{executor.workers} worker(s) ready")
         render_frames(executor, cfg, args.start, args.frames, args.yaw, args.pitch, kept, args.chunk, png)
     return cfg.winSize
