@@ -1,25 +1,35 @@
 """A word on stderr while numba compiles the pipeline, and never on a warm run.
 
 A fresh machine (or a new refrender version: refrender/jitcache.py) has an empty
-kernel cache, and the first command spends a minute or more in numba before its
-first pixel. numba announces each compilation that the disk cache could not
-serve ("numba:compile" events fire only on a cache miss), so listening to them
-tells exactly when to speak: at the first miss, one line
+kernel cache, and the first command compiles for about a minute on two cores
+(docs/performance.md, "Current figures") before its first pixel. numba announces each
+compilation that the disk cache could not serve ("numba:compile" events fire only on
+a cache miss), so listening to them tells exactly when to speak: at the first miss,
+one line
 
-    compiling the pipeline (first run only, cached afterwards): 0/7 programs
+    compiling the pipeline (first run only, cached afterwards): 0/7 programs, 0 functions, 0 s
 
-and the count again each time a program's tile kernel (the last and largest of
-its kernels) is compiled. A warm run loads everything from the cache, no event
-fires, and nothing is printed. Programs compiled by the compile helper's process
-(refrender/precompile.py) are counted too: it reports each one, and
-``program_compiled_elsewhere`` adds it to the count.
+and the line again each time a program's tile kernel (the last and largest of its
+kernels) is compiled, and otherwise every ``UPDATE_S`` seconds while functions go on
+compiling: the count of functions is every compile the command causes, its helper's
+included, and the seconds run from the first. The programs counted are those the
+command may compile less the tile kernels the cache holds already; where that leaves
+none (a new clone or install path with a warm cache: numba caches refrender's own
+functions per source path, so it compiles those again, but the generated tile kernels
+load), the line gives the functions and seconds only. A warm run loads everything from
+the cache, no event fires, and nothing is printed. The compile helper's process
+(refrender/precompile.py) reports each function and program it compiles, and
+``function_compiled_elsewhere`` / ``program_compiled_elsewhere`` add them to the count.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 import threading
+import time
 from contextlib import contextmanager
+from pathlib import Path
 
 MESSAGE = "compiling the pipeline (first run only, cached afterwards)"
 SCENE_PROGRAMS = 7  # the scene's programs (refrender.scene.shaders.programs; tests/test_compile_notice.py checks)
@@ -33,49 +43,76 @@ def is_tile_kernel(dispatcher) -> bool:
     return module.rsplit(".", 1)[-1].startswith(TILE_KERNEL)
 
 
-class _Counter:
-    """Counts the programs compiled and speaks (the listener below feeds it numba's events;
-    the compile helper's reader thread, program_compiled_elsewhere)."""
+UPDATE_S = 10.0   # between two lines while compiling goes on without a program finished
 
-    def __init__(self, programs: int, stream):
-        self.programs, self.stream = programs, stream
-        self.done, self.spoken = 0, False
+
+def cached_tile_kernels() -> int:
+    """How many tile kernels numba's cache folder holds (an index file per kernel). Their
+    modules are generated under the cache folder (refrender/raster/engine/specialize.py), so
+    this does not depend on where refrender is installed; refrender's own functions are
+    cached per install path (numba keys them by their source file's full path), which is
+    why a new clone with a warm cache still compiles those."""
+    folder = os.environ.get("NUMBA_CACHE_DIR")
+    if not folder or not Path(folder).is_dir():
+        return 0
+    return sum(1 for _ in Path(folder).rglob(f"{TILE_KERNEL}*.nbi"))
+
+
+class _Counter:
+    """Counts the functions and programs compiled and speaks (the listener below feeds it
+    numba's events; the compile helper's reader thread, the *_compiled_elsewhere calls).
+    ``programs`` is what the command may compile; those already in the cache are not
+    counted (numba loads them without a compile event)."""
+
+    def __init__(self, programs: int, stream, clock=time.monotonic):
+        self.programs, self.stream, self.clock = programs, stream, clock
+        self.done = self.functions = 0
+        self.spoken, self.started_at, self.said_at = False, 0.0, 0.0
         self._lock = threading.Lock()
 
     def started(self):
         with self._lock:
             if not self.spoken:
                 self.spoken = True
+                self.started_at = self.clock()
                 self._say()
 
     def ended(self, dispatcher):
-        if is_tile_kernel(dispatcher):
-            self.program_compiled()
+        self.function_compiled(program=is_tile_kernel(dispatcher))
 
-    def program_compiled(self):
+    def function_compiled(self, program: bool = False):
         self.started()
         with self._lock:
-            if self.done < self.programs:
+            self.functions += 1
+            if program and self.done < self.programs:
                 self.done += 1
+                self._say()
+            elif self.clock() - self.said_at >= UPDATE_S:
                 self._say()
 
     def _say(self):
+        now = self.clock()
+        self.said_at = now
         tty = getattr(self.stream, "isatty", lambda: False)()
         clear = "\r\x1b[2K" if tty else ""      # a progress bar may be drawn on this line
-        self.stream.write(f"{clear}{MESSAGE}: {self.done}/{self.programs} programs\n")
+        programs = f"{self.done}/{self.programs} programs, " if self.programs else ""
+        functions = f"{self.functions} function{'' if self.functions == 1 else 's'}"
+        self.stream.write(f"{clear}{MESSAGE}: {programs}{functions}, {now - self.started_at:.0f} s\n")
         self.stream.flush()
 
 
 @contextmanager
-def compile_notice(programs: int = SCENE_PROGRAMS, enabled: bool = True, stream=None):
+def compile_notice(programs: int = SCENE_PROGRAMS, enabled: bool = True, stream=None, clock=time.monotonic):
     """Within the block, say on ``stream`` (stderr) when numba compiles, with a count out of
-    ``programs`` (the scene has seven: refrender.scene.shaders.programs)."""
+    ``programs`` (the scene has seven: refrender.scene.shaders.programs) less those cached,
+    the functions compiled and the seconds since the first (``clock``: display only)."""
     if not enabled:
         yield None
         return
     from numba.core import event
 
-    counter = _Counter(programs, stream or sys.stderr)
+    # counted as the command starts, before its compile helper can save one
+    counter = _Counter(max(programs - cached_tile_kernels(), 0), stream or sys.stderr, clock)
 
     class Listener(event.Listener):
         def on_start(self, ev):
@@ -99,7 +136,15 @@ _active: _Counter | None = None
 
 
 def program_compiled_elsewhere() -> None:
-    """Count one program compiled by another process for this command (refrender/precompile.py)."""
+    """Count one program (its tile kernel, a function too) compiled by another process for
+    this command (refrender/precompile.py)."""
     counter = _active
     if counter is not None:
-        counter.program_compiled()
+        counter.function_compiled(program=True)
+
+
+def function_compiled_elsewhere() -> None:
+    """Count one function other than a tile kernel compiled by another process for this command."""
+    counter = _active
+    if counter is not None:
+        counter.function_compiled()

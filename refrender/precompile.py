@@ -1,8 +1,8 @@
 """On a cold kernel cache, a second process compiles half of the scene's programs.
 
 numba compiles one function at a time in a process (its compiler holds a global lock), so
-the first render on a fresh machine spends about 50 s compiling on one core before its
-first pixel (docs/performance.md, "Cold start"). When the cache holds fewer tile kernels
+without a helper the first render on a fresh machine compiles on one core before its
+first pixel, for longer than with one (docs/performance.md, "Current figures"). When the cache holds fewer tile kernels
 than the scene has programs and the process may use two cores or more, ``refrender
 render`` and ``refrender animate`` start a helper, ``python -m refrender.precompile``,
 with the scene's config and camera on its stdin, and share the work:
@@ -25,8 +25,8 @@ Nothing the command writes depends on the helper: the machine code is the same w
 process compiles it, a kernel the helper did not reach (a program none of its views shows)
 is compiled by the command when it first needs it, and a helper that cannot start, fails
 or runs past ``HELPER_TIMEOUT_S`` is stopped and ignored. The helper prints one line per
-program it compiles, which the command's compile notice counts (refrender/compile_notice.py),
-and it exits when the command does. ``REFRENDER_COMPILE_HELPER=0`` turns it off.
+function and per program it compiles, which the command's compile notice counts
+(refrender/compile_notice.py), and it exits when the command does. ``REFRENDER_COMPILE_HELPER=0`` turns it off.
 """
 
 from __future__ import annotations
@@ -37,25 +37,17 @@ import subprocess
 import sys
 import threading
 from contextlib import contextmanager
-from pathlib import Path
 
-from refrender.compile_notice import SCENE_PROGRAMS
+from refrender.compile_notice import SCENE_PROGRAMS, cached_tile_kernels
 
-HELPER_TIMEOUT_S = 600.0      # far beyond a cold compile (about 30 s); a stuck helper is stopped
+HELPER_TIMEOUT_S = 600.0      # far beyond a cold compile (about a minute); a stuck helper is stopped
 HELPER_SIZE = 64              # the helper's framebuffers, pixels (big enough to cover bubbles)
-DONE = "compiled"             # the helper's line for each program compiled
+DONE = "compiled"             # the helper's line for each program compiled (its tile kernel)
+FUNCTION = "function"         # and for each other function compiled
 
 
 def _cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
-def cached_tile_kernels() -> int:
-    """How many tile kernels numba's cache folder holds (an index file per kernel)."""
-    folder = os.environ.get("NUMBA_CACHE_DIR")
-    if not folder or not Path(folder).is_dir():
-        return 0
-    return sum(1 for _ in Path(folder).rglob("shade_tiles_*.nbi"))
 
 
 def wanted() -> bool:
@@ -79,11 +71,13 @@ class Helper:
             pass
 
     def _read(self):
-        from refrender.compile_notice import program_compiled_elsewhere
+        from refrender.compile_notice import function_compiled_elsewhere, program_compiled_elsewhere
 
         for line in self.proc.stdout:
             if line.strip() == DONE:
                 program_compiled_elsewhere()
+            elif line.strip() == FUNCTION:
+                function_compiled_elsewhere()
 
     def own_share(self, scene, gbuffer, yaw: float, pitch: float) -> None:
         """The command's part after its static pass: the seaweed program, drawn once over a
@@ -164,8 +158,7 @@ def _report_programs() -> None:
             pass
 
         def on_end(self, ev):
-            if is_tile_kernel(ev.data["dispatcher"]):
-                print(DONE, flush=True)
+            print(DONE if is_tile_kernel(ev.data["dispatcher"]) else FUNCTION, flush=True)
 
     event.register("numba:compile", Listener())
 

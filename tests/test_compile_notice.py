@@ -1,12 +1,36 @@
 """The word on stderr while numba compiles (refrender/compile_notice.py): only on a cache
-miss, once, with a count of programs."""
+miss, with a count of programs (less those cached), of functions and the seconds since the
+first, again at each program and while other functions go on compiling. The clock is a fake
+one: tests never time anything."""
 
 import io
 import types
 
+import pytest
 from numba import njit
 
-from refrender.compile_notice import MESSAGE, compile_notice
+from refrender import compile_notice as notice
+from refrender.compile_notice import MESSAGE, UPDATE_S, compile_notice
+
+
+class Clock:
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+def kernel(module):
+    """A stand-in for a numba dispatcher whose function is defined in module."""
+    return types.SimpleNamespace(py_func=types.SimpleNamespace(__module__=module))
+
+
+@pytest.fixture(autouse=True)
+def empty_cache(tmp_path, monkeypatch):
+    """No tile kernel cached (cached_tile_kernels reads NUMBA_CACHE_DIR)."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    return tmp_path / "numba"
 
 
 def test_a_compile_is_announced_once_and_a_warm_call_says_nothing():
@@ -15,28 +39,63 @@ def test_a_compile_is_announced_once_and_a_warm_call_says_nothing():
         return x + x
 
     out = io.StringIO()
-    with compile_notice(programs=2, stream=out):
+    with compile_notice(programs=2, stream=out, clock=Clock()):
         twice(1)
         twice(2)                            # compiled already
-    assert out.getvalue() == f"{MESSAGE}: 0/2 programs\n"
+    assert out.getvalue() == f"{MESSAGE}: 0/2 programs, 0 functions, 0 s\n"
     out = io.StringIO()
-    with compile_notice(programs=2, stream=out):
+    with compile_notice(programs=2, stream=out, clock=Clock()):
         twice(3)
     assert out.getvalue() == ""
 
 
 def test_each_tile_kernel_counts_one_program_and_the_count_stops_at_the_total():
-    out = io.StringIO()
-    with compile_notice(programs=2, stream=out) as counter:
-        def kernel(module):
-            return types.SimpleNamespace(py_func=types.SimpleNamespace(__module__=module))
+    out, clock = io.StringIO(), Clock()
+    with compile_notice(programs=2, stream=out, clock=clock) as counter:
         counter.started()
         counter.ended(kernel("refrender.raster.clip"))                     # not a program
         counter.ended(kernel("refrender_kernels.shade_vertex_rows_ab12"))  # a program's vertex stage
+        clock.now = 3.0
         counter.ended(kernel("refrender_kernels.shade_tiles_cd34"))
         counter.ended(kernel("refrender_kernels.shade_tiles_ef56"))
-        counter.ended(kernel("refrender_kernels.shade_tiles_0789"))        # beyond the total
-    assert out.getvalue().splitlines() == [f"{MESSAGE}: {k}/2 programs" for k in (0, 1, 2)]
+        counter.ended(kernel("refrender_kernels.shade_tiles_0789"))        # beyond the total: a function
+    assert out.getvalue().splitlines() == [f"{MESSAGE}: 0/2 programs, 0 functions, 0 s",
+                                           f"{MESSAGE}: 1/2 programs, 3 functions, 3 s",
+                                           f"{MESSAGE}: 2/2 programs, 4 functions, 3 s"]
+    assert counter.functions == 5
+
+
+def test_the_line_comes_again_while_other_functions_compile():
+    """Not stuck at '0/7 programs' while the asset generators and the shared stages compile."""
+    out, clock = io.StringIO(), Clock()
+    with compile_notice(programs=7, stream=out, clock=clock) as counter:
+        for t in (0.0, 1.0, UPDATE_S - 1, UPDATE_S + 1, UPDATE_S + 2, 2 * UPDATE_S + 1):
+            clock.now = t
+            counter.ended(kernel("refrender.scene.generate.noise"))
+    assert out.getvalue().splitlines() == [f"{MESSAGE}: 0/7 programs, 0 functions, 0 s",
+                                           f"{MESSAGE}: 0/7 programs, 4 functions, {UPDATE_S + 1:.0f} s",
+                                           f"{MESSAGE}: 0/7 programs, 6 functions, {2 * UPDATE_S + 1:.0f} s"]
+
+
+def test_programs_in_the_cache_are_not_counted(empty_cache):
+    """A cache that holds some tile kernels: the rest are counted; one that holds them all (a
+    new install path with a warm cache, which compiles refrender's own functions again, not
+    the generated kernels) gives the functions and seconds alone."""
+    kernels = empty_cache / "kernels_ab"
+    kernels.mkdir(parents=True)
+    for k in range(5):
+        (kernels / f"shade_tiles_{k:024x}.run-10.py311.nbi").write_bytes(b"")
+    assert notice.cached_tile_kernels() == 5
+    out = io.StringIO()
+    with compile_notice(programs=7, stream=out, clock=Clock()) as counter:
+        counter.ended(kernel("refrender_kernels.shade_tiles_cd34"))
+    assert out.getvalue().splitlines()[-1] == f"{MESSAGE}: 1/2 programs, 1 function, 0 s"
+    for k in range(5, 7):
+        (kernels / f"shade_tiles_{k:024x}.run-10.py311.nbi").write_bytes(b"")
+    out = io.StringIO()
+    with compile_notice(programs=7, stream=out, clock=Clock()) as counter:
+        counter.ended(kernel("refrender.raster.clip"))
+    assert out.getvalue().splitlines() == [f"{MESSAGE}: 0 functions, 0 s"]
 
 
 def test_quiet_says_nothing():

@@ -36,26 +36,29 @@ def test_the_helper_starts_only_on_a_cold_cache_with_two_cores(tmp_path, monkeyp
     assert not precompile.wanted()
 
 
-def test_the_helper_process_draws_and_reports_only_programs_compiled():
+def test_the_helper_process_draws_and_reports_only_what_it_compiled():
     """With the suite's cache its programs may be compiled already; either way it exits 0
-    and its stdout holds one line per program compiled, at most its three."""
+    and its stdout holds one line per function compiled, one per program (at most its three)."""
     cfg = load_config(None)
     r = subprocess.run([sys.executable, "-m", "refrender.precompile"], capture_output=True, text=True,
                        input=pickle.dumps((cfg, 10.0, -5.0)).hex(), timeout=600)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
-    assert set(lines) <= {precompile.DONE} and len(lines) <= 3
+    assert set(lines) <= {precompile.DONE, precompile.FUNCTION} and lines.count(precompile.DONE) <= 3
 
 
-def test_programs_compiled_elsewhere_are_counted_while_a_notice_is_active():
+def test_what_the_helper_compiled_is_counted_while_a_notice_is_active(tmp_path, monkeypatch):
     import io
 
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))         # no tile kernel cached
     compile_notice.program_compiled_elsewhere()                  # no notice: nothing happens
     out = io.StringIO()
-    with compile_notice.compile_notice(programs=7, stream=out):
+    with compile_notice.compile_notice(programs=7, stream=out, clock=lambda: 0.0):
+        compile_notice.function_compiled_elsewhere()
         compile_notice.program_compiled_elsewhere()
         compile_notice.program_compiled_elsewhere()
-    assert out.getvalue().splitlines() == [f"{compile_notice.MESSAGE}: {k}/7 programs" for k in (0, 1, 2)]
+    assert out.getvalue().splitlines() == [f"{compile_notice.MESSAGE}: {k}/7 programs, {n} functions, 0 s"
+                                           for k, n in ((0, 0), (1, 2), (2, 3))]
 
 
 @pytest.fixture
