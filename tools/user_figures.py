@@ -18,7 +18,7 @@ Prints one JSON object (progress goes to stderr):
   takes (a Dask worker's warm-up; a one-core machine);
 - warm_render: the same command again with the cache the first run wrote, ``--warm-runs``
   times: the median, the range and the largest peak RSS;
-- tests_collected: ``python -m pytest --collect-only -q``'s count;
+- tests: ``python -m pytest --collect-only -q``'s count (``collected``) and its summary line;
 - suite (with ``--suite`` only: it takes about ten minutes on two cores): the README's
   ``python -m pytest -n auto --maxprocesses 4``, its wall seconds, exit status, summary
   line and the peak RSS of its largest process (a pytest-xdist worker), with the numba
@@ -226,7 +226,7 @@ def renders(size: int | None, warm_runs: int, one_process: bool) -> dict:
     times = [w["wall_s"] for w in warm]
     extra = {"first_render_one_process": alone} if alone else {}
     return {
-        "command": shown(cmd) + "   (REFRENDER_CACHE_DIR: a new empty folder for the first run)",
+        "render_command": shown(cmd) + "   (REFRENDER_CACHE_DIR: a new empty folder for the first run)",
         "first_render": first,
         "warm_render": {"runs": warm_runs, "median_s": round(statistics.median(times), 2) if times else None,
                         "min_s": min(times, default=None), "max_s": max(times, default=None),
@@ -248,7 +248,7 @@ def test_count() -> dict:
     cmd = [sys.executable, "-m", "pytest", "--collect-only", "-q"]
     say(f"collecting the tests: {shown(cmd)}")
     r = subprocess.run(cmd, cwd=ROOT, env=_env(), capture_output=True, text=True)
-    return {"command": shown(cmd), "tests_collected": collected_tests(r.stdout), "summary": _summary(r.stdout)}
+    return {"tests": {"command": shown(cmd), "collected": collected_tests(r.stdout), "summary": _summary(r.stdout)}}
 
 
 SUITE = ["-m", "pytest", "-n", "auto", "--maxprocesses", "4"]    # README.md's command
