@@ -40,7 +40,7 @@ from contextlib import contextmanager
 
 from refrender.compile_notice import SCENE_PROGRAMS, cached_tile_kernels
 
-HELPER_TIMEOUT_S = 600.0      # far beyond a cold compile (about a minute); a stuck helper is stopped
+HELPER_TIMEOUT_S = 600.0      # far beyond a cold compile (a minute or two); a stuck helper is stopped
 HELPER_SIZE = 64              # the helper's framebuffers, pixels (big enough to cover bubbles)
 DONE = "compiled"             # the helper's line for each program compiled (its tile kernel)
 FUNCTION = "function"         # and for each other function compiled

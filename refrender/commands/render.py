@@ -23,10 +23,10 @@ a window shows: the framebuffer's alpha is not opacity.
 Reaching frame k simulates frames 0..k-1, so k has a limit that depends on the
 config (at most {MAX_FRAME:,}; the error says it). The output folder is checked
 before anything is rendered.
-The first run compiles the pipeline, and says so: about 35 s on two cores, where a
-second process compiles half of the programs (REFRENDER_COMPILE_HELPER=0 keeps it to
-this one); later runs load it from the cache (~/.cache/refrender, or
-$REFRENDER_CACHE_DIR).
+The first run compiles the pipeline, and says so: a minute or two on two cores, where
+a second process compiles three of the seven programs (REFRENDER_COMPILE_HELPER=0
+keeps it to this one; measured figures: docs/performance.md); later runs load it
+from the cache (~/.cache/refrender, or $REFRENDER_CACHE_DIR).
 """
 
 EPILOG = """\
