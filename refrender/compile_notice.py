@@ -61,8 +61,8 @@ def cached_tile_kernels() -> int:
 class _Counter:
     """Counts the functions and programs compiled and speaks (the listener below feeds it
     numba's events; the compile helper's reader thread, the *_compiled_elsewhere calls).
-    ``programs`` is what the command may compile; those already in the cache are not
-    counted (numba loads them without a compile event)."""
+    ``programs`` is what the command may compile; those already in the cache at the first
+    compile are taken off (numba loads them without a compile event)."""
 
     def __init__(self, programs: int, stream, clock=time.monotonic):
         self.programs, self.stream, self.clock = programs, stream, clock
@@ -73,7 +73,11 @@ class _Counter:
     def started(self):
         with self._lock:
             if not self.spoken:
+                # The cache is read at the first compile only (a warm run pays nothing), which
+                # comes before the compile helper can save a tile kernel: the helper reports
+                # every function it compiles, and a kernel's callees compile before it.
                 self.spoken = True
+                self.programs = max(self.programs - cached_tile_kernels(), 0)
                 self.started_at = self.clock()
                 self._say()
 
@@ -111,8 +115,7 @@ def compile_notice(programs: int = SCENE_PROGRAMS, enabled: bool = True, stream=
         return
     from numba.core import event
 
-    # counted as the command starts, before its compile helper can save one
-    counter = _Counter(max(programs - cached_tile_kernels(), 0), stream or sys.stderr, clock)
+    counter = _Counter(programs, stream or sys.stderr, clock)
 
     class Listener(event.Listener):
         def on_start(self, ev):
