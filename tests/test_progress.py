@@ -1,5 +1,6 @@
 """The progress bar (refrender/progress.py): its count is the command's steps, and for
-`refrender animate` those are the frames, nothing else (issue 27: 24 frames showed 0/25)."""
+`refrender animate` those are the frames, nothing else (issue 27: 24 frames showed 0/25);
+for `refrender sweep`, the items."""
 
 import io
 import re
@@ -27,3 +28,15 @@ def test_animate_counts_its_frames(tmp_path, monkeypatch, capsys):
     assert {total for _, total in counts} == {"3"}
     assert [done for done, _ in counts] == ["0", "0", "1", "2", "3"]      # start, G-buffer, three frames
     assert lines[1].endswith("G-buffer") and lines[-1].endswith("frame 7")
+
+
+def test_sweep_counts_its_items(tmp_path, monkeypatch, capsys):
+    """The same for `refrender sweep`: its executor's start is a note, not an item."""
+    monkeypatch.setenv("REFRENDER_PROGRESS", "lines")
+    spec = tmp_path / "s.toml"
+    spec.write_text('sizes = [8]\nframes = [0, 1]\n[configs.default]\n')
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out")]) == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.startswith("sweep: ")]
+    counts = [re.match(r"sweep: (\d+)/(\d+) ", line).groups() for line in lines]
+    assert {total for _, total in counts} == {"2"} and counts[-1] == ("2", "2")
+    assert [done for done, _ in counts[:2]] == ["0", "0"] and lines[1].endswith("ready")

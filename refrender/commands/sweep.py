@@ -60,9 +60,9 @@ def run(args) -> int:
     out = Path(args.output)
     check_sweep_folder(out)
     check_dask_options(args)
-    with Progress(len(items) + 1, "sweep", enabled=False if args.quiet else None) as bar:
+    with Progress(len(items), "sweep", enabled=False if args.quiet else None) as bar:
         with open_executor(args.dask) as executor:
-            bar.advance(note=f"{executor.where} ready")
+            bar.note(f"{executor.where} ready")
             entries = run_sweep(items, out, executor, advance=lambda note="": bar.advance(note=note))
     index = write_index(out, Path(args.spec), entries)
     failed = [e for e in entries if e["status"] == "failed"]
