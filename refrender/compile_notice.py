@@ -73,9 +73,12 @@ class _Counter:
     def started(self):
         with self._lock:
             if not self.spoken:
-                # The cache is read at the first compile only (a warm run pays nothing), which
-                # comes before the compile helper can save a tile kernel: the helper reports
-                # every function it compiles, and a kernel's callees compile before it.
+                # The cache is read at the first compile only (a warm run pays nothing). That
+                # comes before the compile helper saves a tile kernel, since the helper reports
+                # every function it compiles and a kernel's callees compile (and are reported)
+                # before it; only a kernel whose callees were all cached could be saved (numba
+                # saves after the event) before this read, which would then count it as cached:
+                # a program count off by one, nothing else.
                 self.spoken = True
                 self.programs = max(self.programs - cached_tile_kernels(), 0)
                 self.started_at = self.clock()
