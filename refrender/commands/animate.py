@@ -32,7 +32,7 @@ frame until it is written, so frames x size^2 is at most {ANIMATION_PIXELS:,}
 pixels; a folder has no such limit. The last frame is at most {MAX_FRAME:,}
 (less for large particle counts: the error says how far).
 The first run compiles the pipeline, as for 'refrender render' (a second process
-compiles half of it; REFRENDER_COMPILE_HELPER=0 keeps it to this one).
+compiles three of the seven programs; REFRENDER_COMPILE_HELPER=0 keeps it to this one).
 """
 
 EPILOG = """\
@@ -90,7 +90,7 @@ def run(args) -> int:
     # the compile helper starts first: check_scene's generators compile meanwhile, here
     with compile_helper(cfg, args.yaw, args.pitch, start=not args.dask) as helper:
         check_scene(cfg)
-        with Progress(args.frames + 1, "animate", enabled=False if args.quiet else None) as bar:
+        with Progress(args.frames, "animate", enabled=False if args.quiet else None) as bar:
             if folder is not None:
                 with folder as tmp:
                     size = _render(args, cfg, bar, helper, lambda i, image: _save_frame(tmp, i, image), png=True)
@@ -115,7 +115,7 @@ def _render(args, cfg, bar, helper, keep, png=False) -> int:
     scene = Scene(cfg)
     helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
     helper.wait()
-    bar.advance(note="G-buffer")
+    bar.note("G-buffer")
     simulate_to(scene, args.start, args.quiet)
     for i, k in enumerate(range(args.start, args.start + args.frames)):
         keep(i, scene.render(frame=k, yaw=args.yaw, pitch=args.pitch))
