@@ -15,8 +15,9 @@ same rules (docs/porting.md, "Security and limits"):
   stage caps come from the layout's size limit), and never more than that is read, even
   from a file that grows meanwhile.
 - **Parsers with limits.** Text is strict UTF-8. JSON and TOML are pre-scanned for their
-  nesting depth (MAX_DEPTH) before the parser sees them (TOML's tables nested by dotted
-  keys or headers are measured once parsed); JSON refuses NaN, Infinity,
+  nesting depth (MAX_DEPTH) before the parser sees them (in TOML also the parts of each
+  dotted key and table header, on which tomllib's time is quadratic, and the tables once
+  parsed); JSON refuses NaN, Infinity,
   numbers beyond float range or longer than MAX_NUMBER_DIGITS, and duplicate keys.
   An .npy header is read with numpy.lib.format and its dtype, shape and order checked
   against what the caller expects before any allocation; then exactly that many bytes
@@ -183,8 +184,22 @@ def nesting_depth(text: str, skip: re.Pattern) -> int:
     return int(np.cumsum(step).max(initial=0))
 
 
+# A TOML key with its dots (strings already taken out): at a line's start, or after { or ,
+# (an inline table), up to its "="; or a table header's name, [a.b] or [[a.b]].
+_TOML_KEY = re.compile(r"(?:^|[{,])[ \t]*([^=\n\[\]{},]*)=|^[ \t]*\[\[?([^\]\n]*)\]", re.M)
+
+
+def toml_key_depth(bare: str) -> int:
+    """The most parts of one dotted TOML key or table header in ``bare`` (TOML text with its
+    strings and comments taken out): each part nests a table, and tomllib spends time
+    quadratic in the parts (a 20,000-part key took 16 s), so they are counted before it runs."""
+    return max((1 + (k or h).count(".") for k, h in _TOML_KEY.findall(bare)), default=0)
+
+
 def _check_depth(text: str, skip, path, what: str) -> None:
     depth = nesting_depth(text, skip)
+    if skip is _TOML_SKIP:
+        depth = max(depth, toml_key_depth(skip.sub("", text)))
     if depth > MAX_DEPTH:
         raise InputError(path, f"nested {depth:,} deep, expected {what} nested at most {MAX_DEPTH} deep")
 

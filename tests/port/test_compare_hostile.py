@@ -170,3 +170,29 @@ def test_the_caps_are_stated():
     assert layout.MAX_SIZE == 4096
     assert layout.NPY_CAP["float32"] == 4096 * 4096 * 16 + 10_012
     assert layout.NPY_CAP["depth24"] == 4096 * 4096 * 4 + 10_012
+
+
+@pytest.mark.parametrize("text, parts", [
+    ("sizes." + "a." * 40 + "b = 1\n", 42),                  # a dotted key
+    ("[" + "t." * 40 + "u]\nx = 1\n", 41),                  # a table header
+    ("[[" + "t." * 40 + "u]]\nx = 1\n", 41),                # an array-of-tables header
+    ("x = {" + "k." * 40 + "v = 1}\n", 41),                  # a key of an inline table
+])
+def test_toml_dotted_keys_are_counted_before_tomllib_runs(monkeypatch, text, parts):
+    """tomllib's time is quadratic in a key's parts (20,000 parts: 16 s): the pre-scan refuses
+    more than MAX_DEPTH of them without calling it."""
+    import tomllib
+
+    def never(*args, **kwargs):
+        raise AssertionError("tomllib ran")
+
+    monkeypatch.setattr(tomllib, "loads", never)
+    with pytest.raises(UserError, match=f"nested {parts} deep"):
+        parse_toml(text, "spec.toml", "a sweep file")
+
+
+def test_toml_values_with_dots_are_not_keys():
+    """Floats, dates and strings hold dots that nest nothing."""
+    text = 'yaws = [0.5, 1.5,\n 2.5]\nwhen = 1979-05-27T07:32:00.5\nname = "a.b.c.d.e"\n"q.u.o.t.e.d" = 1\n'
+    data = parse_toml(text, "spec.toml", "a sweep file")
+    assert data["yaws"] == [0.5, 1.5, 2.5] and data["name"] == "a.b.c.d.e" and data["q.u.o.t.e.d"] == 1
