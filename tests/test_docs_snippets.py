@@ -219,6 +219,7 @@ def _runnable(doc: Path) -> bool:
     return any(s.runs for s in snippets(doc))
 
 
+@pytest.mark.slow  # every fenced block of the docs, run as written
 @pytest.mark.parametrize("doc", [d for d in DOCS if _runnable(d)], ids=lambda d: str(d.relative_to(ROOT)))
 def test_doc_snippets_run(doc, workdir, request):
     if needs_opengl(doc):

@@ -15,6 +15,8 @@ import pytest
 from browser import screenshot_pixels, undecoded_images
 from golden_helpers import no_update_env, run  # noqa: F401 (fixture)
 
+pytestmark = pytest.mark.slow  # the golden report in Chromium
+
 pytest_plugins = ["pytester"]
 
 BLUE, RED, GREY = (20, 40, 200), (200, 40, 20), (100, 100, 100)

@@ -362,6 +362,7 @@ def test_plugin_unused_goldens(pytester):
 
 
 
+@pytest.mark.slow  # a pytest-xdist session of its own
 def test_plugin_unused_goldens_under_xdist(pytester):
     """Under pytest -n (the README's command, and CI's) only the controller sees the whole
     run: it merges the cases the workers checked, so the check still runs and still holds."""

@@ -20,6 +20,10 @@ import tomllib
 import zipfile
 from pathlib import Path
 
+import pytest
+
+pytestmark = pytest.mark.slow  # builds a wheel; imports every module in a subprocess
+
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("refrender", "refrender_pytest")
 

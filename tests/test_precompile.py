@@ -14,6 +14,8 @@ from refrender.compile_notice import SCENE_PROGRAMS
 from refrender.cli import main
 from refrender.scene.config import load_config
 
+pytestmark = pytest.mark.slow  # the compile helper in subprocesses
+
 
 def test_the_helper_starts_only_on_a_cold_cache_with_two_cores(tmp_path, monkeypatch):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))

@@ -18,6 +18,8 @@ import pytest
 
 from refrender.scene.output import OWN_TEMPORARY, remove_stale, stale_temporaries, temporary_prefix
 
+pytestmark = pytest.mark.slow  # sweeps and animations killed and rerun
+
 DEADLINE_S = 300  # for a run to reach its first item, or to end
 ENV = dict(os.environ, REFRENDER_COMPILE_HELPER="0")  # one process to kill: no compile helper
 

@@ -1,6 +1,6 @@
 """The figures a user reads in the docs, measured on this machine: a script, not a test.
 
-    python tools/user_figures.py [--size N] [--warm-runs 3] [--one-process] [--suite]
+    python tools/user_figures.py [--size N] [--warm-runs 3] [--one-process] [--suite] [--fast-tier]
 
 Prints one JSON object (progress goes to stderr):
 - machine: CPU model, physical cores, os.cpu_count(), the cores this process may use,
@@ -22,7 +22,9 @@ Prints one JSON object (progress goes to stderr):
 - suite (with ``--suite`` only: it takes about ten minutes on two cores): the README's
   ``python -m pytest -n auto --maxprocesses 4``, its wall seconds, exit status, summary
   line and the peak RSS of its largest process (a pytest-xdist worker), with the numba
-  cache the user has (REFRENDER_CACHE_DIR or ~/.cache/refrender; say which state it is in).
+  cache the user has (REFRENDER_CACHE_DIR or ~/.cache/refrender; say which state it is in);
+- fast_tier (with ``--fast-tier`` only): the same for ``python -m pytest -n 2 -m "not slow"``,
+  the README's edit-loop tier.
 
 docs/performance.md ("Current figures") quotes its output, and every other place that
 gives one of these figures points there. Times move with the machine's load: take the
@@ -252,11 +254,12 @@ def test_count() -> dict:
 
 
 SUITE = ["-m", "pytest", "-n", "auto", "--maxprocesses", "4"]    # README.md's command
+FAST_TIER = ["-m", "pytest", "-n", "2", "-m", "not slow"]         # README.md's edit-loop tier
 
 
-def suite() -> dict:
-    cmd = [sys.executable, *SUITE]
-    say(f"the whole suite: {shown(cmd)} (about ten minutes on two cores)")
+def suite(args=SUITE, what="the whole suite (about ten minutes on two cores)") -> dict:
+    cmd = [sys.executable, *args]
+    say(f"{what}: {shown(cmd)}")
     result = measure(cmd, _env(), ROOT)
     cache = os.environ.get("REFRENDER_CACHE_DIR") or "~/.cache/refrender"
     return {"command": shown(cmd), "numba_cache": f"the user's ({cache})", **result}
@@ -271,6 +274,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="also the first render without the compile helper (REFRENDER_COMPILE_HELPER=0, as a Dask "
                         "worker compiles): a few minutes more")
     p.add_argument("--suite", action="store_true", help="also time the whole test suite (about ten minutes)")
+    p.add_argument("--fast-tier", action="store_true",
+                   help="also time the tests not marked slow (README's edit loop; a minute with a warm cache)")
     args = p.parse_args(argv)
     result = {"date_utc": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M"), "machine": machine(),
               "load_average_start": _load()}
@@ -278,6 +283,8 @@ def main(argv: list[str] | None = None) -> int:
     result.update(test_count())
     if args.suite:
         result["suite"] = suite()
+    if args.fast_tier:
+        result["fast_tier"] = suite(FAST_TIER, "the tests not marked slow")
     result["load_average_end"] = _load()
     print(json.dumps(result, indent=2))
     return 0

@@ -3,9 +3,13 @@ verdict the same as `refrender compare DIR` alone gives (the serial path)."""
 
 import shutil
 
+import pytest
+
 from cluster.cluster_helpers import needs_dask
 
 from refrender.cli import main
+
+pytestmark = pytest.mark.slow  # local Dask clusters
 
 distributed = needs_dask()
 

@@ -16,6 +16,8 @@ from cluster.cluster_helpers import needs_dask, register_by_value
 
 from refrender.cli import main
 
+pytestmark = pytest.mark.slow  # local Dask clusters, workers killed
+
 distributed = needs_dask()
 register_by_value(__name__)
 

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from cluster.cluster_helpers import needs_dask
 
 from refrender.distributed.executor import open_executor
@@ -18,6 +19,8 @@ from refrender.golden import GoldenStore
 from refrender.golden.encoding import array_sha256, read_png
 from refrender.scene.config import load_config
 from refrender.scene.golden_cases import case_params, suite_cases
+
+pytestmark = pytest.mark.slow  # local Dask clusters
 
 distributed = needs_dask()
 

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # porting.md's commands run as written (port runs, compares)
+
 DOC = Path(__file__).resolve().parents[2] / "docs" / "porting.md"
 
 

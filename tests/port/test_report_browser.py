@@ -21,6 +21,8 @@ from PIL import Image
 from refrender.cli import main
 from tests.port.conftest import edit_run_json
 
+pytestmark = pytest.mark.slow  # the report in Chromium
+
 BLOCK = (slice(28, 40), slice(6, 26))      # rows, columns of the fog stage made wrong (240 pixels)
 TEXEL = (20, 33)                           # row, column of the depth texel made wrong
 RENDERER = "evil <script>window.pwned = 1</script>\u001b[31m & \"q\"\u0007\ud800"

@@ -11,6 +11,8 @@ import pytest
 
 from tests.port.conftest import VIEW, cli
 
+pytestmark = pytest.mark.slow  # the port on softpipe
+
 SOFTPIPE = {"GALLIUM_DRIVER": "softpipe", "MESA_GL_VERSION_OVERRIDE": "4.3", "MESA_GLSL_VERSION_OVERRIDE": "430"}
 
 

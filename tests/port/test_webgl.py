@@ -23,6 +23,8 @@ from tests.browser import CANDIDATES, REQUIRE, find_browser
 from tests.port.conftest import VIEW, cli
 from tests.port.test_wrong_ports import FOG_10, RENORMALISED
 
+pytestmark = pytest.mark.slow  # Chromium runs of the WebGL2 port on SwiftShader and ANGLE, judged
+
 FOG_STAGES = ["final/fog", "final/all", "animated/seaweed", "animated/bubbles", "animated/rays", "frame"]
 SECOND_VIEW = ["--frame", "40", "--yaw", "60", "--pitch", "-5"]
 

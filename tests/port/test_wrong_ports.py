@@ -16,6 +16,8 @@ import pytest
 
 from tests.port.conftest import VIEW, cli, edit_run_json
 
+pytestmark = pytest.mark.slow  # wrong ports run on llvmpipe and judged
+
 RENORMALISED = ("fragNormal = vec4(vNormal * 0.5 + 0.5, w);",
                 "fragNormal = vec4((w > 0.0 ? normalize(vNormal) : vNormal) * 0.5 + 0.5, w);")
 FOG_10 = ("clamp(distance / fogDistance, 0.0, 1.0)", "clamp(distance / fogDistance * 1.1, 0.0, 1.0)")

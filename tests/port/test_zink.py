@@ -14,6 +14,8 @@ import pytest
 
 from tests.port.conftest import VIEW, cli
 
+pytestmark = pytest.mark.slow  # the port on zink
+
 # LIBGL_ALWAYS_SOFTWARE makes EGL load Mesa's software screen, and GALLIUM_DRIVER picks zink
 # there (with MESA_LOADER_DRIVER_OVERRIDE=zink alone, eglInitialize fails without /dev/dri)
 ZINK = {"LIBGL_ALWAYS_SOFTWARE": "1", "GALLIUM_DRIVER": "zink"}

@@ -23,6 +23,8 @@ import refrender.commands.assets as assets_command
 import refrender.scene.render as render_module
 from refrender.cli import main
 
+pytestmark = pytest.mark.slow  # a fault injected at every write step of the outputs
+
 SMALL = ["--config", None]  # filled with the small config's path
 SMALL_CONFIG = "textureWHD=8\ntexSize=16\nsandGrid=8\nrocksNum=2\nsClustersNum=1\nswNum=2\nbGenNum=2\n"
 

@@ -21,6 +21,8 @@ import pytest
 
 from browser import _unavailable, find_browser
 
+pytestmark = pytest.mark.slow  # the /validate page in Chromium
+
 TIMEOUT = 120.0
 N = 48
 VIEW = {"size": N, "frame": 10, "yaw": 0.0, "pitch": -15.0}

@@ -12,6 +12,8 @@ import pytest
 
 from refrender.cli import main
 
+pytestmark = pytest.mark.slow  # commands interrupted by signals in subprocesses
+
 ENV = dict(os.environ, REFRENDER_PROGRESS="lines")
 
 
