@@ -29,6 +29,7 @@ class Outcome:
     reference: dict
     snap_shift_px: float | None
     commands: dict = field(default_factory=dict)
+    snap_distance_px: float | None = None   # delta: how far a port's snapped vertex may lie from refrender's
 
     @property
     def passed(self) -> bool:
@@ -43,7 +44,7 @@ class Outcome:
         run = self.run
         return {"format": SUMMARY_FORMAT, "version": SUMMARY_VERSION, "verdict": "pass" if self.passed else "fail",
                 "failing_stages": self.failing(), "profile": self.profile.describe(),
-                "snap_shift_px": self.snap_shift_px,
+                "snap_shift_px": self.snap_shift_px, "snap_distance_px": self.snap_distance_px,
                 "run": {"folder": str(run.folder), "size": run.size, "frame": run.frame,
                         "camera": {"yaw": run.yaw, "pitch": run.pitch}, "gl": run.meta["gl"],
                         "port": run.meta.get("port"), "command": run.meta.get("command"),
@@ -68,7 +69,8 @@ def compare_run(run, profile, select=None, advance=None) -> Outcome:
     far = variants.farthest(profile, bits) if shift else 0.0
     results = [judge(stage, ref[stage.name], run.arrays[stage.name], profile, cands.get(stage.name, ()), reach, far)
                for stage in select]
-    return Outcome(run, profile, results, ref, shift)
+    delta = variants.snap_distance(profile, bits) if shift else None
+    return Outcome(run, profile, results, ref, shift, snap_distance_px=delta)
 
 
 def reproduce_commands(run, profile_spec: str, report: str | None, stage_patterns=None) -> dict:

@@ -1,6 +1,6 @@
 """Texture footprints for the gpu profile: the values a LINEAR lookup of a minified texture
 may take when the port's sample point lies anywhere refrender's sample points around it
-reach (docs/porting.md, "The gpu profile").
+reach (docs/porting.md, "The envelope").
 
 Where a texture is minified (many texels to a pixel, as the sand near the horizon), a
 sample point moved by a twentieth of a pixel picks texels several texels away: the value

@@ -306,7 +306,10 @@ def _header(outcome, summary) -> str:
              f"</b> ({esc(gl['GL_VERSION'])}); {run.size} px, frame {run.frame}, yaw {run.yaw:g}, "
              f"pitch {run.pitch:g}; folder <code>{esc(str(run.folder))}</code>.</p>",
              f"<p>Profile <b>{esc(prof.name)}</b> ({esc(prof.source)}): {esc(prof.summary)}"
-             + (f" Raster variants displaced by {outcome.snap_shift_px:g} px." if outcome.snap_shift_px else "")
+             + (f" Its envelope, for {gl.get('GL_SUBPIXEL_BITS') or f'{prof.subpixel_bits} (assumed)'} sub-pixel "
+                f"bits: a vertex may lie up to {outcome.snap_distance_px:.4g} px from refrender's, and each value "
+                f"must lie within the tolerance of the range refrender's renders under that freedom span "
+                f"(docs/porting.md, \"The envelope\")." if outcome.snap_distance_px else "")
              + "</p>",
              "<h3>Reproduce</h3>", _pre("\n".join(c for c in (cmds.get("port"), cmds["compare"]) if c)),
              "<details><summary>the run's config (save as a file for --config)</summary>"

@@ -50,7 +50,7 @@ class Profile:
     def snap_shift(self, port_subpixel_bits=None) -> float:
         """The displacement (pixels) of the raster variants: twice the largest per-axis
         difference between two vertices snapped to the port's and to refrender's grids
-        (docs/porting.md, "The gpu profile")."""
+        (docs/porting.md, "The envelope")."""
         bits = self.subpixel_bits if port_subpixel_bits is None else port_subpixel_bits
         return 2.0 * (2.0 ** -(bits + 1) + 2.0 ** -(self.reference_subpixel_bits + 1))
 

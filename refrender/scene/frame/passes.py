@@ -91,7 +91,7 @@ def clip_shift(clip_offset) -> np.ndarray:
     """The matrix that moves clip-space geometry by (dx, dy) window pixels of a size-N
     viewport: x_clip += dx * 2/N * w (clip_offset = (dx * 2/N, dy * 2/N)). Identity for None.
     Only refrender.port.variants uses it, to render the reference with its geometry
-    displaced by a sub-pixel distance (docs/porting.md, "The gpu profile")."""
+    displaced by a sub-pixel distance (docs/porting.md, "The envelope")."""
     m = np.eye(4)
     if clip_offset is not None:
         m[0, 3], m[1, 3] = clip_offset
