@@ -41,6 +41,31 @@ exactly that. So refrender holds an ``flock`` on ``refrender.lock`` in the funct
 cache folder around numba's index-and-data save (exclusive) and load (shared):
 ``lock_index_files``, installed as soon as numba's caching module is imported (refrender
 never imports numba itself at import time). Without ``fcntl`` (Windows) nothing is locked.
+
+A cache folder can move (a CI cache restored into a fresh clone at another path, a
+container, a second checkout). numba's own locator misses every entry there: it files a
+module's cache under a folder named after a hash of the module's absolute folder, and
+numba before 0.68 (numba PR #10659; pyproject allows 0.58) also rejects an index whose
+source file's (mtime, size) differs, as every fresh checkout's does. So in refrender's own
+versioned folder ``RelocatableLocator`` (put first among numba's locators, with the lock)
+files each package module's cache under ``refrender/<its folder relative to the package>``
+and every generated kernel module's under ``kernels``, and stamps a module by the sha256 of
+its contents (tests/test_cache_restore.py restores a cache into another clone). A cached
+kernel still cannot be stale: the version folder is named after the relative paths and the
+contents of every source compiled code can depend on, so two trees that find the same
+folder hold the same compiled sources wherever they lie; a module's stamp is its content;
+a generated kernel module's name hashes its source, that digest and its shaders' files;
+numba's index key still holds the signature, the target (triple, CPU name and features)
+and the function's bytecode, and the index's name the Python version; and no compiled code
+depends on where the files lie. Files of no such module (a test's kernels, a scratch kernel
+module) and a ``NUMBA_CACHE_DIR`` of the user's keep numba's own locator. What else the
+machine code depends on (Python, numba, llvmlite, NumPy, the CPU) is ``refrender cache
+key``, a CI cache's key (refrender/commands/cache.py, docs/golden.md).
+
+A ``NUMBA_CACHE_DIR`` that refrender itself set, in this process or a parent's (the
+compile helper, Dask workers, a test's subprocess), is told apart from a user's by
+``REFRENDER_SET_NUMBA_CACHE_DIR`` holding the same path: a child names its folder again
+from its own ``REFRENDER_CACHE_DIR`` and sources, and keeps the relocatable layout.
 """
 
 from __future__ import annotations
@@ -282,18 +307,36 @@ def prune(base: Path, current: str, keep: int = KEEP_VERSIONS) -> None:
                 pass
 
 
+SET_MARK = "REFRENDER_SET_NUMBA_CACHE_DIR"   # NUMBA_CACHE_DIR's value where refrender set it
+_configured: str | None = None                # the NUMBA_CACHE_DIR configure() chose
+
+
+def numba_folder() -> Path:
+    """This version's numba cache folder under base_dir()."""
+    return base_dir() / "numba" / version()
+
+
+def users_numba_cache_dir() -> str | None:
+    """``NUMBA_CACHE_DIR`` where the user set it (not refrender, here or in a parent)."""
+    given = os.environ.get("NUMBA_CACHE_DIR")
+    if given and given != os.environ.get(SET_MARK) and given != _configured:
+        return given
+    return None
+
+
 def configure() -> None:
-    """Name numba's cache folder (unless the user did), keep the cache bounded (prune) and
-    lock its files (always)."""
-    _lock_when_imported()
-    if os.environ.get("NUMBA_CACHE_DIR"):
+    """Name numba's cache folder (unless the user did), keep the cache bounded (prune),
+    lock its files and find them by relative path and content (always)."""
+    global _configured
+    _adapt_when_imported()
+    if users_numba_cache_dir():
         return
     prune(base_dir(), version())
-    folder = base_dir() / "numba" / version()
-    os.environ["NUMBA_CACHE_DIR"] = str(folder)
+    folder = str(numba_folder())
+    _configured = os.environ["NUMBA_CACHE_DIR"] = os.environ[SET_MARK] = folder
     config = sys.modules.get("numba.core.config")
     if config is not None:  # numba was imported first: tell it too
-        config.CACHE_DIR = str(folder)
+        config.CACHE_DIR = folder
 
 
 # --- numba's cache files, one writer at a time (see the module docstring) -------------------
@@ -344,8 +387,83 @@ def lock_index_files(caching) -> None:
     cls._refrender_locked = True
 
 
-class _LockingLoader(importlib.abc.Loader):
-    """numba.core.caching's own loader, then lock_index_files on the new module."""
+# --- a cache that can move: entries found by relative path and content (module docstring) ------
+
+@lru_cache(maxsize=None)
+def _content_stamp(path: str, mtime_ns: int, size: int) -> str:
+    """sha256 of a file's contents (remembered for as long as its mtime and size stay)."""
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def relocatable_subpath(py_file: str) -> str | None:
+    """Where in refrender's numba folder a module's cache goes: ``refrender/<folder relative
+    to the package>`` for a package module, ``kernels`` for a generated kernel module of
+    this version; None for any other file, or where refrender did not name the folder."""
+    from numba.core import config
+
+    if _configured is None or config.CACHE_DIR != _configured:
+        return None
+    path = Path(os.path.realpath(py_file)).parent
+    if path == Path(os.path.realpath(kernels_dir())):
+        return "kernels"
+    if path.is_relative_to(PACKAGE_ROOT):
+        return Path("refrender", path.relative_to(PACKAGE_ROOT)).as_posix()
+    return None
+
+
+def _locator_class(caching):
+    """RelocatableLocator, built on numba.core.caching's locator base (numba is imported by now)."""
+
+    class RelocatableLocator(caching._CacheLocator):
+        """A package or generated kernel module's cache, filed by relative path and stamped by content."""
+
+        def __init__(self, py_func, py_file, subpath):
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+            self._cache_path = os.path.join(_configured, *subpath.split("/"))
+
+        def get_cache_path(self):
+            return self._cache_path
+
+        def get_source_stamp(self):
+            st = os.stat(self._py_file)
+            return _content_stamp(self._py_file, st.st_mtime_ns, st.st_size)
+
+        def get_disambiguator(self):
+            return str(self._lineno)
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            subpath = relocatable_subpath(py_file) if os.path.isfile(py_file) else None
+            if subpath is None:
+                return None
+            self = cls(py_func, py_file, subpath)
+            try:
+                self.ensure_cache_path()
+            except OSError:   # cannot write there: numba's next locator decides
+                return None
+            return self
+
+    return RelocatableLocator
+
+
+def install_locator(caching) -> None:
+    """Put RelocatableLocator first among numba's cache locators (``caching`` is
+    numba.core.caching; the class holding them is CacheImpl, _CacheImpl before numba 0.60).
+    Idempotent."""
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    if not any(getattr(c, "__name__", "") == "RelocatableLocator" for c in impl._locator_classes):
+        impl._locator_classes.insert(0, _locator_class(caching))
+
+
+def _adapt(caching) -> None:
+    lock_index_files(caching)
+    install_locator(caching)
+
+
+class _AdaptingLoader(importlib.abc.Loader):
+    """numba.core.caching's own loader, then _adapt on the new module."""
 
     def __init__(self, loader):
         self.loader = loader
@@ -355,24 +473,24 @@ class _LockingLoader(importlib.abc.Loader):
 
     def exec_module(self, module):
         self.loader.exec_module(module)
-        lock_index_files(module)
+        _adapt(module)
 
 
-class _LockOnImport(importlib.abc.MetaPathFinder):
-    """Finds numba.core.caching as the path finder does, with _LockingLoader around its loader."""
+class _AdaptOnImport(importlib.abc.MetaPathFinder):
+    """Finds numba.core.caching as the path finder does, with _AdaptingLoader around its loader."""
 
     def find_spec(self, name, path=None, target=None):
         if name != "numba.core.caching":
             return None
         spec = importlib.machinery.PathFinder.find_spec(name, path)
         if spec is not None and spec.loader is not None:
-            spec.loader = _LockingLoader(spec.loader)
+            spec.loader = _AdaptingLoader(spec.loader)
         return spec
 
 
-def _lock_when_imported() -> None:
+def _adapt_when_imported() -> None:
     caching = sys.modules.get("numba.core.caching")
     if caching is not None:
-        lock_index_files(caching)
-    elif not any(isinstance(f, _LockOnImport) for f in sys.meta_path):
-        sys.meta_path.insert(0, _LockOnImport())
+        _adapt(caching)
+    elif not any(isinstance(f, _AdaptOnImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _AdaptOnImport())

@@ -130,6 +130,57 @@ def test_the_lock_is_installed_whichever_is_imported_first():
         subprocess.run([sys.executable, "-c", f"{first}; {check}"], check=True)
 
 
+# --- a cache that moves (refrender.jitcache.RelocatableLocator) -----------------------------
+
+RELOCATED = """
+import importlib.util, os, sys
+from pathlib import Path
+import refrender
+from refrender import jitcache
+jitcache.PACKAGE_ROOT = Path(sys.argv[1]).resolve()   # this test's one-module package
+spec = importlib.util.spec_from_file_location("relocated", jitcache.PACKAGE_ROOT / "sub" / "mod.py")
+mod = sys.modules["relocated"] = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(mod)
+value = mod.f(1)
+print(value, sum(mod.f.stats.cache_hits.values()), os.environ["NUMBA_CACHE_DIR"])
+"""
+
+
+def test_a_cache_copied_beside_a_copied_package_is_used_and_checked_by_content(tmp_path):
+    """A module's cache is filed by its folder relative to the package and stamped by its
+    contents: a copy of the package at another path with new mtimes loads what the first
+    compiled (numba's own locator, keyed by the absolute folder, would compile again), and
+    an edit that keeps the size and the mtime is still seen. A NUMBA_CACHE_DIR inherited
+    from a refrender parent is named again from the child's own REFRENDER_CACHE_DIR."""
+    import shutil
+    import subprocess
+    import sys
+
+    def run(package, cache):
+        env = dict(os.environ, REFRENDER_CACHE_DIR=str(cache), NUMBA_CACHE_DIR="/parent/numba/0",
+                   **{jitcache.SET_MARK: "/parent/numba/0"})
+        out = subprocess.run([sys.executable, "-c", RELOCATED, str(package)], env=env, capture_output=True,
+                             text=True, check=True).stdout.split()
+        return int(out[0]), int(out[1]), out[2]
+
+    def copy(src, dst):   # fresh mtimes, as a clone and cp -r give
+        shutil.copytree(src, dst, copy_function=shutil.copyfile)
+
+    _tree(tmp_path / "a", {"sub/mod.py": "from numba import njit\n\n\n@njit(cache=True)\n"
+                                         "def f(x):\n    return x + 1\n"})
+    value, hits, folder = run(tmp_path / "a", tmp_path / "cache-a")
+    assert (value, hits) == (2, 0) and folder.startswith(str(tmp_path / "cache-a" / "numba"))
+    assert [p.name.split("-")[0] for p in Path(folder, "refrender", "sub").glob("*.nbi")] == ["mod.f"]
+    copy(tmp_path / "a", tmp_path / "b")
+    copy(tmp_path / "cache-a", tmp_path / "cache-b")
+    moved = tmp_path / "b" / "sub" / "mod.py"
+    os.utime(moved, (1000, 1000))
+    assert run(tmp_path / "b", tmp_path / "cache-b")[:2] == (2, 1)           # loaded, not compiled
+    moved.write_text(moved.read_text().replace("x + 1", "x + 2"))           # same size
+    os.utime(moved, (1000, 1000))                                           # same mtime
+    assert run(tmp_path / "b", tmp_path / "cache-b")[:2] == (3, 0)           # compiled again
+
+
 # --- a bounded cache (refrender.jitcache.prune) ------------------------------------------------
 
 def _version(i: int) -> str:
@@ -183,6 +234,8 @@ def test_configure_names_and_prunes_the_cache_under_refrender_cache_dir(tmp_path
     monkeypatch.setenv("REFRENDER_CACHE_DIR", str(tmp_path))
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     monkeypatch.setattr(numba.core.config, "CACHE_DIR", numba.core.config.CACHE_DIR)
+    monkeypatch.setattr(jitcache, "_configured", jitcache._configured)
+    monkeypatch.setenv(jitcache.SET_MARK, os.environ.get(jitcache.SET_MARK, ""))
     jitcache.configure()
     mine = tmp_path / "numba" / jitcache.version()
     assert os.environ["NUMBA_CACHE_DIR"] == str(mine) == numba.core.config.CACHE_DIR
