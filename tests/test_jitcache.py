@@ -6,6 +6,8 @@ import os
 import time
 from pathlib import Path
 
+import pytest
+
 from refrender import jitcache
 
 
@@ -135,6 +137,9 @@ def test_the_lock_is_installed_whichever_is_imported_first():
 RELOCATED = """
 import importlib.util, os, sys
 from pathlib import Path
+if os.environ.get("FAKE_HOST_CPU"):        # another CPU model, as numba asks llvmlite for it
+    import llvmlite.binding
+    llvmlite.binding.get_host_cpu_name = lambda: os.environ["FAKE_HOST_CPU"]
 import refrender
 from refrender import jitcache
 jitcache.PACKAGE_ROOT = Path(sys.argv[1]).resolve()   # this test's one-module package
@@ -146,6 +151,25 @@ print(value, sum(mod.f.stats.cache_hits.values()), os.environ["NUMBA_CACHE_DIR"]
 """
 
 
+MODULE = {"sub/mod.py": "from numba import njit\n\n\n@njit(cache=True)\ndef f(x):\n    return x + 1\n"}
+
+
+def run(package, cache, **env):
+    """RELOCATED in a process of its own, with NUMBA_CACHE_DIR as a refrender parent leaves it:
+    (f(1), cache hits, its NUMBA_CACHE_DIR)."""
+    import subprocess
+    import sys
+
+    env = dict(os.environ, REFRENDER_CACHE_DIR=str(cache), NUMBA_CACHE_DIR="/parent/numba/0",
+               **{jitcache.SET_MARK: "/parent/numba/0"}, **env)
+    for name in ("NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES", "FAKE_HOST_CPU"):
+        if not env.get(name):
+            env.pop(name, None)
+    out = subprocess.run([sys.executable, "-c", RELOCATED, str(package)], env=env, capture_output=True,
+                         text=True, check=True).stdout.split()
+    return int(out[0]), int(out[1]), out[2]
+
+
 def test_a_cache_copied_beside_a_copied_package_is_used_and_checked_by_content(tmp_path):
     """A module's cache is filed by its folder relative to the package and stamped by its
     contents: a copy of the package at another path with new mtimes loads what the first
@@ -153,21 +177,11 @@ def test_a_cache_copied_beside_a_copied_package_is_used_and_checked_by_content(t
     an edit that keeps the size and the mtime is still seen. A NUMBA_CACHE_DIR inherited
     from a refrender parent is named again from the child's own REFRENDER_CACHE_DIR."""
     import shutil
-    import subprocess
-    import sys
-
-    def run(package, cache):
-        env = dict(os.environ, REFRENDER_CACHE_DIR=str(cache), NUMBA_CACHE_DIR="/parent/numba/0",
-                   **{jitcache.SET_MARK: "/parent/numba/0"})
-        out = subprocess.run([sys.executable, "-c", RELOCATED, str(package)], env=env, capture_output=True,
-                             text=True, check=True).stdout.split()
-        return int(out[0]), int(out[1]), out[2]
 
     def copy(src, dst):   # fresh mtimes, as a clone and cp -r give
         shutil.copytree(src, dst, copy_function=shutil.copyfile)
 
-    _tree(tmp_path / "a", {"sub/mod.py": "from numba import njit\n\n\n@njit(cache=True)\n"
-                                         "def f(x):\n    return x + 1\n"})
+    _tree(tmp_path / "a", MODULE)
     value, hits, folder = run(tmp_path / "a", tmp_path / "cache-a")
     assert (value, hits) == (2, 0) and folder.startswith(str(tmp_path / "cache-a" / "numba"))
     assert [p.name.split("-")[0] for p in Path(folder, "refrender", "sub").glob("*.nbi")] == ["mod.f"]
@@ -179,6 +193,26 @@ def test_a_cache_copied_beside_a_copied_package_is_used_and_checked_by_content(t
     moved.write_text(moved.read_text().replace("x + 1", "x + 2"))           # same size
     os.utime(moved, (1000, 1000))                                           # same mtime
     assert run(tmp_path / "b", tmp_path / "cache-b")[:2] == (3, 0)           # compiled again
+
+
+def test_a_generic_cache_is_used_on_another_cpu_model_and_a_hosts_is_not(tmp_path):
+    """NUMBA_CPU_NAME=generic (numba's own setting; its features are then none) compiles for
+    any CPU of the architecture: numba keys an entry on the CPU name and features it compiled
+    for, so a cache built so on one runner is loaded on a runner of another model, where a
+    host cache names its CPU and misses. (Another model: the CPU name llvmlite gives numba
+    faked, to one LLVM can compile for here.)"""
+    import llvmlite.binding as ll
+
+    if not ll.get_process_triple().startswith("x86_64"):
+        pytest.skip("the other CPU model is an x86-64 one")
+    other = "skylake" if ll.get_host_cpu_name() == "haswell" else "haswell"
+    _tree(tmp_path / "a", MODULE)
+    cache = tmp_path / "cache"
+    assert run(tmp_path / "a", cache, NUMBA_CPU_NAME="generic")[:2] == (2, 0)
+    assert run(tmp_path / "a", cache, NUMBA_CPU_NAME="generic", FAKE_HOST_CPU=other)[:2] == (2, 1)
+    assert run(tmp_path / "a", cache)[:2] == (2, 0)                              # the host's own
+    assert run(tmp_path / "a", cache)[:2] == (2, 1)
+    assert run(tmp_path / "a", cache, FAKE_HOST_CPU=other)[:2] == (2, 0)       # not another's
 
 
 # --- a bounded cache (refrender.jitcache.prune) ------------------------------------------------
