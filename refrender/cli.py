@@ -15,7 +15,7 @@ from refrender.signals import handled
 
 # (subcommand module, in the order --help lists them)
 COMMANDS = ["render", "animate", "gbuffer", "explain", "stages", "serve", "assets", "config", "port", "compare",
-            "sweep"]
+            "sweep", "cache"]
 
 DESCRIPTION = """\
 refrender renders an animated underwater skybox (sand, rocks, seaweed, bubbles,
