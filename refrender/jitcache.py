@@ -450,11 +450,15 @@ def _locator_class(caching):
 
 def install_locator(caching) -> None:
     """Put RelocatableLocator first among numba's cache locators (``caching`` is
-    numba.core.caching; the class holding them is CacheImpl, _CacheImpl before numba 0.60).
-    Idempotent."""
-    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
-    if not any(getattr(c, "__name__", "") == "RelocatableLocator" for c in impl._locator_classes):
-        impl._locator_classes.insert(0, _locator_class(caching))
+    numba.core.caching; the class holding them is CacheImpl, or _CacheImpl in older numba).
+    Idempotent. A numba with neither, or without _CacheLocator, keeps its own locators: a
+    moved cache is then compiled again, and nothing else changes."""
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl", None)
+    classes = getattr(impl, "_locator_classes", None)
+    if not isinstance(classes, list) or not hasattr(caching, "_CacheLocator"):
+        return
+    if not any(getattr(c, "__name__", "") == "RelocatableLocator" for c in classes):
+        classes.insert(0, _locator_class(caching))
 
 
 def _adapt(caching) -> None:

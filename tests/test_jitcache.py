@@ -215,6 +215,18 @@ def test_a_generic_cache_is_used_on_another_cpu_model_and_a_hosts_is_not(tmp_pat
     assert run(tmp_path / "a", cache, FAKE_HOST_CPU=other)[:2] == (2, 0)       # not another's
 
 
+def test_the_locator_is_installed_once_and_not_at_all_on_a_numba_without_its_hooks():
+    import types
+
+    from numba.core import caching
+
+    jitcache.install_locator(caching)
+    names = [c.__name__ for c in caching.CacheImpl._locator_classes]
+    assert names[0] == "RelocatableLocator" and names.count("RelocatableLocator") == 1
+    jitcache.install_locator(types.SimpleNamespace())                     # another numba: left alone
+    jitcache.install_locator(types.SimpleNamespace(_CacheImpl=types.SimpleNamespace(_locator_classes=[])))
+
+
 # --- a bounded cache (refrender.jitcache.prune) ------------------------------------------------
 
 def _version(i: int) -> str:
