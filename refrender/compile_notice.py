@@ -49,9 +49,8 @@ UPDATE_S = 10.0   # between two lines while compiling goes on without a program 
 def cached_tile_kernels() -> int:
     """How many tile kernels numba's cache folder holds (an index file per kernel). Their
     modules are generated under the cache folder (refrender/raster/engine/specialize.py), so
-    this does not depend on where refrender is installed; refrender's own functions are
-    cached per install path (numba keys them by their source file's full path), which is
-    why a new clone with a warm cache still compiles those."""
+    this does not depend on where refrender is installed (nor do refrender's own functions'
+    entries: refrender/jitcache.py files them by their path relative to the package)."""
     folder = os.environ.get("NUMBA_CACHE_DIR")
     if not folder or not Path(folder).is_dir():
         return 0
