@@ -18,8 +18,6 @@ import pytest
 
 from refrender.scene.output import OWN_TEMPORARY, remove_stale, stale_temporaries, temporary_prefix
 
-pytestmark = pytest.mark.slow  # sweeps and animations killed and rerun
-
 DEADLINE_S = 300  # for a run to reach its first item, or to end
 ENV = dict(os.environ, REFRENDER_COMPILE_HELPER="0")  # one process to kill: no compile helper
 
@@ -78,6 +76,7 @@ def uninterrupted(tmp_path_factory):
     return base
 
 
+@pytest.mark.slow  # commands killed and rerun in subprocesses
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_an_interrupted_first_sweep_resumes(tmp_path, uninterrupted, signum):
     (tmp_path / "sweep.toml").write_text(SPEC, encoding="utf-8")
@@ -104,6 +103,7 @@ def test_an_interrupted_first_sweep_resumes(tmp_path, uninterrupted, signum):
     assert stage_bytes(out) == stage_bytes(uninterrupted / "sweep")
 
 
+@pytest.mark.slow  # commands killed and rerun in subprocesses
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_an_interrupted_animation_folder_is_written_whole_on_the_rerun(tmp_path, uninterrupted, signum):
     out = tmp_path / "frames"
@@ -160,3 +160,21 @@ def test_a_sweep_folder_without_index_but_other_files_is_refused(tmp_path, capsy
     rc = main(["sweep", "-q", str(tmp_path / "sweep.toml"), "-o", str(out)])
     err = capsys.readouterr().err
     assert rc == 2 and "has no index.json: not an earlier output" in err and "default-s16-f00000-y0-p0" in err
+
+
+def test_a_probe_a_kill_left_is_no_foreign_file(tmp_path):
+    """check_writable's probe file is named as refrender's temporaries are: one left by a killed
+    process (SIGKILL between its creation and removal) is stale, the next check removes it, and
+    it does not stop a sweep's resume (which refuses a folder holding anything else)."""
+    from refrender.distributed.sweep import check_sweep_folder
+    from refrender.scene.output import PROBE, check_writable
+
+    pid, host = temporary_prefix(PROBE).split(".")[2].split("-")
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True, check=True).stdout.strip()
+    left = tmp_path / f".{PROBE}.{dead}-{host}.abcd_123.tmp"
+    left.write_bytes(b"")
+    assert OWN_TEMPORARY.fullmatch(left.name)
+    check_sweep_folder(tmp_path)                          # no error: only refrender's own temporary
+    check_writable(tmp_path, tmp_path / "x.png")
+    assert list(tmp_path.iterdir()) == []

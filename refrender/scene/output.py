@@ -110,13 +110,20 @@ def remove_stale(folder: Path, name: str | None = None) -> list[Path]:
     return removed
 
 
+PROBE = "refrender-probe"   # check_writable's file
+
+
 def check_writable(folder: Path, path) -> None:
     """UserError unless a file can be created in folder (an existing folder): found before rendering."""
     if not folder.is_dir():
         state = "is not a folder" if folder.exists() else "does not exist"
         raise UserError(f"{shown_path(path)}: {shown_path(folder)} {state}")
+    # named as refrender's own temporaries are (OWN_TEMPORARY), so that a probe a SIGKILL
+    # left between these lines is removed by the next check and is no foreign file to a
+    # sweep's resume (distributed/sweep.check_sweep_folder)
+    remove_stale(folder, PROBE)
     try:
-        fd, probe = tempfile.mkstemp(prefix=".refrender-probe.", dir=folder)
+        fd, probe = tempfile.mkstemp(prefix=temporary_prefix(PROBE), suffix=".tmp", dir=folder)
     except OSError as exc:
         raise _cannot(path, exc, f"write in {shown_path(folder)}") from None
     os.close(fd)
