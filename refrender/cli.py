@@ -43,8 +43,8 @@ Run 'refrender COMMAND --help' for the options of one command. Errors in the
 input are one line on stderr and exit status 2; an interrupt exits with 130
 (SIGINT) or 143 (SIGTERM), leaving no partial output. Progress shows on a
 terminal; REFRENDER_PROGRESS=lines prints it as plain lines (for logs). The
-first run on a machine compiles the pipeline (a minute or two on two cores; it
-says so; docs/performance.md has the measured figures) and caches it under
+first run on a machine compiles the pipeline (under a minute to two on two cores,
+with the machine's load; it says so; docs/performance.md has the measured figures) and caches it under
 ~/.cache/refrender.
 """
 

@@ -1,7 +1,7 @@
 """A word on stderr while numba compiles the pipeline, and never on a warm run.
 
 A fresh machine (or a new refrender version: refrender/jitcache.py) has an empty
-kernel cache, and the first command compiles for a minute or two on two cores
+kernel cache, and the first command compiles for under a minute to two on two cores
 (docs/performance.md, "Current figures") before its first pixel. numba announces each
 compilation that the disk cache could not serve ("numba:compile" events fire only on
 a cache miss), so listening to them tells exactly when to speak: at the first miss,

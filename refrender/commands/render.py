@@ -23,7 +23,8 @@ a window shows: the framebuffer's alpha is not opacity.
 Reaching frame k simulates frames 0..k-1, so k has a limit that depends on the
 config (at most {MAX_FRAME:,}; the error says it). The output folder is checked
 before anything is rendered.
-The first run compiles the pipeline, and says so: a minute or two on two cores, where
+The first run compiles the pipeline, and says so: under a minute to two on two cores
+(with the machine's load), where
 a second process compiles three of the seven programs (REFRENDER_COMPILE_HELPER=0
 keeps it to this one; measured figures: docs/performance.md); later runs load it
 from the cache (~/.cache/refrender, or $REFRENDER_CACHE_DIR).
