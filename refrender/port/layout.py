@@ -33,14 +33,15 @@ from PIL import Image
 from refrender.errors import UserError, shown, shown_path
 from refrender.inputfiles import InputError, load_json, npy_cap, png_cap, read_npy, read_png_rgba8
 from refrender.scene.config import BY_NAME
+from refrender.scene.frame import passes
 from refrender.scene.shaders import final as SF
 
 FORMAT, VERSION = "refrender-port-run", 1
 FACES = ("posx", "negx", "posy", "negy", "posz", "negz")
 FACE_LABELS = dict(zip(FACES, ("+X", "-X", "+Y", "-Y", "+Z", "-Z")))
-ATTACHMENTS = ("color", "normal", "position", "depth")
+ATTACHMENTS = passes.GBUFFER_ATTACHMENTS
 FINAL_TERMS = SF.TERM_SETS      # final/<term>: the final pass's `terms` bits
-ANIMATED_OBJECTS = ("seaweed", "bubbles", "rays")
+ANIMATED_OBJECTS = passes.ANIMATED_OBJECTS
 # what each attachment holds: format, file suffix, dtype, channels (None: a 2D array)
 FORMATS = {"color": "unorm8", "normal": "unorm8", "position": "float32", "depth": "depth24"}
 SUFFIX = {"unorm8": ".png", "float32": ".npy", "depth24": ".npy"}

@@ -15,17 +15,19 @@ from PIL import Image, ImageDraw, ImageFont
 
 from refrender.errors import UserError
 from refrender.scene.history.lookup import FACE_NAMES
+from refrender.scene.frame.passes import ANIMATED_OBJECTS, GBUFFER_ATTACHMENTS
 from refrender.scene.output import CROSS_CELLS, cube_cross
 from refrender.scene.shaders import final as SF
 
-# The final pass with some of its terms on (the `terms` uniform's bits), in the order they add up.
-TERM_VIEWS = (("albedo", 0, "the G-buffer's albedo, unlit"), ("lit", SF.LIGHT, "ambient + diffuse (N.L)"),
-              ("caustics", SF.LIGHT | SF.CAUSTICS, "lit, plus the caustics"),
-              ("surface", SF.SURFACE, "the water surface where the view looks up past surfaceLimit"),
-              ("fog", SF.LIGHT | SF.FOG, "lit, fogged toward seaColor with distance"),
-              ("final", SF.ALL_TERMS, "every term: the final pass's output"))
-ATTACHMENTS = ("color", "normal", "position", "depth")
-OBJECTS = ("seaweed", "bubbles", "rays")
+# The final pass with some of its terms on (the `terms` uniform's bits: SF.TERM_SETS, where
+# this page's "final" is "all"), in the order they add up.
+TERM_VIEWS = tuple((name, SF.TERM_SETS["all" if name == "final" else name], text) for name, text in (
+    ("albedo", "the G-buffer's albedo, unlit"), ("lit", "ambient + diffuse (N.L)"),
+    ("caustics", "lit, plus the caustics"),
+    ("surface", "the water surface where the view looks up past surfaceLimit"),
+    ("fog", "lit, fogged toward seaColor with distance"), ("final", "every term: the final pass's output")))
+ATTACHMENTS = GBUFFER_ATTACHMENTS
+OBJECTS = ANIMATED_OBJECTS
 VIEWS = (("frame",) + tuple(f"gbuffer.{a}" for a in ATTACHMENTS) + tuple(f"term.{t[0]}" for t in TERM_VIEWS)
          + tuple(f"object.{o}" for o in OBJECTS))
 BACKGROUND = (38, 40, 48)   # outside the cross: not a colour any face can show

@@ -19,8 +19,7 @@ pytestmark = pytest.mark.llvmpipe
 SIZES = [48, 80]
 VIEWS = [(10, 0.0, -10.0), (30, 120.0, 0.0)]         # (frame, yaw, pitch): every object in view
 FACES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
-TERMS = {"albedo": 0, "lit": SF.LIGHT, "caustics": SF.LIGHT | SF.CAUSTICS, "surface": SF.SURFACE,
-         "fog": SF.LIGHT | SF.FOG, "all": SF.ALL_TERMS}
+TERMS = SF.TERM_SETS
 
 
 @pytest.fixture(scope="module")

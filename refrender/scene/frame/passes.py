@@ -104,6 +104,9 @@ def face_uniforms(face: int, cfg, clip_offset=None) -> dict:
     return {"vp": vp if clip_offset is None else clip_shift(clip_offset) @ vp, "seaColor": cfg.seaColor}
 
 
+GBUFFER_ATTACHMENTS = ("color", "normal", "position", "depth")   # GBuffer.arrays()'s keys, in order
+
+
 class GBuffer:
     """The cube-map G-buffer: three cube textures (albedo, normal, position) and six depth buffers."""
 
