@@ -59,7 +59,7 @@ def frame_inputs(cfg, assets, animation, frame: int, yaw: float, pitch: float, s
     final = uniform_json("final", passes.final_uniform_values(clock, frame, yaw, pitch, size, layout.FINAL_TERMS["all"]))
     animated = {}
     for draw in passes.draws("animated"):
-        fog = float(getattr(cfg, passes.FOG_KEYWORD[draw.object]))
+        fog = float(passes.fog_distance(cfg, draw.object))
         animated[draw.object] = uniform_json(draw.program,
                                              passes.animated_uniform_values(clock, state, yaw, pitch, fog))
     doc = {"format": INPUTS_FORMAT, "version": INPUTS_VERSION, "frame": int(frame), "size": int(size),

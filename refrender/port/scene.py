@@ -225,16 +225,11 @@ class ScenePort:
                       objects=passes.ANIMATED_OBJECTS):
         """Seaweed, bubbles and rays blended over fb (the final pass's framebuffer)."""
         state = self.animation.at(frame)
-        frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
-        for draw in passes.draws("animated"):
-            if draw.object not in objects:
-                continue
-            rows = frame_buffers.get(draw.vertices, self.assets.buffers.get(draw.vertices))
-            indices = self.assets.buffers[draw.indices] if draw.indices else None
-            fog = getattr(self.cfg, passes.FOG_KEYWORD[draw.object])
-            values = passes.animated_uniform_values(self, state, yaw, pitch, fog)
+        for d in passes.animated_draws(self.assets.buffers, self.cfg, state, objects):
+            draw = d.draw
+            values = passes.animated_uniform_values(self, state, yaw, pitch, passes.fog_distance(self.cfg, draw.object))
             key = f"{draw.vertices}@{frame}" if draw.vertices.startswith("frame:") else draw.vertices
-            self._draw(fb, draw, rows, indices, values, self._textures(draw.textures, gbuffer["textures"]), key)
+            self._draw(fb, draw, d.attribs, d.indices, values, self._textures(draw.textures, gbuffer["textures"]), key)
             if draw.vertices.startswith("frame:"):
                 self._release(key)
         return fb

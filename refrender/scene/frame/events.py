@@ -59,14 +59,8 @@ def frame_events(scene, frame: int = 0) -> list[dict]:
     (final,) = passes.draws("final")
     window = ["window color (RGBA8)"]
     events.append(_draw_event(final, len(buffers[final.vertices]), 1, window))
-    state = scene.animation.at(frame)
-    frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
-    for draw in passes.draws("animated"):
-        attribs = frame_buffers.get(draw.vertices, buffers.get(draw.vertices))
-        count = len(buffers[draw.indices]) if draw.indices else len(attribs)
-        n = passes.instance_count(draw, cfg)
-        if n and count and len(attribs):          # the draws animated_pass skips are not issued
-            events.append(_draw_event(draw, count, n, window))
+    for d in passes.animated_draws(buffers, cfg, scene.animation.at(frame)):   # as animated_pass issues them
+        events.append(_draw_event(d.draw, d.count, d.instances, window))
     for i, e in enumerate(events):
         e["event"] = i
     return events

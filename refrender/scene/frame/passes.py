@@ -234,6 +234,46 @@ def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_di
 FOG_KEYWORD = {"seaweed": "swFogPos", "bubbles": "srFog", "rays": "srFog"}
 
 
+def fog_distance(cfg, obj: str):
+    """The fog distance an animated object is drawn with (its uniform fogDistance): the config's
+    value of FOG_KEYWORD[obj], as the config holds it."""
+    return getattr(cfg, FOG_KEYWORD[obj])
+
+
+@dataclass(frozen=True)
+class AnimatedDraw:
+    """One draw of the animated pass as it is issued: the draw table's row, this frame's vertex
+    rows (frame:bubbles and frame:rays come from the frame's state), its indices, instances."""
+    draw: Draw
+    attribs: np.ndarray
+    indices: np.ndarray | None
+    instances: int
+
+    @property
+    def count(self) -> int:
+        """Indices drawn, or vertices where the draw has no index buffer."""
+        return len(self.indices) if self.indices is not None else len(self.attribs)
+
+
+def animated_draws(buffers: dict, cfg, state, objects=ANIMATED_OBJECTS) -> list[AnimatedDraw]:
+    """The animated pass's draws in the order they are issued (the draw table's), for the
+    objects asked for, with frame ``state``'s buffers. A draw with no instance, vertex or index
+    is not issued (GL would draw nothing): refrender's pass, the event list and the port skip
+    the same ones."""
+    frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
+    out = []
+    for draw in draws("animated"):
+        if draw.object not in objects:
+            continue
+        attribs = frame_buffers.get(draw.vertices, buffers.get(draw.vertices))
+        indices = buffers[draw.indices] if draw.indices else None
+        n = instance_count(draw, cfg)
+        if n == 0 or len(attribs) == 0 or (indices is not None and len(indices) == 0):
+            continue
+        out.append(AnimatedDraw(draw, attribs, indices, n))
+    return out
+
+
 def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: float,
                   pitch: float, objects=ANIMATED_OBJECTS, trace=None, clip_offset=None,
                   coverage_offset=None) -> list:
@@ -242,22 +282,14 @@ def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: 
     clip_offset: see clip_shift; coverage_offset: see _issue."""
     cfg = scene.cfg
     state = scene.animation.at(frame)
-    frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
     records = []
     with gl.overlapped():   # a draw's tiles run on the threads while the next is set up
-        for draw in draws("animated"):
-            if draw.object not in objects:
-                continue
-            attribs = frame_buffers.get(draw.vertices, scene.assets.buffers.get(draw.vertices))
-            indices = scene.assets.buffers[draw.indices] if draw.indices else None
-            n = instance_count(draw, cfg)
-            if n == 0 or len(attribs) == 0 or (indices is not None and len(indices) == 0):
-                continue
-            values = animated_uniform_values(scene, state, yaw, pitch, getattr(cfg, FOG_KEYWORD[draw.object]),
-                                             clip_offset)
+        for d in animated_draws(scene.assets.buffers, cfg, state, objects):
+            draw = d.draw
+            values = animated_uniform_values(scene, state, yaw, pitch, fog_distance(cfg, draw.object), clip_offset)
             u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
-            rows = _issue(fb, draw, attribs, indices, u, _textures(scene, draw.textures, gbuffer), n, trace,
-                          coverage_offset)
+            rows = _issue(fb, draw, d.attribs, d.indices, u, _textures(scene, draw.textures, gbuffer), d.instances,
+                          trace, coverage_offset)
             if trace is not None:
                 records.append((draw.object, rows))
     return records

@@ -111,8 +111,7 @@ def animated_step(scene, traced, frame: int, yaw: float, pitch: float, gbuffer, 
     color, out = list(start), []
     for obj, rows in traced:
         draw = by_object[obj]
-        values = passes.animated_uniform_values(scene, frame_state, yaw, pitch,
-                                                getattr(cfg, passes.FOG_KEYWORD[obj]))
+        values = passes.animated_uniform_values(scene, frame_state, yaw, pitch, passes.fog_distance(cfg, obj))
         u = passes.SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
         tex = scene.textures[draw.textures[0]].handle()
         fragments = []
