@@ -78,7 +78,6 @@ import os
 import re
 import shutil
 import sys
-import tempfile
 from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
@@ -221,26 +220,18 @@ def _remembered_compiled_sources(files: dict[Path, bytes]) -> list[Path]:
 
 def write_cache_file(path: Path, text: str) -> None:
     """Write one of refrender's cache files: only when its content differs (numba's cache
-    keys a generated module on its mtime), creating its folder, and atomically (a temporary
-    file beside it, then os.replace), so that another process never reads half of it.
+    keys a generated module on its mtime), creating its folder, and atomically
+    (refrender.atomicfile: a temporary file beside it, then os.replace), so that another
+    process never reads half of it.
     Raises OSError where it cannot be written."""
     try:
         if path.read_text(encoding="utf-8") == text:
             return
     except (OSError, UnicodeDecodeError):
         pass
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    from refrender.atomicfile import write_atomic
+
+    write_atomic(path, text)
 
 
 @lru_cache(maxsize=None)

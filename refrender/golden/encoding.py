@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import hashlib
 import io
-import os
 import struct
 import zipfile
 import zlib
@@ -33,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from refrender.atomicfile import write_atomic
 from refrender.errors import UserError
 
 PNG_ZLIB_LEVEL = 9  # fixed: the same pixels always give the same PNG bytes
@@ -94,11 +94,8 @@ def describe(array: np.ndarray) -> dict:
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
-    """Write through a temporary file so a crash never leaves half a golden."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+    """Write through a temporary file so a crash never leaves half a golden (refrender.atomicfile)."""
+    write_atomic(path, data)
 
 
 def png_bytes(image: np.ndarray) -> bytes:

@@ -28,6 +28,7 @@ import tempfile
 from importlib import metadata
 from pathlib import Path
 
+from refrender.atomicfile import write_atomic
 from refrender.errors import UserError
 
 try:  # POSIX: flock. Windows has no fcntl: msvcrt's lock on the lock file's first byte
@@ -163,9 +164,7 @@ class Manifest:
         text = json.dumps({"format": MANIFEST_FORMAT, "cases": cases}, indent=1, sort_keys=True)
         # Shapes on one line: [64, 64, 4] reads better in a diff than four lines.
         text = NUMBER_LIST.sub(_one_line, text)
-        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        tmp.write_text(text + "\n", encoding="utf-8")
-        os.replace(tmp, self.path)
+        write_atomic(self.path, text + "\n", make_parents=False)
 
 
 def _lock(file) -> None:

@@ -24,6 +24,7 @@ import os
 import shutil
 from pathlib import Path
 
+from refrender.atomicfile import write_atomic
 from refrender.golden.artifacts import artifact_cases
 from refrender.golden.pages import array_numbers, case_figures, esc, image_numbers, lines_html, page
 
@@ -34,10 +35,7 @@ NOTHING_CHECKED = "nothing checked"
 
 
 def _write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    write_atomic(path, text)
 
 
 def read_json(path: Path):

@@ -33,6 +33,7 @@ from PIL import Image
 from refrender.errors import UserError, shown, shown_path
 from refrender.inputfiles import InputError, load_json, npy_cap, png_cap, read_npy, read_png_rgba8
 from refrender.scene.config import BY_NAME
+from refrender.atomicfile import umask
 from refrender.scene.frame import passes
 from refrender.scene.shaders import final as SF
 
@@ -108,11 +109,6 @@ def select_stages(patterns=None) -> list[Stage]:
 
 # ----------------------------------------------------------------------------- writing
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
 
 def _save(path: Path, stage: Stage, array: np.ndarray) -> None:
     array = np.ascontiguousarray(array)
@@ -151,7 +147,7 @@ def atomic_folder(folder, marker: str):
     except OSError as exc:
         raise UserError(f"{folder}: cannot create a folder in {parent} ({exc.strerror})") from None
     try:
-        os.chmod(tmp, 0o777 & ~_umask())
+        os.chmod(tmp, 0o777 & ~umask())
         yield tmp
         _replace_folder(tmp, folder)
     except BaseException:

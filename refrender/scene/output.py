@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from refrender.atomicfile import umask
 from refrender.errors import UserError, shown_path
 from refrender.signals import deferred_signals
 
@@ -49,10 +50,6 @@ OWN_TEMPORARY = re.compile(r"\.(?P<name>.+)\.(?P<pid>[0-9]{1,10})-(?P<host>[0-9a
 CROSS_CELLS = {0: (1, 2), 1: (1, 0), 2: (0, 1), 3: (2, 1), 4: (1, 1), 5: (1, 3)}
 
 
-def umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def _cannot(path, exc: OSError, doing: str = "write") -> UserError:

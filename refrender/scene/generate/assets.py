@@ -296,7 +296,7 @@ def export_assets(assets: Assets, outdir) -> list[Path]:
     """Write the PNGs and the bundle into outdir (created if needed). Every file is made in
     memory first and written as a temporary file renamed into place, so an error leaves
     no partial file. Returns the paths written."""
-    from refrender.scene.output import umask
+    from refrender.atomicfile import umask
 
     files = bundle_files(assets)
     out = Path(outdir)
