@@ -24,10 +24,11 @@ import numpy as np
 from PIL import Image
 
 from refrender.errors import escaped
-from refrender.golden.artifacts import mask_image
+from refrender.golden.artifacts import DIFF_GAIN, diff_image, mask_image
 from refrender.golden.compare import FAILED
 from refrender.port.judge import tolerance
 from refrender.port.layout import atomic_file_text
+from refrender.scene.stage_images import depth_grey
 
 CROP = 16          # texels around the first difference
 CROP_ZOOM = 8
@@ -52,18 +53,14 @@ def _png(rgb: np.ndarray) -> str:
 def views(stage, ref: np.ndarray, port: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     """(refrender, port, difference) as RGB uint8 images, and what the difference shows."""
     if stage.fmt == "unorm8":
-        diff = np.abs(ref[..., :3].astype(np.int32) - port[..., :3].astype(np.int32))
-        return ref[..., :3], port[..., :3], np.clip(diff * 16, 0, 255).astype(np.uint8), "RGB |diff| x 16"
+        return ref[..., :3], port[..., :3], diff_image(ref, port, slice(0, 3)), f"RGB |diff| x {DIFF_GAIN}"
     if stage.fmt == "depth24":
         lo, hi = int(ref.min()), int(ref.max())
-        span = max(hi - lo, 1)
 
         def grey(k):
-            g = np.clip((k.astype(np.float64) - lo) / span * 255.0 + 0.5, 0, 255).astype(np.uint8)
-            return np.repeat(g[..., None], 3, axis=2)
-        diff = np.clip(np.abs(ref.astype(np.int64) - port.astype(np.int64)) * 16, 0, 255).astype(np.uint8)
-        return grey(ref), grey(port), np.repeat(diff[..., None], 3, axis=2), \
-            f"|dk| x 16 (grey: k from {lo} to {hi})"
+            return np.repeat(depth_grey(k, lo, max(hi, lo + 1))[..., None], 3, axis=2)
+        diff = diff_image(ref[..., None], port[..., None], slice(0, 1))
+        return grey(ref), grey(port), np.repeat(diff, 3, axis=2), f"|dk| x {DIFF_GAIN} (grey: k from {lo} to {hi})"
     scale = np.float32(np.abs(ref[..., :3]).max() or 1.0)
 
     def colour(p):
