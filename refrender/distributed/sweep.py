@@ -50,11 +50,9 @@ def render_item(job: ItemJob) -> dict:
     The stages are rendered as refrender.port.run.reference_stages renders them and encoded as
     refrender.port.layout.write_run encodes them, here on the worker: encoding PNGs on the
     client would bound a sweep's rate at large sizes."""
-    import io
-
     from refrender.distributed.worker import cached_scene, check_identity
     from refrender.golden.encoding import array_sha256
-    from refrender.port.layout import STAGES, _save
+    from refrender.port.layout import STAGES, stage_file_bytes
     from refrender.port.run import reference_stages
     from refrender.scene.frame.animation import SimState
 
@@ -64,9 +62,7 @@ def render_item(job: ItemJob) -> dict:
     arrays = reference_stages(scene, job.size, job.frame, job.yaw, job.pitch, [STAGES[n] for n in job.stages])
     files, hashes = {}, {}
     for name, array in arrays.items():
-        buffer = io.BytesIO()
-        _save(buffer, STAGES[name], array)
-        files[STAGES[name].file], hashes[name] = buffer.getvalue(), array_sha256(array)
+        files[STAGES[name].file], hashes[name] = stage_file_bytes(STAGES[name], array), array_sha256(array)
     return {"files": files, "sha256": hashes}
 
 

@@ -18,6 +18,7 @@ glReadPixels returns); window images upright (row 0 = the top row, GL window y =
 from __future__ import annotations
 
 import fnmatch
+import io
 import json
 import math
 import os
@@ -110,15 +111,19 @@ def select_stages(patterns=None) -> list[Stage]:
 # ----------------------------------------------------------------------------- writing
 
 
-def _save(path: Path, stage: Stage, array: np.ndarray) -> None:
+def stage_file_bytes(stage: Stage, array: np.ndarray) -> bytes:
+    """The bytes of one stage's file (the layout's orientation and dtype are checked): an RGBA8
+    PNG (zlib level 6) or an .npy. write_run writes them; a sweep's workers send them."""
     array = np.ascontiguousarray(array)
     if array.dtype != DTYPE[stage.fmt] or array.shape != stage.shape(array.shape[0]):
         raise ValueError(f"{stage.name}: expected {DTYPE[stage.fmt]} {stage.shape(array.shape[0])}, "
                          f"got {array.dtype} {array.shape}")
+    buffer = io.BytesIO()
     if stage.fmt == "unorm8":
-        Image.fromarray(array, "RGBA").save(path, format="PNG", compress_level=6)
+        Image.fromarray(array, "RGBA").save(buffer, format="PNG", compress_level=6)
     else:
-        np.save(path, array, allow_pickle=False)
+        np.save(buffer, array, allow_pickle=False)
+    return buffer.getvalue()
 
 
 def write_run(folder, meta: dict, arrays: dict) -> Path:
@@ -129,7 +134,7 @@ def write_run(folder, meta: dict, arrays: dict) -> Path:
             stage = STAGES[name]
             path = tmp / stage.file
             path.parent.mkdir(parents=True, exist_ok=True)
-            _save(path, stage, array)
+            path.write_bytes(stage_file_bytes(stage, array))
         (tmp / "run.json").write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     return Path(folder)
 

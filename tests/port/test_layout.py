@@ -66,13 +66,13 @@ def test_a_failure_leaves_nothing(reference_run, tmp_path, monkeypatch):
     run = layout.read_run(reference_run)
     calls = []
 
-    def failing_save(path, stage, array):
+    def failing_encode(stage, array):
         calls.append(stage.name)
         if len(calls) == 5:
             raise OSError("disk full")
-        return real(path, stage, array)
-    real = layout._save
-    monkeypatch.setattr(layout, "_save", failing_save)
+        return real(stage, array)
+    real = layout.stage_file_bytes
+    monkeypatch.setattr(layout, "stage_file_bytes", failing_encode)
     with pytest.raises(OSError):
         layout.write_run(tmp_path / "out", run.meta, run.arrays)
     assert list(tmp_path.iterdir()) == []
