@@ -34,6 +34,7 @@ from PIL import Image
 
 from refrender.atomicfile import write_atomic
 from refrender.errors import UserError
+from refrender.pngfile import png_bytes as encode_png
 
 PNG_ZLIB_LEVEL = 9  # fixed: the same pixels always give the same PNG bytes
 NPZ_ZLIB_LEVEL = 6
@@ -100,13 +101,8 @@ def _atomic_write(path: Path, data: bytes) -> None:
 
 def png_bytes(image: np.ndarray) -> bytes:
     """The canonical PNG encoding of a uint8 (h, w, 3|4) image."""
-    image = canonical_image(image)
-    buffer = io.BytesIO()
-    # No pnginfo, no dpi: Pillow then writes only IHDR, IDAT and IEND.
-    Image.fromarray(image, IMAGE_MODES[image.shape[2]]).save(
-        buffer, format="PNG", compress_level=PNG_ZLIB_LEVEL, optimize=False
-    )
-    return buffer.getvalue()
+    # refrender.pngfile: no pnginfo, no dpi, so only IHDR, IDAT and IEND.
+    return encode_png(canonical_image(image), compress_level=PNG_ZLIB_LEVEL)
 
 
 def write_png(path, image: np.ndarray) -> None:

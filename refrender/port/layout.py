@@ -29,12 +29,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 from refrender.errors import UserError, shown, shown_path
 from refrender.inputfiles import InputError, load_json, npy_cap, png_cap, read_npy, read_png_rgba8
 from refrender.scene.config import BY_NAME
 from refrender.atomicfile import umask
+from refrender.pngfile import png_bytes
 from refrender.scene.frame import passes
 from refrender.scene.shaders import final as SF
 
@@ -118,11 +118,10 @@ def stage_file_bytes(stage: Stage, array: np.ndarray) -> bytes:
     if array.dtype != DTYPE[stage.fmt] or array.shape != stage.shape(array.shape[0]):
         raise ValueError(f"{stage.name}: expected {DTYPE[stage.fmt]} {stage.shape(array.shape[0])}, "
                          f"got {array.dtype} {array.shape}")
-    buffer = io.BytesIO()
     if stage.fmt == "unorm8":
-        Image.fromarray(array, "RGBA").save(buffer, format="PNG", compress_level=6)
-    else:
-        np.save(buffer, array, allow_pickle=False)
+        return png_bytes(array)
+    buffer = io.BytesIO()
+    np.save(buffer, array, allow_pickle=False)
     return buffer.getvalue()
 
 

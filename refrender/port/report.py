@@ -16,14 +16,13 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import json
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 from refrender.errors import escaped
+from refrender.pngfile import png_bytes
 from refrender.golden.artifacts import DIFF_GAIN, diff_image, mask_image
 from refrender.golden.compare import FAILED
 from refrender.port.judge import tolerance
@@ -45,9 +44,7 @@ def esc(value, lines: bool = False) -> str:
 
 
 def _png(rgb: np.ndarray) -> str:
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(rgb)).save(buf, format="PNG", compress_level=6)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+    return "data:image/png;base64," + base64.b64encode(png_bytes(rgb)).decode("ascii")
 
 
 def views(stage, ref: np.ndarray, port: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:

@@ -23,7 +23,6 @@ whole, and cube-cross layouts.
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import os
 import re
@@ -36,6 +35,7 @@ import numpy as np
 from PIL import Image
 
 from refrender.atomicfile import umask
+from refrender.pngfile import png_bytes as encode_png
 from refrender.errors import UserError, shown_path
 from refrender.signals import deferred_signals
 
@@ -163,16 +163,8 @@ def png_bytes(image: np.ndarray, info: dict | None = None, compress_level: int =
     (refrender.provenance.provenance(...)), one tEXt chunk, keyword "refrender", holds it as
     JSON with sorted keys: how to reproduce the image. The bytes depend only on the inputs
     (and the zlib level: every file refrender writes uses 6)."""
-    options = {}
-    if info is not None:
-        from PIL.PngImagePlugin import PngInfo
-
-        text = PngInfo()
-        text.add_text("refrender", json.dumps(info, sort_keys=True, separators=(",", ":")))
-        options["pnginfo"] = text
-    buffer = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(image)).save(buffer, format="PNG", compress_level=compress_level, **options)
-    return buffer.getvalue()
+    text = None if info is None else {"refrender": json.dumps(info, sort_keys=True, separators=(",", ":"))}
+    return encode_png(image, compress_level, text)
 
 
 def save_png(path, image: np.ndarray, info: dict | None = None) -> Path:

@@ -251,7 +251,7 @@ def _npz_bytes(arrays: dict) -> bytes:
 def _png_bytes(tex: TextureAsset) -> bytes:
     """A picture of the texture: upright (t = 0 at the bottom), 3D as a mosaic of its slices
     (slice 0 top left, left to right), RGBA8 as is, RGBA32F scaled per channel to 0..255."""
-    from PIL import Image
+    from refrender.pngfile import png_bytes
 
     data = tex.data
     if data.dtype != np.uint8:
@@ -268,9 +268,7 @@ def _png_bytes(tex: TextureAsset) -> bytes:
         mosaic[r * h:(r + 1) * h, c * w:(c + 1) * w] = data[k, ::-1]
     if tex.target == gl.TEXTURE_3D:  # the Voronoi is in alpha over white: show alpha as grey
         mosaic = np.repeat(mosaic[..., 3:4], 3, axis=2)
-    buf = io.BytesIO()
-    Image.fromarray(np.ascontiguousarray(mosaic)).save(buf, format="PNG")
-    return buf.getvalue()
+    return png_bytes(mosaic)
 
 
 def bundle_files(assets: Assets) -> dict:
