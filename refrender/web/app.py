@@ -34,6 +34,8 @@ from dataclasses import dataclass
 from importlib import resources
 from urllib.parse import parse_qs, urlsplit
 
+import numpy as np
+
 from refrender.errors import UserError, one_line, shown
 from refrender.scene.config import BY_NAME
 from refrender.scene.output import png_bytes
@@ -47,6 +49,7 @@ STATIC = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js",
 MAX_SIZE = BY_NAME["winSize"].hi
 CACHE_MIB = 256   # the default budget of App.cache (refrender serve --cache-mib)
 INTEGER = re.compile(r"-?[0-9]{1,20}")                                # [0-9]: ASCII digits only
+IMAGE_FORMATS = ("png", "rgba")   # /api/image's format: a PNG, or the raw RGBA8 bytes of a window view
 NUMBER = re.compile(r"-?(?:[0-9]{1,20}(?:\.[0-9]{0,20})?|\.[0-9]{1,20})(?:[eE][-+]?[0-9]{1,3})?")
 
 
@@ -67,8 +70,8 @@ def ascii_float(text: str) -> float:
 PARAMS = {  # name: (parse, default); the ranges are checked in App._params
     "view": (str, "frame"), "attachment": (str, "color"), "frame": (ascii_int, 0), "yaw": (ascii_float, 0.0),
     "pitch": (ascii_float, 0.0), "size": (ascii_int, None), "event": (ascii_int, None), "x": (ascii_int, None),
-    "y": (ascii_int, None), "face": (ascii_int, None)}
-ROUTE_PARAMS = {"/api/image": ("view", "attachment", "frame", "yaw", "pitch", "size", "event"),
+    "y": (ascii_int, None), "face": (ascii_int, None), "format": (str, "png")}
+ROUTE_PARAMS = {"/api/image": ("view", "attachment", "frame", "yaw", "pitch", "size", "event", "format"),
                 "/api/history": ("x", "y", "frame", "yaw", "pitch", "size"), "/api/events": ("frame",),
                 "/api/texels": ("view", "face", "event", "frame", "yaw", "pitch", "size"), "/api/info": ()}
 
@@ -77,6 +80,16 @@ def png(image) -> bytes:
     """The app's PNGs: stored without zlib compression (level 0), half the time of level 1; the
     page is on loopback, where bytes are cheap and time is not."""
     return png_bytes(image, compress_level=0)
+
+
+def rgba(image) -> bytes:
+    """An (h, w, 3) uint8 image as its RGBA8 bytes, alpha 255, row 0 = top: the pixels of its
+    PNG exactly, as the page's ImageData takes them (no decoding; /api/image?format=rgba)."""
+    h, w = image.shape[:2]
+    out = np.empty((h, w, 4), np.uint8)
+    out[..., :3] = image
+    out[..., 3] = 255
+    return out.tobytes()
 
 
 class ByteLRU(MutableMapping):
@@ -262,6 +275,11 @@ class App:
             if p["frame"] < 0:
                 raise HttpError(400, f"frame={p['frame']}: expected a frame number >= 0")
             check_frame(self.cfg, p["frame"], f"frame={p['frame']}")
+        if p.get("format", "png") not in IMAGE_FORMATS:
+            raise HttpError(400, f"format={shown(p['format'], 20)}: expected {' or '.join(IMAGE_FORMATS)}")
+        if p.get("format") == "rgba" and (p["event"] is not None or p["view"].startswith("gbuffer.")):
+            raise HttpError(400, "format=rgba: a window view (frame, term.*, object.*) without event only, "
+                                 "size x size pixels; the others are PNG")
         if p.get("face") is not None and not 0 <= p["face"] < 6:
             raise HttpError(400, f"face={p['face']}: expected a cube face 0 to 5 (+X, -X, +Y, -Y, +Z, -Z)")
         for name in ("x", "y"):
@@ -279,13 +297,16 @@ class App:
                       "max_size": self.max_size, "max_frame": max_frame(self.cfg),
                       "fps": 1.0 / self.cfg.timeStep, "config_size": self.cfg.winSize})
 
-    def api_image(self, view, attachment, frame, yaw, pitch, size, event) -> tuple[int, str, bytes]:
+    def api_image(self, view, attachment, frame, yaw, pitch, size, event, format) -> tuple[int, str, bytes]:
+        """The view as a PNG, or (format=rgba, a window view: _check) its size x size RGBA8 bytes."""
         from refrender.scene.stage_images import event_view, render_view
 
         if event is None:
             image, how = render_view(self.scene, view, frame, yaw, pitch, size)
         else:
             image, how = event_view(self.scene, event, attachment, frame, yaw, pitch, size)
+        if format == "rgba":
+            return 200, "application/octet-stream", rgba(image)
         return 200, "image/png", png(image)
 
     def api_history(self, x, y, frame, yaw, pitch, size) -> tuple[int, str, bytes]:

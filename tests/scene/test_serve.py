@@ -30,6 +30,9 @@ def get(url):
     ("api/image?frame=-1", 400, "frame number >= 0"),
     ("api/image?frame=1&frame=2", 400, "given 2 times"),
     ("api/image?colour=red", 400, "not one of"),
+    ("api/image?format=jpeg", 400, "format='jpeg': expected png or rgba"),
+    ("api/image?format=rgba&view=gbuffer.depth", 400, "format=rgba: a window view"),
+    ("api/image?format=rgba&event=3", 400, "format=rgba: a window view"),
     ("api/history?x=48&y=0", 400, "outside the 48 x 48 window"),
     ("api/history?x=1", 400, "parameter y: required"),
     ("../../etc/passwd", 404, "no such page"),
@@ -61,6 +64,46 @@ def test_the_image_is_the_render(server, small_scene):
     assert np.array_equal(np.array(Image.open(io.BytesIO(body))), small_scene.render(frame=3, yaw=40.0, pitch=-10.0)[..., :3])
     assert get(server + "api/image?view=gbuffer.depth")[0] == 200
     assert get(server + "api/image?event=3&attachment=depth")[0] == 200
+
+
+@pytest.mark.parametrize("view", ["frame", "term.lit"])
+def test_the_raw_image_is_the_png_s_pixels(server, view):
+    """format=rgba (what the page draws while dragging): the PNG's pixels exactly, alpha 255."""
+    from PIL import Image
+    import io
+
+    query = f"api/image?view={view}&frame=3&yaw=40&pitch=-10&size=40"
+    code, kind, body = get(server + query + "&format=rgba")
+    assert (code, kind, len(body)) == (200, "application/octet-stream", 40 * 40 * 4)
+    pixels = np.array(Image.open(io.BytesIO(get(server + query)[2])))
+    raw = np.frombuffer(body, np.uint8).reshape(40, 40, 4)
+    assert np.array_equal(raw[..., :3], pixels) and (raw[..., 3] == 255).all()
+
+
+def canvas_pixels(page):
+    """The #view canvas' own pixels (not a screenshot, which CSS scales): (h, w, 4) uint8."""
+    w, h, data = page.evaluate("(() => { const c = document.getElementById('view'); return [c.width, c.height, "
+                               "Array.from(c.getContext('2d').getImageData(0, 0, c.width, c.height).data)]; })()")
+    return np.array(data, np.uint8).reshape(h, w, 4)
+
+
+def test_the_page_draws_the_exact_pixels(server, browser_page, small_scene):
+    """The canvas holds the render's pixels, from the raw bytes (a window view) and from a PNG
+    (a G-buffer cross)."""
+    from PIL import Image
+    import io
+
+    page = browser_page(1300, 900)
+    page.goto(server)
+    count = rendered(page, 0)
+    drawn = canvas_pixels(page)
+    assert np.array_equal(drawn[..., :3], small_scene.render(frame=0, yaw=0.0, pitch=0.0)[..., :3])
+    assert (drawn[..., 3] == 255).all()
+    page.select_option("#show", "gbuffer.normal")
+    rendered(page, count)
+    png = np.array(Image.open(io.BytesIO(get(server + "api/image?view=gbuffer.normal")[2])))
+    drawn = canvas_pixels(page)
+    assert drawn.shape[:2] == png.shape[:2] and np.array_equal(drawn[..., :3], png)
 
 
 def test_only_loopback_by_default():

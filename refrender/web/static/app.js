@@ -30,18 +30,49 @@ async function fail(response) {
   $("error").textContent = `${response.status}: ${message}`;
 }
 
+// The views a drag changes (a window view, no event) come as their raw RGBA8 bytes
+// (format=rgba), drawn with putImageData: the exact pixels, with no PNG to encode or decode;
+// the G-buffer crosses and an event's targets come as PNG, drawn from createImageBitmap
+// without colour conversion (an opaque PNG's pixels as they are). Either way #view is a
+// canvas of the image's own size, scaled by CSS (pixelated).
+function rawView() { return state.event === "" && /^(frame|term\.|object\.)/.test(state.show); }
+
+function fit(canvas, w, h) {
+  if (canvas.width !== w) canvas.width = w;
+  if (canvas.height !== h) canvas.height = h;
+}
+
+async function draw(response, raw, size) {
+  const canvas = $("view");
+  if (raw) {
+    const pixels = new ImageData(new Uint8ClampedArray(await response.arrayBuffer()), size, size);
+    fit(canvas, size, size);
+    canvas.getContext("2d").putImageData(pixels, 0, 0);
+    canvas.dataset.drawn = "1";
+    return;
+  }
+  const bitmap = await createImageBitmap(await response.blob(), {colorSpaceConversion: "none",
+                                                                  premultiplyAlpha: "none"});
+  fit(canvas, bitmap.width, bitmap.height);
+  const context = canvas.getContext("2d");
+  context.clearRect(0, 0, bitmap.width, bitmap.height);
+  context.drawImage(bitmap, 0, 0);
+  bitmap.close();
+  canvas.dataset.drawn = "1";
+}
+
+// One request at a time, for the latest camera: a change while one is under way marks `again`,
+// and the next request (of the state then) goes when this image is drawn, so a drag never
+// queues stale views. The counter is the mean time of the last 10 answered images.
 async function render() {
   if (busy) { again = true; return; }
   busy = true; again = false;
   const start = performance.now();
   try {
-    const response = await fetch("api/image?" + imageQuery());
+    const raw = rawView(), size = state.size;
+    const response = await fetch("api/image?" + imageQuery() + (raw ? "&format=rgba" : ""));
     if (!response.ok) { await fail(response); state.playing = false; showPlay(); return; }
-    const url = URL.createObjectURL(await response.blob());
-    const img = $("view");
-    await new Promise((done) => { img.onload = done; img.src = url; });
-    URL.revokeObjectURL(img.dataset.url || "");
-    img.dataset.url = url;
+    await draw(response, raw, size);
     rendered += 1;
     showMark();
     loadTexels();
@@ -97,8 +128,8 @@ function setupDrag() {
 }
 
 async function explain(e) {
-  const img = $("view"), box = img.getBoundingClientRect();
-  const n = img.naturalWidth;
+  const view = $("view"), box = view.getBoundingClientRect();
+  const n = view.dataset.drawn ? view.width : 0;
   if (!n || !state.show.match(/^(frame|term\.|object\.)/) || state.event !== "") {
     $("history-summary").textContent = "Pixel histories are of the window: show the frame, a term or an object.";
     return;
@@ -184,10 +215,10 @@ function showEvent(r, tr) {
 }
 
 function showMark() {
-  const img = $("view"), mark = $("mark");
-  if (!state.mark || state.mark.image !== imageQuery() || !img.naturalWidth) { mark.hidden = true; return; }
-  // the image's content box inside the <img> (object-fit: contain centres it)
-  const nw = img.naturalWidth, nh = img.naturalHeight, w = img.clientWidth, h = img.clientHeight;
+  const view = $("view"), mark = $("mark");
+  if (!state.mark || state.mark.image !== imageQuery() || !view.dataset.drawn) { mark.hidden = true; return; }
+  // the image's content box inside the canvas' box (object-fit: contain centres it)
+  const nw = view.width, nh = view.height, w = view.clientWidth, h = view.clientHeight;
   const scale = Math.min(w / nw, h / nh), ox = (w - nw * scale) / 2, oy = (h - nh * scale) / 2;
   const [x, y, bw, bh] = state.mark.box;
   const mw = Math.max(bw * scale, MARK_MIN), mh = Math.max(bh * scale, MARK_MIN);
