@@ -49,8 +49,8 @@ STATIC = {"/": ("index.html", "text/html; charset=utf-8"), "/app.js": ("app.js",
 MAX_SIZE = BY_NAME["winSize"].hi
 CACHE_MIB = 256   # the default budget of App.cache (refrender serve --cache-mib)
 INTEGER = re.compile(r"-?[0-9]{1,20}")                                # [0-9]: ASCII digits only
-IMAGE_FORMATS = ("png", "rgba")   # /api/image's format: a PNG, or the raw RGBA8 bytes of a window view
 NUMBER = re.compile(r"-?(?:[0-9]{1,20}(?:\.[0-9]{0,20})?|\.[0-9]{1,20})(?:[eE][-+]?[0-9]{1,3})?")
+IMAGE_FORMATS = ("png", "rgba")   # /api/image's format: a PNG, or the raw RGBA8 bytes of a window view
 
 
 def ascii_int(text: str) -> int:
