@@ -29,8 +29,8 @@ CASES = {
     "rock_triangle": (dict(rocksNum=8, rockGrid=256), 8 * 2 * 256 * 256, "render"),
     "sand_triangle": (dict(sandGrid=1024), 2 * 1024 * 1024, "render"),
     "texel_2d": (dict(texSize=2048), 3 * 2048 * 2048, "render"),
-    "bubble_texel": (dict(bubbleTexSize=4096), 4096 ** 2, "render"),
-    "ray_texel": (dict(rayTexSize=4096), 4096 ** 2, "render"),
+    "bubble_texel": (dict(bubbleTexSize=1024), 1024 ** 2, "render"),   # the keywords' limit is 1024
+    "ray_texel": (dict(rayTexSize=1024), 1024 ** 2, "render"),
     "texel_3d": (dict(textureWHD=160), 160 ** 3, "render"),
     "seaweed_texel": (dict(swTexSize=2048, sHeight=4096.0, swObj=64), 2048 * 4096, "render"),
     "strand_row": (dict(swTexSize=8, sHeight=4096.0, swObj=4000), 4000 * 4096, "render"),
@@ -38,7 +38,7 @@ CASES = {
     "gbuffer_texel": (dict(winSize=1024), 6 * 1024 * 1024, "render"),
     "rock_placement_near_full": (dict(rocksNum=75, rockGrid=24), 75 * 75 // 2, "assets"),
     "placement_try": (dict(rocksNum=30, sClustersNum=2, swNum=10, swQuadWidth=1e30), 22 * 2000, "assets"),
-    "rock_placement": (dict(rocksNum=1500, rockSize=0.5, srFog=3000.0), 1500 * 1500 // 2, "assets"),
+    "rock_placement": (dict(rocksNum=1000, rockSize=0.5, srFog=3000.0), 1000 * 1000 // 2, "assets"),  # rocksNum <= 1000
     "sim_bubble_step": (dict(bubblesPerGen=10000), 10000 * 200, "simulate"),
     "sim_ray_step": (dict(raysNum=100000), 100000 * 200, "simulate"),
     "sim_step": (dict(), 2000, "simulate"),
