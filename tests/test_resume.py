@@ -178,3 +178,33 @@ def test_a_probe_a_kill_left_is_no_foreign_file(tmp_path):
     check_sweep_folder(tmp_path)                          # no error: only refrender's own temporary
     check_writable(tmp_path, tmp_path / "x.png")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_signal_inside_numba_stops_a_serial_sweep_as_interrupted():
+    """numba's dispatcher reports a KeyboardInterrupt raised inside it as a SystemError (its
+    cause the interrupt): the serial executor re-raises the interrupt instead of recording
+    an item that failed, so the command exits 130 (CI once saw 'item ... failed:
+    SystemError: CPUDispatcher(...) returned a result with an exception set')."""
+    from refrender.distributed.executor import SerialExecutor
+    from refrender.errors import Terminated
+
+    for signal_exc in (KeyboardInterrupt(), Terminated()):
+        def render(job):
+            if job == 2:
+                try:
+                    raise signal_exc
+                except BaseException as cause:
+                    raise SystemError("CPUDispatcher(<f>) returned a result with an exception set") from cause
+            return job
+
+        done = []
+        with pytest.raises(type(signal_exc)):
+            for d in SerialExecutor().map_ordered(render, [1, 2, 3]):
+                done.append(d)
+        assert [d.job for d in done] == [1]
+
+    def broken(job):
+        raise ValueError("a real failure")
+
+    (d,) = list(SerialExecutor().map_ordered(broken, [1]))
+    assert isinstance(d.error, ValueError)

@@ -31,7 +31,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 from refrender.distributed.worker import WorkerMismatch, identity, mismatch, warm
-from refrender.errors import UserError, shown
+from refrender.errors import Terminated, UserError, shown
 
 MAX_LOCAL_WORKERS = 256
 CONNECT_TIMEOUT_S = 30  # to reach a scheduler, for it to have a worker, and to get one back
@@ -105,6 +105,21 @@ def pipeline_threads(workers: int) -> int:
     return max(1, cores // workers)
 
 
+def interrupt_behind(exc: BaseException):
+    """The KeyboardInterrupt or Terminated (SIGINT, SIGTERM: refrender.signals) that ``exc``
+    stands for, or None. A signal that arrives while numba's dispatcher runs is raised
+    inside it, and the dispatcher reports it as a SystemError ("returned a result with an
+    exception set") whose cause is the signal's exception: an item that failed so was
+    interrupted, and the command must stop as interrupted (130, 143), not go on."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, (KeyboardInterrupt, Terminated)):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
 class SerialExecutor:
     """Every task in this process, one after the other."""
 
@@ -118,6 +133,9 @@ class SerialExecutor:
             except WorkerMismatch:
                 raise
             except Exception as exc:  # noqa: BLE001 (the caller reports it)
+                signal = interrupt_behind(exc)
+                if signal is not None:   # the command was interrupted, not the item
+                    raise signal from None
                 yield Done(job, error=exc)
 
     def close(self) -> None:
