@@ -15,6 +15,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from refrender.errors import UserError
 from refrender.scene.history.lookup import FACE_NAMES
+from refrender.scene.frame.events import event_at
 from refrender.scene.frame.passes import ANIMATED_OBJECTS, GBUFFER_ATTACHMENTS
 from refrender.scene.output import CROSS_CELLS, cube_cross
 from refrender.scene.shaders import final as SF
@@ -166,7 +167,7 @@ def texels(scene, view: str, face=None, event=None, frame=0, yaw=0.0, pitch=0.0,
         raise UserError(f"view {view!r}: expected one of {', '.join(VIEWS)}")
     kind, _, name = view.partition(".")
     _, dtype, channels = texel_format(view)
-    static = event is not None and scene.events(frame)[_event_index(scene, event, frame)]["pass"] == "static"
+    static = event is not None and event_at(scene.events(frame), event)["pass"] == "static"
     if kind == "gbuffer":
         if face is None or not 0 <= face < 6:
             raise UserError(f"view {view}: give a face, 0 to 5 ({', '.join(FACE_NAMES)})")
@@ -183,14 +184,6 @@ def texels(scene, view: str, face=None, event=None, frame=0, yaw=0.0, pitch=0.0,
         else:
             a = scene.after_event(event, frame, yaw, pitch, size)["frame"]
     return np.ascontiguousarray(a.reshape(a.shape[:2] + (channels,)), dtype=dtype)
-
-
-def _event_index(scene, event, frame) -> int:
-    """`event` checked against the frame's events (UserError outside them)."""
-    n = len(scene.events(frame))
-    if isinstance(event, bool) or not isinstance(event, int) or not 0 <= event < n:
-        raise UserError(f"event {event!r}: expected an event number from 0 to {n - 1}")
-    return event
 
 
 def event_view(scene, event: int, attachment: str = "color", frame=0, yaw=0.0, pitch=0.0, size=None):

@@ -66,13 +66,18 @@ def frame_events(scene, frame: int = 0) -> list[dict]:
     return events
 
 
+def event_at(events: list, event) -> dict:
+    """events[event]; UserError unless event is one of their numbers."""
+    if isinstance(event, bool) or not isinstance(event, int) or not 0 <= event < len(events):
+        raise UserError(f"event {event!r}: expected an event number from 0 to {len(events) - 1}")
+    return events[event]
+
+
 def after_event(scene, event: int, frame: int = 0, yaw: float = 0.0, pitch: float = 0.0, size=None) -> dict:
     """The targets of event `event` as they stood after it: the G-buffer's arrays
     (passes.GBuffer.arrays()) for a static event, else {"frame": image (row 0 = top)}."""
     events = frame_events(scene, frame)
-    if isinstance(event, bool) or not isinstance(event, int) or not 0 <= event < len(events):
-        raise UserError(f"event {event!r}: expected an event number from 0 to {len(events) - 1}")
-    e = events[event]
+    e = event_at(events, event)
     size = int(size or scene.cfg.winSize)
     if e["pass"] == "static":
         return passes.gbuffer_pass(scene, size, stop=event + 1)[0].arrays()
