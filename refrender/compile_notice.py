@@ -14,9 +14,8 @@ kernels) is compiled, and otherwise every ``UPDATE_S`` seconds while functions g
 compiling: the count of functions is every compile the command causes, its helper's
 included, and the seconds run from the first. The programs counted are those the
 command may compile less the tile kernels the cache holds already; where that leaves
-none (a new clone or install path with a warm cache: numba caches refrender's own
-functions per source path, so it compiles those again, but the generated tile kernels
-load), the line gives the functions and seconds only. A warm run loads everything from
+none (the tile kernels are cached and only other functions are not: a cache that an
+earlier, interrupted run filled in part), the line gives the functions and seconds only. A warm run loads everything from
 the cache, no event fires, and nothing is printed. The compile helper's process
 (refrender/precompile.py) reports each function and program it compiles, and
 ``function_compiled_elsewhere`` / ``program_compiled_elsewhere`` add them to the count.
