@@ -17,7 +17,7 @@ from refrender.errors import UserError, shown
 HELP = "print the kernel cache's key or folder (for a CI cache)"
 
 DESCRIPTION = """\
-The first run of a refrender version compiles the pipeline (a minute or more) into
+The first run of a refrender version compiles the pipeline (docs/performance.md) into
 a cache folder; later runs load it. A CI job can keep that folder between runs:
 restore 'refrender cache path' under the key 'refrender cache key', and save it
 after the job when the key missed. The folder may be restored into a clone at
