@@ -9,10 +9,13 @@ from pathlib import Path
 
 from refrender.scene.config import BY_NAME, DEFAULT_PATH, Config, format_config, keywords_markdown
 from refrender.scene.config.keywords import KEYWORDS
+from refrender.scene.config.limits import costs_markdown
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "config.md"
 BEGIN = "<!-- BEGIN keyword tables: generated, regenerate with python tests/scene/test_config_docs.py -->\n"
 END = "<!-- END keyword tables -->\n"
+COSTS_BEGIN = "<!-- BEGIN cost table: generated, regenerate with python tests/scene/test_config_docs.py -->\n"
+COSTS_END = "<!-- END cost table -->\n"
 REGENERATE = "out of date: run python tests/scene/test_config_docs.py"
 
 # docs/original.md section 2's keywords, spelled as there (with the sample file's alias).
@@ -21,10 +24,16 @@ ORIGINAL = ("winSize textureWHD pointsNum stretch raysNum bGenNum bDepth rocksNu
             "spOctaves spPersist spFreq spAmpl spHeighConst sDepth srFog wLvlHeight").split()
 
 
+def _replaced(text: str, begin: str, end: str, block: str) -> str:
+    head, rest = text.split(begin)
+    _, tail = rest.split(end)
+    return head + begin + block + end + tail
+
+
 def docs_with_current_tables(text: str) -> str:
-    head, rest = text.split(BEGIN)
-    _, tail = rest.split(END)
-    return head + BEGIN + keywords_markdown() + END + tail
+    """docs/config.md with its keyword tables and its cost table (refrender.scene.config.limits) regenerated."""
+    costs = costs_markdown(Config(), Config(bubblesPerGen=10000, raysNum=100000))
+    return _replaced(_replaced(text, BEGIN, END, keywords_markdown()), COSTS_BEGIN, COSTS_END, costs)
 
 
 def test_shipped_default_is_the_table_formatted():
@@ -34,6 +43,7 @@ def test_shipped_default_is_the_table_formatted():
 def test_docs_tables_are_up_to_date():
     text = DOCS.read_text(encoding="utf-8")
     assert text.count(BEGIN) == 1 and text.count(END) == 1
+    assert text.count(COSTS_BEGIN) == 1 and text.count(COSTS_END) == 1
     assert text == docs_with_current_tables(text), REGENERATE
 
 

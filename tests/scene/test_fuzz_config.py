@@ -27,8 +27,8 @@ def lines_of(data: bytes) -> int:
 def peak_bytes(c) -> float:
     """docs/config.md, "What a render costs": bytes per unit, summed (an upper bound)."""
     swh = max(c.swTexSize, math.ceil(c.sHeight))
-    return (200 * 2 ** 20 + 52 * 3 * c.texSize ** 2 + 183 * c.bubbleTexSize ** 2 + 127 * c.rayTexSize ** 2
-            + 65 * c.textureWHD ** 3 + 126 * c.swTexSize * swh + 8 * c.swObj * swh
+    return (200 * 2 ** 20 + 53 * 3 * c.texSize ** 2 + 190 * c.bubbleTexSize ** 2 + 130 * c.rayTexSize ** 2
+            + 68 * c.textureWHD ** 3 + 130 * c.swTexSize * swh + 8 * c.swObj * swh
             + 210 * (2 * c.sandGrid ** 2 + 2 * c.rockGrid ** 2 * c.rocksNum) + 2100 * c.sClustersNum * c.swNum
             + 400 * c.bGenNum * c.bubblesPerGen + 670 * c.raysNum + 30 * 6 * c.winSize ** 2)
 

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from refrender.scene.config.limits import COSTS, ROCKS_FULL_S, bytes_text, time_text
+
 
 @dataclass(frozen=True)
 class Keyword:
@@ -47,7 +49,7 @@ KEYWORDS: tuple[Keyword, ...] = (
     Keyword("bDepth", "float", 20.0, "depth of the bubble generators (positive = below the viewer)"),
     Keyword("rocksNum", "uint", 30, "rock instances", 0, 1000,
             "placing a rock tests it against every rock placed before, up to 2000 tries: 1000 rocks, "
-            "as many as fit, take about 10 s"),
+            f"as many as fit, take about {time_text(ROCKS_FULL_S * 1e6)}"),
     Keyword("rpOctaves", "uint", 4, "Perlin octaves of the rock mesh", 1, 16, "beyond 16 octaves the frequencies leave float32 range"),
     Keyword("rpPersist", "float", 2.0, "Perlin persistence of the rock mesh (eq. 1, 2)", 0.0, None,
             "eq. (1) divides the frequency by it", lo_open=True),
@@ -104,10 +106,13 @@ KEYWORDS += (
     Keyword("swTexSize", "uint", 128, "width of the seaweed texture, texels (height: the larger of this and sHeight)",
             8, 4096, _MEM, own=True),
     Keyword("bubbleTexSize", "uint", 64, "edge of the bubble disc texture, texels", 4, 1024,
-            "a bubble is drawn a few pixels wide; building the texture takes 180 bytes a texel (3 GB at 4096)",
+            "a bubble is drawn a few pixels wide; building the texture takes "
+            f"{bytes_text(COSTS['bubble texel'][0])} a texel ({bytes_text(4096 ** 2 * COSTS['bubble texel'][0])} at 4096)",
             own=True),
     Keyword("rayTexSize", "uint", 64, "edge of the sun-ray strip texture, texels", 2, 1024,
-            "the strip is a smooth ramp; building the texture takes 130 bytes a texel (2 GB at 4096)", own=True),
+            "the strip is a smooth ramp; building the texture takes "
+            f"{bytes_text(COSTS['ray texel'][0])} a texel ({bytes_text(4096 ** 2 * COSTS['ray texel'][0])} at 4096)",
+            own=True),
     Keyword("swQuadWidth", "float", 4.0, "width of each seaweed quad, world units", 0.0, None,
             "a quad needs a width", own=True, lo_open=True),
     Keyword("swQuadHeight", "float", 7.0, "mean height of the seaweed quads, world units (each bundle 0.7 to 1.3 times it)",

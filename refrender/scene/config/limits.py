@@ -29,6 +29,60 @@ def seaweed_texture_height(cfg) -> int:
     return max(int(cfg.swTexSize), math.ceil(cfg.sHeight))
 
 
+# What one unit costs on the reference machine (tools/measure_limits.py, --size 32, the largest
+# figure of its cases): bytes of peak memory and microseconds. ``estimate`` sums them: an upper
+# bound of the peak, since the transients of successive stages do not overlap. The table of
+# docs/config.md, "What a render costs", and the limits' texts are generated from these.
+COSTS = {  # quantity: (bytes, microseconds)
+    "bubble": (400, 0.48), "ray": (670, 1.4), "seaweed bundle": (2100, 48.0), "static triangle": (210, 0.84),
+    "texel 2D": (53, 0.27), "bubble texel": (190, 0.047), "ray texel": (130, 0.023), "texel 3D": (68, 0.030),
+    "seaweed texel": (130, 0.017), "strand row": (8, 0.034), "strand texel": (0, 0.0034),
+    "G-buffer texel": (30, 0.029), "rock pair": (0, 0.18), "placement try": (0, 7.2),
+}
+# quantity: (what is counted, how often it is paid, what makes the cost): the table's rows
+COST_ROWS = {
+    "bubble": ("bubble drawn (`bGenNum * bubblesPerGen`)", " a frame", "vertex and geometry shading, set-up"),
+    "ray": ("sun ray (`raysNum`)", " a frame", "generation, geometry shader, set-up"),
+    "seaweed bundle": ("seaweed bundle (`sClustersNum * swNum`)", "", "built in Python, then drawn every frame "
+                       "(6 triangles)"),
+    "static triangle": ("static triangle (sand, rocks x instances)", "", "drawn into the six cube faces"),
+    "texel 2D": ("2D texel (sand, green, rock textures)", "", "float64 noise layers while building"),
+    "bubble texel": ("bubble texture texel", "", "float64 arrays while building (hence its limit of 1024)"),
+    "ray texel": ("ray texture texel", "", "float64 arrays while building (hence its limit of 1024)"),
+    "texel 3D": ("3D caustics texel (`textureWHD^3`)", "", "F1, F2 and the intensity in float64"),
+    "seaweed texel": ("seaweed texel", "", "the float64 RGBA image being painted"),
+    "strand row": ("seaweed strand row (`swObj` x the texture's height)", "", "each strand's path"),
+    "strand texel": ("seaweed strand texel painted", "", "the strand tracer"),
+    "G-buffer texel": ("G-buffer texel (`6 * winSize^2`)", "", "albedo, normal, position, depth"),
+    "rock pair": ("rock pair tested while placing", "", "a try tests the rock against every rock placed before"),
+    "placement try": ("placement try that fails (a seaweed centre or bundle)", "", "the distances to every rock"),
+}
+BASE_BYTES = 200 * MIB  # the interpreter, numpy, numba and the compiled pipeline
+
+
+def _figure(x: float) -> str:
+    """Two significant digits, without an exponent: 0.034, 1.4, 48, 2100."""
+    return f"{float(f'{x:.2g}'):,g}" if x < 1000 else f"{round(x, -int(math.log10(x)) + 1):,.0f}"
+
+
+def bytes_text(n: float) -> str:
+    """'400 B', '2.1 KB', '3 GB' (decimal units)."""
+    for unit, size in (("GB", 1e9), ("MB", 1e6), ("KB", 1e3)):
+        if n >= size:
+            return f"{_figure(n / size)} {unit}"
+    return f"{_figure(n)} B"
+
+
+def time_text(us: float) -> str:
+    """'3.4 ns', '0.27 us', '48 us', '1.2 ms', '25 s', '3 min' from microseconds."""
+    if us < 0.1:
+        return f"{_figure(us * 1000)} ns"
+    for unit, size in (("min", 60e6), ("s", 1e6), ("ms", 1e3)):
+        if us >= size:
+            return f"{_figure(us / size)} {unit}"
+    return f"{_figure(us)} us"
+
+
 @dataclass(frozen=True)
 class Combined:
     what: str  # what is counted ("bubbles drawn per frame")
@@ -42,20 +96,25 @@ class Combined:
 COMBINED = (
     Combined("bubbles drawn per frame", "bGenNum * bubblesPerGen", ("bGenNum", "bubblesPerGen"),
              lambda c: c.bGenNum * c.bubblesPerGen, 1_000_000,
-             "each costs about 400 bytes and 0.4 us a frame (vertex and geometry shading, set-up): "
-             "at most 0.4 GB and 0.4 s a frame"),
+             f"each costs about {bytes_text(COSTS['bubble'][0])} and {time_text(COSTS['bubble'][1])} a frame "
+             f"(vertex and geometry shading, set-up): at most {bytes_text(1e6 * COSTS['bubble'][0])} and "
+             f"{time_text(1e6 * COSTS['bubble'][1])} a frame"),
     Combined("seaweed bundles", "sClustersNum * swNum", ("sClustersNum", "swNum"),
              lambda c: c.sClustersNum * c.swNum, 20_000,
-             "each takes about 2 KB and 0.25 ms to build, and its 6 triangles are drawn every frame: at most "
-             "40 MB and 5 s (the placement tries are bounded too: docs/config.md)"),
+             f"each takes about {bytes_text(COSTS['seaweed bundle'][0])} and {time_text(COSTS['seaweed bundle'][1])} "
+             f"to build, and its 6 triangles are drawn every frame: at most {bytes_text(2e4 * COSTS['seaweed bundle'][0])} "
+             f"and {time_text(2e4 * COSTS['seaweed bundle'][1])} (the placement tries are bounded too: docs/config.md)"),
     Combined("static triangles", "2 * sandGrid^2 + 2 * rockGrid^2 * rocksNum", ("sandGrid", "rockGrid", "rocksNum"),
              lambda c: 2 * c.sandGrid ** 2 + 2 * c.rockGrid ** 2 * c.rocksNum, 10_000_000,
-             "each is drawn into the six cube faces at about 210 bytes and 2.3 us: at most 2 GB and 25 s"),
+             f"each is drawn into the six cube faces at about {bytes_text(COSTS['static triangle'][0])} and "
+             f"{time_text(COSTS['static triangle'][1])}: at most {bytes_text(1e7 * COSTS['static triangle'][0])} and "
+             f"{time_text(1e7 * COSTS['static triangle'][1])}"),
     Combined("seaweed strand texels painted",
              "swObj * max(swTexSize, ceil(sHeight)) * min(ceil(sWidth) + 1, swTexSize)",
              ("swObj", "swTexSize", "sHeight", "sWidth"),
              lambda c: c.swObj * seaweed_texture_height(c) * min(math.ceil(c.sWidth) + 1, c.swTexSize),
-             2_000_000_000, "painting one costs about 9 ns: at most 18 s"),
+             2_000_000_000, f"painting one costs about {time_text(COSTS['strand texel'][1])}: at most "
+             f"{time_text(2e9 * COSTS['strand texel'][1])}"),
     Combined("bytes of generated textures",
              "4 * (3 * texSize^2 + swTexSize * max(swTexSize, ceil(sHeight)) + bubbleTexSize^2 "
              "+ rayTexSize^2 + textureWHD^3)",
@@ -106,19 +165,6 @@ def fail(cfg, keywords, text: str):
     raise UserError(f"{where}: {text}" if said else f"{where}: {name}: {text}")
 
 
-# What one unit costs on the reference machine (tools/measure_limits.py, --size 32): bytes of
-# peak memory and microseconds. ``estimate`` sums them: an upper bound of the peak, since the
-# transients of successive stages do not overlap; docs/config.md, "What a render costs".
-COSTS = {  # quantity: (bytes, microseconds)
-    "texel 2D": (52, 0.77), "bubble texel": (183, 0.38), "ray texel": (127, 0.1),
-    "texel 3D": (65, 0.21), "seaweed texel": (126, 0.29),
-    "strand texel": (0, 0.0088), "strand row": (8, 0.0), "static triangle": (210, 2.3),
-    "seaweed bundle": (2100, 240.0), "bubble": (400, 0.4), "ray": (670, 11.0),
-    "G-buffer texel": (30, 0.25), "rock pair": (0, 1.0), "placement try": (0, 62.0),
-}
-BASE_BYTES = 200 * MIB  # the interpreter, numpy, numba and the compiled pipeline
-
-
 def quantities(cfg, size=None) -> dict:
     """How many of each COSTS unit a render of cfg (one frame at ``size``, default winSize) takes."""
     size = cfg.winSize if size is None else size
@@ -164,8 +210,10 @@ SAND_KEYWORDS = ("sandExtent", "sandNoiseScale", "spOctaves", "spFreq", "spPersi
 ROCK_KEYWORDS = ("rockSize", "rpOctaves", "rpFreq", "rpPersist", "rpAmpl", "rpHeighConst")
 
 
-ROCK_TRIES = 100_000  # placement tries for all the rocks (each up to ~0.4 ms with 1000 rocks placed)
-SEAWEED_TRIES = 100_000  # placement tries beyond two a bundle (each ~60 us where nothing fits)
+ROCKS_FULL_S = 2.0  # 1000 rocks where that many just fit (rockSize=1.2): about ROCKS_FULL_TRIES tries
+ROCKS_FULL_TRIES = 47_000
+ROCK_TRIES = 100_000  # placement tries for all the rocks (each up to 1000 "rock pair" tests)
+SEAWEED_TRIES = 100_000  # placement tries beyond two a bundle (a "placement try" each where nothing fits)
 SEAWEED_KEYWORDS = ("rocksNum", "rockSize", "swClusterRadius", "swQuadWidth", "sClustersNum", "swNum")
 
 
@@ -264,3 +312,33 @@ def check_animation(cfg, frames: int, size_option: str) -> None:
             f"{pixels:,} pixels, expected at most {ANIMATION_PIXELS:,} for an animated file (it holds every "
             f"frame, 3 bytes a pixel, until it is written); give at most {fit} frames, a smaller size, "
             "or a folder (frames are written one by one)")
+
+
+# --- docs/config.md, "What a render costs" (generated) --------------------------------------
+
+def costs_markdown(default, heavy) -> str:
+    """The per-unit cost table and the work bounds derived from it, for docs/config.md.
+    ``default`` and ``heavy`` are configs (the shipped one, and 10,000 bubbles a generator
+    with 100,000 rays) whose frame limits the text quotes."""
+    rows = ["| unit | peak memory | time | what makes it |\n|---|---|---|---|\n"]
+    for key, (label, per, why) in COST_ROWS.items():
+        memory, us = COSTS[key]
+        rows.append(f"| {label} | {bytes_text(memory) if memory else ''} | {time_text(us) + per if us else ''} "
+                    f"| {why} |\n")
+    fixed, per_bubble, per_ray = STEP_US
+    rows.append(f"| simulation step | | {time_text(fixed)} + {time_text(per_bubble)} a bubble of the set + "
+                f"{time_text(per_ray)} a ray | `Animation`: one frame's particle update |\n")
+    worst_rock_try = 1000 * COSTS["rock pair"][1]
+    rows.append(
+        f"\nWork that memory does not bound: `rocksNum` is at most 1000, since placing a rock tests it "
+        f"against every rock placed before (1000 rocks where just that many fit, `rockSize=1.2` with the "
+        f"default `srFog`, take about {ROCKS_FULL_TRIES:,} tries and {time_text(ROCKS_FULL_S * 1e6)}: the work grows with the "
+        f"square of the rocks placed). The placement budgets bound the rest: at most {ROCK_TRIES:,} "
+        f"tries x {time_text(worst_rock_try)} (a try against 1000 rocks) = {time_text(ROCK_TRIES * worst_rock_try)} "
+        f"for the rocks and {SEAWEED_TRIES:,} x {time_text(COSTS['placement try'][1])} = "
+        f"{time_text(SEAWEED_TRIES * COSTS['placement try'][1])} of failing seaweed tries. A frame k is "
+        f"refused beyond `min({MAX_FRAME:,}, {SIM_BUDGET_S:g} s / step)` with the step above "
+        f"({SIM_BUDGET_S / 60:g} minutes of simulation): {max_frame(default):,} for the shipped default "
+        f"({step_us(default):.0f} us a step), {max_frame(heavy):,} with {heavy.bubblesPerGen:,} bubbles a "
+        f"generator and {heavy.raysNum:,} rays ({step_us(heavy):,.0f} us a step).\n")
+    return "".join(rows)
