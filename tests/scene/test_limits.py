@@ -101,15 +101,16 @@ def test_rock_placement_has_a_budget_of_tries(tmp_path, capsys, monkeypatch):
 
 # ----------------------------------------------------------------- how far the simulation goes
 
-# docs/config.md: the last frame is min(1,000,000, 300 s / (500 + 0.6 bubblesPerGen + 0.04 raysNum) us)
-DEFAULT_LAST = int(300e6 / (500 + 0.6 * 16 + 0.04 * 500))  # 566,465
+# docs/config.md: the last frame is min(1,000,000, 300 s / step), the step (30 + 0.13 bubblesPerGen
+# + 0.0058 raysNum) us
+DEFAULT_LAST = min(1_000_000, int(300e6 / (30 + 0.13 * 16 + 0.0058 * 500)))  # 1,000,000 (8.6 million)
 
 
 @pytest.mark.parametrize("args,said", [
     (["render", "--frame", "1000000000000"], "--frame 1000000000000"),
     (["render", "--frame", str(DEFAULT_LAST + 1)], f"--frame {DEFAULT_LAST + 1}"),
     (["render", "--time", "1e300"], "--time 1e+300"),
-    (["render", "--time", "40000"], "--time 40000 (frame 1,000,000)"),
+    (["render", "--time", "50000"], "--time 50000: frame 1.25e+06"),
     (["animate", "--start", "1000000000", "-o", "a.gif"], "--start 1000000000"),
 ])
 def test_frames_beyond_the_limit_are_refused_at_once(tmp_path, monkeypatch, capsys, args, said):
@@ -125,11 +126,12 @@ def test_the_last_frame_follows_the_particle_counts():
 
     assert max_frame(Config()) == DEFAULT_LAST
     heavy = Config(bubblesPerGen=10000, raysNum=100000)
-    assert max_frame(heavy) == int(300e6 / (500 + 0.6 * 10000 + 0.04 * 100000))  # 28,571
-    check_frame(heavy, 28571, "--frame 28571")
-    with pytest.raises(UserError, match="at most 28,571"):
-        check_frame(heavy, 28572, "--frame 28572")
-    assert max_frame(Config(bubblesPerGen=0, raysNum=0)) == 600000  # 300 s / 500 us
+    assert max_frame(heavy) == int(300e6 / (30 + 0.13 * 10000 + 0.0058 * 100000))  # 157,068
+    check_frame(heavy, 157068, "--frame 157068")
+    with pytest.raises(UserError, match="at most 157,068"):
+        check_frame(heavy, 157069, "--frame 157069")
+    assert max_frame(Config(bubblesPerGen=0, raysNum=100000)) == int(300e6 / (30 + 0.0058 * 100000))  # 491,803
+    assert max_frame(Config(bubblesPerGen=0, raysNum=0)) == 1_000_000  # 10 million by the step: the cap
 
 
 def test_time_with_a_zero_time_step_is_refused():

@@ -272,7 +272,7 @@ def check_scene(cfg) -> None:
 
 MAX_FRAME = 1_000_000  # in any config: 11 hours at 25 frames per second
 SIM_BUDGET_S = 300.0  # simulated frames before frame k cost at most this on the reference machine
-STEP_US = (500.0, 0.6, 0.04)  # one step: fixed, per bubble of the set, per ray (microseconds)
+STEP_US = (30.0, 0.13, 0.0058)  # one step: fixed, per bubble of the set, per ray (microseconds)
 
 
 def step_us(cfg) -> float:
