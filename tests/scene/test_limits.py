@@ -74,7 +74,7 @@ def test_ray_lifetimes_name_the_line_and_the_default():
     ("srFog=1e-37\n", "scene.cfg:1: srFog: "),
     ("spHeighConst=3e38\nspAmpl=10\n", "scene.cfg:2: spAmpl: the sand mesh has heights beyond float32"),
     # a bundle keeps swQuadWidth / 2 from every rock: with 1e30 none has room, and 2000 tries each
-    # would take 10 minutes; refused after 100,000 tries beyond two a bundle
+    # would take 72 s (docs/config.md); refused after 100,000 tries beyond two a bundle
     ("sClustersNum=50\nswNum=100\nswQuadWidth=1e30\n", "scene.cfg:3: swQuadWidth: placing 5000 seaweed bundles"),
 ])
 def test_config_check_refuses_what_a_render_refuses(tmp_path, capsys, text, start):
