@@ -234,8 +234,8 @@ def differing_stages(run: Path, baseline: Path) -> list[str]:
     from refrender.port import layout
 
     names = meta.get("stages") or [s.name for s in layout.stages()]
-    return [n for n in names
-            if (run / layout.STAGES[n].file).read_bytes() != (baseline / layout.STAGES[n].file).read_bytes()]
+    files = [layout.stage_file(layout.STAGES[n]) for n in names]
+    return [n for n, f in zip(names, files) if (run / f).read_bytes() != (baseline / f).read_bytes()]
 
 
 def stage_biases(stages) -> dict:

@@ -52,7 +52,7 @@ def render_item(job: ItemJob) -> dict:
     client would bound a sweep's rate at large sizes."""
     from refrender.distributed.worker import cached_scene, check_identity
     from refrender.golden.encoding import array_sha256
-    from refrender.port.layout import STAGES, stage_file_bytes
+    from refrender.port.layout import STAGES, stage_file, stage_file_bytes
     from refrender.port.run import reference_stages
     from refrender.scene.frame.animation import SimState
 
@@ -62,7 +62,7 @@ def render_item(job: ItemJob) -> dict:
     arrays = reference_stages(scene, job.size, job.frame, job.yaw, job.pitch, [STAGES[n] for n in job.stages])
     files, hashes = {}, {}
     for name, array in arrays.items():
-        files[STAGES[name].file], hashes[name] = stage_file_bytes(STAGES[name], array), array_sha256(array)
+        files[stage_file(STAGES[name])], hashes[name] = stage_file_bytes(STAGES[name], array), array_sha256(array)
     return {"files": files, "sha256": hashes}
 
 

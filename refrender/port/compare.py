@@ -51,7 +51,7 @@ class Outcome:
                         "provenance": run.meta.get("provenance")},
                 "refrender": provenance(run.cfg, size=run.size, frame=run.frame, yaw=run.yaw, pitch=run.pitch),
                 "commands": self.commands,
-                "stages": [{"name": r.stage.name, "file": r.stage.file, "format": r.stage.fmt, "passed": r.passed,
+                "stages": [{"name": r.stage.name, "file": layout.stage_file(r.stage), "format": r.stage.fmt, "passed": r.passed,
                             **r.figures} for r in self.results]}
 
 

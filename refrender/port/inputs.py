@@ -23,6 +23,7 @@ from refrender.port.scene import uniform_bytes
 from refrender.scene.frame import passes
 from refrender.scene.frame.animation import Animation
 from refrender.scene.shaders.programs import SCENE_PROGRAMS
+from refrender.scene.stages import of_kind
 
 INPUTS_FORMAT, INPUTS_VERSION = "refrender-port-inputs", 1
 
@@ -66,7 +67,7 @@ def frame_inputs(cfg, assets, animation, frame: int, yaw: float, pitch: float, s
            "camera": {"yaw": float(yaw), "pitch": float(pitch)},
            "buffers": {k: {"npz_key": k, "dtype": a.dtype.str, "shape": list(a.shape)} for k, a in arrays.items()},
            "uniforms": {"static": static, "final": final, "animated": animated},
-           "final_terms": {f"final/{k}": v for k, v in layout.FINAL_TERMS.items()}}
+           "final_terms": {s.name: s.terms for s in of_kind("final")}}
     return arrays, doc
 
 

@@ -36,16 +36,17 @@ from refrender.scene.config import BY_NAME
 from refrender.atomicfile import umask
 from refrender.pngfile import png_bytes
 from refrender.scene.frame import passes
+from refrender.scene import stages as catalogue
 from refrender.scene.shaders import final as SF
 
 FORMAT, VERSION = "refrender-port-run", 1
-FACES = ("posx", "negx", "posy", "negy", "posz", "negz")
-FACE_LABELS = dict(zip(FACES, ("+X", "-X", "+Y", "-Y", "+Z", "-Z")))
+FACES = catalogue.FACE_FOLDERS              # posx negx posy negy posz negz: gbuffer/<face>/...
+FACE_LABELS = dict(zip(FACES, catalogue.FACE_LABELS))
 ATTACHMENTS = passes.GBUFFER_ATTACHMENTS
 FINAL_TERMS = SF.TERM_SETS      # final/<term>: the final pass's `terms` bits
 ANIMATED_OBJECTS = passes.ANIMATED_OBJECTS
-# what each attachment holds: format, file suffix, dtype, channels (None: a 2D array)
-FORMATS = {"color": "unorm8", "normal": "unorm8", "position": "float32", "depth": "depth24"}
+FORMATS = {a: fmt for a, (fmt, _) in catalogue.ATTACHMENTS.items()}   # each attachment's stage format
+# the layout's own part: each stage format's file suffix and stored dtype
 SUFFIX = {"unorm8": ".png", "float32": ".npy", "depth24": ".npy"}
 DTYPE = {"unorm8": np.dtype("|u1"), "float32": np.dtype("<f4"), "depth24": np.dtype("<u4")}
 MAX_SIZE = BY_NAME["winSize"].hi  # a run's size is its config's winSize
@@ -53,45 +54,20 @@ MAX_SIZE = BY_NAME["winSize"].hi  # a run's size is its config's winSize
 NPY_CAP = {fmt: npy_cap(DTYPE[fmt], (MAX_SIZE, MAX_SIZE, 4) if fmt == "float32" else (MAX_SIZE, MAX_SIZE))
            for fmt in ("float32", "depth24")}
 PNG_CAP = png_cap(MAX_SIZE)
+Stage = catalogue.Stage   # the scene's stages (refrender/scene/stages.py), G-buffer ones per face
 
 
-@dataclass(frozen=True)
-class Stage:
-    """One stage: a G-buffer attachment of one face, or a window image of the final and
-    animated passes (terms: the final pass's `terms` uniform; objects: the animated draws)."""
-    name: str
-    fmt: str
-    face: int | None = None
-    attachment: str | None = None
-    terms: int = SF.ALL_TERMS
-    objects: tuple = ()
-
-    @property
-    def file(self) -> str:
-        return self.name + SUFFIX[self.fmt]
-
-    @property
-    def is_face(self) -> bool:
-        return self.face is not None
-
-    def shape(self, size: int) -> tuple:
-        return (size, size) if self.fmt == "depth24" else (size, size, 4)
-
-    def where(self, x: int, row: int, size: int) -> str:
-        """Words for the value at file column x, file row `row`."""
-        if self.is_face:
-            return f"face {FACE_LABELS[FACES[self.face]]} texel (s index {x}, t index {row})"
-        return f"pixel x={x}, row {row} from the top (GL window y={size - 1 - row})"
+def stage_file(stage: Stage) -> str:
+    """The stage's file in a run folder: its name and its format's suffix (final/lit.png)."""
+    return stage.name + SUFFIX[stage.fmt]
 
 
 def stages() -> list[Stage]:
-    """Every stage of a run, in the layout's order."""
-    out = [Stage(f"gbuffer/{face}/{a}", FORMATS[a], face=i, attachment=a)
-           for i, face in enumerate(FACES) for a in ATTACHMENTS]
-    out += [Stage(f"final/{name}", "unorm8", terms=terms) for name, terms in FINAL_TERMS.items()]
-    out += [Stage(f"animated/{obj}", "unorm8", objects=(obj,)) for obj in ANIMATED_OBJECTS]
-    out.append(Stage("frame", "unorm8", objects=ANIMATED_OBJECTS))
-    return out
+    """Every stage of a run, in the layout's order: the catalogue's, each G-buffer stage once
+    per face (faces outer, attachments inner)."""
+    gbuffer = catalogue.of_kind("gbuffer")
+    return ([s.on_face(face) for face in range(len(FACES)) for s in gbuffer]
+            + [s for s in catalogue.STAGES if s.kind != "gbuffer"])
 
 
 STAGES = {s.name: s for s in stages()}
@@ -131,7 +107,7 @@ def write_run(folder, meta: dict, arrays: dict) -> Path:
     with atomic_folder(folder, "run.json") as tmp:
         for name, array in arrays.items():
             stage = STAGES[name]
-            path = tmp / stage.file
+            path = tmp / stage_file(stage)
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(stage_file_bytes(stage, array))
         (tmp / "run.json").write_text(json.dumps(meta, indent=1, sort_keys=True) + "\n", encoding="utf-8")
@@ -343,7 +319,7 @@ def read_stage(folder: Path, stage: Stage, size: int):
     """The stage's array, or a string saying what is wrong with its file (read at the input
     boundary: a regular file inside the folder, within the stage's cap, its header checked
     against the layout before anything is allocated)."""
-    path = Path(folder) / stage.file
+    path = Path(folder) / stage_file(stage)
     try:
         if stage.fmt == "unorm8":
             return read_png_rgba8(path, size, PNG_CAP, within=folder)
@@ -362,7 +338,7 @@ def read_run(folder, select=None) -> Run:
     for stage in select or stages():
         got = read_stage(folder, stage, size)
         if isinstance(got, str):
-            problems.append(f"{stage.file} ({got})")
+            problems.append(f"{stage_file(stage)} ({got})")
         else:
             arrays[stage.name] = got
     if problems:

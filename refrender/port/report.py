@@ -26,7 +26,7 @@ from refrender.pngfile import png_bytes
 from refrender.golden.artifacts import DIFF_GAIN, diff_image, mask_image
 from refrender.golden.compare import FAILED
 from refrender.port.judge import tolerance
-from refrender.port.layout import atomic_file_text
+from refrender.port.layout import atomic_file_text, stage_file
 from refrender.scene.stage_images import depth_grey
 
 CROP = 16          # texels around the first difference
@@ -202,7 +202,7 @@ def _stage_html(result, ref, port, i, profile) -> str:
     crop = _crop_html(result, stage.name, (("refrender", r), ("port", p), ("difference", d), ("mask", m)))
     verdict = "pass" if result.passed else "fail"
     return (f'<section class="{verdict}" id="s{i}"><h2>{esc(stage.name)} <span class=badge>{verdict.upper()}'
-            f'</span> <small>{esc(stage.file)}</small></h2>{_figures_html(result)}'
+            f'</span> <small>{esc(stage_file(stage))}</small></h2>{_figures_html(result)}'
             f'<div class=row>{"".join(cells)}</div>{_failures_html(result, ref, port, profile)}{crop}</section>')
 
 

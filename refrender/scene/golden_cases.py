@@ -19,12 +19,14 @@ from dataclasses import dataclass
 
 from refrender.golden.store import make_case_id
 from refrender.scene.shaders import final as SF
+from refrender.scene.stages import of_kind
 
 GBUFFER_VIEWS = ("color", "normal", "position-depth")
-# (term, camera): each term of the final pass alone (its `terms` bits as the exchange layout's
-# final/<term> stages have them); the surface needs an upward view.
-FINAL_TERMS = (("albedo", (0.0, -15.0)), ("lit", (0.0, -15.0)), ("caustics", (0.0, -15.0)),
-               ("surface", (0.0, 40.0)), ("fog", (0.0, -15.0)))
+# Each final-pass term alone, as its stage final/<term> (refrender/scene/stages.py) draws it,
+# at TERM_CAMERA (yaw, pitch) or its own: the surface needs an upward view. final/all is in
+# every frame case.
+TERM_CAMERA = (0.0, -15.0)
+TERM_CAMERAS = {"surface": (0.0, 40.0)}
 # (object, camera): each animated object over the final pass, where it shows.
 ANIMATED = (("rays", (0.0, 40.0)), ("bubbles", (0.0, -10.0)), ("seaweed", (0.0, -20.0)))
 FRAME_NUMBERS = (0, 30)
@@ -66,8 +68,8 @@ class GoldenCase:
 def suite_cases(size: int) -> list[GoldenCase]:
     """Every case of the scene's golden suite at one size, in the suite's order."""
     cases = [GoldenCase("gbuffer", view, size) for view in GBUFFER_VIEWS]
-    cases += [GoldenCase("final", name, size, TERMS_FRAME, yaw, pitch, SF.TERM_SETS[name])
-              for name, (yaw, pitch) in FINAL_TERMS]
+    cases += [GoldenCase("final", s.item, size, TERMS_FRAME, *TERM_CAMERAS.get(s.item, TERM_CAMERA), s.terms)
+              for s in of_kind("final") if s.item != "all"]
     cases += [GoldenCase("animated", obj, size, TERMS_FRAME, yaw, pitch) for obj, (yaw, pitch) in ANIMATED]
     cases += [GoldenCase("frame", None, size, frame, yaw, pitch)
               for yaw, pitch in FRAME_CAMERAS for frame in FRAME_NUMBERS]

@@ -96,15 +96,13 @@ class Scene:
     def stages(self, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict[str, np.ndarray]:
         """Every pass's output, for teaching views and stage-by-stage diffs against a GPU port.
 
-        Keys: gbuffer.color / .normal / .position / .depth (cube faces, GL layout), then
-        images (row 0 = top) of the final pass with one term at a time and of the whole frame.
+        Keys: the stage names of refrender/scene/stages.py, in its order: gbuffer/color,
+        /normal, /position, /depth (the six cube faces, GL layout), then window images
+        (row 0 = top, RGBA8) of final/<term> (the final pass with some terms on),
+        animated/<object> (one object over the final pass) and frame.
         """
-        from refrender.scene.stage_images import TERM_VIEWS
+        from refrender.scene.stages import STAGES
 
-        out = {f"gbuffer.{k}": v for k, v in self.gbuffer(size).arrays().items()}
-        for name, terms, _ in TERM_VIEWS:
-            out[f"final.{name}"] = self.render(frame, yaw, pitch, size, terms, objects=())
-        for obj in passes.ANIMATED_OBJECTS:
-            out[f"animated.{obj}"] = self.render(frame, yaw, pitch, size, SF.ALL_TERMS, objects=(obj,))
-        out["frame"] = self.render(frame, yaw, pitch, size)
-        return out
+        arrays = self.gbuffer(size).arrays()
+        return {s.name: arrays[s.attachment] if s.kind == "gbuffer" else
+                self.render(frame, yaw, pitch, size, s.terms, objects=s.objects) for s in STAGES}

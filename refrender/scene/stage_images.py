@@ -1,11 +1,11 @@
 """Every pass and buffer of a frame as an image for people (the stage book, refrender serve):
 labelled cube crosses of the G-buffer, each final-pass term, each animated object.
 
-Views, by name:
-    frame                                   the whole frame
-    gbuffer.color / .normal / .position / .depth   cube crosses, faces labelled +X .. -Z
-    term.albedo / .lit / .caustics / .surface / .fog / .final   the final pass, terms switched
-    object.seaweed / .bubbles / .rays       one animated object over the final pass
+Views are the stages of refrender/scene/stages.py, by name:
+    gbuffer/color /normal /position /depth   cube crosses, faces labelled +X .. -Z
+    final/albedo /lit /caustics /surface /fog /all   the final pass, terms switched
+    animated/seaweed /bubbles /rays          one animated object over the final pass
+    frame                                    the whole frame
 """
 
 from __future__ import annotations
@@ -14,23 +14,13 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from refrender.errors import UserError
-from refrender.scene.history.lookup import FACE_NAMES
 from refrender.scene.frame.events import event_at
-from refrender.scene.frame.passes import ANIMATED_OBJECTS, GBUFFER_ATTACHMENTS
+from refrender.scene.frame.passes import GBUFFER_ATTACHMENTS
 from refrender.scene.output import CROSS_CELLS, cube_cross
-from refrender.scene.shaders import final as SF
+from refrender.scene.stages import BY_NAME, FACE_LABELS, STAGES, stage
 
-# The final pass with some of its terms on (the `terms` uniform's bits: SF.TERM_SETS, where
-# this page's "final" is "all"), in the order they add up.
-TERM_VIEWS = tuple((name, SF.TERM_SETS["all" if name == "final" else name], text) for name, text in (
-    ("albedo", "the G-buffer's albedo, unlit"), ("lit", "ambient + diffuse (N.L)"),
-    ("caustics", "lit, plus the caustics"),
-    ("surface", "the water surface where the view looks up past surfaceLimit"),
-    ("fog", "lit, fogged toward seaColor with distance"), ("final", "every term: the final pass's output")))
 ATTACHMENTS = GBUFFER_ATTACHMENTS
-OBJECTS = ANIMATED_OBJECTS
-VIEWS = (("frame",) + tuple(f"gbuffer.{a}" for a in ATTACHMENTS) + tuple(f"term.{t[0]}" for t in TERM_VIEWS)
-         + tuple(f"object.{o}" for o in OBJECTS))
+VIEWS = tuple(s.name for s in STAGES)
 BACKGROUND = (38, 40, 48)   # outside the cross: not a colour any face can show
 CELL_MIN = 128              # crosses are magnified (nearest) to at least this many px per face
 LABEL_MIN = 48              # a smaller face would be mostly label
@@ -110,7 +100,7 @@ def labelled_cross(faces: np.ndarray, pending=(), cell_min: int = CELL_MIN) -> n
     font = ImageFont.load_default()
     for face, (r, c) in CROSS_CELLS.items():
         x, y = c * cell + 3, r * cell + 3
-        label = FACE_NAMES[face] + (" not drawn yet" if face in pending else "")
+        label = FACE_LABELS[face] + (" not drawn yet" if face in pending else "")
         box = draw.textbbox((x, y), label, font=font)
         draw.rectangle((box[0] - 2, box[1] - 2, box[2] + 2, box[3] + 2), fill=(0, 0, 0))
         draw.text((x, y), label, fill=(255, 255, 255), font=font)
@@ -127,60 +117,50 @@ def render_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tup
     """(image (h, w, 3) uint8, how it is shown) of one view (module doc); the G-buffer comes
     from the scene's cache, so a new camera angle re-runs only the final and animated passes.
     Window images are RGB: a window shows no alpha (blending leaves it below 255 in places)."""
-    if view not in VIEWS:
-        raise UserError(f"view {view!r}: expected one of {', '.join(VIEWS)}")
-    kind, _, name = view.partition(".")
-    if kind == "gbuffer":
-        return gbuffer_view(scene.gbuffer(size).arrays(), name)
+    s = stage(view, "view")
+    if s.kind == "gbuffer":
+        return gbuffer_view(scene.gbuffer(size).arrays(), s.attachment)
     image, how = window_view(scene, view, frame, yaw, pitch, size)
     return image[..., :3], how
 
 
 def window_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tuple[np.ndarray, str]:
-    """(RGBA8 image, row 0 = top, how it is shown) of a view of the window (not gbuffer.*)."""
-    kind, _, name = view.partition(".")
-    if kind == "term":
-        terms = {t[0]: t for t in TERM_VIEWS}[name]
-        return scene.render(frame, yaw, pitch, size, terms[1], objects=()), terms[2]
-    if kind == "object":
-        return scene.render(frame, yaw, pitch, size, objects=(name,)), f"{name} alone, blended over the final pass"
-    return scene.render(frame, yaw, pitch, size), "the frame: the final pass with every animated object blended on top"
+    """(RGBA8 image, row 0 = top, the stage's text) of a window stage (not gbuffer/*)."""
+    s = BY_NAME[view]
+    return scene.render(frame, yaw, pitch, size, s.terms, objects=s.objects), s.text
 
 
-# The stored formats of texels() by view kind: (GL internal format, numpy little-endian dtype, channels)
-TEXEL_FORMATS = {"gbuffer.color": ("RGBA8", "<u1", 4), "gbuffer.normal": ("RGBA8", "<u1", 4),
-                 "gbuffer.position": ("RGBA32F", "<f4", 4), "gbuffer.depth": ("DEPTH_COMPONENT24", "<u4", 1),
-                 "window": ("RGBA8", "<u1", 4)}
+# The stored formats of texels() by stage format: (GL internal format, numpy little-endian dtype, channels)
+TEXEL_FORMATS = {"unorm8": ("RGBA8", "<u1", 4), "float32": ("RGBA32F", "<f4", 4),
+                 "depth24": ("DEPTH_COMPONENT24", "<u4", 1)}
 
 
 def texel_format(view: str) -> tuple[str, str, int]:
-    return TEXEL_FORMATS[view if view.startswith("gbuffer.") else "window"]
+    return TEXEL_FORMATS[stage(view, "view").fmt]
 
 
 def texels(scene, view: str, face=None, event=None, frame=0, yaw=0.0, pitch=0.0, size=None) -> np.ndarray:
-    """The stored values of a view, unconverted: for gbuffer.* one face (N, N, C) (row 0 = t 0)
+    """The stored values of a view, unconverted: for gbuffer/* one face (N, N, C) (row 0 = t 0)
     of the G-buffer (after `event` where it is a static one, else the complete G-buffer), as
     stored (RGBA8 bytes, RGBA32F floats, DEPTH24 integers as uint32); for a window view the
     RGBA8 window (row 0 = top), after `event` where one is given. The dtype is
     texel_format(view)'s, little-endian, so .tobytes() is the documented byte layout."""
-    if view not in VIEWS:
-        raise UserError(f"view {view!r}: expected one of {', '.join(VIEWS)}")
-    kind, _, name = view.partition(".")
+    s = stage(view, "view")
     _, dtype, channels = texel_format(view)
     static = event is not None and event_at(scene.events(frame), event)["pass"] == "static"
-    if kind == "gbuffer":
+    if s.kind == "gbuffer":
         if face is None or not 0 <= face < 6:
-            raise UserError(f"view {view}: give a face, 0 to 5 ({', '.join(FACE_NAMES)})")
+            raise UserError(f"view {view}: give a face, 0 to 5 ({', '.join(FACE_LABELS)})")
         arrays = scene.after_event(event, frame, yaw, pitch, size) if static else scene.gbuffer(size).arrays()
-        a = arrays[name][face]
+        a = arrays[s.attachment][face]
     else:
         if face is not None:
-            raise UserError(f"face {face}: the window ({view}) has no faces; give a face with a gbuffer.* view")
+            raise UserError(f"face {face}: the window ({view}) has no faces; give a face with a gbuffer/* view")
         if event is None:
             a = window_view(scene, view, frame, yaw, pitch, size)[0]
         elif static or view != "frame":
             raise UserError(f"event {event} with view {view}: the targets after an event are the G-buffer's "
-                            "(gbuffer.* views) for a static event, the window (view=frame) for the others")
+                            "(gbuffer/* views) for a static event, the window (view=frame) for the others")
         else:
             a = scene.after_event(event, frame, yaw, pitch, size)["frame"]
     return np.ascontiguousarray(a.reshape(a.shape[:2] + (channels,)), dtype=dtype)
@@ -195,6 +175,6 @@ def event_view(scene, event: int, attachment: str = "color", frame=0, yaw=0.0, p
     out = scene.after_event(event, frame, yaw, pitch, size)
     if "frame" in out:
         return out["frame"][..., :3], "the window after this event"
-    face = FACE_NAMES.index(scene.events(frame)[event]["face"])
+    face = FACE_LABELS.index(scene.events(frame)[event]["face"])
     whole = scene.gbuffer(size).arrays()      # one depth range for every event: the whole G-buffer's
     return gbuffer_view(out, attachment, range(face + 1, 6), depth_range(whole["depth"], whole["position"]))

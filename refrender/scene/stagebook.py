@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from refrender.scene.output import save_png
-from refrender.scene.stage_images import ATTACHMENTS, OBJECTS, TERM_VIEWS, event_view, gbuffer_view, render_view
+from refrender.scene.stage_images import event_view, gbuffer_view, render_view
+from refrender.scene.stages import of_kind
 
 NAME = re.compile(r"[0-9]{2}-[a-z0-9-]+\.png|index\.html|stages\.json|events\.json")
 MARKER = "stages.json"
@@ -40,7 +41,7 @@ def stage_pages(scene, frame, yaw, pitch, size, advance=lambda note: None) -> li
     events = scene.events(frame)
     arrays = scene.gbuffer(size).arrays()
     static = []
-    for a in ATTACHMENTS:
+    for a in (stage.attachment for stage in of_kind("gbuffer")):
         img, how = gbuffer_view(arrays, a)
         static.append(Figure(f"01-static-{a}.png", f"G-buffer {a}", how, img))
     advance("G-buffer")
@@ -55,13 +56,15 @@ def stage_pages(scene, frame, yaw, pitch, size, advance=lambda note: None) -> li
                                   f"{e['call']}; {how}", img))
         advance(f"event {e['event']}")
     terms = []
-    for name, _, how in TERM_VIEWS:
-        img, how = render_view(scene, f"term.{name}", frame, yaw, pitch, size)
+    for stage in of_kind("final"):
+        name = stage.item
+        img, how = render_view(scene, stage.name, frame, yaw, pitch, size)
         terms.append(Figure(f"03-term-{name}.png", f"final pass: {name}", how, img))
     advance("final pass")
     objects = []
-    for name in OBJECTS:
-        img, how = render_view(scene, f"object.{name}", frame, yaw, pitch, size)
+    for stage in of_kind("animated"):
+        name = stage.item
+        img, how = render_view(scene, stage.name, frame, yaw, pitch, size)
         objects.append(Figure(f"04-object-{name}.png", name, how, img))
     for e in events:
         if e["pass"] == "animated":

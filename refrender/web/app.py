@@ -277,8 +277,8 @@ class App:
             check_frame(self.cfg, p["frame"], f"frame={p['frame']}")
         if p.get("format", "png") not in IMAGE_FORMATS:
             raise HttpError(400, f"format={shown(p['format'], 20)}: expected {' or '.join(IMAGE_FORMATS)}")
-        if p.get("format") == "rgba" and (p["event"] is not None or p["view"].startswith("gbuffer.")):
-            raise HttpError(400, "format=rgba: a window view (frame, term.*, object.*) without event only, "
+        if p.get("format") == "rgba" and (p["event"] is not None or p["view"].startswith("gbuffer/")):
+            raise HttpError(400, "format=rgba: a window view (frame, final/*, animated/*) without event only, "
                                  "size x size pixels; the others are PNG")
         if p.get("face") is not None and not 0 <= p["face"] < 6:
             raise HttpError(400, f"face={p['face']}: expected a cube face 0 to 5 (+X, -X, +Y, -Y, +Z, -Z)")

@@ -22,7 +22,7 @@ def test_the_stage_list():
     assert names[:4] == ["gbuffer/posx/color", "gbuffer/posx/normal", "gbuffer/posx/position", "gbuffer/posx/depth"]
     assert names[24:] == ["final/albedo", "final/lit", "final/caustics", "final/surface", "final/fog", "final/all",
                           "animated/seaweed", "animated/bubbles", "animated/rays", "frame"]
-    assert [layout.STAGES[n].file for n in ("gbuffer/negz/position", "gbuffer/negz/depth", "frame")] == \
+    assert [layout.stage_file(layout.STAGES[n]) for n in ("gbuffer/negz/position", "gbuffer/negz/depth", "frame")] == \
         ["gbuffer/negz/position.npy", "gbuffer/negz/depth.npy", "frame.png"]
 
 

@@ -42,7 +42,7 @@ def test_draws_carry_counts_instancing_and_state(scene):
         s = by[(obj, None)]["state"]
         assert s["blend"] and (s["blend_src"], s["blend_dst"]) == ("SRC_ALPHA", "ONE_MINUS_SRC_ALPHA")
         assert not s["depth_test"]
-    assert "gbuffer.depth face -Z (DEPTH_COMPONENT24)" in rocks["targets"]
+    assert "gbuffer/depth face -Z (DEPTH_COMPONENT24)" in rocks["targets"]
 
 
 def test_the_gbuffer_fills_draw_by_draw(scene):

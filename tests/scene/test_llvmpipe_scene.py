@@ -12,14 +12,13 @@ viewport's rounding rules matter: docs/semantics.md), for two frames and two cam
 import numpy as np
 import pytest
 
-from refrender.scene.shaders import final as SF
+from refrender.scene.stages import FACE_LABELS, STAGES
 
 pytestmark = pytest.mark.llvmpipe
 
 SIZES = [48, 80]
 VIEWS = [(10, 0.0, -10.0), (30, 120.0, 0.0)]         # (frame, yaw, pitch): every object in view
-FACES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
-TERMS = SF.TERM_SETS
+WINDOW_STAGES = [s for s in STAGES if s.kind != "gbuffer"]   # every final term, animated object, the frame
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +57,7 @@ def test_static_pass_identical(small_scene, port_gbuffers, size, attachment):
     ours = small_scene.gbuffer(size).arrays()[attachment]
     theirs = port_gbuffers[size][attachment]
     for face in range(6):
-        assert_identical(f"{size} px static {attachment} {FACES[face]}", ours[face], theirs[face])
+        assert_identical(f"{size} px static {attachment} {FACE_LABELS[face]}", ours[face], theirs[face])
 
 
 @pytest.mark.parametrize("size", SIZES)
@@ -66,15 +65,10 @@ def test_static_pass_identical(small_scene, port_gbuffers, size, attachment):
 def test_final_and_animated_passes_identical(small_scene, port, port_gbuffers, size, view):
     frame, yaw, pitch = view
     g = port_gbuffers[size]
-    for name, terms in TERMS.items():
-        ours = small_scene.render_framebuffer(frame, yaw, pitch, size, terms=terms, objects=()).color[0]
-        assert_identical(f"{size} px final {name} {view}", ours, port.frame(g, frame, yaw, pitch, size, terms, ()))
-    for obj in ("seaweed", "bubbles", "rays"):
-        ours = small_scene.render_framebuffer(frame, yaw, pitch, size, objects=(obj,)).color[0]
-        assert_identical(f"{size} px animated {obj} {view}", ours,
-                         port.frame(g, frame, yaw, pitch, size, objects=(obj,)))
-    ours = small_scene.render_framebuffer(frame, yaw, pitch, size).color[0]
-    assert_identical(f"{size} px frame {view}", ours, port.frame(g, frame, yaw, pitch, size))
+    for stage in WINDOW_STAGES:
+        ours = small_scene.render_framebuffer(frame, yaw, pitch, size, stage.terms, stage.objects).color[0]
+        assert_identical(f"{size} px {stage.name} {view}", ours,
+                         port.frame(g, frame, yaw, pitch, size, stage.terms, stage.objects))
 
 
 def test_the_compared_views_show_every_object(small_scene):

@@ -31,7 +31,7 @@ def get(url):
     ("api/image?frame=1&frame=2", 400, "given 2 times"),
     ("api/image?colour=red", 400, "not one of"),
     ("api/image?format=jpeg", 400, "format='jpeg': expected png or rgba"),
-    ("api/image?format=rgba&view=gbuffer.depth", 400, "format=rgba: a window view"),
+    ("api/image?format=rgba&view=gbuffer/depth", 400, "format=rgba: a window view"),
     ("api/image?format=rgba&event=3", 400, "format=rgba: a window view"),
     ("api/history?x=48&y=0", 400, "outside the 48 x 48 window"),
     ("api/history?x=1", 400, "parameter y: required"),
@@ -62,11 +62,11 @@ def test_the_image_is_the_render(server, small_scene):
     code, kind, body = get(server + "api/image?view=frame&frame=3&yaw=40&pitch=-10")
     assert (code, kind) == (200, "image/png")
     assert np.array_equal(np.array(Image.open(io.BytesIO(body))), small_scene.render(frame=3, yaw=40.0, pitch=-10.0)[..., :3])
-    assert get(server + "api/image?view=gbuffer.depth")[0] == 200
+    assert get(server + "api/image?view=gbuffer/depth")[0] == 200
     assert get(server + "api/image?event=3&attachment=depth")[0] == 200
 
 
-@pytest.mark.parametrize("view", ["frame", "term.lit"])
+@pytest.mark.parametrize("view", ["frame", "final/lit"])
 def test_the_raw_image_is_the_png_s_pixels(server, view):
     """format=rgba (what the page draws while dragging): the PNG's pixels exactly, alpha 255."""
     from PIL import Image
@@ -99,9 +99,9 @@ def test_the_page_draws_the_exact_pixels(server, browser_page, small_scene):
     drawn = canvas_pixels(page)
     assert np.array_equal(drawn[..., :3], small_scene.render(frame=0, yaw=0.0, pitch=0.0)[..., :3])
     assert (drawn[..., 3] == 255).all()
-    page.select_option("#show", "gbuffer.normal")
+    page.select_option("#show", "gbuffer/normal")
     rendered(page, count)
-    png = np.array(Image.open(io.BytesIO(get(server + "api/image?view=gbuffer.normal")[2])))
+    png = np.array(Image.open(io.BytesIO(get(server + "api/image?view=gbuffer/normal")[2])))
     drawn = canvas_pixels(page)
     assert drawn.shape[:2] == png.shape[:2] and np.array_equal(drawn[..., :3], png)
 

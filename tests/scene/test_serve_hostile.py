@@ -139,7 +139,7 @@ def one_json_error(response, status):
 
 
 ROUTES = ["/", "/app.js", "/style.css", "/api/info", "/api/image?size=8", "/api/history?x=1&y=1&size=8",
-          "/api/events", "/api/texels?view=gbuffer.depth&face=0&size=8", "/no/such/page"]
+          "/api/events", "/api/texels?view=gbuffer/depth&face=0&size=8", "/no/such/page"]
 
 
 @pytest.mark.parametrize("route", ROUTES)

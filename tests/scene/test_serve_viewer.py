@@ -11,6 +11,7 @@ import io
 import json
 import os
 import re
+import urllib.parse
 import urllib.request
 
 import numpy as np
@@ -53,7 +54,8 @@ def show_texture(page, view, face=None):
     page.select_option("#tex-source", view)
     if face is not None:
         page.select_option("#tex-face", str(face))
-    page.wait_for_function(f"(document.getElementById('tex').dataset.query || '').includes('view={view}')"
+    query = urllib.parse.urlencode({"view": view})   # as URLSearchParams writes it: gbuffer%2Fcolor
+    page.wait_for_function(f"(document.getElementById('tex').dataset.query || '').includes('{query}')"
                            + (f" && document.getElementById('tex').dataset.query.includes('face={face}')"
                               if face is not None else ""), timeout=120000)
 
@@ -71,11 +73,11 @@ def texels(app, query):
 def test_texels_are_the_stored_values(app, small_scene, name):
     dtype, channels = DTYPES[name]
     for face in (2, 5):
-        body = texels(app, f"view=gbuffer.{name}&face={face}&size={N}")
+        body = texels(app, f"view=gbuffer/{name}&face={face}&size={N}")
         got = np.frombuffer(body, dtype).reshape(N, N, channels)
         assert np.array_equal(got, small_scene.gbuffer(N).arrays()[name][face].reshape(N, N, channels))
     formats = json.loads(app.handle("GET", "/api/info")[2])["texel_formats"]
-    assert (formats[f"gbuffer.{name}"]["dtype"], formats[f"gbuffer.{name}"]["channels"]) == DTYPES[name]
+    assert (formats[f"gbuffer/{name}"]["dtype"], formats[f"gbuffer/{name}"]["channels"]) == DTYPES[name]
 
 
 def test_texels_of_the_window_and_after_events(app, small_scene):
@@ -83,7 +85,7 @@ def test_texels_of_the_window_and_after_events(app, small_scene):
     assert np.array_equal(np.frombuffer(body, "<u1").reshape(N, N, 4), small_scene.render(3, 40.0, -10.0))
     events = small_scene.events(0)
     sea = next(e["event"] for e in events if e["object"] == "sea" and e["face"] == "-Z")
-    body = texels(app, f"view=gbuffer.position&face=5&event={sea}")
+    body = texels(app, f"view=gbuffer/position&face=5&event={sea}")
     assert np.array_equal(np.frombuffer(body, "<f4").reshape(N, N, 4), small_scene.after_event(sea)["position"][5])
     final = next(e["event"] for e in events if e["pass"] == "final")
     body = texels(app, f"view=frame&event={final}")
@@ -91,10 +93,10 @@ def test_texels_of_the_window_and_after_events(app, small_scene):
 
 
 @pytest.mark.parametrize("query, words", [
-    ("view=gbuffer.color", "give a face, 0 to 5"), ("view=gbuffer.color&face=6", "face=6: expected a cube face"),
-    ("view=gbuffer.color&face=-1", "face=-1"), ("view=gbuffer.color&face=%EF%BC%93", "expected an integer"),
+    ("view=gbuffer/color", "give a face, 0 to 5"), ("view=gbuffer/color&face=6", "face=6: expected a cube face"),
+    ("view=gbuffer/color&face=-1", "face=-1"), ("view=gbuffer/color&face=%EF%BC%93", "expected an integer"),
     ("view=frame&face=0", "has no faces"), ("view=frame&event=1", "the targets after an event"),
-    ("view=term.lit&event=25", "the targets after an event"), ("view=frame&event=999", "event 999"),
+    ("view=final/lit&event=25", "the targets after an event"), ("view=frame&event=999", "event 999"),
     ("view=../x&face=0", "view '../x'"), ("view=frame&size=100000", "size=100000"), ("view=frame&x=1", "not one of"),
 ])
 def test_bad_texel_requests_are_400(app, query, words):
@@ -161,7 +163,7 @@ def test_history_table_and_texture_viewer(server, browser_page, small_scene, tmp
     rows.nth(static).click()
     count = wait_rendered(page, count)
     assert page.evaluate("document.getElementById('event').value") == str(api["rows"][static]["event"])
-    assert page.evaluate("document.getElementById('show').value").startswith("gbuffer.")
+    assert page.evaluate("document.getElementById('show').value").startswith("gbuffer/")
     page.wait_for_function("!document.getElementById('mark').hidden", timeout=10000)
     assert json.loads(page.locator("#mark").get_attribute("data-box")) == api["rows"][static]["image"]["mark"]
     # ... and pins that texel in the texture viewer: its colour after the event is the row's
@@ -189,7 +191,7 @@ def test_history_table_and_texture_viewer(server, browser_page, small_scene, tmp
     arrays = small_scene.gbuffer(N).arrays()
     on_object = np.argwhere(arrays["position"][..., 3] > 0)
     f, j, i = (int(v) for v in on_object[len(on_object) // 2])
-    show_texture(page, "gbuffer.position", f)
+    show_texture(page, "gbuffer/position", f)
     out = hover_texel(page, i, j)
     values = json.loads(out.get_attribute("data-values"))
     expected = arrays["position"][f, j, i]
@@ -200,9 +202,9 @@ def test_history_table_and_texture_viewer(server, browser_page, small_scene, tmp
     for v in expected:
         assert f"0x{int(np.float32(v).view(np.uint32)):08x}" in text
     shot(page, tmp_path, "viewer-1280-position.png")
-    show_texture(page, "gbuffer.depth", f)
+    show_texture(page, "gbuffer/depth", f)
     assert json.loads(hover_texel(page, i, j).get_attribute("data-values")) == [int(arrays["depth"][f, j, i])]
-    show_texture(page, "gbuffer.color", f)
+    show_texture(page, "gbuffer/color", f)
     out = hover_texel(page, i, j)
     assert json.loads(out.get_attribute("data-values")) == arrays["color"][f, j, i].tolist()
     assert out.get_attribute("data-face") == str(f)

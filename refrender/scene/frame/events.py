@@ -48,7 +48,7 @@ def frame_events(scene, frame: int = 0) -> list[dict]:
     cfg, buffers = scene.cfg, scene.assets.buffers
     events = []
     for face, name in enumerate(FACE_NAMES):
-        targets = [f"gbuffer.{a} face {name} ({fmt})" for a, fmt in FORMATS.items()]
+        targets = [f"gbuffer/{a} face {name} ({fmt})" for a, fmt in FORMATS.items()]
         events.append({"kind": "clear", "pass": "static", "object": None, "face": name,
                        "call": "glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)",
                        "clear": {"color": [0.0, 0.0, 0.0, 0.0], "depth": 1.0}, "targets": targets})

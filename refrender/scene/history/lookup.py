@@ -10,12 +10,13 @@ import numpy as np
 
 from refrender.raster.sampling import cube_face_st, nearest_cube_texel
 from refrender.scene.shaders import final as SF
+from refrender.scene.stages import FACE_LABELS, FACES
 from refrender.scene.shaders.glsl import F1, F2
 
 f32 = np.float32
-# GL 4.3 §8.13, table 8.18: the face targets in GL order, by their names
-FACE_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
-FACE_TARGETS = tuple(f"TEXTURE_CUBE_MAP_{'POSITIVE' if n[0] == '+' else 'NEGATIVE'}_{n[1]}" for n in FACE_NAMES)
+# GL 4.3 §8.13, table 8.18: the face targets in GL order, by their labels (+X .. -Z)
+FACE_NAMES = FACE_LABELS
+FACE_TARGETS = tuple(f"TEXTURE_CUBE_MAP_{f.gl}" for f in FACES)
 # table 8.18: (s_c, t_c) of each face as (sign, axis) pairs, m_a = the major axis
 FACE_ST = {0: ("-z", "-y"), 1: ("+z", "-y"), 2: ("+x", "+z"), 3: ("+x", "-z"), 4: ("+x", "-y"), 5: ("-x", "-y")}
 

@@ -57,10 +57,17 @@ T_COLOR, T_NORMAL, T_POSITION, T_CAUSTICS = (INTERFACE.unit(n) for n in ("gColor
 
 LIGHT, CAUSTICS, SURFACE, FOG = 1, 2, 4, 8
 ALL_TERMS = LIGHT | CAUSTICS | SURFACE | FOG
-# The final pass's terms shown one at a time (docs/scene.md "Final pass"): the exchange
-# layout's final/<name> stages and the golden cases of the same names draw these bits.
-TERM_SETS = {"albedo": 0, "lit": LIGHT, "caustics": LIGHT | CAUSTICS, "surface": SURFACE,
-             "fog": LIGHT | FOG, "all": ALL_TERMS}
+# The final pass's terms shown one at a time (docs/scene.md "Final pass"), in the order they
+# add up: (name, the `terms` bits, what the image shows). Each is a stage final/<name>
+# (refrender/scene/stages.py: Scene.stages, the stage book, serve, the exchange layout, the
+# golden cases); a new term is a row here and its branch in the shader and final.frag.
+TERMS = (("albedo", 0, "the G-buffer's albedo, unlit"),
+         ("lit", LIGHT, "ambient + diffuse (N.L)"),
+         ("caustics", LIGHT | CAUSTICS, "lit, plus the caustics"),
+         ("surface", SURFACE, "the water surface where the view looks up past surfaceLimit"),
+         ("fog", LIGHT | FOG, "lit, fogged toward seaColor with distance"),
+         ("all", ALL_TERMS, "every term: the final pass's output"))
+TERM_SETS = {name: bits for name, bits, _ in TERMS}
 
 
 @glsl_inline

@@ -20,7 +20,7 @@ function query(extra) {
 
 function imageQuery() {
   if (state.event === "") return query({view: state.show});
-  const attachment = state.show.startsWith("gbuffer.") ? state.show.slice(8) : "color";
+  const attachment = state.show.startsWith("gbuffer/") ? state.show.slice(8) : "color";
   return query({event: state.event, attachment});
 }
 
@@ -35,7 +35,7 @@ async function fail(response) {
 // the G-buffer crosses and an event's targets come as PNG, drawn from createImageBitmap
 // without colour conversion (an opaque PNG's pixels as they are). Either way #view is a
 // canvas of the image's own size, scaled by CSS (pixelated).
-function rawView() { return state.event === "" && /^(frame|term\.|object\.)/.test(state.show); }
+function rawView() { return state.event === "" && /^(frame|final\/|animated\/)/.test(state.show); }
 
 function fit(canvas, w, h) {
   if (canvas.width !== w) canvas.width = w;
@@ -130,7 +130,7 @@ function setupDrag() {
 async function explain(e) {
   const view = $("view"), box = view.getBoundingClientRect();
   const n = view.dataset.drawn ? view.width : 0;
-  if (!n || !state.show.match(/^(frame|term\.|object\.)/) || state.event !== "") {
+  if (!n || !state.show.match(/^(frame|final\/|animated\/)/) || state.event !== "") {
     $("history-summary").textContent = "Pixel histories are of the window: show the frame, a term or an object.";
     return;
   }
@@ -204,8 +204,8 @@ function showEvent(r, tr) {
   state.event = String(r.image.event);
   $("event").value = state.event;
   if (eventPass[r.image.event] === "static") {
-    if (!state.show.startsWith("gbuffer.")) state.show = "gbuffer." + r.image.attachment;
-  } else if (!state.show.match(/^(frame|term\.|object\.)/)) {
+    if (!state.show.startsWith("gbuffer/")) state.show = "gbuffer/" + r.image.attachment;
+  } else if (!state.show.match(/^(frame|final\/|animated\/)/)) {
     state.show = "frame";
   }
   $("show").value = state.show;
@@ -251,7 +251,7 @@ const tex = {query: null, data: null, n: 0, format: null, view: null, face: null
 
 function texQuery() {
   const view = $("tex-source").value, p = {view, size: state.size};
-  const gbuffer = view.startsWith("gbuffer.");
+  const gbuffer = view.startsWith("gbuffer/");
   if (gbuffer) p.face = $("tex-face").value;
   else Object.assign(p, {frame: state.frame, yaw: state.yaw, pitch: state.pitch});
   // the targets after the chosen event: the G-buffer's for a static event, the window's (frame) else
@@ -273,7 +273,7 @@ async function loadTexels() {
   tex.n = Math.round(Math.sqrt(tex.data.length / f.channels));
   $("tex-about").textContent = `${view}${tex.face === null ? "" : " face " + FACE_NAMES[tex.face]}, ` +
     `${tex.n} × ${tex.n} ${f.format}` + (params.has("event") ? `, after event ${params.get("event")}` : ", complete") +
-    (view === "gbuffer.depth" ? "; shown as k / (2^24 − 1)" : "");
+    (view === "gbuffer/depth" ? "; shown as k / (2^24 − 1)" : "");
   if (tex.levelsOf !== view) fitLevels();
   drawTexels();
   showPin();
@@ -368,7 +368,7 @@ function pinTexel(texel, attachment) {
   tex.pin = texel && {face: texel[0], i: texel[1], j: texel[2]};
   if (!tex.pin) { showPin(); return; }
   const source = $("tex-source");
-  if (!source.value.startsWith("gbuffer.")) source.value = "gbuffer." + attachment;
+  if (!source.value.startsWith("gbuffer/")) source.value = "gbuffer/" + attachment;
   $("tex-face").value = tex.pin.face;
   $("tex-face").disabled = false;
   showPin();
@@ -389,8 +389,8 @@ function setupTexels() {
   for (const v of info.views) {
     const o = document.createElement("option"); o.value = o.textContent = v; source.appendChild(o);
   }
-  source.value = "gbuffer.color";
-  const reload = () => { $("tex-face").disabled = !source.value.startsWith("gbuffer."); loadTexels(); };
+  source.value = "gbuffer/color";
+  const reload = () => { $("tex-face").disabled = !source.value.startsWith("gbuffer/"); loadTexels(); };
   source.onchange = $("tex-face").onchange = reload;
   for (const c of [0, 1, 2, 3]) $("ch-" + c).onchange = drawTexels;
   $("tex-lo").oninput = $("tex-hi").oninput = drawTexels;
