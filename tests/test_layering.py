@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parents[1] / "refrender"
 
 # lowest first; the same list as docs/architecture.md, "The layout at a glance"
 LAYERS = [
-    ("errors", "atomicfile", "pngfile", "progress", "provenance", "compile_notice"),
+    ("errors", "atomicfile", "pngfile", "htmlpage", "progress", "provenance", "compile_notice"),
     ("jitcache", "signals", "inputfiles"),
     ("raster", "golden"),
     ("scene",),
