@@ -1,5 +1,5 @@
 """HTML building blocks shared by the run summary (summary.py) and the review page
-(review.py): one self-contained style, no script, no network.
+(review.py), on the one page shell (refrender/htmlpage.py): no script, no network.
 
 Every page links its images by relative path, so the results folder can be taken
 from CI as it is and opened offline. A case's figures: the two images stacked
@@ -13,14 +13,14 @@ screens.
 
 from __future__ import annotations
 
-import html
 import re
 
+from refrender import htmlpage
+from refrender.htmlpage import esc, figure, img
+
+# the golden pages' own rules, after the shell's (refrender/htmlpage.py): card colours by
+# outcome, the banner, the command boxes and the flip control
 STYLE = """
-body { font: 15px/1.4 system-ui, sans-serif; margin: 0 auto; padding: .5em 1em; max-width: 80em;
-       background: #f4f4f4; color: #111; }
-h1 { font-size: 1.4em; } h2 { font-size: 1.1em; overflow-wrap: anywhere; margin: .3em 0; }
-section { background: white; margin: 1em 0; padding: .5em 1em; border-left: 6px solid #888; }
 section.failed, section.missing, section.mismatch, section.corrupt { border-color: #c22; }
 section.passed-within-tolerance { border-color: #d90; }
 section.created, section.rewritten, section.removed { border-color: #26c; }
@@ -28,17 +28,13 @@ section.passed, section.accepted { border-color: #2a2; }
 .banner { background: #fde8e8; border: 2px solid #c22; padding: .5em 1em; }
 .banner.ok { background: #e8f6e8; border-color: #2a2; }
 .banner.none { background: #eef0f4; border-color: #667; }
-code, .cmd { background: #eee; padding: 1px 4px; overflow-wrap: anywhere; }
-.cmd { display: block; white-space: pre-wrap; padding: .4em; margin: .3em 0; font-family: monospace; }
-p, li { overflow-wrap: anywhere; }
-.figures { display: flex; flex-wrap: wrap; gap: .5em 1em; align-items: flex-start; }
-figure { margin: 0; max-width: 100%; }
-figcaption { font-size: 13px; color: #444; }
-img { image-rendering: pixelated; width: 256px; max-width: 100%; height: auto; display: block;
-      background: repeating-conic-gradient(#ccc 0 25%, #fff 0 50%) 0 0 / 16px 16px; }
+.cmd { display: block; white-space: pre-wrap; padding: .4em; margin: .3em 0; font-family: monospace;
+       background: #eee; overflow-wrap: anywhere; }
+img { width: 256px; }
 img.crop { width: 192px; }
-.stack { position: relative; display: block; width: 256px; max-width: 100%; }
-.stack img { width: 100%; }
+/* the stacked pair takes its images' frame inside its width: 256 px of pixels, as beside it */
+.stack { position: relative; display: block; width: 258px; max-width: 100%; }
+.stack img { width: 100%; box-sizing: border-box; }
 .stack img.over { position: absolute; left: 0; top: 0; height: 100%; opacity: 0; }
 .flip:has(input:checked) img.over, .stack:hover img.over { opacity: 1; }
 .flip:has(input:focus-visible) .stack { outline: 3px solid #06c; outline-offset: 2px; }
@@ -46,38 +42,27 @@ img.crop { width: 192px; }
          font-size: 12px; padding: 0 4px; }
 .state::before { content: attr(data-off); }
 .flip:has(input:checked) .state::before, .stack:hover .state::before { content: attr(data-on); }
-h3 { font-size: 1em; margin: .6em 0 .2em; }
 ul.cases { padding-left: 1.2em; }
 """
 
-def esc(value) -> str:
-    return html.escape(str(value))
-
 
 def page(title: str, body: str) -> str:
-    return ("<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\">"
-            "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
-            f"<title>{esc(title)}</title><style>{STYLE}</style></head><body>{body}</body></html>\n")
-
-
-def _linked(src: str, alt: str, css: str = "") -> str:
-    cls = f' class="{css}"' if css else ""
-    return f'<a href="{esc(src)}"><img src="{esc(src)}" alt="{esc(alt)}"{cls}></a>'
+    """A golden page: the shell with the golden pages' own rules."""
+    return htmlpage.page(title, body, extra_css=STYLE)
 
 
 def _figure(src: str, alt: str, caption: str, css: str = "") -> str:
-    return f"<figure>{_linked(src, alt, css)}<figcaption>{esc(caption)}</figcaption></figure>"
+    return figure(img(src, alt, css, link=True), esc(caption))
 
 
 def flip(rel: str, before: str, after: str) -> str:
     """expected.png under actual.png; ticking the box (Tab to it, Space) or hovering shows actual."""
     box = "flip-" + re.sub(r"[^A-Za-z0-9_-]", "_", rel)  # one case folder per page: unique
-    return (f'<figure class="flip"><span class="stack"><img src="{esc(rel)}/expected.png" alt="{esc(before)}">'
-            f'<img class="over" src="{esc(rel)}/actual.png" alt="{esc(after)}">'
-            f'<span class="state" data-off="{esc(before)}" data-on="{esc(after)}"></span></span>'
-            f'<figcaption><input type="checkbox" id="{box}"><label for="{box}">flip to {esc(after)} '
-            f'(Space; or hover)</label><br>full size: <a href="{esc(rel)}/expected.png">{esc(before)}</a>'
-            f"</figcaption></figure>")
+    stack = (f'<span class="stack">{img(f"{rel}/expected.png", before)}{img(f"{rel}/actual.png", after, "over")}'
+             f'<span class="state" data-off="{esc(before)}" data-on="{esc(after)}"></span></span>')
+    return figure(stack, f'<input type="checkbox" id="{box}"><label for="{box}">flip to {esc(after)} '
+                         f'(Space; or hover)</label><br>full size: <a href="{esc(rel)}/expected.png">{esc(before)}</a>',
+                  cls="flip")
 
 
 def case_figures(rel: str, stats: dict, before: str = "expected", after: str = "actual") -> str:
