@@ -8,7 +8,6 @@ Static files only: the page opens from disk.
 
 from __future__ import annotations
 
-import html
 import json
 import re
 from dataclasses import dataclass
@@ -16,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from refrender.htmlpage import esc, figure, img as img_tag, page
 from refrender.scene.output import save_png
 from refrender.scene.stage_images import ATTACHMENTS, OBJECTS, TERM_VIEWS, event_view, gbuffer_view, render_view
 
@@ -86,14 +86,13 @@ def stage_pages(scene, frame, yaw, pitch, size, advance=lambda note: None) -> li
              [Figure("06-frame.png", "the frame", how, img)])]
 
 
-CSS = """body{font:15px/1.45 system-ui,sans-serif;margin:1.5em auto;max-width:1200px;padding:0 1em;color:#1c1d22}
-figure{display:inline-block;vertical-align:top;margin:0 1em 1.2em 0;max-width:100%}
-figure img{display:block;max-width:100%;height:auto;image-rendering:pixelated;border:1px solid #ccc}
-figure img.small{width:256px}figure img.half{width:400px}figure.half{width:400px}
-figcaption{max-width:520px;font-size:13px;color:#444}
-table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}
-code{font-size:13px}nav ul{margin:.2em 0;list-style:none;padding-left:1em}nav ul ul{font-size:13px}
-nav ul ul li{display:inline}nav ul ul li:not(:last-child)::after{content:" · "}"""
+# the stage book's own rules, after the shell's (refrender/htmlpage.py): image widths (a
+# small stage at least 256 px wide, the draw-by-draw images two to a line), the events table
+CSS = """
+img.small { width: 256px; } img.half, figure.half { width: 400px; }
+figcaption { max-width: 520px; }
+#events td, #events th { border: 1px solid #ccc; padding: 2px 6px; }
+"""
 
 
 def figure_id(f: Figure) -> str:
@@ -104,8 +103,7 @@ def figure_id(f: Figure) -> str:
 
 def contents_html(pages, events: list) -> str:
     """The table of contents: every section, and under it a link to each of its figures."""
-    esc = html.escape
-    parts = ["<nav aria-label=contents><h2>Contents</h2><ul>",
+    parts = ["<nav class=contents aria-label=contents><h2>Contents</h2><ul>",
              f'<li><a href="#events">Events</a>: the frame\'s {len(events)} GL commands</li>']
     for k, (title, _, figures) in enumerate(pages, 1):
         links = "".join(f'<li><a href="#{esc(figure_id(f))}">{esc(f.title)}</a></li>' for f in figures)
@@ -113,10 +111,16 @@ def contents_html(pages, events: list) -> str:
     return "".join(parts) + "</ul></nav>"
 
 
+def _figure_html(f: Figure) -> str:
+    half = f.file.startswith("02-")
+    cls = "small" if f.image.shape[1] < 256 else ("half" if half else "")
+    h, w = f.image.shape[:2]
+    return figure(img_tag(f.file, f.title, cls, width=w, height=h),
+                  f"<b>{esc(f.title)}</b>: {esc(f.caption)}", "half" if half else "", figure_id(f))
+
+
 def page_html(pages, info: dict, events: list) -> str:
-    esc = html.escape
-    parts = [f"<!doctype html><html lang=en><meta charset=utf-8><title>refrender stage book</title>"
-             f"<style>{CSS}</style><h1>refrender stage book</h1>",
+    parts = ["<h1>refrender stage book</h1>",
              f"<p>Frame {info['frame']}, yaw {info['yaw']:g}, pitch {info['pitch']:g}, {info['size']} x "
              f"{info['size']} px. Every pass and buffer in the order the pipeline runs.</p>",
              contents_html(pages, events),
@@ -134,16 +138,9 @@ def page_html(pages, info: dict, events: list) -> str:
                      f"<td>{esc(depth)}</td><td>{esc(blend)}</td></tr>")
     parts.append("</table></details>")
     for k, (title, text, figures) in enumerate(pages, 1):
-        parts.append(f"<section id=s{k}><h2>{esc(title)}</h2><p>{esc(text)}</p>")
-        for f in figures:
-            half = f.file.startswith("02-")
-            small = ' class="small"' if f.image.shape[1] < 256 else (' class="half"' if half else "")
-            h, w = f.image.shape[:2]
-            parts.append(f'<figure id="{esc(figure_id(f))}"{" class=half" if half else ""}><img src="{esc(f.file)}"{small} '
-                         f'alt="{esc(f.title)}" width="{w}" height="{h}">'
-                         f'<figcaption><b>{esc(f.title)}</b>: {esc(f.caption)}</figcaption></figure>')
-        parts.append("</section>")
-    return "\n".join(parts) + "\n</html>\n"
+        parts.append(f"<section id=s{k}><h2>{esc(title)}</h2><p>{esc(text)}</p><div class=figures>"
+                     + "".join(_figure_html(f) for f in figures) + "</div></section>")
+    return page("refrender stage book", "\n".join(parts), extra_css=CSS)
 
 
 def write_stage_book(folder: Path, pages, info: dict, events: list) -> list[Path]:
