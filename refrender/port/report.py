@@ -1,5 +1,6 @@
-"""The comparison report: one self-contained HTML page (images inline as PNG data, no
-network) and the JSON summary beside it (docs/porting.md, "The report").
+"""The comparison report: one self-contained HTML page on the page shell
+(refrender/htmlpage.py; images inline as PNG data, no network) and the JSON summary
+beside it (docs/porting.md, "The report").
 
 Per stage: refrender, port, difference and mask at full resolution with a zoom, each
 framed, on one grid of columns for every stage; a flip view that toggles between refrender
@@ -14,13 +15,12 @@ control characters shown as \\xNN.
 
 from __future__ import annotations
 
-import base64
-import html
 import json
 from pathlib import Path
 
 import numpy as np
 
+from refrender import htmlpage
 from refrender.errors import escaped
 from refrender.pngfile import png_bytes
 from refrender.golden.artifacts import DIFF_GAIN, diff_image, mask_image
@@ -40,11 +40,7 @@ def esc(value, lines: bool = False) -> str:
     character (controls, line separators, bidi overrides, lone surrogates) written as a
     visible escape (\\x1b, \\ud800); with lines, newlines stay (in a <pre>)."""
     parts = str(value).split("\n") if lines else [str(value)]
-    return "\n".join(html.escape(escaped(part)) for part in parts)
-
-
-def _png(rgb: np.ndarray) -> str:
-    return "data:image/png;base64," + base64.b64encode(png_bytes(rgb)).decode("ascii")
+    return "\n".join(htmlpage.esc(escaped(part)) for part in parts)
 
 
 def views(stage, ref: np.ndarray, port: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
@@ -79,16 +75,15 @@ def _crop_box(result, size):
     return slice(y0, y0 + n), slice(x0, x0 + n), first
 
 
-def _img(src, alt, size, cls="z", ident=None, zoom=None):
-    """An <img> at the page's zoom (class z: width = --n x --zoom) or at a fixed zoom."""
-    ident = f' id="{ident}"' if ident else ""
-    src = f' src="{src}"' if src else ""
+def _img(rgb, alt, size, cls="z", ident="", zoom=None):
+    """An <img> of ``rgb`` embedded (None: the flip view's, set by the script) at the page's
+    zoom (class z: width = --n x --zoom) or at a fixed zoom."""
     width = size * zoom if zoom else size
-    return f'<img class="{cls}"{ident}{src} alt="{esc(alt)}" width="{width}" height="{width}">'
+    return htmlpage.img(None if rgb is None else png_bytes(rgb), escaped(alt), cls, ident, width, width)
 
 
 def _figure(caption, img) -> str:
-    return f"<figure><figcaption>{caption}</figcaption>{img}</figure>"
+    return htmlpage.figure(img, caption, caption_first=True)
 
 
 def _max_diff(f, fmt=".4g") -> str:
@@ -177,7 +172,7 @@ def _crop_html(result, name, images) -> str:
         return ""
     rows, cols, first = box
     what = "failure" if result.figures["first_failure"] else "difference"
-    figures = "".join(_figure(label, _img(_png(np.ascontiguousarray(a[rows, cols])), f"{name} {label} crop",
+    figures = "".join(_figure(label, _img(np.ascontiguousarray(a[rows, cols]), f"{name} {label} crop",
                                           cols.stop - cols.start, "crop", zoom=CROP_ZOOM))
                       for label, a in images)
     return (f"<div class=crop><p>around the first {what}: {esc(first['where'])} (crop x {cols.start}.."
@@ -191,11 +186,11 @@ def _stage_html(result, ref, port, i, profile) -> str:
     rings, note = _rings(result)
     flip = (f'<button type=button class=flip aria-pressed=false data-a="r{i}" data-b="p{i}" data-target="f{i}">'
             f'flip: showing <b>refrender</b></button>')
-    cells = [_figure("refrender", _img(_png(r), f"{stage.name} refrender", size, ident=f"r{i}")),
-             _figure("port", _img(_png(p), f"{stage.name} port", size, ident=f"p{i}")),
-             _figure(f"difference: {esc(what)}", "<span class=view>" + _img(_png(d), f"{stage.name} difference",
+    cells = [_figure("refrender", _img(r, f"{stage.name} refrender", size, ident=f"r{i}")),
+             _figure("port", _img(p, f"{stage.name} port", size, ident=f"p{i}")),
+             _figure(f"difference: {esc(what)}", "<span class=view>" + _img(d, f"{stage.name} difference",
                                                                              size, "z diff") + rings + "</span>"),
-             _figure("mask" + note, "<span class=view>" + _img(_png(m), f"{stage.name} mask", size, "z mask")
+             _figure("mask" + note, "<span class=view>" + _img(m, f"{stage.name} mask", size, "z mask")
                      + rings + "</span>"),
              # the flip view takes its pixels from the two images above by id: no copy in the file
              _figure(flip, _img(None, f"{stage.name} flip view", size, "z flipview", ident=f"f{i}"))]
@@ -206,24 +201,17 @@ def _stage_html(result, ref, port, i, profile) -> str:
             f'<div class=row>{"".join(cells)}</div>{_failures_html(result, ref, port, profile)}{crop}</section>')
 
 
+# the report's own rules, after the shell's (refrender/htmlpage.py): the whole window's
+# width (the grid grows with the zoom), verdict colours, the rings, the crop and the tables
 STYLE = """
 /* --pad: the rings' gap around a region, 8 screen pixels at any zoom (whole pixels: crisp) */
-:root { --zoom: 1; --n: NSIZE; --pad: calc(8px / var(--zoom)); }
-body { font: 14px system-ui, sans-serif; margin: 1em 2em; background: #f4f4f4; color: #111; }
-header, section { background: white; margin: 1em 0; padding: .5em 1em; border-left: 6px solid #2a2; }
+:root { --n: NSIZE; --pad: calc(8px / var(--zoom)); }
+body { max-width: none; padding: .5em 2em; }
+header, section { border-color: #2a2; }
 header.fail, section.fail { border-color: #c22; }
 body.failonly section.pass { display: none; }
 .badge { font-size: 12px; padding: 1px 6px; border-radius: 3px; background: #2a2; color: white; }
 section.fail .badge { background: #c22; }
-/* one column width for every stage (all are n x n): the columns line up from row to row */
-.row { display: grid; gap: 1em;
-       grid-template-columns: repeat(auto-fill, max(calc(var(--n) * var(--zoom) * 1px + 2px), 12em)); }
-figure { margin: 0; display: flex; flex-direction: column; }
-figcaption { flex: 1 0 auto; font-size: 12px; color: #444; padding-bottom: 2px; }
-/* a mid-grey frame shows on the white card and against black or white pixels */
-img { display: block; border: 1px solid #777; image-rendering: pixelated;
-      background: repeating-conic-gradient(#ccc 0 25%, #fff 0 50%) 0 0 / 16px 16px; }
-img.z { width: calc(var(--n) * var(--zoom) * 1px); height: auto; }
 .view { position: relative; display: block; width: max-content; }
 svg.rings { position: absolute; left: 1px; top: 1px; width: calc(100% - 2px); height: calc(100% - 2px);
             overflow: visible; pointer-events: none; }
@@ -233,16 +221,11 @@ svg.rings rect { fill: none; vector-effect: non-scaling-stroke;
 svg.rings g.under { stroke: black; stroke-width: 4px; }
 svg.rings g.over { stroke: #f0f; stroke-width: 2px; }
 .crop figure { display: inline-block; margin-right: 1em; vertical-align: top; }
-table.fig th { text-align: left; font-weight: normal; color: #555; padding-right: 1em; white-space: nowrap; }
-table.stages td, table.stages th, table.failures td, table.failures th { padding: 0 .6em; text-align: left; }
+table.fig th { font-weight: normal; color: #555; padding-right: 1em; white-space: nowrap; }
 table.stages tr.fail td { color: #c22; }
-td.num { text-align: right; font-variant-numeric: tabular-nums; }
-.failures { margin: .5em 0; font-size: 13px; }
+table.stages td, table.failures td { white-space: nowrap; }
+.failures { margin: .5em 0; }
 .note { font-size: 12px; color: #555; }
-code, pre { background: #eee; padding: 1px 4px; }
-pre { padding: .5em; overflow-x: auto; }
-.controls button, button.flip { font: inherit; }
-button:focus-visible, input:focus-visible { outline: 3px solid #06c; }
 """
 
 SCRIPT = """
@@ -332,10 +315,9 @@ def render_html(outcome, summary) -> str:
     sections = [_stage_html(r, outcome.reference[r.stage.name], outcome.run.arrays[r.stage.name], i, outcome.profile)
                 for i, r in enumerate(outcome.results)]
     zoom = 1 << max(0, min(3, (256 // size).bit_length() - 1))   # a power of two: whole pixels on screen
-    return ("<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8><title>refrender compare: "
-            f"{esc(outcome.run.folder)}</title><style>{STYLE.replace('NSIZE', str(size))}</style></head><body>"
-            + _header(outcome, summary) + "".join(sections)
-            + f"<script>{SCRIPT.replace('ZOOM0', str(zoom))}</script></body></html>\n")
+    return htmlpage.page(f"refrender compare: {escaped(str(outcome.run.folder))}",
+                         _header(outcome, summary) + "".join(sections),
+                         extra_css=STYLE.replace("NSIZE", str(size)), script=SCRIPT.replace("ZOOM0", str(zoom)))
 
 
 def write_report(path, outcome) -> tuple[Path, Path]:
