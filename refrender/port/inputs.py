@@ -22,6 +22,7 @@ from refrender.port import layout
 from refrender.port.scene import uniform_bytes
 from refrender.scene.frame import passes
 from refrender.scene.frame.animation import Animation
+from refrender.scene.frame.driver import Shot, uniform_values
 from refrender.scene.shaders.programs import SCENE_PROGRAMS
 from refrender.scene.stages import of_kind
 
@@ -56,13 +57,13 @@ def frame_inputs(cfg, assets, animation, frame: int, yaw: float, pitch: float, s
     clock = _Clock(cfg, assets)
     state = animation.at(frame)
     arrays = {"bubbles": state.bubbles, "rays": state.rays, "sway": state.sway}
-    static = {layout.FACES[face]: uniform_json("sea", passes.face_uniforms(face, cfg)) for face in range(6)}
-    final = uniform_json("final", passes.final_uniform_values(clock, frame, yaw, pitch, size, layout.FINAL_TERMS["all"]))
-    animated = {}
-    for draw in passes.draws("animated"):
-        fog = float(passes.fog_distance(cfg, draw.object))
-        animated[draw.object] = uniform_json(draw.program,
-                                             passes.animated_uniform_values(clock, state, yaw, pitch, fog))
+    shot = Shot(frame, yaw, pitch, size)
+    (sea,) = (d for d in passes.draws("static") if d.object == "sea")
+    (final_draw,) = passes.draws("final")
+    static = {layout.FACES[face]: uniform_json("sea", uniform_values(clock, sea, shot, face=face)) for face in range(6)}
+    final = uniform_json("final", uniform_values(clock, final_draw, shot))
+    animated = {draw.object: uniform_json(draw.program, uniform_values(clock, draw, shot, state=state))
+                for draw in passes.draws("animated")}
     doc = {"format": INPUTS_FORMAT, "version": INPUTS_VERSION, "frame": int(frame), "size": int(size),
            "camera": {"yaw": float(yaw), "pitch": float(pitch)},
            "buffers": {k: {"npz_key": k, "dtype": a.dtype.str, "shape": list(a.shape)} for k, a in arrays.items()},

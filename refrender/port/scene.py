@@ -28,6 +28,7 @@ from refrender import raster as gl
 from refrender.errors import UserError
 from refrender.scene.frame import passes
 from refrender.scene.frame.animation import Animation
+from refrender.scene.frame.driver import Shot, run_frame
 from refrender.scene.shaders import final as SF
 from refrender.scene.shaders.programs import SCENE_PROGRAMS, STAGES, glsl_files, read_glsl
 
@@ -158,81 +159,44 @@ class ScenePort:
             self._vertex_arrays[cache_key] = (PreparedVertexArray(vao, [b for b in (vbo, ibo) if b]), rows, indices)
         return self._vertex_arrays[cache_key][0]
 
-    def _draw(self, fb, draw, rows, indices, values, textures, key):
-        if len(rows) == 0:
-            return
-        n = passes.instance_count(draw, self.cfg)
-        if n == 0 or (indices is not None and len(indices) == 0):
-            return
+    def _draw(self, fb, call, textures, key):
+        """One DrawCall (refrender/scene/frame/driver.py) on the twin: its vertex array (cached
+        under ``key``), its uniform block, its textures."""
+        draw = call.draw
         prog = self.program(draw.program)
-        vao = self._vertex_array(draw.program, key, rows, indices)
-        count = len(rows) if indices is None else len(indices)
-        ubytes = uniform_bytes(SCENE_PROGRAMS[draw.program].interface, values)
-        self.twin.draw_arrays(fb, draw.state, prog, _MODES[draw.mode], 0, count, attribs=vao,
-                              uniforms=ubytes, textures=textures, instance_count=n)
+        vao = self._vertex_array(draw.program, key, call.vertices, call.indices)
+        ubytes = uniform_bytes(SCENE_PROGRAMS[draw.program].interface, call.uniforms)
+        self.twin.draw_arrays(fb, draw.state, prog, _MODES[draw.mode], 0, call.count, attribs=vao,
+                              uniforms=ubytes, textures=textures, instance_count=call.instances)
 
     def _textures(self, names, gbuffer=None):
         return tuple(gbuffer[n.split(":")[1]] if n.startswith("gbuffer:") else self.textures[n] for n in names)
 
-    # --- the passes ---------------------------------------------------------------------
+    # --- the passes: the frame driver on the GL device ----------------------------------
     def static_pass(self, size: int, read_back: bool = True) -> dict:
         """The G-buffer: three cube maps rendered face by face (glFramebufferTexture2D), each
         face with its own DEPTH24 buffer. Returns the read-back arrays and keeps the cube
         maps (NEAREST, CLAMP_TO_EDGE) in the result's "textures" for the final pass.
         read_back=False returns only "textures" (tools/bench_scene.py times the draws)."""
-        n = int(size)
-        cubes = {}
-        for name, dtype in (("color", np.uint8), ("normal", np.uint8), ("position", np.float32)):
-            cube = self.twin.texture(gl.TEXTURE_CUBE_MAP, np.zeros((6, n, n, 4), dtype))
-            cube.set_parameters(min_filter=gl.NEAREST, mag_filter=gl.NEAREST, wrap_s=gl.CLAMP_TO_EDGE,
-                                wrap_t=gl.CLAMP_TO_EDGE)
-            cubes[name] = cube
-        depth = np.zeros((6, n, n), np.uint32)
-        faces = {k: [] for k in ("color", "normal", "position")}
-        for face in range(6):
-            fb = self.twin.framebuffer(n, n, colors=[(cubes[k], face) for k in ("color", "normal", "position")],
-                                       depth=gl.DEPTH_COMPONENT24)
-            fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
-            values = passes.face_uniforms(face, self.cfg)
-            for draw in passes.draws("static"):
-                buffers = self.assets.buffers
-                self._draw(fb, draw, buffers[draw.vertices], buffers[draw.indices], values,
-                           self._textures(draw.textures), draw.vertices)
-            if not read_back:
-                continue
-            for i, k in enumerate(("color", "normal", "position")):
-                faces[k].append(fb.read_color(i))
-            depth[face] = fb.depth
+        device = run_frame(self, GLDevice(self, 0), Shot(size=int(size)), passes_run=("static",))
         if not read_back:
-            return {"textures": cubes}
-        out = {k: np.stack(v) for k, v in faces.items()}
-        out["depth"] = depth
-        out["textures"] = cubes
-        return out
+            return {"textures": device.cubes}
+        faces = {k: np.stack([fb.read_color(i) for fb in device.faces]) for i, k in enumerate(GBUFFER_COLORS)}
+        faces["depth"] = np.stack([fb.depth for fb in device.faces])
+        faces["textures"] = device.cubes
+        return faces
 
     def final_pass(self, gbuffer: dict, frame: int, yaw: float, pitch: float, size: int,
                    terms: int = SF.ALL_TERMS):
         """The lighting pass into a new RGBA8 framebuffer; returns the twin framebuffer."""
-        fb = self.twin.framebuffer(int(size), int(size), colors=[gl.RGBA8], depth=None)
-        fb.clear(color=(0.0, 0.0, 0.0, 0.0))
-        (draw,) = passes.draws("final")
-        values = passes.final_uniform_values(self, frame, yaw, pitch, int(size), terms)
-        self._draw(fb, draw, self.assets.buffers[draw.vertices], None, values,
-                   self._textures(draw.textures, gbuffer["textures"]), draw.vertices)
-        return fb
+        device = GLDevice(self, frame, gbuffer["textures"])
+        return run_frame(self, device, Shot(frame, yaw, pitch, int(size)), terms, passes_run=("final",)).window
 
     def animated_pass(self, fb, gbuffer: dict, frame: int, yaw: float, pitch: float,
                       objects=passes.ANIMATED_OBJECTS):
         """Seaweed, bubbles and rays blended over fb (the final pass's framebuffer)."""
-        state = self.animation.at(frame)
-        for d in passes.animated_draws(self.assets.buffers, self.cfg, state, objects):
-            draw = d.draw
-            values = passes.animated_uniform_values(self, state, yaw, pitch, passes.fog_distance(self.cfg, draw.object))
-            key = f"{draw.vertices}@{frame}" if draw.vertices.startswith("frame:") else draw.vertices
-            self._draw(fb, draw, d.attribs, d.indices, values, self._textures(draw.textures, gbuffer["textures"]), key)
-            if draw.vertices.startswith("frame:"):
-                self._release(key)
-        return fb
+        device = GLDevice(self, frame, gbuffer["textures"], fb)
+        return run_frame(self, device, Shot(frame, yaw, pitch), objects=objects, passes_run=("animated",)).window
 
     def frame(self, gbuffer: dict, frame: int = 0, yaw: float = 0.0, pitch: float = 0.0, size=None,
               terms: int = SF.ALL_TERMS, objects=passes.ANIMATED_OBJECTS) -> np.ndarray:
@@ -249,6 +213,51 @@ class ScenePort:
             prepared.vao.release()
             for b in prepared.buffers:
                 b.release()
+
+
+GBUFFER_COLORS = ("color", "normal", "position")   # the G-buffer's colour attachments, in order
+
+
+class GLDevice:
+    """A real GL (the port's twin, moderngl) as a device of the frame driver
+    (refrender/scene/frame/driver.py): the G-buffer's three cube maps and a DEPTH24 buffer
+    per face, and the window framebuffer. The scene's programs, uploaded textures and
+    vertex arrays are the ScenePort's; a frame's particle buffers are released after their
+    draw."""
+
+    def __init__(self, port, frame: int, cubes=None, window=None):
+        self.port, self.frame, self.cubes, self.window = port, frame, cubes, window
+        self.faces, self.target = [], None
+
+    def static_target(self, size):
+        twin = self.port.twin
+        self.cubes = {}
+        for name, dtype in zip(GBUFFER_COLORS, (np.uint8, np.uint8, np.float32)):
+            cube = twin.texture(gl.TEXTURE_CUBE_MAP, np.zeros((6, size, size, 4), dtype))
+            cube.set_parameters(min_filter=gl.NEAREST, mag_filter=gl.NEAREST, wrap_s=gl.CLAMP_TO_EDGE,
+                                wrap_t=gl.CLAMP_TO_EDGE)
+            self.cubes[name] = cube
+        self.size = size
+
+    def face_target(self, face):
+        self.target = self.port.twin.framebuffer(self.size, self.size,
+                                                 colors=[(self.cubes[k], face) for k in GBUFFER_COLORS],
+                                                 depth=gl.DEPTH_COMPONENT24)
+        self.target.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
+        self.faces.append(self.target)
+
+    def window_target(self, size):
+        self.window = self.port.twin.framebuffer(size, size, colors=[gl.RGBA8], depth=None)
+        self.window.clear(color=(0.0, 0.0, 0.0, 0.0))
+
+    def draw(self, call):
+        draw = call.draw
+        fb = self.target if call.face is not None else self.window
+        frame_buffer = draw.vertices.startswith("frame:")
+        key = f"{draw.vertices}@{self.frame}" if frame_buffer else draw.vertices
+        self.port._draw(fb, call, self.port._textures(draw.textures, self.cubes), key)
+        if frame_buffer:
+            self.port._release(key)
 
 
 _PASS_VERTEX = "#version 430 core\nvoid main() { gl_Position = vec4(0.0); }\n"

@@ -4,8 +4,9 @@ pass's quad, then the animated draws. Each draw says its pass, object, program, 
 mode, counts, instancing, the GL state that matters and its targets; `after_event` renders
 the targets as they stood after any event.
 
-The rows come from passes.DRAWS (the same table the passes issue), so the list cannot
-drift from what is drawn.
+The rows are the frame driver's walk of passes.DRAWS (frame/driver.py) on a recording
+device, the same walk the passes issue on the raster device, so the list cannot drift from
+what is drawn.
 """
 
 from __future__ import annotations
@@ -43,24 +44,37 @@ def _draw_event(draw: passes.Draw, count: int, instances: int, targets: list, fa
             "state": _state(draw.state), "targets": targets, "textures": list(draw.textures)}
 
 
+class RecordingDevice:
+    """The frame driver's device that lists the commands instead of drawing them
+    (frame/driver.py): each clear and draw an event, as issued."""
+
+    def __init__(self):
+        self.events, self.targets = [], None
+
+    def static_target(self, size):
+        pass
+
+    def face_target(self, face):
+        name = FACE_NAMES[face]
+        self.targets = [f"gbuffer/{a} face {name} ({fmt})" for a, fmt in FORMATS.items()]
+        self.events.append({"kind": "clear", "pass": "static", "object": None, "face": name,
+                            "call": "glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)",
+                            "clear": {"color": [0.0, 0.0, 0.0, 0.0], "depth": 1.0}, "targets": self.targets})
+
+    def window_target(self, size):
+        self.targets = ["window color (RGBA8)"]
+
+    def draw(self, call):
+        face = None if call.face is None else FACE_NAMES[call.face]
+        self.events.append(_draw_event(call.draw, call.count, call.instances, self.targets, face))
+
+
 def frame_events(scene, frame: int = 0) -> list[dict]:
-    """Every GL command of the frame, numbered from 0 ("event")."""
-    cfg, buffers = scene.cfg, scene.assets.buffers
-    events = []
-    for face, name in enumerate(FACE_NAMES):
-        targets = [f"gbuffer/{a} face {name} ({fmt})" for a, fmt in FORMATS.items()]
-        events.append({"kind": "clear", "pass": "static", "object": None, "face": name,
-                       "call": "glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)",
-                       "clear": {"color": [0.0, 0.0, 0.0, 0.0], "depth": 1.0}, "targets": targets})
-        for draw in passes.draws("static"):
-            n = passes.instance_count(draw, cfg)
-            if n:
-                events.append(_draw_event(draw, len(buffers[draw.indices]), n, targets, name))
-    (final,) = passes.draws("final")
-    window = ["window color (RGBA8)"]
-    events.append(_draw_event(final, len(buffers[final.vertices]), 1, window))
-    for d in passes.animated_draws(buffers, cfg, scene.animation.at(frame)):   # as animated_pass issues them
-        events.append(_draw_event(d.draw, d.count, d.instances, window))
+    """Every GL command of the frame, numbered from 0 ("event"): the frame driver's walk of
+    the draw table, recorded (the same walk the passes issue)."""
+    from refrender.scene.frame.driver import Shot, run_frame
+
+    events = run_frame(scene, RecordingDevice(), Shot(frame, size=int(scene.cfg.winSize))).events
     for i, e in enumerate(events):
         e["event"] = i
     return events

@@ -32,7 +32,8 @@ class Draw:
     """One draw call of a frame. `vertices` / `indices` name a buffer of the asset bundle
     (or, for 'frame:...', of the frame's animation state); `instances` is 1 or the config
     keyword that gives the count; `textures` name bundle textures or G-buffer attachments
-    ('gbuffer:color' ...), in the program's sampler order."""
+    ('gbuffer:color' ...), in the program's sampler order; `fog` the config keyword of the
+    animated programs' uniform fogDistance."""
     pass_name: str
     object: str
     program: str
@@ -42,6 +43,7 @@ class Draw:
     instances: object
     state: gl.State
     textures: tuple
+    fog: str | None = None
 
 
 STATIC_TEXTURES = ("sand", "green", "rock", "rock_offsets")
@@ -54,10 +56,11 @@ DRAWS = (
     Draw("final", "final", "final", gl.TRIANGLES, "full_screen_quad", None, 1, FINAL_STATE,
          ("gbuffer:color", "gbuffer:normal", "gbuffer:position", "caustics")),
     Draw("animated", "seaweed", "seaweed", gl.TRIANGLES, "seaweed_vertices", "seaweed_indices", 1,
-         BLEND_STATE, ("seaweed", "gbuffer:position")),
+         BLEND_STATE, ("seaweed", "gbuffer:position"), fog="swFogPos"),
     Draw("animated", "bubbles", "bubble", gl.POINTS, "frame:bubbles", None, "bGenNum", BLEND_STATE,
-         ("bubble", "gbuffer:position")),
-    Draw("animated", "rays", "ray", gl.POINTS, "frame:rays", None, 1, BLEND_STATE, ("ray", "gbuffer:position")),
+         ("bubble", "gbuffer:position"), fog="srFog"),
+    Draw("animated", "rays", "ray", gl.POINTS, "frame:rays", None, 1, BLEND_STATE, ("ray", "gbuffer:position"),
+         fog="srFog"),
 )
 PROGRAMS = {name: p.program() for name, p in SCENE_PROGRAMS.items()}
 
@@ -143,35 +146,55 @@ def gbuffer_pass(scene, size: int, trace=None, clip_offset=None, stop=None,
     Returns (G-buffer, records): with trace=(face, x, y), records lists (object, fragments)
     per static draw, raster's pixel-trace records of that texel; else it is empty.
     clip_offset: see clip_shift; coverage_offset: see _issue; objects: only the static draws of
-    these objects (None: all; refrender.port.variants draws sand and rocks apart). stop=k issues only the pass's first k GL commands (per face
-    a glClear, then its draws; frame/events.py numbers them), leaving the rest of the
-    G-buffer as allocated (zeros), to show the G-buffer as it stood after one of them."""
-    g = GBuffer(size)
-    records = []
-    buffers = scene.assets.buffers
-    issued = 0
+    these objects (None: all; refrender.port.variants draws sand and rocks apart). stop=k issues
+    only the pass's first k GL commands (per face a glClear, then its draws; frame/events.py
+    numbers them), leaving the rest of the G-buffer as allocated (zeros), to show the G-buffer
+    as it stood after one of them."""
+    from refrender.scene.frame.driver import Shot, run_frame
+
+    device = RasterDevice(scene, static_trace=trace, coverage_offset=coverage_offset)
     with gl.overlapped():   # a draw's tiles run on the threads while the next is set up
-        for face in range(6):
-            if stop is not None and issued >= stop:
-                break
-            fb = gl.Framebuffer(size, size, colors=[g.color.storage[face], g.normal.storage[face],
-                                                    g.position.storage[face]], depth=g.depth[face])
-            fb.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
-            issued += 1
-            u = SCENE_PROGRAMS["sea"].interface.pack_uniforms(face_uniforms(face, scene.cfg, clip_offset))
-            t = tuple(trace[1:]) if trace is not None and trace[0] == face else None
-            for draw in draws("static"):
-                n = instance_count(draw, scene.cfg)
-                if n == 0 or (objects is not None and draw.object not in objects):
-                    continue   # no rocks (the offsets texture still has 1 texel)
-                if stop is not None and issued >= stop:
-                    break
-                issued += 1
-                rows = _issue(fb, draw, buffers[draw.vertices], buffers[draw.indices], u,
-                              _textures(scene, draw.textures), n, t, coverage_offset)
-                if t is not None:
-                    records.append((draw.object, rows))
-    return g, records
+        run_frame(scene, device, Shot(size=size), passes_run=("static",), static_objects=objects, stop=stop,
+                  clip_offset=clip_offset)
+    return device.gbuffer, device.records
+
+
+class RasterDevice:
+    """refrender's raster pipeline as a device of the frame driver (frame/driver.py): a
+    GBuffer, and the window framebuffer of the final and animated passes. With a trace
+    (static_trace=(face, x, y), window_trace=(x, y)) every draw that reaches the traced
+    texel or pixel adds (object, fragments) to ``records``."""
+
+    def __init__(self, scene, gbuffer=None, window=None, static_trace=None, window_trace=None,
+                 coverage_offset=None):
+        self.scene, self.gbuffer, self.window = scene, gbuffer, window
+        self.static_trace, self.window_trace, self.coverage_offset = static_trace, window_trace, coverage_offset
+        self.target, self.records = None, []
+
+    def static_target(self, size):
+        self.gbuffer = GBuffer(size)
+
+    def face_target(self, face):
+        g = self.gbuffer
+        self.target = gl.Framebuffer(g.size, g.size, colors=[g.color.storage[face], g.normal.storage[face],
+                                                              g.position.storage[face]], depth=g.depth[face])
+        self.target.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
+
+    def window_target(self, size):
+        self.window = gl.Framebuffer(size, size, colors=[gl.RGBA8], depth=None)
+
+    def draw(self, call):
+        draw = call.draw
+        if call.face is not None:
+            fb, t = self.target, self.static_trace
+            t = tuple(t[1:]) if t is not None and t[0] == call.face else None
+        else:
+            fb, t = self.window, self.window_trace
+        u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(call.uniforms)
+        rows = _issue(fb, draw, call.vertices, call.indices, u, _textures(self.scene, draw.textures, self.gbuffer),
+                      call.instances, t, self.coverage_offset)
+        if t is not None:
+            self.records.append((draw.object, rows))
 
 
 # --- final pass ------------------------------------------------------------------------------
@@ -205,11 +228,11 @@ def final_pass(scene, gbuffer: GBuffer, frame: int, yaw: float, pitch: float, si
                terms: int = SF.ALL_TERMS, trace=None) -> tuple[gl.Framebuffer, list]:
     """The lighting pass into a size x size RGBA8 framebuffer (no depth buffer).
     Returns (framebuffer, records): with trace=(x, y), [("final", fragments)]."""
-    fb = gl.Framebuffer(size, size, colors=[gl.RGBA8], depth=None)
-    (draw,) = draws("final")
-    u = final_uniforms(scene, frame, yaw, pitch, size, terms)
-    rows = _issue(fb, draw, scene.assets.buffers[draw.vertices], None, u, _textures(scene, draw.textures, gbuffer), 1, trace)
-    return fb, ([("final", rows)] if trace is not None else [])
+    from refrender.scene.frame.driver import Shot, run_frame
+
+    device = RasterDevice(scene, gbuffer, window_trace=trace)
+    run_frame(scene, device, Shot(frame, yaw, pitch, size), terms, passes_run=("final",))
+    return device.window, device.records
 
 
 # --- animated pass ---------------------------------------------------------------------------
@@ -231,47 +254,10 @@ def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_di
             "generators": scene.assets.buffers["bubble_generators"]}
 
 
-FOG_KEYWORD = {"seaweed": "swFogPos", "bubbles": "srFog", "rays": "srFog"}
-
-
-def fog_distance(cfg, obj: str):
-    """The fog distance an animated object is drawn with (its uniform fogDistance): the config's
-    value of FOG_KEYWORD[obj], as the config holds it."""
-    return getattr(cfg, FOG_KEYWORD[obj])
-
-
-@dataclass(frozen=True)
-class AnimatedDraw:
-    """One draw of the animated pass as it is issued: the draw table's row, this frame's vertex
-    rows (frame:bubbles and frame:rays come from the frame's state), its indices, instances."""
-    draw: Draw
-    attribs: np.ndarray
-    indices: np.ndarray | None
-    instances: int
-
-    @property
-    def count(self) -> int:
-        """Indices drawn, or vertices where the draw has no index buffer."""
-        return len(self.indices) if self.indices is not None else len(self.attribs)
-
-
-def animated_draws(buffers: dict, cfg, state, objects=ANIMATED_OBJECTS) -> list[AnimatedDraw]:
-    """The animated pass's draws in the order they are issued (the draw table's), for the
-    objects asked for, with frame ``state``'s buffers. A draw with no instance, vertex or index
-    is not issued (GL would draw nothing): refrender's pass, the event list and the port skip
-    the same ones."""
-    frame_buffers = {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
-    out = []
-    for draw in draws("animated"):
-        if draw.object not in objects:
-            continue
-        attribs = frame_buffers.get(draw.vertices, buffers.get(draw.vertices))
-        indices = buffers[draw.indices] if draw.indices else None
-        n = instance_count(draw, cfg)
-        if n == 0 or len(attribs) == 0 or (indices is not None and len(indices) == 0):
-            continue
-        out.append(AnimatedDraw(draw, attribs, indices, n))
-    return out
+def fog_distance(cfg, draw: Draw):
+    """The fog distance an animated draw is drawn with (its uniform fogDistance): the config's
+    value of the draw row's fog keyword, as the config holds it."""
+    return getattr(cfg, draw.fog)
 
 
 def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: float,
@@ -280,19 +266,13 @@ def animated_pass(scene, fb: gl.Framebuffer, gbuffer: GBuffer, frame: int, yaw: 
     """Seaweed, then bubbles, then rays, each back to front, blended over ``fb`` (docs/scene.md).
     Returns the records: with trace=(x, y), (object, fragments) per draw issued.
     clip_offset: see clip_shift; coverage_offset: see _issue."""
-    cfg = scene.cfg
-    state = scene.animation.at(frame)
-    records = []
+    from refrender.scene.frame.driver import Shot, run_frame
+
+    device = RasterDevice(scene, gbuffer, fb, window_trace=trace, coverage_offset=coverage_offset)
     with gl.overlapped():   # a draw's tiles run on the threads while the next is set up
-        for d in animated_draws(scene.assets.buffers, cfg, state, objects):
-            draw = d.draw
-            values = animated_uniform_values(scene, state, yaw, pitch, fog_distance(cfg, draw.object), clip_offset)
-            u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
-            rows = _issue(fb, draw, d.attribs, d.indices, u, _textures(scene, draw.textures, gbuffer), d.instances,
-                          trace, coverage_offset)
-            if trace is not None:
-                records.append((draw.object, rows))
-    return records
+        run_frame(scene, device, Shot(frame, yaw, pitch, fb.width), objects=objects, passes_run=("animated",),
+                  clip_offset=clip_offset)
+    return device.records
 
 
 # --- the draw table as data (the asset bundle's "draws", docs/assets.md) -------------------

@@ -14,6 +14,7 @@ from refrender import raster as gl
 from refrender.raster.fragment_ops import blend_factor8, blend_unorm8, float_to_unorm8
 from refrender.raster.sampling import texture_2d, texture_cube
 from refrender.scene.frame import passes
+from refrender.scene.frame.driver import Shot, uniform_values
 from refrender.scene.history.static import triangle_vertices
 from refrender.scene.shaders import animated as SA
 from refrender.scene.shaders.common import fog
@@ -104,14 +105,13 @@ def blend_step(state: gl.State, src, dst: list[int]) -> dict:
 
 def animated_step(scene, traced, frame: int, yaw: float, pitch: float, gbuffer, start: list[int]) -> tuple[list, list]:
     """(draws, colour): per animated draw, its fragments at the pixel; the colour after the last blend."""
-    cfg = scene.cfg
     frame_state = scene.animation.at(frame)
     by_object = {d.object: d for d in passes.draws("animated")}
     gpos = gbuffer.handle("position")
     color, out = list(start), []
     for obj, rows in traced:
         draw = by_object[obj]
-        values = passes.animated_uniform_values(scene, frame_state, yaw, pitch, passes.fog_distance(cfg, obj))
+        values = uniform_values(scene, draw, Shot(frame, yaw, pitch), state=frame_state)
         u = passes.SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
         tex = scene.textures[draw.textures[0]].handle()
         fragments = []

@@ -1,0 +1,140 @@
+"""One frame driver over devices (docs/scene.md, "The frame driver").
+
+A frame is the rows of passes.DRAWS in submission order. ``run_frame`` walks them once:
+per cube face a glClear and the static draws, the final pass's quad, the animated draws;
+it resolves each row's buffers (the asset bundle's, or the frame's particles for
+``frame:...``), its instance count and its uniform values (``uniform_values``: one
+function per program), applies the one skip rule, and hands a device one command at a
+time. After dEQP's ``sglr::Context`` (a ReferenceContext and a GLContext behind one
+interface), the devices are:
+
+    refrender's raster pipeline     passes.RasterDevice (with a trace: the pixel history's records)
+    a real GL through moderngl      refrender.port.scene.GLDevice (the reference port)
+    the events list                 frame/events.py's RecordingDevice (RenderDoc's event browser)
+
+A device has four methods; each clear and each draw is one command, numbered as the
+events list numbers them, and ``run_frame(stop=k)`` issues only the first k:
+
+    static_target(size)     allocate the cube-map G-buffer (docs/scene.md, "G-buffer")
+    face_target(face)       bind its face `face` (colour, normal and position of that cube face
+                            and the face's own depth buffer) and glClear it: colour 0, depth 1
+    window_target(size)     a new size x size RGBA8 window framebuffer, every byte 0
+    draw(call)              issue one DrawCall (glDrawArrays/ElementsInstanced)
+
+A device resolves a draw's textures itself (bundle textures, or ``gbuffer:<attachment>``:
+its own G-buffer), since textures live on the device.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from refrender.scene.frame import passes
+from refrender.scene.shaders import final as SF
+
+
+@dataclass(frozen=True)
+class Shot:
+    """What one image of the frame is of: the frame number, the camera (degrees) and the
+    window's size in pixels."""
+    frame: int = 0
+    yaw: float = 0.0
+    pitch: float = 0.0
+    size: int = 0
+
+
+@dataclass(frozen=True)
+class DrawCall:
+    """One row of DRAWS as it is issued: its vertex rows and indices (None: glDrawArrays),
+    its instance count, its program's uniform values by name (the program's Interface packs
+    them), and the cube face for a static draw."""
+    draw: passes.Draw
+    vertices: np.ndarray
+    indices: np.ndarray | None
+    instances: int
+    uniforms: dict
+    face: int | None = None
+
+    @property
+    def count(self) -> int:
+        """Indices drawn, or vertices where the draw has no index buffer."""
+        return len(self.indices) if self.indices is not None else len(self.vertices)
+
+
+def frame_buffers(state) -> dict:
+    """The vertex buffers a frame's animation state supplies (DRAWS' ``frame:...`` names)."""
+    return {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
+
+
+def uniform_values(scene, draw: passes.Draw, shot: Shot, terms: int = SF.ALL_TERMS, state=None, face=None,
+                   clip_offset=None) -> dict:
+    """The uniform values of one draw, by its pass (docs/scene.md): the static programs' per
+    cube face, the final pass's for the shot and its `terms`, the animated programs' for the
+    shot's camera, the frame's ``state`` and the draw row's fog keyword. clip_offset: see
+    passes.clip_shift (refrender.port.variants only)."""
+    if draw.pass_name == "static":
+        return passes.face_uniforms(face, scene.cfg, clip_offset)
+    if draw.pass_name == "final":
+        return passes.final_uniform_values(scene, shot.frame, shot.yaw, shot.pitch, shot.size, terms)
+    return passes.animated_uniform_values(scene, state, shot.yaw, shot.pitch, passes.fog_distance(scene.cfg, draw),
+                                          clip_offset)
+
+
+def _call(scene, draw, shot, terms, state, face, clip_offset, extra) -> DrawCall | None:
+    """The DrawCall of a row, or None where GL would draw nothing (no instance, no vertex or
+    no index): every device skips the same draws."""
+    buffers = scene.assets.buffers
+    vertices = extra.get(draw.vertices, buffers.get(draw.vertices))
+    indices = buffers[draw.indices] if draw.indices else None
+    n = passes.instance_count(draw, scene.cfg)
+    if n == 0 or len(vertices) == 0 or (indices is not None and len(indices) == 0):
+        return None
+    return DrawCall(draw, vertices, indices, n, uniform_values(scene, draw, shot, terms, state, face, clip_offset),
+                    face)
+
+
+def commands(scene, shot: Shot, terms: int = SF.ALL_TERMS, objects=passes.ANIMATED_OBJECTS,
+             passes_run=("static", "final", "animated"), static_objects=None, clip_offset=None):
+    """The frame's commands in submission order: (method, argument) for the device's
+    targets, a DrawCall for each draw GL would issue (run_frame's arguments)."""
+    if "static" in passes_run:
+        yield "static_target", shot.size
+        for face in range(6):
+            yield "face_target", face
+            for draw in passes.draws("static"):
+                if static_objects is None or draw.object in static_objects:
+                    yield _call(scene, draw, shot, terms, None, face, clip_offset, {})
+    if "final" in passes_run:
+        yield "window_target", shot.size
+        (draw,) = passes.draws("final")
+        yield _call(scene, draw, shot, terms, None, None, clip_offset, {})
+    if "animated" in passes_run:
+        state = scene.animation.at(shot.frame)
+        extra = frame_buffers(state)
+        for draw in passes.draws("animated"):
+            if draw.object in objects:
+                yield _call(scene, draw, shot, terms, state, None, clip_offset, extra)
+
+
+def run_frame(scene, device, shot: Shot, terms: int = SF.ALL_TERMS, objects=passes.ANIMATED_OBJECTS,
+              passes_run=("static", "final", "animated"), static_objects=None, stop=None, clip_offset=None):
+    """Issue the frame's commands to ``device`` (module doc) and return it. ``scene`` is
+    anything with cfg, assets, animation and time(frame) (a Scene, a ScenePort).
+    passes_run: which passes (the animated one alone draws into the device's current window
+    target); objects: the animated objects drawn; static_objects: the static ones (None:
+    all); stop: the number of commands (clears and draws) to issue."""
+    issued = 0
+    for command in commands(scene, shot, terms, objects, passes_run, static_objects, clip_offset):
+        if command is None:
+            continue   # a draw GL would not issue
+        counted = isinstance(command, DrawCall) or command[0] == "face_target"
+        if counted and stop is not None and issued >= stop:
+            break
+        issued += counted
+        if isinstance(command, DrawCall):
+            device.draw(command)
+        else:
+            getattr(device, command[0])(command[1])
+    return device
