@@ -22,7 +22,7 @@ from refrender.port import layout
 from refrender.port.scene import uniform_bytes
 from refrender.scene.frame import passes
 from refrender.scene.frame.animation import Animation
-from refrender.scene.frame.driver import Shot, uniform_values
+from refrender.scene.frame.driver import Shot, frame_buffers, uniform_values
 from refrender.scene.shaders.programs import SCENE_PROGRAMS
 from refrender.scene.stages import of_kind
 
@@ -56,7 +56,9 @@ def frame_inputs(cfg, assets, animation, frame: int, yaw: float, pitch: float, s
     """(arrays for frame_K.npz, the document for frame_K.json) of one frame."""
     clock = _Clock(cfg, assets)
     state = animation.at(frame)
-    arrays = {"bubbles": state.bubbles, "rays": state.rays, "sway": state.sway}
+    # the draws' per-frame vertex buffers (frame:bubbles -> "bubbles") and the seaweed's sway
+    arrays = {name.partition(":")[2]: rows for name, rows in frame_buffers(state).items()}
+    arrays["sway"] = state.sway
     shot = Shot(frame, yaw, pitch, size)
     (sea,) = (d for d in passes.draws("static") if d.object == "sea")
     (final_draw,) = passes.draws("final")

@@ -237,7 +237,7 @@ def final_pass(scene, gbuffer: GBuffer, frame: int, yaw: float, pitch: float, si
 
 # --- animated pass ---------------------------------------------------------------------------
 
-ANIMATED_OBJECTS = ("seaweed", "bubbles", "rays")
+ANIMATED_OBJECTS = tuple(d.object for d in DRAWS if d.pass_name == "animated")   # seaweed, bubbles, rays
 
 
 def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_distance: float,
