@@ -53,14 +53,14 @@ def _program(twin, target, fetch):
     return _programs[key]
 
 
-def _run(twin, target, storage, params, coords, fetch):
+def _run(twin, target, storage, params, coords, fetch, internal_format=None):
     coords = np.asarray(coords, dtype=np.float32)
     n, k = coords.shape
     rows = -(-n // GRID_WIDTH)
     grid = np.zeros((1, rows, GRID_WIDTH, 4), dtype=np.float32)
     grid.reshape(-1, 4)[:n, :k] = coords
     coord_tex = twin.texture(C.TEXTURE_2D, grid, min_filter=C.NEAREST, mag_filter=C.NEAREST)
-    tex = twin.texture(target, storage, **params)
+    tex = twin.texture(target, storage, internal_format=internal_format, **params)
     fb = twin.framebuffer(GRID_WIDTH, rows, colors=[C.RGBA32F], depth=None)
     fb.clear(color=(0.0, 0.0, 0.0, 0.0))
     twin.draw_arrays(fb, State(), _program(twin, target, fetch), C.TRIANGLE_STRIP, 0, 4,
@@ -71,13 +71,14 @@ def _run(twin, target, storage, params, coords, fetch):
     return out
 
 
-def gl_sample(twin, target, storage, params, coords):
+def gl_sample(twin, target, storage, params, coords, internal_format=None):
     """texture() of the texture made from `storage` with `params` (set_parameters keywords).
 
     coords: (N, 2) (s, t) for TEXTURE_2D, (N, 3) (s, t, r) for TEXTURE_3D, directions for
-    TEXTURE_CUBE_MAP. Returns (N, 4) float32.
+    TEXTURE_CUBE_MAP. internal_format: the texture's format (None: the first of its storage's
+    layout, raster/formats.py; pass SRGB8_ALPHA8 for sRGB). Returns (N, 4) float32.
     """
-    return _run(twin, target, storage, params, coords, fetch=False)
+    return _run(twin, target, storage, params, coords, fetch=False, internal_format=internal_format)
 
 
 def gl_fetch(twin, target, storage, params, indices):

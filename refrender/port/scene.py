@@ -95,7 +95,7 @@ class ScenePort:
         return frame * self.cfg.timeStep
 
     def _upload(self, asset):
-        tex = self.twin.texture(asset.target, asset.data)
+        tex = self.twin.texture(asset.target, asset.data, internal_format=asset.internal_format)
         tex.set_parameters(min_filter=asset.min_filter, mag_filter=asset.mag_filter, wrap_s=asset.wrap_s,
                            wrap_t=asset.wrap_t, wrap_r=asset.wrap_r, border_color=asset.border_color)
         return tex

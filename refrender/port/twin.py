@@ -42,6 +42,7 @@ import ctypes
 import numpy as np
 
 from refrender.raster import constants as C
+from refrender.raster import formats
 
 # GL enums not in refrender.raster.constants (glcorearb.h values).
 GL_DEPTH_TEST = 0x0B71
@@ -64,6 +65,7 @@ GL_TEXTURE_WRAP_R = 0x8072
 GL_TEXTURE_BORDER_COLOR = 0x1004
 GL_TEXTURE_MAX_LEVEL = 0x813D
 GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
+GL_FRAMEBUFFER_SRGB = C.FRAMEBUFFER_SRGB
 
 
 class GLUnavailable(RuntimeError):
@@ -116,40 +118,53 @@ class _GL:
         self.glCheckFramebufferStatus = check(egl.eglGetProcAddress(b"glCheckFramebufferStatus"))
 
 
-def _attachment_dtype(internal_format):
-    if internal_format == C.RGBA8:
-        return "f1", np.uint8
-    if internal_format == C.RGBA32F:
-        return "f4", np.float32
-    raise ValueError(f"gltwin: colour format {internal_format:#x} not supported "
-                     "(RGBA8, RGBA32F)")
+def _moderngl_spelling(fmt):
+    """moderngl's (components, dtype, extra keywords) of a registry Format (raster/formats.py):
+    the one table both pipelines take their formats from."""
+    components, dtype = fmt.moderngl
+    extra = {} if fmt.moderngl_internal is None else {"internal_format": fmt.moderngl_internal}
+    return components, dtype, extra
+
+
+def _color_format(entry):
+    fmt = formats.BY_ENUM.get(entry)
+    if fmt not in formats.COLOR_FORMATS:
+        raise ValueError(f"gltwin: colour format {entry!r} not supported ({formats.names(formats.COLOR_FORMATS)})")
+    return fmt
 
 
 class TwinTexture:
     """A GL texture made from the same numpy storage as a gl.Texture.
 
-    storage: (layers, height, width, 4) uint8 (RGBA8) or float32 (RGBA32F);
+    storage: (layers, height, width, channels) of a texture format's dtype (raster/formats.py);
     layers = 1 (2D), depth (3D) or 6 (cube, face order +X, -X, +Y, -Y, +Z, -Z);
-    row 0 = t = 0, uploaded first, as GL does (§8.4.4).
+    row 0 = t = 0, uploaded first, as GL does (§8.4.4). internal_format: the format's GL enum;
+    None takes the first texture format of the storage's layout (uint8 x 4 is RGBA8).
     """
 
-    def __init__(self, twin, target, storage):
+    def __init__(self, twin, target, storage, internal_format=None):
         ctx = twin.ctx
         storage = np.ascontiguousarray(storage)
         layers, height, width, comps = storage.shape
-        dtype = "f1" if storage.dtype == np.uint8 else "f4"
-        if storage.dtype not in (np.uint8, np.float32):
-            raise ValueError("gltwin: texture storage must be uint8 or float32")
+        if internal_format is None:
+            fmt = formats.layout_default(storage.dtype, comps, formats.TEXTURE_FORMATS)
+        else:
+            fmt = formats.BY_ENUM.get(internal_format)
+        if fmt not in formats.TEXTURE_FORMATS or np.dtype(fmt.dtype) != storage.dtype or fmt.channels != comps:
+            raise ValueError(f"gltwin: texture storage {storage.dtype} x {comps} is not a texture format "
+                             f"({formats.names(formats.TEXTURE_FORMATS)})")
+        comps, dtype, extra = _moderngl_spelling(fmt)
+        self.format = fmt
         self.target = target
         self.twin = twin
         if target == C.TEXTURE_2D:
-            self.tex = ctx.texture((width, height), comps, storage[0].tobytes(), dtype=dtype)
+            self.tex = ctx.texture((width, height), comps, storage[0].tobytes(), dtype=dtype, **extra)
         elif target == C.TEXTURE_3D:
-            self.tex = ctx.texture3d((width, height, layers), comps, storage.tobytes(), dtype=dtype)
+            self.tex = ctx.texture3d((width, height, layers), comps, storage.tobytes(), dtype=dtype, **extra)
         elif target == C.TEXTURE_CUBE_MAP:
             if layers != 6 or width != height:
                 raise ValueError("gltwin: a cube map needs 6 square faces")
-            self.tex = ctx.texture_cube((width, height), comps, storage.tobytes(), dtype=dtype)
+            self.tex = ctx.texture_cube((width, height), comps, storage.tobytes(), dtype=dtype, **extra)
         else:
             raise ValueError(f"gltwin: texture target {target:#x} not supported")
         self.size = (width, height)
@@ -177,15 +192,15 @@ class TwinTexture:
 class TwinFramebuffer:
     """A GL framebuffer object shaped like gl.Framebuffer (§9.2).
 
-    colors: formats (RGBA8, RGBA32F) or (TwinTexture cube, face) pairs to render
-    into a cube face; depth: DEPTH_COMPONENT24, DEPTH_COMPONENT32F or None.
+    colors: colour formats of the registry (raster/formats.py) or (TwinTexture cube, face) pairs
+    to render into a cube face; depth: DEPTH_COMPONENT24, DEPTH_COMPONENT32F or None.
     """
 
     def __init__(self, twin, width, height, colors=(C.RGBA8,), depth=C.DEPTH_COMPONENT24):
         ctx, raw = twin.ctx, twin.raw
         self.twin, self.width, self.height = twin, width, height
         self._keep = []          # moderngl objects that must outlive the FBO
-        self._color_dtypes = []
+        self._color_formats = []
         fbo = ctypes.c_uint(0)
         raw.glGenFramebuffers(1, ctypes.byref(fbo))
         raw.glBindFramebuffer(GL_FRAMEBUFFER, fbo.value)
@@ -195,14 +210,15 @@ class TwinFramebuffer:
                 if cube.target != C.TEXTURE_CUBE_MAP or cube.size != (width, height):
                     raise ValueError("gltwin: a face attachment needs a cube map of the fb's size")
                 target, glo = GL_TEXTURE_CUBE_MAP_POSITIVE_X + int(face), cube.tex.glo
-                dtype = cube.tex.dtype
+                fmt = cube.format
             else:
-                dtype = _attachment_dtype(entry)[0]
-                tex = ctx.texture((width, height), 4, dtype=dtype)
+                fmt = _color_format(entry)
+                comps, dtype, extra = _moderngl_spelling(fmt)
+                tex = ctx.texture((width, height), comps, dtype=dtype, **extra)
                 tex.filter = (C.NEAREST, C.NEAREST)   # a render target needs no mipmaps
                 self._keep.append(tex)
                 target, glo = C.TEXTURE_2D, tex.glo
-            self._color_dtypes.append(dtype)
+            self._color_formats.append(fmt)
             raw.glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0 + i, target, glo, 0)
         self._depth_texture = None
         if depth == C.DEPTH_COMPONENT24:
@@ -239,10 +255,12 @@ class TwinFramebuffer:
             *[GL_COLOR_ATTACHMENT0 + i for i in range(self.n_colors)])
         raw.glDrawBuffers(self.n_colors, bufs)
 
-    def clear(self, color=(0.0, 0.0, 0.0, 0.0), depth=1.0, buffers=None):
-        """glClear of every colour buffer and the depth buffer (§17.4.3)."""
+    def clear(self, color=(0.0, 0.0, 0.0, 0.0), depth=1.0, buffers=None, framebuffer_srgb=False):
+        """glClear of every colour buffer and the depth buffer (§17.4.3), with GL_FRAMEBUFFER_SRGB
+        enabled or not (§17.3.9: it applies to clears of sRGB attachments too)."""
         raw = self.twin.raw
         self.bind()
+        (raw.glEnable if framebuffer_srgb else raw.glDisable)(GL_FRAMEBUFFER_SRGB)
         raw.glDisable(GL_SCISSOR_TEST)
         raw.glColorMask(1, 1, 1, 1)
         raw.glDepthMask(1)
@@ -250,11 +268,12 @@ class TwinFramebuffer:
         self.fbo.clear(*[float(c) for c in color], depth=float(depth))
 
     def read_color(self, i=0):
-        """Attachment i as (height, width, 4) uint8 or float32, row 0 = bottom."""
-        dtype = self._color_dtypes[i]
-        data = self.fbo.read(components=4, attachment=i, dtype=dtype)
-        np_dtype = np.uint8 if dtype == "f1" else np.float32
-        return np.frombuffer(data, np_dtype).reshape(self.height, self.width, 4).copy()
+        """Attachment i as (height, width, channels) of its format's dtype (as refrender's array),
+        row 0 = bottom; the stored values (an sRGB attachment's encoded bytes)."""
+        fmt = self._color_formats[i]
+        comps, dtype, _ = _moderngl_spelling(fmt)
+        data = self.fbo.read(components=comps, attachment=i, dtype=dtype)
+        return np.frombuffer(data, fmt.dtype).reshape(self.height, self.width, comps).copy()
 
     @property
     def color(self):
@@ -301,18 +320,19 @@ class GLTwin:
         return TwinFramebuffer(self, width, height, colors, depth)
 
     def framebuffer_pair(self, width, height, colors=(C.RGBA8,), depth=None,
-                         color=(0.0, 0.0, 0.0, 0.0), clear_depth=1.0):
-        """(refrender gl.Framebuffer, its GL twin): same attachments, both cleared."""
+                         color=(0.0, 0.0, 0.0, 0.0), clear_depth=1.0, framebuffer_srgb=False):
+        """(refrender gl.Framebuffer, its GL twin): same attachments, both cleared (with
+        GL_FRAMEBUFFER_SRGB enabled or not)."""
         from refrender.raster import Framebuffer
 
         pair = (Framebuffer(width, height, colors=list(colors), depth=depth),
                 self.framebuffer(width, height, colors, depth))
         for fb in pair:
-            fb.clear(color=color, depth=clear_depth)
+            fb.clear(color=color, depth=clear_depth, framebuffer_srgb=framebuffer_srgb)
         return pair
 
-    def texture(self, target, storage, **parameters):
-        tex = TwinTexture(self, target, storage)
+    def texture(self, target, storage, internal_format=None, **parameters):
+        tex = TwinTexture(self, target, storage, internal_format)
         if parameters:
             tex.set_parameters(**parameters)
         return tex
@@ -344,6 +364,8 @@ class GLTwin:
             (raw.glEnablei if on else raw.glDisablei)(GL_BLEND, i)
         raw.glBlendFunc(state.blend_src, state.blend_dst)
         raw.glBlendEquation(state.blend_equation)
+        srgb = getattr(state, "framebuffer_srgb", False)
+        (raw.glEnable if srgb else raw.glDisable)(GL_FRAMEBUFFER_SRGB)
 
     def upload(self, prog, attribs, indices=None):
         """Vertex (and index) buffers made once, for draws that repeat (benchmarks).

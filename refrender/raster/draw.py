@@ -30,7 +30,6 @@ _DUMMY8 = np.zeros((1, 1, 4), np.uint8)
 _DUMMYF = np.zeros((1, 1, 4), np.float32)
 _DUMMY_DEPTH24 = np.zeros((1, 1), np.uint32)
 _DUMMY_DEPTHF = np.zeros((1, 1), np.float32)
-_UNORM8 = (C.RGBA8, C.R8)
 
 
 def draw_arrays(fb, state, prog, mode, first, count, attribs=None, uniforms=None,
@@ -68,20 +67,23 @@ def _viewport(fb, state):
 
 
 def render_targets(fb, state) -> RenderTargets:
-    """The draw's attachments as the tile kernel takes them, split by format (§17.4.1: colour
-    attachment i receives fragment output i; blending per draw buffer, glEnablei)."""
+    """The draw's attachments as the tile kernel takes them, split by storage (8-bit or float;
+    the format registry's is_8bit) (§17.4.1: colour attachment i receives fragment output i;
+    blending per draw buffer, glEnablei), with each 8-bit target's sRGB flag: an SRGB8_ALPHA8
+    attachment while FRAMEBUFFER_SRGB is enabled (§17.3.9)."""
     groups = {True: [], False: []}
-    for i, (array, fmt) in enumerate(zip(fb.color, fb.color_formats)):
-        groups[fmt in _UNORM8].append((i, array))
+    for i, (array, fmt) in enumerate(zip(fb.color, fb.formats)):
+        groups[fmt.is_8bit].append((i, array, fmt))
 
     def pack(items, dummy):
-        arrays = tuple(a for _, a in items) or (dummy,)
-        outputs = np.array([i for i, _ in items], np.int64)
-        blend = np.array([state.blend_enabled(i) for i, _ in items], np.uint8)
+        arrays = tuple(a for _, a, _ in items) or (dummy,)
+        outputs = np.array([i for i, _, _ in items], np.int64)
+        blend = np.array([state.blend_enabled(i) for i, _, _ in items], np.uint8)
         return arrays, outputs, blend
+    srgb8 = np.array([fmt.kind == "srgb" and state.framebuffer_srgb for _, _, fmt in groups[True]], np.uint8)
     d24 = fb.depth if fb.depth_format == C.DEPTH_COMPONENT24 else _DUMMY_DEPTH24
     dfl = fb.depth if fb.depth_format == C.DEPTH_COMPONENT32F else _DUMMY_DEPTHF
-    return RenderTargets(*pack(groups[True], _DUMMY8), *pack(groups[False], _DUMMYF), d24, dfl)
+    return RenderTargets(*pack(groups[True], _DUMMY8), srgb8, *pack(groups[False], _DUMMYF), d24, dfl)
 
 
 def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
@@ -132,11 +134,13 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
         tile_ids = np.flatnonzero(counts > 0).astype(np.int64)
         tile_ids = tile_ids[np.argsort(-counts[tile_ids], kind="stable")]
         depth_format = fb.depth_format if state.depth_test and fb.depth is not None else 0
-        variant = TileVariant(lanes=prog.lanes, depth_format=depth_format or 0)
+        targets = render_targets(fb, state)
+        variant = TileVariant(lanes=prog.lanes, depth_format=depth_format or 0,
+                              srgb_writes=bool(targets.srgb8.any()))
         run = bind(shade_tiles, prog.fragment, constants=variant.constants())
         args = (Bins(tile_ids, offsets, tile_tris, tiles_x), SetUpTriangles(edges, bias, bbox, planes, front),
                 prog.interpolation, uniforms, textures, prog.n_outputs, fragment_ops(state),
-                render_targets(fb, state), trace_buf)
+                targets, trace_buf)
         if prog.lanes:
             _check_lanes(run, prog, args)
         writes = [*fb.color] + ([fb.depth] if fb.depth is not None else [])

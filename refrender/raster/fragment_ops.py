@@ -14,19 +14,34 @@ Implementation-defined choices (docs/semantics.md):
   only for a result "as if" blended in float with at least the destination's
   precision (§17.3.8); a float blend with one final rounding would differ from
   llvmpipe by up to one step per layer. RGBA32F targets blend in float32, unclamped.
+- sRGB (§17.3.9, GL_FRAMEBUFFER_SRGB enabled, SRGB8_ALPHA8 target): R, G, B are encoded by
+  linear_to_srgb8 (llvmpipe's approximation of eq. 17.1), alpha as UNORM8; blending on such a
+  target is done in float32 on the linear values: the source clamped to [0, 1], the destination
+  decoded (R, G, B by formats.SRGB8_TO_LINEAR, alpha k * (1/255)), table 17.1 in float32 (blend),
+  then encoded (llvmpipe blends sRGB targets in float, lp_state_fs.c). With FRAMEBUFFER_SRGB
+  disabled an SRGB8_ALPHA8 target is written and blended exactly as RGBA8.
 """
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from refrender.raster import constants as C
+from refrender.raster.engine.approx import FAST_RSQRT, fast_rsqrt, fma32
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
 F255 = np.float32(255.0)
 F2P24M1 = np.float32(16777215.0)
+# linear_to_srgb8's constants, computed as llvmpipe's C source does (lp_bld_format_srgb.c):
+# double products of float literals rounded to float32 where the source mixes them
+SRGB_A = np.float32(np.float64(np.float32(0.675)) * 1.0622 * 255.0)     # 0.675f * 1.0622 * 255.0f
+SRGB_B = np.float32(np.float64(np.float32(0.325)) * 1.0622 * 255.0)     # 0.325f * 1.0622 * 255.0f
+SRGB_C = np.float32(0.0620) * np.float32(-255.0)                         # -0.0620f * 255.0f
+SRGB_LINEAR = np.float32(12.92) * F255                                   # 12.92f * 255.0f
+SRGB_THRESHOLD = np.float32(0.0031308)
 
 
 
@@ -60,6 +75,35 @@ def clamp01(x):
 def float_to_unorm8(x):
     """Eq. 2.3 with b = 8: RNE of the float32 product clamp(x) * 255.0f."""
     return np.uint8(np.rint(clamp01(np.float32(x)) * F255))
+
+
+@njit(cache=True, error_model="numpy")
+def linear_to_srgb8(x):
+    """§17.3.9 eq. 17.1 (c_s = 12.92 c_l for c_l < 0.0031308, else 1.055 c_l^0.41666 - 0.055) then
+    eq. 2.3 with b = 8, as llvmpipe computes them (lp_build_linear_to_srgb), bit for bit:
+
+        c = clamp(x, 0, 1)                       (NaN -> 0)
+        c <= 0.0031308f:  v = c * (12.92f * 255.0f)
+        else:             x05 = c * rsqrt(c);  x0375 = rsqrt(rsqrt(x05 * c))      (c^0.5, c^0.375)
+                          v = A * x0375 + fma(B, x05, C)
+        result = RNE(v)
+
+    with A = 0.675 * 1.0622 * 255, B = 0.325 * 1.0622 * 255, C = -0.062 * 255 (SRGB_A/B/C) and
+    rsqrt the CPU's approximate reciprocal square root (engine/approx.fast_rsqrt, x86 RSQRTPS;
+    where llvmpipe has none it takes x05 = sqrt(c), x0375 = sqrt(sqrt(x05 * c)), and so does
+    this). llvmpipe's stated error bound: 0.6 of an 8-bit step from the exact curve."""
+    c = clamp01(np.float32(x))
+    if c <= SRGB_THRESHOLD:
+        v = c * SRGB_LINEAR
+    else:
+        if FAST_RSQRT:
+            x05 = c * fast_rsqrt(c)
+            x0375 = fast_rsqrt(fast_rsqrt(x05 * c))
+        else:
+            x05 = np.float32(math.sqrt(c))
+            x0375 = np.float32(math.sqrt(np.float32(math.sqrt(x05 * c))))
+        v = SRGB_A * x0375 + fma32(SRGB_B, x05, SRGB_C)
+    return np.uint8(np.rint(v))
 
 
 @njit(cache=True, error_model="numpy")

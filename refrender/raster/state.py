@@ -3,7 +3,7 @@
 Initial values are GL's own (§13.6.1 viewport and depth range, table 23.x state
 tables): depth test off with LESS, depth writes on, culling off with BACK,
 front face CCW, last-vertex provoking convention, blending off with ONE/ZERO
-and FUNC_ADD.
+and FUNC_ADD, FRAMEBUFFER_SRGB disabled (§17.3.9).
 """
 
 from refrender.errors import UserError
@@ -27,7 +27,7 @@ class State:
     """The state a draw reads: viewport, depth, culling, provoking vertex, blending.
 
     `blend` is a bool (every draw buffer) or a list with one bool per draw buffer
-    (glEnablei(GL_BLEND, i), §17.3.8).
+    (glEnablei(GL_BLEND, i), §17.3.8). `framebuffer_srgb` is glEnable(GL_FRAMEBUFFER_SRGB).
     """
 
     def __init__(self, viewport=None, depth_range=(0.0, 1.0),
@@ -35,7 +35,7 @@ class State:
                  cull_face=False, cull_mode=C.BACK, front_face=C.CCW,
                  provoking_vertex=C.LAST_VERTEX_CONVENTION,
                  blend=False, blend_src=C.ONE, blend_dst=C.ZERO, blend_equation=C.FUNC_ADD,
-                 coverage_offset=0.0):
+                 coverage_offset=0.0, framebuffer_srgb=False):
         if viewport is not None:
             if len(viewport) != 4 or int(viewport[2]) <= 0 or int(viewport[3]) <= 0:
                 raise UserError(f"raster State: viewport={viewport!r}, expected (x, y, w, h) "
@@ -62,6 +62,9 @@ class State:
         self.blend_src = _check(blend_src, BLEND_FACTORS, "blend_src")
         self.blend_dst = _check(blend_dst, BLEND_FACTORS, "blend_dst")
         self.blend_equation = _check(blend_equation, BLEND_EQUATIONS, "blend_equation")
+        # glEnable(GL_FRAMEBUFFER_SRGB) (§17.3.9): writes to SRGB8_ALPHA8 attachments are
+        # encoded linear -> sRGB, and blending on them is done on decoded (linear) values
+        self.framebuffer_srgb = bool(framebuffer_srgb)
         # Not GL 4.3 state: refrender's conservative rasterization for the port judge
         # (refrender.port.variants), after NV_conservative_raster_dilate. A pixel centre is
         # covered when it lies inside the triangle grown (> 0) or shrunk (< 0) by this many

@@ -6,9 +6,11 @@
                        border_color=(r, g, b, a))
     tex.handle()             # what a draw's `textures` tuple holds; see sampling/handle.py
 
-Formats (table 8.12/8.13): RGBA8 and R8 are UNORM8 (uint8 storage, c/255 on sampling),
-RGBA32F and R32F store float32 as given. One-channel textures have storage (..., 1) and
-sample as (r, 0, 0, 1).
+Formats: the texture formats of the registry (raster/formats.py; tables 8.12/8.13): RGBA8, RG8
+and R8 are UNORM8 (uint8 storage, c/255 on sampling), SRGB8_ALPHA8 is uint8 whose R, G, B
+sample through the sRGB decode (§8.24), RGBA32F and R32F store float32 as given. Storage has
+the format's channel count: (..., 1) samples as (r, 0, 0, 1), (..., 2) as (r, g, 0, 1) (§8.21).
+`tex.format` is the Format, `tex.internal_format` its GL enum.
 
 Targets: TEXTURE_2D (1 layer), TEXTURE_3D (`depth` layers, layer k is r-slice k) and
 TEXTURE_CUBE_MAP (6 square layers in GL face order +X, -X, +Y, -Y, +Z, -Z). Only level 0
@@ -24,19 +26,13 @@ import numpy as np
 
 from refrender.errors import UserError
 from refrender.raster import constants as C
-from refrender.raster import sampling
+from refrender.raster import formats, sampling
 from refrender.raster.engine import overlap
 from refrender.raster.sampling import texel_fetch_2d, texel_fetch_3d, texture_2d, texture_3d, texture_cube
 
 # The import surface re-exported by refrender.raster (shaders call the sampling functions).
 __all__ = ["Texture", "sample", "fetch", "texture_2d", "texture_3d", "texture_cube", "texel_fetch_2d", "texel_fetch_3d"]
 
-_FORMATS = {  # internal format -> (storage dtype, channels, UNORM8?)
-    C.RGBA8: (np.uint8, 4, True),
-    C.R8: (np.uint8, 1, True),
-    C.RGBA32F: (np.float32, 4, False),
-    C.R32F: (np.float32, 1, False),
-}
 _TARGETS = {C.TEXTURE_2D: "TEXTURE_2D", C.TEXTURE_3D: "TEXTURE_3D", C.TEXTURE_CUBE_MAP: "TEXTURE_CUBE_MAP"}
 _PLAIN_FILTERS = {C.NEAREST: sampling.FILTER_NEAREST, C.LINEAR: sampling.FILTER_LINEAR}
 _MIPMAP_FILTERS = (C.NEAREST_MIPMAP_NEAREST, C.LINEAR_MIPMAP_NEAREST, C.NEAREST_MIPMAP_LINEAR, C.LINEAR_MIPMAP_LINEAR)
@@ -50,10 +46,11 @@ class Texture:
     def __init__(self, target, width, height, depth=1, internal_format=C.RGBA8, data=None):
         if target not in _TARGETS:
             raise UserError(f"Texture: target {C.enum_name(target, 'target')} is not TEXTURE_2D, TEXTURE_3D or TEXTURE_CUBE_MAP")
-        if internal_format not in _FORMATS:
+        fmt = formats.BY_ENUM.get(internal_format) if isinstance(internal_format, (int, np.integer)) else None
+        if fmt not in formats.TEXTURE_FORMATS:
             raise UserError(
                 f"Texture: internal_format {C.enum_name(internal_format, 'format')} "
-                "is not one of RGBA8, RGBA32F, R8, R32F"
+                f"is not one of {formats.names(formats.TEXTURE_FORMATS)}"
             )
         for name, value in (("width", width), ("height", height), ("depth", depth)):
             if not isinstance(value, (int, np.integer)) or value < 1:
@@ -62,13 +59,13 @@ class Texture:
             raise UserError(f"Texture: cube-map faces must be square (§8.5), got width {width}, height {height}")
         if target != C.TEXTURE_3D and depth != 1:
             raise UserError(f"Texture: depth must be 1 for {_TARGETS[target]}, got {depth}")
-        dtype, channels, unorm = _FORMATS[internal_format]
         layers = {C.TEXTURE_2D: 1, C.TEXTURE_3D: depth, C.TEXTURE_CUBE_MAP: 6}[target]
         self.target = int(target)
         self.internal_format = int(internal_format)
         self.width, self.height, self.depth = int(width), int(height), int(depth)
-        self.storage = np.zeros((layers, height, width, channels), dtype=dtype)
-        self._unorm = unorm
+        self.format = fmt
+        self.storage = np.zeros((layers, height, width, fmt.channels), dtype=fmt.dtype)
+        self._unorm = fmt.kind in ("unorm", "srgb")      # 8-bit integer storage
         # Initial state, §8.21 (table 23.14/23.15).
         self.min_filter = C.NEAREST_MIPMAP_LINEAR
         self.mag_filter = C.LINEAR
@@ -82,8 +79,9 @@ class Texture:
 
         `data` has the storage's shape, or that of one layer (height, width, channels) when
         `layer` is given (or the texture has one layer); for one-channel formats the last axis
-        may be left out. Row 0 is the bottom row (t = 0). RGBA8/R8 want uint8; the float
-        formats take any float array and store it as float32.
+        may be left out. Row 0 is the bottom row (t = 0). The 8-bit formats (RGBA8, RG8, R8,
+        SRGB8_ALPHA8, whose bytes are sRGB-encoded) want uint8; the float formats take any float
+        array and store it as float32.
         """
         data = np.asarray(data)
         overlap.finish()                     # no pending draw still samples or writes it
@@ -94,7 +92,7 @@ class Texture:
         if data.shape != shape and not (shape[-1] == 1 and data.shape == shape[:-1]):
             raise UserError(f"Texture.upload: data has shape {data.shape}, expected {shape}")
         if self._unorm and data.dtype != np.uint8:
-            raise UserError(f"Texture.upload: UNORM8 formats take uint8 data, got dtype {data.dtype}")
+            raise UserError(f"Texture.upload: 8-bit formats take uint8 data, got dtype {data.dtype}")
         if not self._unorm and data.dtype.kind != "f":
             raise UserError(f"Texture.upload: float formats take float data, got dtype {data.dtype}")
         target[...] = data.reshape(shape)
@@ -130,12 +128,16 @@ class Texture:
         return self.min_filter in _PLAIN_FILTERS
 
     def _border(self):
-        """The border colour as sampled: clamped to [0, 1] for UNORM8 (§8.14.2), as the format's components."""
+        """The border colour as sampled: clamped to [0, 1] for the 8-bit formats (§8.14.2), as the
+        base format's components (RED (r, 0, 0, 1), RG (r, g, 0, 1), §8.21). sRGB8: used as given
+        (linear), not decoded (not cross-checked against llvmpipe)."""
         border = np.array(self.border_color, dtype=np.float32)
         if self._unorm:
             border = np.minimum(np.maximum(border, np.float32(0.0)), np.float32(1.0))
-        if self.storage.shape[3] == 1:  # RED base format: (r, 0, 0, 1)
+        if self.format.base == "RED":
             border = np.array([border[0], 0.0, 0.0, 1.0], dtype=np.float32)
+        elif self.format.base == "RG":
+            border = np.array([border[0], border[1], 0.0, 1.0], dtype=np.float32)
         return tuple(np.float32(c) for c in border)
 
     def handle(self):
@@ -166,12 +168,13 @@ class Texture:
             filt = _PLAIN_FILTERS[self.min_filter]
         scale = _INV255 if self._unorm else np.float32(1.0)
         # llvmpipe's 8.8 fixed-point path: UNORM8, LINEAR, and only REPEAT / CLAMP_TO_EDGE on the
-        # axes the target uses (r for 3D only); everything else takes the float path.
+        # axes the target uses (r for 3D only); everything else takes the float path (sRGB8
+        # included: llvmpipe decodes its texels to float before filtering them, §8.24).
         axes = {C.TEXTURE_2D: 2, C.TEXTURE_CUBE_MAP: 2, C.TEXTURE_3D: 3}[self.target]
         simple = all(w in (C.REPEAT, C.CLAMP_TO_EDGE) for w in (self.wrap_s, self.wrap_t, self.wrap_r)[:axes])
-        fixed = int(self._unorm and filt == sampling.FILTER_LINEAR and simple)
+        fixed = int(self.format.kind == "unorm" and filt == sampling.FILTER_LINEAR and simple)
         handle = sampling.TextureHandle(
-            self.storage, self.target, filt, fixed, self.wrap_s, self.wrap_t, self.wrap_r, self._border(), scale
+            self.storage, self.format, self.target, filt, fixed, self.wrap_s, self.wrap_t, self.wrap_r, self._border(), scale
         )
         return handle
 

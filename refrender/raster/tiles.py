@@ -17,6 +17,7 @@ steps, one spec rule each:
     (shading)          the fragment shader, one fragment at a time or eight (lanes)
     depth_write_batch  §17.3.6's write for the fragments the shader kept
     write_unorm8_batch eq. 2.3 and §17.3.8 (8-bit integer blending) per UNORM8 target
+    write_srgb8_batch  §17.3.9 sRGB encode, blending on linear values, per sRGB target
     write_float_batch  unclamped float targets (§17.3.8 in float32)
 
 Depth is tested before the fragment shader runs and written after it keeps the
@@ -28,9 +29,9 @@ fills the eight lanes of a group: the seaweed's rows are 17 pixels long on avera
 
 The steps are inlined into the kernel (LLVM inlining: no call, and the arrays they
 take are borrowed views, engine/borrow.py, so no reference counting). The kernel is
-specialised per program by engine/specialize.bind with the compile-time key LANES and
-DEPTH_FORMAT (the variant key, as llvmpipe's lp_fragment_shader_variant_key), whose
-defaults are below.
+specialised per program by engine/specialize.bind with the compile-time key LANES,
+DEPTH_FORMAT and SRGB_WRITES (the variant key, as llvmpipe's lp_fragment_shader_variant_key),
+whose defaults are below.
 """
 
 from typing import NamedTuple
@@ -43,13 +44,16 @@ from refrender.raster.engine.atomic import fetch_add
 from refrender.raster.engine.borrow import borrowed, keep_alive
 from refrender.raster.engine.lanes import WIDTH, lanes_out, lanes_rows
 from refrender.raster.engine.masks import lane_true
-from refrender.raster.fragment_ops import blend, blend_unorm8, clamp01, depth_passes, depth_to_unorm24, float_to_unorm8
+from refrender.raster.formats import SRGB8_TO_LINEAR
+from refrender.raster.fragment_ops import (blend, blend_unorm8, clamp01, depth_passes, depth_to_unorm24, float_to_unorm8,
+                                           linear_to_srgb8)
 from refrender.raster.interpolate import FLAT, SMOOTH, evaluate
 from refrender.raster.rasterize import TILE
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
 F05 = np.float32(0.5)
+INV255 = np.float32(1.0 / 255.0)     # UNORM8 -> float as c * (1/255), as the samplers convert
 TRACE_RECORD = 8       # floats per traced fragment
 NARROW = 24            # rows narrower than this are walked, wider ones solved
 BATCH = 128            # fragments shaded together (a multiple of the lanes' WIDTH)
@@ -59,15 +63,18 @@ KEPT, DEPTH_FAILED, DISCARDED = 1, 0, 2          # a fragment's fate in the batc
 # The variant key's defaults (engine/specialize.bind writes the program's values).
 LANES = False          # True: the shader runs on eight fragments at once (engine/lanes.py)
 DEPTH_FORMAT = 0       # 0 (no depth test or no buffer), DEPTH_COMPONENT24 or DEPTH_COMPONENT32F
+SRGB_WRITES = False    # True: some 8-bit target is SRGB8_ALPHA8 with FRAMEBUFFER_SRGB on (RenderTargets.srgb8)
 
 
 class TileVariant(NamedTuple):
     """The compile-time key of a tile kernel: one compiled kernel per program and key."""
     lanes: bool
     depth_format: int
+    srgb_writes: bool = False
 
     def constants(self) -> dict:
-        return {"LANES": bool(self.lanes), "DEPTH_FORMAT": int(self.depth_format)}
+        return {"LANES": bool(self.lanes), "DEPTH_FORMAT": int(self.depth_format),
+                "SRGB_WRITES": bool(self.srgb_writes)}
 
 
 class Bins(NamedTuple):
@@ -90,12 +97,14 @@ class SetUpTriangles(NamedTuple):
 
 
 class RenderTargets(NamedTuple):
-    """The draw's attachments, split by storage: UNORM8 targets (RGBA8, R8) and float targets
-    (RGBA32F, R32F), each with the fragment output it receives (§17.4.1) and whether it blends
-    (glEnablei), and the depth buffer of the key's DEPTH_FORMAT (the other one a dummy)."""
+    """The draw's attachments, split by storage: 8-bit targets (RGBA8, RG8, R8, SRGB8_ALPHA8) and
+    float targets (RGBA32F, R32F), each with the fragment output it receives (§17.4.1) and whether
+    it blends (glEnablei), the 8-bit targets' sRGB flags (1: encode, §17.3.9), and the depth
+    buffer of the key's DEPTH_FORMAT (the other one a dummy)."""
     colors8: tuple
     outputs8: np.ndarray
     blend8: np.ndarray
+    srgb8: np.ndarray
     colorsf: tuple
     outputsf: np.ndarray
     blendf: np.ndarray
@@ -272,6 +281,31 @@ def write_unorm8_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, src
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
+def write_srgb8_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, keep_row):
+    """An SRGB8_ALPHA8 target with FRAMEBUFFER_SRGB enabled (§17.3.9): output o's R, G, B encoded
+    by fragment_ops.linear_to_srgb8, alpha by eq. 2.3. Blending (§17.3.8) is done in float32 on
+    linear values, as llvmpipe does: the source clamped to [0, 1] (a fixed-point buffer), the
+    destination decoded (R, G, B by formats.SRGB8_TO_LINEAR, alpha k * (1/255)), table 17.1, then
+    encoded as above."""
+    for j in range(n):
+        if keep_row[j] != KEPT:
+            continue
+        x, y = frag_x[j], frag_y[j]
+        if not blending:
+            for c in range(3):
+                target[y, x, c] = linear_to_srgb8(out_row[o, c, j])
+            target[y, x, 3] = float_to_unorm8(out_row[o, 3, j])
+            continue
+        s_a = clamp01(out_row[o, 3, j])
+        d_a = np.float32(target[y, x, 3]) * INV255
+        for c in range(3):
+            d_c = SRGB8_TO_LINEAR[target[y, x, c]]
+            target[y, x, c] = linear_to_srgb8(blend(ops.blend_equation, ops.blend_src, ops.blend_dst,
+                                                    clamp01(out_row[o, c, j]), s_a, d_c, d_a))
+        target[y, x, 3] = float_to_unorm8(blend(ops.blend_equation, ops.blend_src, ops.blend_dst, s_a, s_a, d_a, d_a))
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
 def write_float_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, keep_row):
     """A float target: the output unclamped, or §17.3.8 blending in float32."""
     nc = target.shape[2]
@@ -336,7 +370,7 @@ def shade_tiles(fs, counters, n_tiles, bins, tris, interp, uniforms, textures, n
     edges, bias, bbox = borrowed(tris.edges), borrowed(tris.bias), borrowed(tris.bbox)
     planes, front, uniforms = borrowed(tris.planes), borrowed(tris.front), borrowed(uniforms)
     colors8, colorsf = borrowed(targets.colors8), borrowed(targets.colorsf)
-    outputs8, blend_on8 = borrowed(targets.outputs8), borrowed(targets.blend8)
+    outputs8, blend_on8, srgb8 = borrowed(targets.outputs8), borrowed(targets.blend8), borrowed(targets.srgb8)
     outputsf, blendf = borrowed(targets.outputsf), borrowed(targets.blendf)
     depth24, depthf = borrowed(targets.depth24), borrowed(targets.depthf)
     interp, trace = borrowed(interp), borrowed(trace)
@@ -428,7 +462,10 @@ def shade_tiles(fs, counters, n_tiles, bins, tris, interp, uniforms, textures, n
                                   keep_row)
                 trace_batch(trace, t, n, frag_x, frag_y, z_row, out_row, keep_row)
                 for a in range(len(outputs8)):            # colour writes (§17.4.1 draw buffers)
-                    if outputs8[a] < n_outputs:
+                    if SRGB_WRITES and outputs8[a] < n_outputs and srgb8[a] != 0:
+                        write_srgb8_batch(colors8[a], outputs8[a], blend_on8[a] != 0, ops, n, frag_x, frag_y, out_row,
+                                          keep_row)
+                    elif outputs8[a] < n_outputs:
                         write_unorm8_batch(colors8[a], outputs8[a], blend_on8[a] != 0, ops, n, frag_x, frag_y,
                                            out_row, src8, keep_row)
                 for a in range(len(outputsf)):

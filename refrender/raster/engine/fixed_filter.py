@@ -6,8 +6,9 @@ eq. 8.9 and 8.10; the filter of Mesa's lp_bld_sample_aos.c).
 `offsets` are 4 (bilinear) or 8 (trilinear) texel offsets from `address`, in the order
 n = i + 2 j (+ 4 k): texel (i0, j0, k0), (i1, j0, k0), (i0, j1, k0), (i1, j1, k0), then the
 same at k1. `weights` are the 8-bit weights (w_s, w_t[, w_r]) in 0..255. `kind` is a zero of
-the storage's texel type: np.uint32 for RGBA8 (one word a texel, r in the low byte) or np.uint8
-for R8, read as (r, 0, 0, 255) (table 15.1's RED base format). Each channel c of the result is
+the storage's texel type: np.uint32 for RGBA8 (one word a texel, r in the low byte), np.uint16
+for RG8, read as (r, g, 0, 255), or np.uint8 for R8, read as (r, 0, 0, 255) (the RG and RED base
+formats, §8.21). Each channel c of the result is
 k * scale, with k the integer of the lerp tree
 
     lerp(a, b, w) = (a * (256 - w) + b * w + 128) >> 8      (= a + floor((w (b - a) + 128) / 256))
@@ -71,24 +72,23 @@ def filter_texels(typingctx, address, kind, offsets, weights, scale):
         return None
     if not isinstance(weights, types.UniTuple) or weights.count != {4: 2, 8: 3}[offsets.count]:
         return None
-    if kind not in (types.uint32, types.uint8):
+    if kind not in (types.uint32, types.uint16, types.uint8):
         return None
     n_texels = offsets.count
     sig = types.UniTuple(types.float32, 4)(address, kind, offsets, weights, scale)
 
     def codegen(context, builder, signature, args):
         address_v, _, offsets_v, weights_v, scale_v = args
-        if kind == types.uint32:
-            base = builder.inttoptr(address_v, I32.as_pointer())
-        else:
-            base = builder.inttoptr(address_v, I8.as_pointer())
+        item = {types.uint32: I32, types.uint16: I16, types.uint8: I8}[kind]
+        base = builder.inttoptr(address_v, item.as_pointer())
         words = ir.Constant(ir.VectorType(I32, n_texels), ir.Undefined)
         for n in range(n_texels):
             ptr = builder.gep(base, [builder.extract_value(offsets_v, n)], inbounds=True)
             if kind == types.uint32:
                 word = builder.load(ptr, align=4)
-            else:      # R8: (r, 0, 0, 255)
-                word = builder.or_(builder.zext(builder.load(ptr, align=1), I32), ir.Constant(I32, 0xFF000000))
+            else:      # RG8: (r, g, 0, 255); R8: (r, 0, 0, 255)
+                word = builder.or_(builder.zext(builder.load(ptr, align=item.width // 8), I32),
+                                   ir.Constant(I32, 0xFF000000))
             words = builder.insert_element(words, word, ir.Constant(I32, n))
         # <n x i32> -> <4n x i8> (r, g, b, a of each texel, little-endian) -> <4n x i16>
         v = builder.zext(builder.bitcast(words, ir.VectorType(I8, 4 * n_texels)), ir.VectorType(I16, 4 * n_texels))

@@ -1,12 +1,12 @@
-"""The 8.8 fixed-point LINEAR path: UNORM8 textures whose wraps are REPEAT or CLAMP_TO_EDGE
+"""The 8.8 fixed-point LINEAR path: UNORM8 textures (RGBA8, RG8, R8) whose wraps are REPEAT or CLAMP_TO_EDGE
 (llvmpipe's AoS path, lp_bld_sample_aos.c), bit-identical to llvmpipe. Coordinates by
 rules.fixed_coord, texels filtered by engine/fixed_filter.py's 16-bit vector lerps.
 Inlined into the shaders that call texture_*: a call would cost a third of a lookup."""
 
-import numpy as np
 from numba import njit
 
 from refrender.raster.engine.fixed_filter import filter_texels
+from refrender.raster.sampling.handle import fixed_word
 from refrender.raster.sampling.rules import fixed_coord
 
 
@@ -18,10 +18,9 @@ from refrender.raster.sampling.rules import fixed_coord
 
 @njit(cache=True, forceinline=True)
 def fixed_filter(h, offsets, weights):
-    """filter_texels on the handle's storage: RGBA8 read as one 32-bit word a texel, R8 as bytes."""
-    if h.channels == 1:
-        return filter_texels(h.address, np.uint8(0), offsets, weights, h.scale)
-    return filter_texels(h.address, np.uint32(0), offsets, weights, h.scale)
+    """filter_texels on the handle's storage: RGBA8 read as one 32-bit word a texel, RG8 as 16-bit
+    words, R8 as bytes (handle.fixed_word, by the format key)."""
+    return filter_texels(h.address, fixed_word(h.format), offsets, weights, h.scale)
 
 
 @njit(cache=True, forceinline=True)

@@ -1,10 +1,17 @@
-"""The float path of LINEAR and NEAREST (GL 4.3 §8.14.2 eq. 8.8-8.10): float formats, and UNORM8
-with CLAMP_TO_BORDER or MIRRORED_REPEAT, or NEAREST. Exact float32 weights, nested lerps
+"""The float path of LINEAR and NEAREST (GL 4.3 §8.14.2 eq. 8.8-8.10): float formats, sRGB8
+(decoded per texel, then filtered in float), and UNORM8 with CLAMP_TO_BORDER or MIRRORED_REPEAT,
+or NEAREST. Exact float32 weights, nested lerps
 a + alpha * (b - a) in s, then t, then r, unfused (docs/semantics.md, Textures and sampling).
 Not inlined into shaders: the fixed-point path is the common one."""
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
+
+from refrender.raster import formats
+from refrender.raster.engine.approx import fma32
+from refrender.raster.engine.format_key import key_of
+from refrender.raster.formats import SRGB8_TO_LINEAR
 
 from refrender.raster.constants import CLAMP_TO_BORDER
 from refrender.raster.sampling.handle import FILTER_LINEAR, view
@@ -14,14 +21,22 @@ F0 = np.float32(0.0)
 F1 = np.float32(1.0)
 
 
-@njit(cache=True, forceinline=True)
-def texel(storage, k, j, i, scale):
-    """Texel (i, j) of layer k as float32 RGBA (indices already in range), UNORM8 as c * (1/255).
+def texel(fmt, storage, k, j, i, scale):
+    """Texel (i, j) of layer k as float32 RGBA (indices already in range), converted by the format
+    whose key `fmt` is (the handle's format field: chosen at compile time, engine/format_key.py):
 
-    One-channel formats read as (r, 0, 0, 1) (table 15.1's RED base format).
+    - UNORM8 (RGBA8, RG8, R8): c * scale, scale = 1/255 (eq. 2.1 as llvmpipe computes it);
+      float formats (RGBA32F, R32F): c * 1, the stored value;
+    - the base format's missing components (the texture base-format conversion of §8.21 /
+      table 15.1): RED (r, 0, 0, 1), RG (r, g, 0, 1);
+    - SRGB8_ALPHA8: R, G, B through formats.SRGB8_TO_LINEAR (§8.24, llvmpipe's approximation),
+      alpha c * scale; decoded here, before any filtering (§8.24: conversion applies to each texel
+      before filtering; llvmpipe does the same).
     """
-    if storage.shape[3] == 1:
-        return np.float32(storage[k, j, i, 0]) * scale, F0, F0, F1
+    raise NotImplementedError("jitted code only")
+
+
+def _texel_rgba(fmt, storage, k, j, i, scale):
     return (
         np.float32(storage[k, j, i, 0]) * scale,
         np.float32(storage[k, j, i, 1]) * scale,
@@ -30,12 +45,37 @@ def texel(storage, k, j, i, scale):
     )
 
 
+def _texel_rg(fmt, storage, k, j, i, scale):
+    return np.float32(storage[k, j, i, 0]) * scale, np.float32(storage[k, j, i, 1]) * scale, F0, F1
+
+
+def _texel_red(fmt, storage, k, j, i, scale):
+    return np.float32(storage[k, j, i, 0]) * scale, F0, F0, F1
+
+
+def _texel_srgb(fmt, storage, k, j, i, scale):
+    return (
+        SRGB8_TO_LINEAR[storage[k, j, i, 0]],
+        SRGB8_TO_LINEAR[storage[k, j, i, 1]],
+        SRGB8_TO_LINEAR[storage[k, j, i, 2]],
+        np.float32(storage[k, j, i, 3]) * scale,
+    )
+
+
+@overload(texel, jit_options={"forceinline": True})
+def _texel_of_format(fmt, storage, k, j, i, scale):
+    f = formats.by_enum(key_of(fmt))
+    if f.kind == "srgb":
+        return _texel_srgb
+    return {1: _texel_red, 2: _texel_rg, 4: _texel_rgba}[f.channels]
+
+
 @njit(cache=True, forceinline=True)
-def texel_or_border(storage, k, j, i, scale, border):
+def texel_or_border(fmt, storage, k, j, i, scale, border):
     """texel, or the border colour where CLAMP_TO_BORDER gave index -1 or size (§8.14.2)."""
     if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
         return border
-    return texel(storage, k, j, i, scale)
+    return texel(fmt, storage, k, j, i, scale)
 
 
 @njit(cache=True, forceinline=True)
@@ -49,11 +89,36 @@ def lerp4(a, b, w):
     )
 
 
+def _fused_lerp4(fmt, a, b, w):
+    return (
+        fma32(w, b[0] - a[0], a[0]),
+        fma32(w, b[1] - a[1], a[1]),
+        fma32(w, b[2] - a[2], a[2]),
+        fma32(w, b[3] - a[3], a[3]),
+    )
+
+
+def filter_lerp4(fmt, a, b, w):
+    """The float path's lerp for the format whose key `fmt` is (compile time): lerp4, unfused, for
+    the float and UNORM8 formats (what refrender has always done: their bytes stay as they are);
+    fused, fma(w, b - a, a), for SRGB8_ALPHA8, llvmpipe's lp_build_lerp on an FMA CPU, since the
+    decoded sRGB values land near the 8-bit rounding boundaries where the two differ (measured:
+    unfused, 3 of 851 RGBA8 pixels one step off llvmpipe; fused, none)."""
+    raise NotImplementedError("jitted code only")
+
+
+@overload(filter_lerp4, jit_options={"forceinline": True})
+def _filter_lerp4_of_format(fmt, a, b, w):
+    if formats.by_enum(key_of(fmt)).kind == "srgb":
+        return _fused_lerp4
+    return lambda fmt, a, b, w: lerp4(a, b, w)
+
+
 @njit(cache=True)
 def sample_2d(h, k, s, t):
     """NEAREST or float-path LINEAR lookup in layer k (a 2D texture's only layer or one cube face).
     Not inlined: the fixed-point path, inlined into the shader, is the common one."""
-    storage, scale, border, wrap_s, wrap_t = view(h), h.scale, h.border, h.wrap_s, h.wrap_t
+    storage, fmt, scale, border, wrap_s, wrap_t = view(h), h.format, h.scale, h.border, h.wrap_s, h.wrap_t
     width = storage.shape[2]
     height = storage.shape[1]
     u = sanitize(s * np.float32(width))
@@ -61,7 +126,7 @@ def sample_2d(h, k, s, t):
     if h.filter != FILTER_LINEAR:
         i = wrap(floor_int(u), width, wrap_s)
         j = wrap(floor_int(v), height, wrap_t)
-        return texel_or_border(storage, k, j, i, scale, border)
+        return texel_or_border(fmt, storage, k, j, i, scale, border)
     x = u - F05
     y = v - F05
     ix = floor_int(x)
@@ -71,22 +136,22 @@ def sample_2d(h, k, s, t):
     i0, i1 = wrap_pair(ix, width, wrap_s)
     j0, j1 = wrap_pair(iy, height, wrap_t)
     if wrap_s == CLAMP_TO_BORDER or wrap_t == CLAMP_TO_BORDER:
-        t00 = texel_or_border(storage, k, j0, i0, scale, border)
-        t10 = texel_or_border(storage, k, j0, i1, scale, border)
-        t01 = texel_or_border(storage, k, j1, i0, scale, border)
-        t11 = texel_or_border(storage, k, j1, i1, scale, border)
+        t00 = texel_or_border(fmt, storage, k, j0, i0, scale, border)
+        t10 = texel_or_border(fmt, storage, k, j0, i1, scale, border)
+        t01 = texel_or_border(fmt, storage, k, j1, i0, scale, border)
+        t11 = texel_or_border(fmt, storage, k, j1, i1, scale, border)
     else:  # every index is inside the image: no checks on the common path
-        t00 = texel(storage, k, j0, i0, scale)
-        t10 = texel(storage, k, j0, i1, scale)
-        t01 = texel(storage, k, j1, i0, scale)
-        t11 = texel(storage, k, j1, i1, scale)
-    return lerp4(lerp4(t00, t10, alpha), lerp4(t01, t11, alpha), beta)
+        t00 = texel(fmt, storage, k, j0, i0, scale)
+        t10 = texel(fmt, storage, k, j0, i1, scale)
+        t01 = texel(fmt, storage, k, j1, i0, scale)
+        t11 = texel(fmt, storage, k, j1, i1, scale)
+    return filter_lerp4(fmt, filter_lerp4(fmt, t00, t10, alpha), filter_lerp4(fmt, t01, t11, alpha), beta)
 
 
 @njit(cache=True)
 def sample_3d(h, s, t, r):
     """NEAREST or float-path trilinear LINEAR lookup (eq. 8.10) in a 3D texture (not inlined)."""
-    storage, scale, border = view(h), h.scale, h.border
+    storage, fmt, scale, border = view(h), h.format, h.scale, h.border
     wrap_s, wrap_t, wrap_r = h.wrap_s, h.wrap_t, h.wrap_r
     width = storage.shape[2]
     height = storage.shape[1]
@@ -98,7 +163,7 @@ def sample_3d(h, s, t, r):
         i = wrap(floor_int(u), width, wrap_s)
         j = wrap(floor_int(v), height, wrap_t)
         k = wrap(floor_int(w), depth, wrap_r)
-        return texel_or_border(storage, k, j, i, scale, border)
+        return texel_or_border(fmt, storage, k, j, i, scale, border)
     x = u - F05
     y = v - F05
     z = w - F05
@@ -112,23 +177,23 @@ def sample_3d(h, s, t, r):
     j0, j1 = wrap_pair(iy, height, wrap_t)
     k0, k1 = wrap_pair(iz, depth, wrap_r)
     if wrap_s == CLAMP_TO_BORDER or wrap_t == CLAMP_TO_BORDER or wrap_r == CLAMP_TO_BORDER:
-        t000 = texel_or_border(storage, k0, j0, i0, scale, border)
-        t100 = texel_or_border(storage, k0, j0, i1, scale, border)
-        t010 = texel_or_border(storage, k0, j1, i0, scale, border)
-        t110 = texel_or_border(storage, k0, j1, i1, scale, border)
-        t001 = texel_or_border(storage, k1, j0, i0, scale, border)
-        t101 = texel_or_border(storage, k1, j0, i1, scale, border)
-        t011 = texel_or_border(storage, k1, j1, i0, scale, border)
-        t111 = texel_or_border(storage, k1, j1, i1, scale, border)
+        t000 = texel_or_border(fmt, storage, k0, j0, i0, scale, border)
+        t100 = texel_or_border(fmt, storage, k0, j0, i1, scale, border)
+        t010 = texel_or_border(fmt, storage, k0, j1, i0, scale, border)
+        t110 = texel_or_border(fmt, storage, k0, j1, i1, scale, border)
+        t001 = texel_or_border(fmt, storage, k1, j0, i0, scale, border)
+        t101 = texel_or_border(fmt, storage, k1, j0, i1, scale, border)
+        t011 = texel_or_border(fmt, storage, k1, j1, i0, scale, border)
+        t111 = texel_or_border(fmt, storage, k1, j1, i1, scale, border)
     else:
-        t000 = texel(storage, k0, j0, i0, scale)
-        t100 = texel(storage, k0, j0, i1, scale)
-        t010 = texel(storage, k0, j1, i0, scale)
-        t110 = texel(storage, k0, j1, i1, scale)
-        t001 = texel(storage, k1, j0, i0, scale)
-        t101 = texel(storage, k1, j0, i1, scale)
-        t011 = texel(storage, k1, j1, i0, scale)
-        t111 = texel(storage, k1, j1, i1, scale)
-    slice0 = lerp4(lerp4(t000, t100, alpha), lerp4(t010, t110, alpha), beta)
-    slice1 = lerp4(lerp4(t001, t101, alpha), lerp4(t011, t111, alpha), beta)
-    return lerp4(slice0, slice1, gamma)
+        t000 = texel(fmt, storage, k0, j0, i0, scale)
+        t100 = texel(fmt, storage, k0, j0, i1, scale)
+        t010 = texel(fmt, storage, k0, j1, i0, scale)
+        t110 = texel(fmt, storage, k0, j1, i1, scale)
+        t001 = texel(fmt, storage, k1, j0, i0, scale)
+        t101 = texel(fmt, storage, k1, j0, i1, scale)
+        t011 = texel(fmt, storage, k1, j1, i0, scale)
+        t111 = texel(fmt, storage, k1, j1, i1, scale)
+    slice0 = filter_lerp4(fmt, filter_lerp4(fmt, t000, t100, alpha), filter_lerp4(fmt, t010, t110, alpha), beta)
+    slice1 = filter_lerp4(fmt, filter_lerp4(fmt, t001, t101, alpha), filter_lerp4(fmt, t011, t111, alpha), beta)
+    return filter_lerp4(fmt, slice0, slice1, gamma)

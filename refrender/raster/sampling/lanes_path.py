@@ -12,7 +12,7 @@ Each returns four f32x8 (r, g, b, a). Every step is the scalar path's, per lane:
 - coordinates: rules.fixed_coord (clamp to +-2^30 with NaN -> -2^30 before the integer
   conversion, round to nearest even, -128, >> 8 and & 255, the wrap of the integer pair; for
   REPEAT on other sizes fract(s) first, 0 for |s| >= 2^30 and NaN);
-- texels read as 32-bit words (R8 as (r, 0, 0, 255)), widened to 16-bit lanes, lerped
+- texels read as 32-bit words (RG8 as (r, g, 0, 255), R8 as (r, 0, 0, 255)), widened to 16-bit lanes, lerped
   (a * (256 - w) + b * w + 128) >> 8 in s, then t, then r (every value below 2^16, exact),
   converted k * scale.
 nearest_cube is the G-buffer's lookup (NEAREST, CLAMP_TO_EDGE, RGBA8 or RGBA32F): the face and
@@ -34,7 +34,7 @@ from numba.extending import intrinsic
 
 from refrender.raster.constants import CLAMP_TO_EDGE, REPEAT
 from refrender.raster.engine.lanes import WIDTH, as_lanes, f32x8, lane, splat, with_lane
-from refrender.raster.sampling.handle import FILTER_INCOMPLETE, FILTER_NEAREST
+from refrender.raster.sampling.handle import FILTER_INCOMPLETE, FILTER_NEAREST, fixed_word, plain_rgba
 from refrender.raster.sampling.scalar import texture_2d_scalar, texture_3d_scalar, texture_cube_scalar
 
 F0 = np.float32(0.0)
@@ -140,9 +140,10 @@ def _gather(builder, address, item, elements):
 
 def _load(builder, address, kind, offsets):
     """The texels at `offsets` (<8 x i32>) as 16-bit channel lanes <32 x i16> (lane p channel c at
-    4p + c): one gather of 32-bit words (R8: of bytes, read as (r, 0, 0, 255))."""
-    words = _gather(builder, address, I32 if kind == types.uint32 else I8, offsets)
-    if kind != types.uint32:           # R8: (r, 0, 0, 255)
+    4p + c): one gather of 32-bit words (RG8: of 16-bit words, read as (r, g, 0, 255); R8: of bytes,
+    read as (r, 0, 0, 255))."""
+    words = _gather(builder, address, {types.uint32: I32, types.uint16: I16, types.uint8: I8}[kind], offsets)
+    if kind != types.uint32:           # RG8: (r, g, 0, 255); R8: (r, 0, 0, 255)
         words = builder.or_(builder.zext(words, VI), _vi(-16777216))     # 0xFF000000
     v16 = ir.VectorType(I16, 4 * WIDTH)
     return builder.zext(builder.bitcast(words, ir.VectorType(I8, 4 * WIDTH)), v16)
@@ -218,7 +219,7 @@ def _face(builder, x, y, z):
 @intrinsic
 def fixed_cube8(typingctx, address, kind, x, y, z, size, wrap_s, wrap_t, scale):
     """See the module docstring (cube maps: square faces of `size`)."""
-    if not all(v == f32x8 for v in (x, y, z)) or kind not in (types.uint32, types.uint8):
+    if not all(v == f32x8 for v in (x, y, z)) or kind not in (types.uint32, types.uint16, types.uint8):
         return None
     ret = types.UniTuple(f32x8, 4)
 
@@ -236,7 +237,7 @@ def fixed_grid8(typingctx, address, kind, coords, sizes, wraps, scale):
     """See the module docstring: coords (s, t) or (s, t, r) f32x8; sizes (width, height[, depth])."""
     if not (isinstance(coords, types.UniTuple) and coords.dtype == f32x8 and coords.count in (2, 3)):
         return None
-    if kind not in (types.uint32, types.uint8):
+    if kind not in (types.uint32, types.uint16, types.uint8):
         return None
     axes = coords.count
     ret = types.UniTuple(f32x8, 4)
@@ -302,9 +303,8 @@ def texture_2d_lanes(h, s, t):
     if h.filter == FILTER_INCOMPLETE:
         return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
     if h.fixed:
-        if h.channels == 1:
-            return fixed_grid8(h.address, np.uint8(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
-        return fixed_grid8(h.address, np.uint32(0), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t), h.scale)
+        return fixed_grid8(h.address, fixed_word(h.format), (s, t), (h.width, h.height), (h.wrap_s, h.wrap_t),
+                           h.scale)
     red = green = blue = alpha = as_lanes(F0)
     for k in range(WIDTH):       # the other paths, lane by lane
         c = texture_2d_scalar(h, lane(s, k), lane(t, k))
@@ -319,9 +319,7 @@ def texture_3d_lanes(h, s, t, r):
         return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
     if h.fixed:
         sizes, wraps = (h.width, h.height, h.layers), (h.wrap_s, h.wrap_t, h.wrap_r)
-        if h.channels == 1:
-            return fixed_grid8(h.address, np.uint8(0), (s, t, q), sizes, wraps, h.scale)
-        return fixed_grid8(h.address, np.uint32(0), (s, t, q), sizes, wraps, h.scale)
+        return fixed_grid8(h.address, fixed_word(h.format), (s, t, q), sizes, wraps, h.scale)
     red = green = blue = alpha = as_lanes(F0)
     for k in range(WIDTH):
         c = texture_3d_scalar(h, lane(s, k), lane(t, k), lane(q, k))
@@ -335,11 +333,9 @@ def texture_cube_lanes(h, x, y, z):
     if h.filter == FILTER_INCOMPLETE:
         return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
     if h.fixed:
-        if h.channels == 1:
-            return fixed_cube8(h.address, np.uint8(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
-        return fixed_cube8(h.address, np.uint32(0), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
+        return fixed_cube8(h.address, fixed_word(h.format), x, y, z, h.width, h.wrap_s, h.wrap_t, h.scale)
     if (h.filter == FILTER_NEAREST and h.wrap_s == CLAMP_TO_EDGE and h.wrap_t == CLAMP_TO_EDGE
-            and h.channels == 4):                    # the G-buffer's lookups
+            and plain_rgba(h.format)):               # the G-buffer's lookups (RGBA8, RGBA32F)
         return nearest_cube(h.address, h.kind, x, y, z, h.width, h.scale)
     red = green = blue = alpha = as_lanes(F0)
     for k in range(WIDTH):

@@ -52,16 +52,16 @@ def fetch(h, k, j, i):
     """texelFetch shared by 2D and 3D (§11.1.3.2).
 
     Incomplete: (0, 0, 0, 1) (§11.1.3.5). Out of range (undefined in GL 4.3): the format's
-    zero texel, (0, 0, 0, 0) for RGBA and (0, 0, 0, 1) for one-channel formats, as llvmpipe.
+    zero texel, (0, 0, 0, 0) for RGBA and (0, 0, 0, 1) for RED and RG formats, as llvmpipe.
     """
     if h.filter == FILTER_INCOMPLETE:
         return F0, F0, F0, F1
     storage = view(h)
     if i < 0 or j < 0 or k < 0 or i >= storage.shape[2] or j >= storage.shape[1] or k >= storage.shape[0]:
-        if storage.shape[3] == 1:
+        if storage.shape[3] < 4:
             return F0, F0, F0, F1
         return F0, F0, F0, F0
-    return texel(storage, k, j, i, h.scale)
+    return texel(h.format, storage, k, j, i, h.scale)
 
 
 @njit(cache=True)
