@@ -5,15 +5,19 @@ full-screen quad into an RGBA32F framebuffer whose fragment shader reads its coo
 an RGBA32F texture and writes texture(...) / texelFetch(...), tools/gltwin_textures.py) at
 seeded random coordinates. Every sample must be within one UNORM8 step (1/255); each case
 prints the share of samples that match bit for bit. Expected shares on Mesa 22.3 (measured):
-100% for UNORM8 NEAREST, UNORM8 LINEAR with REPEAT/CLAMP_TO_EDGE (llvmpipe's 8.8 fixed-point
-path, which refrender reproduces) and the cube-face selection; less on llvmpipe's float path
-(float formats, CLAMP_TO_BORDER, MIRRORED_REPEAT), whose lerps are fused multiply-adds.
+100% for UNORM8 (RGBA8, RG8, R8) NEAREST, UNORM8 LINEAR with REPEAT/CLAMP_TO_EDGE (llvmpipe's
+8.8 fixed-point path, which refrender reproduces) and the cube-face selection; less on
+llvmpipe's float path (float formats, CLAMP_TO_BORDER, MIRRORED_REPEAT), whose lerps are fused
+multiply-adds. SRGB8_ALPHA8 (decoded, then the float path with fused lerps as llvmpipe's): 100%
+but for LINEAR with MIRRORED_REPEAT or REPEAT on 13 x 7, where the float path's coordinates
+round differently (27-51%, worst 0.0004 UNORM8 steps).
 """
 
 import numpy as np
 import pytest
 
 from refrender import raster as gl
+from refrender.raster import formats
 from gltwin_textures import gl_fetch, gl_sample
 
 pytestmark = pytest.mark.llvmpipe
@@ -22,20 +26,20 @@ SEED = 2024
 N = 4096
 STEP = 1.0 / 255.0
 BORDER = (0.2, 0.4, 1.5, -0.5)
-FORMATS = {(np.uint8, 4): gl.RGBA8, (np.uint8, 1): gl.R8, (np.float32, 4): gl.RGBA32F, (np.float32, 1): gl.R32F}
-
-
 def storage_for(rng, fmt, shape):
-    channels = 1 if fmt in ("R8", "R32F") else 4
-    if fmt in ("RGBA8", "R8"):
-        return rng.integers(0, 256, shape + (channels,), dtype=np.uint8)
-    return rng.random(shape + (channels,)).astype(np.float32)
+    f = formats.BY_ENUM[getattr(gl, fmt)]
+    if f.dtype == np.uint8:
+        return rng.integers(0, 256, shape + (f.channels,), dtype=np.uint8)
+    return rng.random(shape + (f.channels,)).astype(np.float32)
 
 
-def ours(target, storage, params, coords, fetch=False):
+def ours(target, storage, params, coords, fetch=False, internal_format=None):
+    """internal_format None: the first format of the storage's layout (the twin's choice too)."""
     layers, height, width, channels = storage.shape
+    if internal_format is None:
+        internal_format = formats.layout_default(storage.dtype, channels, formats.TEXTURE_FORMATS).gl_enum
     tex = gl.Texture(target, width, height, depth=layers if target == gl.TEXTURE_3D else 1,
-                     internal_format=FORMATS[(storage.dtype.type, channels)], data=storage)
+                     internal_format=internal_format, data=storage)
     tex.set_parameters(**params)
     return gl.fetch(tex, coords) if fetch else gl.sample(tex, coords)
 
@@ -49,7 +53,7 @@ def check(name, mine, theirs):
 
 
 CASES_2D = [(fmt, filt, wrap, size)
-            for fmt in ("RGBA8", "RGBA32F", "R8", "R32F")
+            for fmt in ("RGBA8", "RGBA32F", "R8", "R32F", "RG8", "SRGB8_ALPHA8")
             for filt in (gl.NEAREST, gl.LINEAR)
             for wrap in (gl.REPEAT, gl.CLAMP_TO_EDGE, gl.CLAMP_TO_BORDER, gl.MIRRORED_REPEAT)
             for size in ((16, 8), (13, 7))]
@@ -61,10 +65,14 @@ def test_2d_samples_match_llvmpipe(twin, fmt, filt, wrap, size):
     storage = storage_for(rng, fmt, (1, size[1], size[0]))
     params = dict(min_filter=filt, mag_filter=filt, wrap_s=wrap, wrap_t=wrap, border_color=BORDER)
     coords = rng.uniform(-1.5, 2.5, (N, 2)).astype(np.float32)
-    exact = check(f"2D {fmt} filter {filt:#x} wrap {wrap:#x} {size}", ours(gl.TEXTURE_2D, storage, params, coords),
-                  gl_sample(twin, gl.TEXTURE_2D, storage, params, coords))
-    if fmt in ("RGBA8", "R8") and (filt == gl.NEAREST or wrap in (gl.REPEAT, gl.CLAMP_TO_EDGE)):
+    internal_format = getattr(gl, fmt)
+    exact = check(f"2D {fmt} filter {filt:#x} wrap {wrap:#x} {size}",
+                  ours(gl.TEXTURE_2D, storage, params, coords, internal_format=internal_format),
+                  gl_sample(twin, gl.TEXTURE_2D, storage, params, coords, internal_format=internal_format))
+    if fmt in ("RGBA8", "R8", "RG8") and (filt == gl.NEAREST or wrap in (gl.REPEAT, gl.CLAMP_TO_EDGE)):
         assert exact == 1.0  # the fixed-point path and NEAREST reproduce llvmpipe bit for bit
+    if fmt == "SRGB8_ALPHA8" and (filt == gl.NEAREST or wrap in (gl.CLAMP_TO_EDGE, gl.CLAMP_TO_BORDER)):
+        assert exact == 1.0  # the decode table, and the fused lerps where the coordinates agree
 
 
 @pytest.mark.parametrize("fmt", ["RGBA8", "RGBA32F"])
