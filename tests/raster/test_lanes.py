@@ -10,6 +10,7 @@ from numba import njit
 
 from refrender import raster as gl
 from refrender.errors import UserError
+from refrender.raster import formats
 from refrender.raster.engine import lanes as L
 from refrender.raster.engine.masks import all_, any_, floor, lane_true, not_, select, sqrt
 from shaders_for_tests import fs_lanes_mix, fs_masked_branch, fs_value_branch, program
@@ -161,15 +162,16 @@ TEXTURES = [(gl.TEXTURE_2D, (1, 5, 8)), (gl.TEXTURE_2D, (1, 8, 4)), (gl.TEXTURE_
             (gl.TEXTURE_3D, (4, 8, 2)), (gl.TEXTURE_CUBE_MAP, (6, 8, 8)), (gl.TEXTURE_CUBE_MAP, (6, 5, 5))]
 
 
-@pytest.mark.parametrize("fmt", ["RGBA8", "R8", "RGBA32F"])
+@pytest.mark.parametrize("fmt", ["RGBA8", "R8", "RG8", "SRGB8_ALPHA8", "RGBA32F"])
 @pytest.mark.parametrize("target, shape", TEXTURES)
 def test_lookups_are_the_scalar_lookups_per_lane(target, shape, fmt):
-    """Fixed-point lanes lookups (RGBA8 / R8 LINEAR with REPEAT or CLAMP_TO_EDGE, power-of-two
-    sizes or not) and the lane-by-lane fallback (NEAREST, float formats, CLAMP_TO_BORDER,
-    MIRRORED_REPEAT, the incomplete texture), at random, special and zero coordinates."""
+    """Fixed-point lanes lookups (RGBA8 / RG8 / R8 LINEAR with REPEAT or CLAMP_TO_EDGE,
+    power-of-two sizes or not) and the lane-by-lane fallback (NEAREST, float formats,
+    SRGB8_ALPHA8, CLAMP_TO_BORDER, MIRRORED_REPEAT, the incomplete texture), at random, special
+    and zero coordinates."""
     rng = np.random.default_rng(62)
-    internal, channels, dtype = {"RGBA8": (gl.RGBA8, 4, np.uint8), "R8": (gl.R8, 1, np.uint8),
-                                 "RGBA32F": (gl.RGBA32F, 4, np.float32)}[fmt]
+    f = formats.BY_ENUM[getattr(gl, fmt)]
+    internal, channels, dtype = f.gl_enum, f.channels, f.dtype
     dim = 2 if target == gl.TEXTURE_2D else 3
     n = 256
     for filt in (gl.LINEAR, gl.NEAREST, gl.LINEAR_MIPMAP_LINEAR):
