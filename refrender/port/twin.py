@@ -55,6 +55,8 @@ GL_COLOR_ATTACHMENT0 = 0x8CE0
 GL_DEPTH_ATTACHMENT = 0x8D00
 GL_DEPTH_COMPONENT = 0x1902
 GL_FLOAT = 0x1406
+GL_RGBA = 0x1908
+GL_UNSIGNED_BYTE = 0x1401
 GL_FRAMEBUFFER_COMPLETE = 0x8CD5
 GL_TEXTURE_CUBE_MAP_POSITIVE_X = 0x8515
 GL_TEXTURE_MIN_FILTER = 0x2801
@@ -102,6 +104,8 @@ class _GL:
         "glGenTextures": (ctypes.c_int, ctypes.POINTER(ctypes.c_uint)),
         "glDeleteTextures": (ctypes.c_int, ctypes.POINTER(ctypes.c_uint)),
         "glTexImage2D": (ctypes.c_uint, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int,
+                         ctypes.c_int, ctypes.c_uint, ctypes.c_uint, ctypes.c_void_p),
+        "glTexImage3D": (ctypes.c_uint, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_int,
                          ctypes.c_int, ctypes.c_uint, ctypes.c_uint, ctypes.c_void_p),
     }
 
@@ -159,8 +163,16 @@ class TwinTexture:
         self.twin = twin
         if target == C.TEXTURE_2D:
             self.tex = ctx.texture((width, height), comps, storage[0].tobytes(), dtype=dtype, **extra)
-        elif target == C.TEXTURE_3D:
-            self.tex = ctx.texture3d((width, height, layers), comps, storage.tobytes(), dtype=dtype, **extra)
+        elif target == C.TEXTURE_3D:     # moderngl's texture3d takes no internal_format: set it by hand
+            self.tex = ctx.texture3d((width, height, layers), comps, storage.tobytes(), dtype=dtype)
+            if extra:
+                if fmt.dtype != np.uint8 or fmt.channels != 4:
+                    raise ValueError(f"gltwin: 3D textures of {fmt.name} are not supported")
+                raw = twin.raw
+                raw.glBindTexture(C.TEXTURE_3D, self.tex.glo)
+                raw.glTexImage3D(C.TEXTURE_3D, 0, extra["internal_format"], width, height, layers, 0,
+                                 GL_RGBA, GL_UNSIGNED_BYTE, storage.ctypes.data)
+                raw.glBindTexture(C.TEXTURE_3D, 0)
         elif target == C.TEXTURE_CUBE_MAP:
             if layers != 6 or width != height:
                 raise ValueError("gltwin: a cube map needs 6 square faces")

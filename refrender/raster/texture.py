@@ -130,7 +130,7 @@ class Texture:
     def _border(self):
         """The border colour as sampled: clamped to [0, 1] for the 8-bit formats (§8.14.2), as the
         base format's components (RED (r, 0, 0, 1), RG (r, g, 0, 1), §8.21). sRGB8: used as given
-        (linear), not decoded (not cross-checked against llvmpipe)."""
+        (linear), not decoded, as llvmpipe does (the 3D CLAMP_TO_BORDER cross-check)."""
         border = np.array(self.border_color, dtype=np.float32)
         if self._unorm:
             border = np.minimum(np.maximum(border, np.float32(0.0)), np.float32(1.0))

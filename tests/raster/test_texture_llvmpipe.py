@@ -9,8 +9,9 @@ prints the share of samples that match bit for bit. Expected shares on Mesa 22.3
 8.8 fixed-point path, which refrender reproduces) and the cube-face selection; less on
 llvmpipe's float path (float formats, CLAMP_TO_BORDER, MIRRORED_REPEAT), whose lerps are fused
 multiply-adds. SRGB8_ALPHA8 (decoded, then the float path with fused lerps as llvmpipe's): 100%
-but for LINEAR with MIRRORED_REPEAT or REPEAT on 13 x 7, where the float path's coordinates
-round differently (27-51%, worst 0.0004 UNORM8 steps).
+(its border colour not decoded, as llvmpipe) but for LINEAR with MIRRORED_REPEAT or REPEAT on
+a size that is not a power of two, where the float path's coordinates round differently
+(27-62%, worst 0.0004 UNORM8 steps).
 """
 
 import numpy as np
@@ -75,7 +76,7 @@ def test_2d_samples_match_llvmpipe(twin, fmt, filt, wrap, size):
         assert exact == 1.0  # the decode table, and the fused lerps where the coordinates agree
 
 
-@pytest.mark.parametrize("fmt", ["RGBA8", "RGBA32F"])
+@pytest.mark.parametrize("fmt", ["RGBA8", "RGBA32F", "RG8", "SRGB8_ALPHA8"])
 @pytest.mark.parametrize("wrap", [gl.REPEAT, gl.CLAMP_TO_EDGE, gl.CLAMP_TO_BORDER])
 def test_3d_trilinear_matches_llvmpipe(twin, fmt, wrap):
     rng = np.random.default_rng([SEED, 100, wrap])
@@ -83,11 +84,15 @@ def test_3d_trilinear_matches_llvmpipe(twin, fmt, wrap):
     params = dict(min_filter=gl.LINEAR, mag_filter=gl.LINEAR, wrap_s=wrap, wrap_t=wrap, wrap_r=wrap,
                   border_color=BORDER)
     coords = rng.uniform(-1.5, 2.5, (N, 3)).astype(np.float32)
-    check(f"3D {fmt} LINEAR wrap {wrap:#x}", ours(gl.TEXTURE_3D, storage, params, coords),
-          gl_sample(twin, gl.TEXTURE_3D, storage, params, coords))
+    internal_format = getattr(gl, fmt)
+    exact = check(f"3D {fmt} LINEAR wrap {wrap:#x}",
+                  ours(gl.TEXTURE_3D, storage, params, coords, internal_format=internal_format),
+                  gl_sample(twin, gl.TEXTURE_3D, storage, params, coords, internal_format=internal_format))
+    if (fmt == "RG8" and wrap != gl.CLAMP_TO_BORDER) or (fmt == "SRGB8_ALPHA8" and wrap != gl.REPEAT):
+        assert exact == 1.0  # the 8.8 path; the sRGB decode with fused lerps (width 12: REPEAT's float wrap differs)
 
 
-@pytest.mark.parametrize("fmt", ["RGBA8", "RGBA32F"])
+@pytest.mark.parametrize("fmt", ["RGBA8", "RGBA32F", "RG8", "SRGB8_ALPHA8"])
 @pytest.mark.parametrize("filt", [gl.NEAREST, gl.LINEAR])
 def test_cube_matches_llvmpipe(twin, fmt, filt):
     """Random directions, plus directions near face edges and corners."""
@@ -96,8 +101,12 @@ def test_cube_matches_llvmpipe(twin, fmt, filt):
     params = dict(min_filter=filt, mag_filter=filt, wrap_s=gl.CLAMP_TO_EDGE, wrap_t=gl.CLAMP_TO_EDGE)
     edges = np.sign(rng.normal(size=(N // 4, 3))) * (1 - rng.uniform(0, 1e-3, (N // 4, 3)))
     directions = np.concatenate([rng.normal(size=(N, 3)), edges]).astype(np.float32)
-    check(f"cube {fmt} filter {filt:#x}", ours(gl.TEXTURE_CUBE_MAP, storage, params, directions),
-          gl_sample(twin, gl.TEXTURE_CUBE_MAP, storage, params, directions))
+    internal_format = getattr(gl, fmt)
+    exact = check(f"cube {fmt} filter {filt:#x}", ours(gl.TEXTURE_CUBE_MAP, storage, params, directions,
+                                                       internal_format=internal_format),
+                  gl_sample(twin, gl.TEXTURE_CUBE_MAP, storage, params, directions, internal_format=internal_format))
+    if fmt in ("RG8", "SRGB8_ALPHA8"):
+        assert exact == 1.0
 
 
 def test_cube_ties_match_llvmpipe(twin):
