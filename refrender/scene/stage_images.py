@@ -14,6 +14,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from refrender.errors import UserError
+from refrender.raster import formats
 from refrender.scene.history.lookup import FACE_NAMES
 from refrender.scene.frame.events import event_at
 from refrender.scene.frame.passes import ANIMATED_OBJECTS, GBUFFER_ATTACHMENTS
@@ -147,14 +148,16 @@ def window_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tup
     return scene.render(frame, yaw, pitch, size), "the frame: the final pass with every animated object blended on top"
 
 
-# The stored formats of texels() by view kind: (GL internal format, numpy little-endian dtype, channels)
-TEXEL_FORMATS = {"gbuffer.color": ("RGBA8", "<u1", 4), "gbuffer.normal": ("RGBA8", "<u1", 4),
-                 "gbuffer.position": ("RGBA32F", "<f4", 4), "gbuffer.depth": ("DEPTH_COMPONENT24", "<u4", 1),
-                 "window": ("RGBA8", "<u1", 4)}
+# The stored format of texels() by view kind (a row of refrender/raster/formats.py)
+VIEW_FORMATS = {"gbuffer.color": formats.RGBA8, "gbuffer.normal": formats.RGBA8,
+                "gbuffer.position": formats.RGBA32F, "gbuffer.depth": formats.DEPTH_COMPONENT24,
+                "window": formats.RGBA8}
 
 
 def texel_format(view: str) -> tuple[str, str, int]:
-    return TEXEL_FORMATS[view if view.startswith("gbuffer.") else "window"]
+    """(GL internal format, numpy little-endian dtype string, channels) of texels(view)."""
+    fmt = VIEW_FORMATS[view if view.startswith("gbuffer.") else "window"]
+    return fmt.name, "<" + np.dtype(fmt.dtype).str[1:], fmt.channels
 
 
 def texels(scene, view: str, face=None, event=None, frame=0, yaw=0.0, pitch=0.0, size=None) -> np.ndarray:
