@@ -5,7 +5,8 @@
     fma32(a, b, c)   a * b + c rounded once (llvm.fma.f32; llvmpipe's lp_build_mad is
                      llvm.fmuladd, which is this FMA on CPUs that have one)
     FAST_RSQRT       True where llvmpipe uses RSQRTPS (x86 with SSE): fragment_ops.linear_to_srgb8
-                     then follows llvmpipe's rsqrt form, else its sqrt form
+                     then follows llvmpipe's rsqrt form, else its sqrt form (llvmpipe's
+                     PowerPC build uses an rsqrt estimate too, vrsqrtefp: not emulated)
 
 RSQRTPS's result is not specified bit for bit by Intel or AMD: its table differs between CPU
 makers (not between SSE and AVX forms on one CPU). refrender calls the same instruction, so on
