@@ -14,6 +14,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from refrender.errors import UserError
+from refrender.raster import formats
 from refrender.scene.frame.events import event_at
 from refrender.scene.frame.passes import GBUFFER_ATTACHMENTS
 from refrender.scene.output import CROSS_CELLS, cube_cross
@@ -130,13 +131,14 @@ def window_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tup
     return scene.render(frame, yaw, pitch, size, s.terms, objects=s.objects), s.text
 
 
-# The stored formats of texels() by stage format: (GL internal format, numpy little-endian dtype, channels)
-TEXEL_FORMATS = {"unorm8": ("RGBA8", "<u1", 4), "float32": ("RGBA32F", "<f4", 4),
-                 "depth24": ("DEPTH_COMPONENT24", "<u4", 1)}
+# The stored format of texels() by the stage's format (a row of refrender/raster/formats.py)
+STAGE_FORMATS = {"unorm8": formats.RGBA8, "float32": formats.RGBA32F, "depth24": formats.DEPTH_COMPONENT24}
 
 
 def texel_format(view: str) -> tuple[str, str, int]:
-    return TEXEL_FORMATS[stage(view, "view").fmt]
+    """(GL internal format, numpy little-endian dtype string, channels) of texels(view)."""
+    fmt = STAGE_FORMATS[stage(view, "view").fmt]
+    return fmt.name, "<" + np.dtype(fmt.dtype).str[1:], fmt.channels
 
 
 def texels(scene, view: str, face=None, event=None, frame=0, yaw=0.0, pitch=0.0, size=None) -> np.ndarray:
