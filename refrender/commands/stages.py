@@ -42,14 +42,16 @@ def run(args) -> int:
     folder = OutputFolder(args.output, owns=NAME.fullmatch, what="stage book files", marker=MARKER)
     frame = frame_from_args(args, cfg)
     check_scene(cfg)
+    from refrender.scene.frame.driver import Shot
     from refrender.scene.frame.passes import draws
 
     with Progress(4 + 6 * len(draws("static")), "stages", enabled=False if args.quiet else None) as bar:
         scene = Scene(cfg)
         simulate_to(scene, frame, args.quiet)
         bar.advance(note="assets")
-        pages = stage_pages(scene, frame, args.yaw, args.pitch, cfg.winSize, lambda note: bar.advance(note=note))
-        info = {"frame": frame, "yaw": args.yaw, "pitch": args.pitch, "size": cfg.winSize}
+        shot = Shot(frame, args.yaw, args.pitch, cfg.winSize)
+        pages = stage_pages(scene, shot, lambda note: bar.advance(note=note))
+        info = shot._asdict()
         with folder as tmp:
             write_stage_book(tmp, pages, info, scene.events(frame))
     print(shown_path(Path(args.output) / "index.html"))

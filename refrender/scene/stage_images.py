@@ -15,6 +15,7 @@ from PIL import Image, ImageDraw, ImageFont
 
 from refrender.errors import UserError
 from refrender.raster import formats
+from refrender.scene.frame.driver import Shot
 from refrender.scene.frame.events import event_at
 from refrender.scene.frame.passes import GBUFFER_ATTACHMENTS
 from refrender.scene.output import CROSS_CELLS, cube_cross
@@ -114,21 +115,21 @@ def gbuffer_view(arrays: dict, name: str, pending=(), depth_lo_hi=None,
     return labelled_cross(faces, pending, cell_min), how
 
 
-def render_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tuple[np.ndarray, str]:
+def render_view(scene, view: str, shot: Shot = Shot()) -> tuple[np.ndarray, str]:
     """(image (h, w, 3) uint8, how it is shown) of one view (module doc); the G-buffer comes
     from the scene's cache, so a new camera angle re-runs only the final and animated passes.
     Window images are RGB: a window shows no alpha (blending leaves it below 255 in places)."""
     s = stage(view, "view")
     if s.kind == "gbuffer":
-        return gbuffer_view(scene.gbuffer(size).arrays(), s.attachment)
-    image, how = window_view(scene, view, frame, yaw, pitch, size)
+        return gbuffer_view(scene.gbuffer(shot.size).arrays(), s.attachment)
+    image, how = window_view(scene, view, shot)
     return image[..., :3], how
 
 
-def window_view(scene, view: str, frame=0, yaw=0.0, pitch=0.0, size=None) -> tuple[np.ndarray, str]:
+def window_view(scene, view: str, shot: Shot = Shot()) -> tuple[np.ndarray, str]:
     """(RGBA8 image, row 0 = top, the stage's text) of a window stage (not gbuffer/*)."""
     s = BY_NAME[view]
-    return scene.render(frame, yaw, pitch, size, s.terms, objects=s.objects), s.text
+    return scene.render(*shot, s.terms, objects=s.objects), s.text
 
 
 # The stored format of texels() by the stage's format (a row of refrender/raster/formats.py)
@@ -141,7 +142,7 @@ def texel_format(view: str) -> tuple[str, str, int]:
     return fmt.name, "<" + np.dtype(fmt.dtype).str[1:], fmt.channels
 
 
-def texels(scene, view: str, face=None, event=None, frame=0, yaw=0.0, pitch=0.0, size=None) -> np.ndarray:
+def texels(scene, view: str, face=None, event=None, shot: Shot = Shot()) -> np.ndarray:
     """The stored values of a view, unconverted: for gbuffer/* one face (N, N, C) (row 0 = t 0)
     of the G-buffer (after `event` where it is a static one, else the complete G-buffer), as
     stored (RGBA8 bytes, RGBA32F floats, DEPTH24 integers as uint32); for a window view the
@@ -149,34 +150,34 @@ def texels(scene, view: str, face=None, event=None, frame=0, yaw=0.0, pitch=0.0,
     texel_format(view)'s, little-endian, so .tobytes() is the documented byte layout."""
     s = stage(view, "view")
     _, dtype, channels = texel_format(view)
-    static = event is not None and event_at(scene.events(frame), event)["pass"] == "static"
+    static = event is not None and event_at(scene.events(shot.frame), event)["pass"] == "static"
     if s.kind == "gbuffer":
         if face is None or not 0 <= face < 6:
             raise UserError(f"view {view}: give a face, 0 to 5 ({', '.join(FACE_LABELS)})")
-        arrays = scene.after_event(event, frame, yaw, pitch, size) if static else scene.gbuffer(size).arrays()
+        arrays = scene.after_event(event, *shot) if static else scene.gbuffer(shot.size).arrays()
         a = arrays[s.attachment][face]
     else:
         if face is not None:
             raise UserError(f"face {face}: the window ({view}) has no faces; give a face with a gbuffer/* view")
         if event is None:
-            a = window_view(scene, view, frame, yaw, pitch, size)[0]
+            a = window_view(scene, view, shot)[0]
         elif static or view != "frame":
             raise UserError(f"event {event} with view {view}: the targets after an event are the G-buffer's "
                             "(gbuffer/* views) for a static event, the window (view=frame) for the others")
         else:
-            a = scene.after_event(event, frame, yaw, pitch, size)["frame"]
+            a = scene.after_event(event, *shot)["frame"]
     return np.ascontiguousarray(a.reshape(a.shape[:2] + (channels,)), dtype=dtype)
 
 
-def event_view(scene, event: int, attachment: str = "color", frame=0, yaw=0.0, pitch=0.0, size=None):
+def event_view(scene, event: int, attachment: str = "color", shot: Shot = Shot()):
     """(image, how) of the targets after event `event`: a static event shows the G-buffer
     attachment (a labelled cross; depth with the complete G-buffer's range, so that the
     images of successive events compare), a later one the window."""
     if attachment not in ATTACHMENTS:
         raise UserError(f"attachment {attachment!r}: expected one of {', '.join(ATTACHMENTS)}")
-    out = scene.after_event(event, frame, yaw, pitch, size)
+    out = scene.after_event(event, *shot)
     if "frame" in out:
         return out["frame"][..., :3], "the window after this event"
-    face = FACE_LABELS.index(scene.events(frame)[event]["face"])
-    whole = scene.gbuffer(size).arrays()      # one depth range for every event: the whole G-buffer's
+    face = FACE_LABELS.index(scene.events(shot.frame)[event]["face"])
+    whole = scene.gbuffer(shot.size).arrays()      # one depth range for every event: the whole G-buffer's
     return gbuffer_view(out, attachment, range(face + 1, 6), depth_range(whole["depth"], whole["position"]))

@@ -2,7 +2,7 @@
 pipeline runs, and an index.html that walks through them (docs/explain.md, "The stage book").
 Static files only: the page opens from disk.
 
-    pages = stage_pages(scene, frame, yaw, pitch, size, progress)   # [(section, [Figure])]
+    pages = stage_pages(scene, Shot(frame, yaw, pitch, size), progress)   # [(section, [Figure])]
     write_stage_book(folder, pages, info)
 """
 
@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from refrender.htmlpage import esc, figure, img as img_tag, page
+from refrender.scene.frame.driver import Shot
 from refrender.scene.output import save_png
 from refrender.scene.stage_images import event_view, gbuffer_view, render_view
 from refrender.scene.stages import of_kind
@@ -36,10 +37,10 @@ def face_slug(face: str) -> str:
     return {"+": "p", "-": "n"}[face[0]] + face[1].lower()
 
 
-def stage_pages(scene, frame, yaw, pitch, size, advance=lambda note: None) -> list[tuple[str, str, list]]:
+def stage_pages(scene, shot: Shot, advance=lambda note: None) -> list[tuple[str, str, list]]:
     """(section title, section text, figures) in pipeline order."""
-    events = scene.events(frame)
-    arrays = scene.gbuffer(size).arrays()
+    events = scene.events(shot.frame)
+    arrays = scene.gbuffer(shot.size).arrays()
     static = []
     for a in (stage.attachment for stage in of_kind("gbuffer")):
         img, how = gbuffer_view(arrays, a)
@@ -50,7 +51,7 @@ def stage_pages(scene, frame, yaw, pitch, size, advance=lambda note: None) -> li
         if e["pass"] != "static" or e["kind"] != "draw":
             continue
         for a in ("color", "depth"):
-            img, how = event_view(scene, e["event"], a, frame, yaw, pitch, size)
+            img, how = event_view(scene, e["event"], a, shot)
             by_draw.append(Figure(f"02-event-{e['event']:02d}-{e['object']}-{face_slug(e['face'])}-{a}.png",
                                   f"event {e['event']}: {e['object']} on face {e['face']}, {a}",
                                   f"{e['call']}; {how}", img))
@@ -58,21 +59,21 @@ def stage_pages(scene, frame, yaw, pitch, size, advance=lambda note: None) -> li
     terms = []
     for stage in of_kind("final"):
         name = stage.item
-        img, how = render_view(scene, stage.name, frame, yaw, pitch, size)
+        img, how = render_view(scene, stage.name, shot)
         terms.append(Figure(f"03-term-{name}.png", f"final pass: {name}", how, img))
     advance("final pass")
     objects = []
     for stage in of_kind("animated"):
         name = stage.item
-        img, how = render_view(scene, stage.name, frame, yaw, pitch, size)
+        img, how = render_view(scene, stage.name, shot)
         objects.append(Figure(f"04-object-{name}.png", name, how, img))
     for e in events:
         if e["pass"] == "animated":
-            img, how = event_view(scene, e["event"], "color", frame, yaw, pitch, size)
+            img, how = event_view(scene, e["event"], "color", shot)
             objects.append(Figure(f"05-event-{e['event']:02d}-{e['object']}.png",
                                   f"event {e['event']}: after {e['object']}", f"{e['call']}; {how}", img))
     advance("animated pass")
-    img, how = render_view(scene, "frame", frame, yaw, pitch, size)
+    img, how = render_view(scene, "frame", shot)
     return [("1. Static pass: the cube-map G-buffer",
              "Sea, sand and rocks are rendered once into the six faces of a cube map around the viewer "
              "(depth test LEQUAL). Each attachment is shown as an unfolded cube, faces labelled with their GL names.",

@@ -299,12 +299,13 @@ class App:
 
     def api_image(self, view, attachment, frame, yaw, pitch, size, event, format) -> tuple[int, str, bytes]:
         """The view as a PNG, or (format=rgba, a window view: _check) its size x size RGBA8 bytes."""
+        from refrender.scene.frame.driver import Shot
         from refrender.scene.stage_images import event_view, render_view
 
         if event is None:
-            image, how = render_view(self.scene, view, frame, yaw, pitch, size)
+            image, how = render_view(self.scene, view, Shot(frame, yaw, pitch, size))
         else:
-            image, how = event_view(self.scene, event, attachment, frame, yaw, pitch, size)
+            image, how = event_view(self.scene, event, attachment, Shot(frame, yaw, pitch, size))
         if format == "rgba":
             return 200, "application/octet-stream", rgba(image)
         return 200, "image/png", png(image)
@@ -319,9 +320,11 @@ class App:
     def api_texels(self, view, face, event, frame, yaw, pitch, size) -> tuple[int, str, bytes]:
         """The stored values of a view (stage_images.texels), little-endian, row after row:
         at most size * size * 16 bytes (RGBA32F), so within --max-size's square."""
+        from refrender.scene.frame.driver import Shot
         from refrender.scene.stage_images import texels
 
-        return 200, "application/octet-stream", texels(self.scene, view, face, event, frame, yaw, pitch, size).tobytes()
+        shot = Shot(frame, yaw, pitch, size)
+        return 200, "application/octet-stream", texels(self.scene, view, face, event, shot).tobytes()
 
     def api_events(self, frame) -> tuple[int, str, bytes]:
         return _json(self.scene.events(frame))

@@ -28,6 +28,7 @@ its own G-buffer), since textures live on the device.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -35,14 +36,14 @@ from refrender.scene.frame import passes
 from refrender.scene.shaders import final as SF
 
 
-@dataclass(frozen=True)
-class Shot:
+class Shot(NamedTuple):
     """What one image of the frame is of: the frame number, the camera (degrees) and the
-    window's size in pixels."""
+    window's size in pixels (None: the config's winSize, where a Scene resolves it). A
+    frozen value; ``scene.render(*shot)`` takes its fields in order."""
     frame: int = 0
     yaw: float = 0.0
     pitch: float = 0.0
-    size: int = 0
+    size: int | None = None
 
 
 @dataclass(frozen=True)
