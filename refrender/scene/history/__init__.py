@@ -46,7 +46,7 @@ def pixel_history(scene, x, y, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict:
     fb, final_records = passes.final_pass(scene, gbuffer, frame, yaw, pitch, size, trace=(x, y))
     handles = {"gColor": gbuffer.handle("color"), "gNormal": gbuffer.handle("normal"),
                "gPosition": gbuffer.handle("position"), "caustics": scene.textures["caustics"].handle()}
-    final = final_step(u, handles, [np.float32(c) for c in direction["result"]], final_records[0][1])
+    final = final_step(u, handles, direction["frag_coord"], final_records[0][1])
     start = [int(float_to_unorm8(np.float32(c))) for c in final["output"]]
     traced = passes.animated_pass(scene, fb, gbuffer, frame, yaw, pitch, trace=(x, y))
     animated, color = animated_step(scene, traced, frame, yaw, pitch, gbuffer, start)

@@ -17,14 +17,24 @@ up in that direction and shaded:
 
 The `terms` uniform switches the terms on and off, so each can be looked at (and tested)
 alone.
+
+The whole body is one function, ``final_terms``: it returns every named intermediate (the
+direction, the G-buffer reads, N.L, ambient, diffuse, the caustics' k, the fog factor, the
+colour after each term) as a ``FinalTerms`` record. The shader ``final_fragment`` keeps only
+its colour (final_terms is inlined, so LLVM drops the rest and the machine code is the
+shader's); the pixel history (refrender/scene/history/final.py) calls the same compiled
+function for one fragment and prints its fields, with the rules of ``RULES`` below: what it
+shows is the shader's own arithmetic, not a re-computation.
 """
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 from refrender import raster as gl
 from refrender.raster.interface import Var
 from refrender.raster.sampling import texture_3d, texture_cube
-from refrender.scene.shaders.common import fog
+from refrender.scene.shaders.common import fog_factor, fog_mix
 from refrender.scene.shaders.glsl import (F0, F05, F1, F2, any_, dot3, glsl_function, glsl_inline, length3, mix,
                                          normalize3, not_, select, smoothstep, vec3_at)
 
@@ -68,6 +78,48 @@ TERMS = (("albedo", 0, "the G-buffer's albedo, unlit"),
          ("fog", LIGHT | FOG, "lit, fogged toward seaColor with distance"),
          ("all", ALL_TERMS, "every term: the final pass's output"))
 TERM_SETS = {name: bits for name, bits, _ in TERMS}
+# The rule of each step the pixel history shows (refrender/scene/history/final.py), in the
+# order the shader takes them: the G-buffer read, then on the open sea "sea" and "surface"
+# (or "surface_unseen"), on an object "albedo", "ambient", "diffuse", "caustics", "fog".
+# "ambient" and "diffuse" are the two halves of the stage "lit"; "sea" is no stage.
+RULES = {
+    "gbuffer": "docs/scene.md, Final pass; the G-buffer is read with texture(samplerCube, dir) "
+               "(NEAREST, so the texel above)",
+    "sea": "p.w == 0: no object in this direction, c = seaColor",
+    "surface_unseen": "dir.y > surfaceLimit is false: the surface is not seen",
+    "surface": "dist = waterLevel / dir.y; q = dir.xz * dist; shimmer = texture(caustics, (q.x * surfaceStretch "
+               "+ T, q.y * surfaceStretch, T * 0.5)).a; c = mix(c, surfaceColor, shimmer * smoothstep(surfaceLimit, "
+               "1, dir.y))",
+    "albedo": "c = albedo (gColor.rgb)",
+    "ambient": "c = albedo * ambient (eq. 17)",
+    "diffuse": "N = normalize(encoded * 2 - 1); where N.L > 0: c += albedo * lightColor * N.L (eq. 18-20, "
+               "no specular)",
+    "caustics": "where N.L > 0: c += albedo * lightColor * k, k = causticStrength * (texture(caustics, "
+                "P*stretch + (T,0,0)).a |N.x| + (0,T,0) .a |N.y| + (0,0,T) .a |N.z|)",
+    "fog": "f = clamp(length(P) / fogDistance, 0, 1); c = mix(c, seaColor, f)",
+}
+
+# What final_terms returns: every named value of the shader, for one fragment or eight lanes.
+# Vectors are tuples; a part the fragment skips (the surface on an object, the caustics where
+# N.L <= 0, a term switched off) leaves its values 0 (and its masks false), the colours
+# after it equal to the colour before.
+FinalTerms = namedtuple("FinalTerms", (
+    "dir",                      # the view direction (ComputeVector)
+    "sea_color",                # the seaColor uniform
+    "albedo", "encoded", "position",  # texture(gColor | gNormal | gPosition, dir), RGBA
+    "is_sea",                   # position.w == 0: no object in this direction
+    # the open sea: the water surface
+    "surface",                  # is_sea and dir.y > surfaceLimit (and the SURFACE term on)
+    "surface_dist", "surface_q", "shimmer", "surface_fade", "surface_k", "surface_color",
+    "after_surface",            # c on the sea: seaColor, mixed toward surfaceColor by surface_k
+    # an object
+    "normal", "light_dir", "light_color", "ndl", "lit",   # N, L, lightColor, N.L, N.L > 0
+    "ambient", "diffuse",       # albedo * ambient, albedo * lightColor * N.L (before `lit` picks it)
+    "after_light",              # c after the LIGHT term (albedo where it is off)
+    "caustic_sample", "caustic_k", "caustic_contribution", "after_caustics",
+    "distance", "fog_factor", "after_fog",  # length(P), clamp(distance / fogDistance, 0, 1)
+    "color",                    # fragColor.rgb
+))
 
 
 @glsl_inline
@@ -101,52 +153,87 @@ def final_vertex(attribs, vertex_id, instance_id, uniforms, textures, out):
     out[0], out[1], out[2], out[3] = attribs[vertex_id, 0], attribs[vertex_id, 1], F0, F1
 
 
-@glsl_function
-def final_fragment(frag_coord, inputs, front_facing, u, textures, out):
-    """One fragment, or eight in lanes: every choice on a value is a select (the sea or an
-    object, N.L > 0, the surface's limit), and a whole part is skipped when no lane needs it
-    (any_), so one fragment computes exactly the branch it takes."""
+@glsl_inline
+def final_terms(u, g_color, g_normal, g_position, caustics, fx, fy):
+    """The final pass at window point (fx, fy) (gl_FragCoord.xy), every named intermediate
+    as a FinalTerms. One fragment, or eight in lanes: every choice on a value is a select (the
+    sea or an object, N.L > 0, the surface's limit), and a whole part is skipped when no lane
+    needs it (any_), so one fragment computes exactly the branch it takes."""
     terms = int(u[U_TERMS])
-    dx, dy, dz = compute_vector(u, frag_coord[0], frag_coord[1])
+    dx, dy, dz = compute_vector(u, fx, fy)
     sea_r, sea_g, sea_b = vec3_at(u, U_SEA)
-    cr, cg, cb, ca = texture_cube(textures[T_COLOR], dx, dy, dz)
-    nr, ng, nb, na = texture_cube(textures[T_NORMAL], dx, dy, dz)
-    px, py, pz, pw = texture_cube(textures[T_POSITION], dx, dy, dz)
+    cr, cg, cb, ca = texture_cube(g_color, dx, dy, dz)
+    nr, ng, nb, na = texture_cube(g_normal, dx, dy, dz)
+    px, py, pz, pw = texture_cube(g_position, dx, dy, dz)
     is_sea = pw == F0
+    # The value of a part this fragment skips: 0 (false), shaped as one fragment or eight lanes.
+    zero, no = select(is_sea, F0, F0), is_sea & not_(is_sea)
     # No object: the open sea, and above it the water surface.
     r, g, b = select(is_sea, sea_r, F0), select(is_sea, sea_g, F0), select(is_sea, sea_b, F0)
     surface = is_sea & (dy > u[U_SURFACE_LIMIT])
+    sr, sg, sb = vec3_at(u, U_SURFACE_COLOR)
+    dist = qx = qz = shimmer = fade = ks = zero
     if terms & SURFACE and any_(surface):
         dist = u[U_WATER] / dy
         qx, qz = dx * dist, dz * dist
         st, t = u[U_SURFACE_STRETCH], u[U_TIME]
-        c = texture_3d(textures[T_CAUSTICS], qx * st + t, qz * st, t * F05)[3]
-        k = c * smoothstep(u[U_SURFACE_LIMIT], F1, dy)
-        sr, sg, sb = vec3_at(u, U_SURFACE_COLOR)
-        r, g, b = select(surface, mix(r, sr, k), r), select(surface, mix(g, sg, k), g), select(surface, mix(b, sb, k), b)
+        shimmer = texture_3d(caustics, qx * st + t, qz * st, t * F05)[3]
+        fade = smoothstep(u[U_SURFACE_LIMIT], F1, dy)
+        ks = shimmer * fade
+        r, g, b = select(surface, mix(r, sr, ks), r), select(surface, mix(g, sg, ks), g), select(surface, mix(b, sb, ks), b)
+    else:
+        surface = no
+    after_surface = (r, g, b)
+    kr, kg, kb = vec3_at(u, U_LIGHT_COLOR)
+    lx, ly, lz = vec3_at(u, U_LIGHT_DIR)
+    n = (zero, zero, zero)
+    ndl, lit = zero, no
+    ambient = diffuse = light = caustic = fogged = contribution = (zero, zero, zero)
+    sample = k = distance = f = zero
     if any_(not_(is_sea)):
         n = normalize3((nr * F2 - F1, ng * F2 - F1, nb * F2 - F1))
-        kr, kg, kb = vec3_at(u, U_LIGHT_COLOR)
-        ndl = dot3(n, vec3_at(u, U_LIGHT_DIR))
+        ndl = dot3(n, (lx, ly, lz))
         lit = ndl > F0
         if terms & LIGHT:
             # Phong without the specular term (eq. 17-20): ambient + diffuse where N.L > 0.
             amb = u[U_AMBIENT]
-            or_, og, ob = cr * amb, cg * amb, cb * amb
-            or_ = select(lit, or_ + cr * kr * ndl, or_)
-            og = select(lit, og + cg * kg * ndl, og)
-            ob = select(lit, ob + cb * kb * ndl, ob)
+            ambient = (cr * amb, cg * amb, cb * amb)
+            diffuse = (cr * kr * ndl, cg * kg * ndl, cb * kb * ndl)
+            or_ = select(lit, ambient[0] + diffuse[0], ambient[0])
+            og = select(lit, ambient[1] + diffuse[1], ambient[1])
+            ob = select(lit, ambient[2] + diffuse[2], ambient[2])
         else:
             or_, og, ob = cr, cg, cb
+        light = (or_, og, ob)
         if terms & CAUSTICS and any_(lit):
             # Caustics are focused sunlight: light the albedo reflects, on faces that see the sun.
-            k = caustics_triplanar(textures[T_CAUSTICS], px, py, pz, n[0], n[1], n[2],
-                                   u[U_STRETCH], u[U_TIME]) * u[U_CAUSTICS]
-            or_ = select(lit, or_ + cr * kr * k, or_)
-            og = select(lit, og + cg * kg * k, og)
-            ob = select(lit, ob + cb * kb * k, ob)
+            sample = caustics_triplanar(caustics, px, py, pz, n[0], n[1], n[2], u[U_STRETCH], u[U_TIME])
+            k = sample * u[U_CAUSTICS]
+            contribution = (cr * kr * k, cg * kg * k, cb * kb * k)
+            or_ = select(lit, or_ + contribution[0], or_)
+            og = select(lit, og + contribution[1], og)
+            ob = select(lit, ob + contribution[2], ob)
+        caustic = (or_, og, ob)
         if terms & FOG:
-            or_, og, ob = fog(or_, og, ob, length3((px, py, pz)), u[U_FOG], sea_r, sea_g, sea_b)
+            distance = length3((px, py, pz))
+            f = fog_factor(distance, u[U_FOG])
+            or_, og, ob = fog_mix(or_, og, ob, f, sea_r, sea_g, sea_b)
+        fogged = (or_, og, ob)
         r, g, b = select(is_sea, r, or_), select(is_sea, g, og), select(is_sea, b, ob)
-    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, F1
+    return FinalTerms(dir=(dx, dy, dz), sea_color=(sea_r, sea_g, sea_b), albedo=(cr, cg, cb, ca),
+                      encoded=(nr, ng, nb, na), position=(px, py, pz, pw), is_sea=is_sea,
+                      surface=surface, surface_dist=dist, surface_q=(qx, qz), shimmer=shimmer, surface_fade=fade,
+                      surface_k=ks, surface_color=(sr, sg, sb), after_surface=after_surface,
+                      normal=n, light_dir=(lx, ly, lz), light_color=(kr, kg, kb), ndl=ndl, lit=lit,
+                      ambient=ambient, diffuse=diffuse, after_light=light, caustic_sample=sample, caustic_k=k,
+                      caustic_contribution=contribution, after_caustics=caustic, distance=distance,
+                      fog_factor=f, after_fog=fogged, color=(r, g, b))
+
+
+@glsl_function
+def final_fragment(frag_coord, inputs, front_facing, u, textures, out):
+    """fragColor = vec4(c, 1), c from final_terms (its other values are dropped here)."""
+    c = final_terms(u, textures[T_COLOR], textures[T_NORMAL], textures[T_POSITION], textures[T_CAUSTICS],
+                    frag_coord[0], frag_coord[1]).color
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = c[0], c[1], c[2], F1
     return True
