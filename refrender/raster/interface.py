@@ -114,6 +114,13 @@ class Interface:
         table = self._geometry_out if self.geometry_out else self._vertex_out
         return table[name]
 
+    def fragment_inputs(self, values) -> dict:
+        """The fragment shader's inputs (one fragment's floats, in `varying` order) by name:
+        {name: tuple of its floats} (a float is a 1-tuple)."""
+        last = self.geometry_out if self.geometry_out else self.vertex_out
+        table = self._geometry_out if self.geometry_out else self._vertex_out
+        return {v.name: tuple(values[table[v.name]:table[v.name] + v.floats * v.count]) for v in last}
+
     def vertex_output(self, name: str) -> int:
         """Offset of vertex output ``name`` after gl_Position (the GS reads it at 4 + this)."""
         return self._vertex_out[name]

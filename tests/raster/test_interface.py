@@ -26,6 +26,13 @@ def test_offsets_follow_declaration_order_tightly():
     assert (IFACE.unit("a"), IFACE.unit("b")) == (0, 1)
 
 
+def test_fragment_inputs_by_name():
+    # the fragment shader reads the geometry shader's outputs when there is one, else the vertex shader's
+    assert IFACE.fragment_inputs([1.0, 2.0, 3.0, 4.0, 5.0]) == {"gUV": (1.0, 2.0), "gC": (3.0, 4.0, 5.0)}
+    no_gs = gl.Interface(vertex_out=[Var("vP", "vec3"), Var("vT", "float")])
+    assert no_gs.fragment_inputs((7.0, 8.0, 9.0, 10.0)) == {"vP": (7.0, 8.0, 9.0), "vT": (10.0,)}
+
+
 def test_pack_uniforms_column_major_and_checked():
     m = np.arange(16, dtype=np.float64).reshape(4, 4)          # m[row, column]
     u = IFACE.pack_uniforms({"m": m, "size": (48, 80), "terms": 9, "tail": np.ones((2, 3))})
