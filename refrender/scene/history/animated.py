@@ -2,8 +2,10 @@
 reached it, why it was discarded or how it was blended (GL 4.3 §17.3.8).
 
 Each fragment's shader inputs are the ones the rasterizer interpolated (raster's trace
-gives them); the shader's steps are re-run on them with its own compiled helpers
-(texture_2d, occluded, fog, mat4_vec4), as in history/final.py.
+gives them), read by name through the program's Interface; nothing is re-computed: the
+fragment bodies are compiled functions returning their named intermediates
+(refrender.scene.shaders.animated: textured_fogged_terms, ray_terms), which the shaders
+call for their colour and this module calls for one fragment, as history/final.py does.
 """
 
 from __future__ import annotations
@@ -12,12 +14,10 @@ import numpy as np
 
 from refrender import raster as gl
 from refrender.raster.fragment_ops import blend_factor8, blend_unorm8, float_to_unorm8
-from refrender.raster.sampling import texture_2d, texture_cube
 from refrender.scene.frame import passes
 from refrender.scene.history.static import triangle_vertices
 from refrender.scene.shaders import animated as SA
-from refrender.scene.shaders.common import fog
-from refrender.scene.shaders.glsl import F0, F1, clamp, dot3, length3, mat4_vec4
+from refrender.scene.shaders.glsl import F0
 
 f32 = np.float32
 
@@ -26,42 +26,38 @@ def _floats(values) -> list[float]:
     return [float(f32(v)) for v in values]
 
 
-def occlusion(gpos, x, y, z) -> dict:
-    """occluded(X) = p.w > 0 && dot(p.xyz, p.xyz) < dot(X, X), p = texture(gPosition, X)."""
-    p = tuple(f32(v) for v in texture_cube(gpos, x, y, z))
-    return {"gbuffer_position": _floats(p), "static_distance2": float(f32(dot3(p[:3], p[:3]))),
-            "object_distance2": float(f32(dot3((x, y, z), (x, y, z)))), "occluded": bool(SA.occluded(gpos, x, y, z))}
+def occlusion(occ) -> dict:
+    """occluded(X) = p.w > 0 && dot(p.xyz, p.xyz) < dot(X, X), p = texture(gPosition, X): an
+    SA.Occlusion as JSON."""
+    return {"gbuffer_position": _floats(occ.position), "static_distance2": float(occ.static_distance2),
+            "object_distance2": float(occ.object_distance2), "occluded": bool(occ.occluded)}
 
 
-def shade(obj: str, inputs, u, tex, gpos) -> dict:
-    """One animated fragment's shader steps; inputs = (z_w, 1/w, varyings...)."""
-    v = [f32(a) for a in inputs[2:]]
+def shade(obj: str, interface: gl.Interface, inputs, u, tex, gpos) -> dict:
+    """One animated fragment's shader steps; inputs = (z_w, 1/w, varyings...), the varyings
+    named by the program's interface."""
+    v = interface.fragment_inputs([f32(a) for a in inputs[2:]])
     if obj == "rays":
-        s, t, vis, ex, ey, ez = v
-        r, g, b, a0 = (f32(c) for c in texture_2d(tex, s, t))
-        a = a0 * vis
-        step = {"uv": _floats((s, t)), "texel": _floats((r, g, b, a0)), "visibility": float(vis), "alpha": float(a)}
-        if a == F0:
+        (s, t), (vis,), (ex, ey, ez) = v["gUV"], v["gVisibility"], v["gEye"]
+        k = SA.ray_terms(u, tex, gpos, s, t, vis, ex, ey, ez)
+        step = {"uv": _floats((s, t)), "texel": _floats(k.texel), "visibility": float(vis), "alpha": float(k.alpha)}
+        if k.alpha == F0:
             return {**step, "kept": False, "reason": "alpha = texel.a * visibility is 0 (discard)"}
-        x, y, z, _ = (f32(c) for c in mat4_vec4(u, SA.U_MV, ex, ey, ez, F0))
-        occ = occlusion(gpos, x, y, z)
-        step.update(world_direction=_floats((x, y, z)), occlusion=occ, color=_floats((r, g, b, a)))
-        return {**step, "kept": not occ["occluded"], "reason": _behind(occ)}
+        occ = occlusion(k.occlusion)
+        step.update(world_direction=_floats(k.world_direction), occlusion=occ, color=_floats(k.color))
+        return {**step, "kept": bool(k.kept), "reason": _behind(occ)}
     if obj == "seaweed":
-        x, y, z, s, t = v
+        (x, y, z), (s, t) = v["vPosition"], v["vUV"]
     else:                               # bubbles: gUV, then the flat centre
-        s, t, x, y, z = v
-    r, g, b, a = (f32(c) for c in texture_2d(tex, s, t))
-    step = {"uv": _floats((s, t)), "position": _floats((x, y, z)), "texel": _floats((r, g, b, a))}
-    if a == F0:
+        (s, t), (x, y, z) = v["gUV"], v["gCentre"]
+    k = SA.textured_fogged_terms(u, tex, gpos, s, t, x, y, z)
+    step = {"uv": _floats((s, t)), "position": _floats((x, y, z)), "texel": _floats(k.texel)}
+    if k.texel[3] == F0:
         return {**step, "kept": False, "reason": "the texel is transparent (alpha 0): discard"}
-    occ = occlusion(gpos, x, y, z)
-    distance = f32(length3((x, y, z)))
-    factor = f32(clamp(distance / u[SA.U_FOG], F0, F1))
-    fogged = tuple(f32(c) for c in fog(r, g, b, distance, u[SA.U_FOG], u[SA.U_SEA], u[SA.U_SEA + 1], u[SA.U_SEA + 2]))
-    step.update(occlusion=occ, fog={"distance": float(distance), "fogDistance": float(u[SA.U_FOG]),
-                                    "factor": float(factor)}, color=_floats((*fogged, a)))
-    return {**step, "kept": not occ["occluded"], "reason": _behind(occ)}
+    occ = occlusion(k.occlusion)
+    step.update(occlusion=occ, fog={"distance": float(k.distance), "fogDistance": float(u[SA.U_FOG]),
+                                    "factor": float(k.fog_factor)}, color=_floats(k.color))
+    return {**step, "kept": bool(k.kept), "reason": _behind(occ)}
 
 
 def _behind(occ: dict) -> str | None:
@@ -112,13 +108,14 @@ def animated_step(scene, traced, frame: int, yaw: float, pitch: float, gbuffer, 
     for obj, rows in traced:
         draw = by_object[obj]
         values = passes.animated_uniform_values(scene, frame_state, yaw, pitch, passes.fog_distance(cfg, obj))
-        u = passes.SCENE_PROGRAMS[draw.program].interface.pack_uniforms(values)
+        interface = passes.SCENE_PROGRAMS[draw.program].interface
+        u = interface.pack_uniforms(values)
         tex = scene.textures[draw.textures[0]].handle()
         fragments = []
         for row in rows:
             frag = {"primitive": row["primitive"], "instance": row["instance"],
                     "source": describe_primitive(scene, obj, row, frame_state), "result": row["result"],
-                    "shader": shade(obj, row["inputs"], u, tex, gpos)}
+                    "shader": shade(obj, interface, row["inputs"], u, tex, gpos)}
             frag["agrees"] = frag["shader"]["kept"] == (row["result"] == "written") and (
                 not frag["shader"]["kept"] or frag["shader"]["color"] == list(row["color"]))
             if row["result"] == "written":

@@ -8,17 +8,25 @@ direction from the viewer, the position of the nearest static surface; a fragmen
 world position X is hidden when that surface is nearer than X (``occluded``). Since the
 viewer sits at the cube map's centre this is exact up to the G-buffer's resolution, and
 needs no depth buffer in the camera's view.
+
+Each fragment body is one function returning its named intermediates (``textured_fogged_terms``
+for seaweed and bubbles, ``ray_terms`` for the rays, ``occlusion_terms`` inside both): the
+fragment shader keeps its colour and discard (inlined, so LLVM drops the rest), and the pixel
+history (refrender/scene/history/animated.py) calls the same compiled functions for one
+fragment and prints their fields.
 """
 
 from __future__ import annotations
+
+from collections import namedtuple
 
 from refrender import raster as gl
 from refrender.raster import constants as C
 from refrender.raster.interface import Var
 from refrender.raster.sampling import texture_2d, texture_cube
-from refrender.scene.shaders.common import fog
+from refrender.scene.shaders.common import fog_factor, fog_mix
 from refrender.scene.shaders.glsl import (F0, F05, F1, any_, dot3, glsl_function, glsl_inline, length3, mat4_vec4,
-                                         normalize4, not_)
+                                         normalize4, not_, select)
 
 UNIFORMS = (
     Var("vp", "mat4", comment="projection * view"),
@@ -57,25 +65,97 @@ U_SEA, U_FOG, U_SWAY, U_LIGHT, U_GENERATORS = U["seaColor"], U["fogDistance"], U
 T_OBJECT, T_POSITION = SEAWEED.unit("objectTex"), SEAWEED.unit("gPosition")
 
 
+# The fragment inputs by name (the varyings' offsets).
+V_SEAWEED_POSITION, V_SEAWEED_UV = SEAWEED.varying("vPosition"), SEAWEED.varying("vUV")
+V_BUBBLE_UV, V_BUBBLE_CENTRE = BUBBLE.varying("gUV"), BUBBLE.varying("gCentre")
+V_RAY_UV, V_RAY_VISIBILITY, V_RAY_EYE = RAY.varying("gUV"), RAY.varying("gVisibility"), RAY.varying("gEye")
+
+# The named intermediates of the fragment bodies. A part a fragment skips (the G-buffer read
+# of a transparent fragment, a ray's direction) leaves its values 0 and its masks false.
+Occlusion = namedtuple("Occlusion", (
+    "position",                 # p = texture(gPosition, X), RGBA
+    "static_distance2",         # dot(p.xyz, p.xyz)
+    "object_distance2",         # dot(X, X)
+    "occluded",                 # p.w > 0 && dot(p.xyz, p.xyz) < dot(X, X)
+))
+TexturedTerms = namedtuple("TexturedTerms", (
+    "texel",                    # texture(objectTex, st), RGBA
+    "occlusion",                # an Occlusion (read only where the texel's alpha is not 0)
+    "distance", "fog_factor",   # length(X), clamp(distance / fogDistance, 0, 1)
+    "color",                    # fragColor: the texel's rgb fogged, its alpha
+    "kept",                     # alpha != 0 and not occluded (false: discard)
+))
+RayTerms = namedtuple("RayTerms", (
+    "texel",                    # texture(objectTex, gUV), RGBA
+    "alpha",                    # texel.a * gVisibility
+    "world_direction",          # (mv * vec4(gEye, 0)).xyz (computed where alpha is not 0)
+    "occlusion",                # an Occlusion of world_direction
+    "color",                    # fragColor
+    "kept",                     # alpha != 0 and not occluded (false: discard)
+))
+
+
+@glsl_inline
+def occlusion_terms(gpos, x, y, z):
+    """occluded(X) and its parts, an Occlusion."""
+    px, py, pz, pw = texture_cube(gpos, x, y, z)
+    d_static, d_object = dot3((px, py, pz), (px, py, pz)), dot3((x, y, z), (x, y, z))
+    return Occlusion((px, py, pz, pw), d_static, d_object, (pw > F0) & (d_static < d_object))
+
+
 @glsl_inline
 def occluded(gpos, x, y, z):
     """True where the static scene in direction (x, y, z) is nearer than the point (x, y, z):
     p.w > 0 && dot(p.xyz, p.xyz) < dot(X, X)."""
-    px, py, pz, pw = texture_cube(gpos, x, y, z)
-    return (pw > F0) & (dot3((px, py, pz), (px, py, pz)) < dot3((x, y, z), (x, y, z)))
+    return occlusion_terms(gpos, x, y, z).occluded
+
+
+@glsl_inline
+def _no_occlusion(zero, no):
+    """The Occlusion of a fragment that skips the G-buffer read: 0, not occluded."""
+    return Occlusion((zero, zero, zero, zero), zero, zero, no)
+
+
+@glsl_inline
+def textured_fogged_terms(u, tex, gpos, s, t, x, y, z):
+    """fragColor = texture(objectTex, st) fogged by the distance of X = (x, y, z); kept unless
+    the texel's alpha is 0 or X is behind the static scene (animated.glsl): a TexturedTerms."""
+    r, g, b, a = texture_2d(tex, s, t)
+    kept = a != F0
+    occ = _no_occlusion(select(kept, F0, F0), kept & not_(kept))
+    if any_(kept):            # the G-buffer is read only where some fragment is not transparent
+        occ = occlusion_terms(gpos, x, y, z)
+        kept = kept & not_(occ.occluded)
+    distance = length3((x, y, z))
+    f = fog_factor(distance, u[U_FOG])
+    fr, fg, fb = fog_mix(r, g, b, f, u[U_SEA], u[U_SEA + 1], u[U_SEA + 2])
+    return TexturedTerms((r, g, b, a), occ, distance, f, (fr, fg, fb, a), kept)
 
 
 @glsl_inline
 def _textured_fogged(u, textures, s, t, x, y, z, out):
-    """fragColor = texture(objectTex, st) fogged by the distance of X = (x, y, z); discard
-    where the texel's alpha is 0 or X is behind the static scene (animated.glsl)."""
-    r, g, b, a = texture_2d(textures[T_OBJECT], s, t)
+    """textured_fogged_terms' colour into out; returns false to discard."""
+    k = textured_fogged_terms(u, textures[T_OBJECT], textures[T_POSITION], s, t, x, y, z)
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = k.color
+    return k.kept
+
+
+@glsl_inline
+def ray_terms(u, tex, gpos, s, t, visibility, ex, ey, ez):
+    """alpha = texture(objectTex, gUV).a * gVisibility; kept unless alpha is 0 or the ray's
+    point (its eye-space corner turned to world space) is behind the static scene: a RayTerms."""
+    r, g, b, a0 = texture_2d(tex, s, t)
+    a = a0 * visibility
     kept = a != F0
-    if any_(kept):            # the G-buffer is read only where some fragment is not transparent
-        kept = kept & not_(occluded(textures[T_POSITION], x, y, z))
-    r, g, b = fog(r, g, b, length3((x, y, z)), u[U_FOG], u[U_SEA], u[U_SEA + 1], u[U_SEA + 2])
-    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, a
-    return kept               # false: discard
+    zero = select(kept, F0, F0)
+    x = y = z = zero
+    occ = _no_occlusion(zero, kept & not_(kept))
+    if any_(kept):
+        # eye -> world direction with the camera's orientation (a rotation: lengths are kept)
+        x, y, z, w = mat4_vec4(u, U_MV, ex, ey, ez, F0)
+        occ = occlusion_terms(gpos, x, y, z)
+        kept = kept & not_(occ.occluded)
+    return RayTerms((r, g, b, a0), a, (x, y, z), occ, (r, g, b, a), kept)
 
 
 # --- seaweed: crossed quads whose top vertices sway --------------------------------------
@@ -94,7 +174,8 @@ def seaweed_vertex(attribs, vertex_id, instance_id, u, textures, out):
 @glsl_function
 def seaweed_fragment(frag_coord, inputs, front_facing, u, textures, out):
     """inputs: vPosition (3), vUV (2)."""
-    return _textured_fogged(u, textures, inputs[3], inputs[4], inputs[0], inputs[1], inputs[2], out)
+    p, uv = V_SEAWEED_POSITION, V_SEAWEED_UV
+    return _textured_fogged(u, textures, inputs[uv], inputs[uv + 1], inputs[p], inputs[p + 1], inputs[p + 2], out)
 
 
 # --- bubbles: points, instanced per generator, expanded into billboards -------------------
@@ -133,7 +214,8 @@ def bubble_geometry(inp, u, textures, out, ends):
 @glsl_function
 def bubble_fragment(frag_coord, inputs, front_facing, u, textures, out):
     """inputs: gUV (2), gCentre (3, flat): the discard test and the fog use the bubble's centre."""
-    return _textured_fogged(u, textures, inputs[0], inputs[1], inputs[2], inputs[3], inputs[4], out)
+    uv, c = V_BUBBLE_UV, V_BUBBLE_CENTRE
+    return _textured_fogged(u, textures, inputs[uv], inputs[uv + 1], inputs[c], inputs[c + 1], inputs[c + 2], out)
 
 
 # --- sun rays: points on the surface, expanded into quads pointing away from the sun ------
@@ -174,12 +256,8 @@ def ray_geometry(inp, u, textures, out, ends):
 @glsl_function
 def ray_fragment(frag_coord, inputs, front_facing, u, textures, out):
     """alpha = texture(objectTex, gUV).a * gVisibility; discard where 0 or behind the static scene."""
-    r, g, b, a = texture_2d(textures[T_OBJECT], inputs[0], inputs[1])
-    a = a * inputs[2]
-    kept = a != F0
-    if any_(kept):
-        # eye -> world direction with the camera's orientation (a rotation: lengths are kept)
-        x, y, z, w = mat4_vec4(u, U_MV, inputs[3], inputs[4], inputs[5], F0)
-        kept = kept & not_(occluded(textures[T_POSITION], x, y, z))
-    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, b, a
-    return kept
+    uv, e = V_RAY_UV, V_RAY_EYE
+    k = ray_terms(u, textures[T_OBJECT], textures[T_POSITION], inputs[uv], inputs[uv + 1], inputs[V_RAY_VISIBILITY],
+                  inputs[e], inputs[e + 1], inputs[e + 2])
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = k.color
+    return k.kept
