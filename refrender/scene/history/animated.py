@@ -38,8 +38,8 @@ def shade(obj: str, interface: gl.Interface, inputs, u, tex, gpos) -> dict:
     named by the program's interface."""
     v = interface.fragment_inputs([f32(a) for a in inputs[2:]])
     if obj == "rays":
-        (s, t), (vis,), (ex, ey, ez) = v["gUV"], v["gVisibility"], v["gEye"]
-        k = SA.ray_terms(u, tex, gpos, s, t, vis, ex, ey, ez)
+        (s, t), (vis,) = v["gUV"], v["gVisibility"]
+        k = SA.ray_terms(u, tex, gpos, np.array(inputs[2:], np.float32))
         step = {"uv": _floats((s, t)), "texel": _floats(k.texel), "visibility": float(vis), "alpha": float(k.alpha)}
         if k.alpha == F0:
             return {**step, "kept": False, "reason": "alpha = texel.a * visibility is 0 (discard)"}

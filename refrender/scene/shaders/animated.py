@@ -10,10 +10,11 @@ viewer sits at the cube map's centre this is exact up to the G-buffer's resoluti
 needs no depth buffer in the camera's view.
 
 Each fragment body is one function returning its named intermediates (``textured_fogged_terms``
-for seaweed and bubbles, ``ray_terms`` for the rays, ``occlusion_terms`` inside both): the
-fragment shader keeps its colour and discard (inlined, so LLVM drops the rest), and the pixel
-history (refrender/scene/history/animated.py) calls the same compiled functions for one
-fragment and prints their fields.
+for seaweed and bubbles, ``ray_terms`` for the rays, with ``occlusion_terms`` inside both):
+the fragment shader keeps its colour and discard (numba inlines the body into it before
+compiling, glsl_body, so the rest is dead code), and the pixel history
+(refrender/scene/history/animated.py) calls the same compiled functions for one fragment
+and prints their fields.
 """
 
 from __future__ import annotations
@@ -25,8 +26,8 @@ from refrender.raster import constants as C
 from refrender.raster.interface import Var
 from refrender.raster.sampling import texture_2d, texture_cube
 from refrender.scene.shaders.common import fog_factor, fog_mix
-from refrender.scene.shaders.glsl import (F0, F05, F1, any_, dot3, glsl_function, glsl_inline, length3, mat4_vec4,
-                                         normalize4, not_, select)
+from refrender.scene.shaders.glsl import (F0, F05, F1, any_, dot3, glsl_body, glsl_function, glsl_inline, length3,
+                                         mat4_vec4, normalize4, not_, select)
 
 UNIFORMS = (
     Var("vp", "mat4", comment="projection * view"),
@@ -110,13 +111,13 @@ def occluded(gpos, x, y, z):
     return occlusion_terms(gpos, x, y, z).occluded
 
 
-@glsl_inline
+@glsl_body
 def _no_occlusion(zero, no):
     """The Occlusion of a fragment that skips the G-buffer read: 0, not occluded."""
     return Occlusion((zero, zero, zero, zero), zero, zero, no)
 
 
-@glsl_inline
+@glsl_body
 def textured_fogged_terms(u, tex, gpos, s, t, x, y, z):
     """fragColor = texture(objectTex, st) fogged by the distance of X = (x, y, z); kept unless
     the texel's alpha is 0 or X is behind the static scene (animated.glsl): a TexturedTerms."""
@@ -126,9 +127,10 @@ def textured_fogged_terms(u, tex, gpos, s, t, x, y, z):
     if any_(kept):            # the G-buffer is read only where some fragment is not transparent
         occ = occlusion_terms(gpos, x, y, z)
         kept = kept & not_(occ.occluded)
-    distance = length3((x, y, z))
-    f = fog_factor(distance, u[U_FOG])
-    fr, fg, fb = fog_mix(r, g, b, f, u[U_SEA], u[U_SEA + 1], u[U_SEA + 2])
+    distance, fog_distance = length3((x, y, z)), u[U_FOG]
+    sea_r, sea_g, sea_b = u[U_SEA], u[U_SEA + 1], u[U_SEA + 2]
+    f = fog_factor(distance, fog_distance)
+    fr, fg, fb = fog_mix(r, g, b, f, sea_r, sea_g, sea_b)
     return TexturedTerms((r, g, b, a), occ, distance, f, (fr, fg, fb, a), kept)
 
 
@@ -140,19 +142,21 @@ def _textured_fogged(u, textures, s, t, x, y, z, out):
     return k.kept
 
 
-@glsl_inline
-def ray_terms(u, tex, gpos, s, t, visibility, ex, ey, ez):
+@glsl_body
+def ray_terms(u, tex, gpos, inputs):
     """alpha = texture(objectTex, gUV).a * gVisibility; kept unless alpha is 0 or the ray's
-    point (its eye-space corner turned to world space) is behind the static scene: a RayTerms."""
-    r, g, b, a0 = texture_2d(tex, s, t)
-    a = a0 * visibility
+    point (its eye-space corner gEye turned to world space) is behind the static scene: a
+    RayTerms. inputs: the fragment's inputs (RAY's varyings)."""
+    r, g, b, a0 = texture_2d(tex, inputs[V_RAY_UV], inputs[V_RAY_UV + 1])
+    a = a0 * inputs[V_RAY_VISIBILITY]
     kept = a != F0
     zero = select(kept, F0, F0)
     x = y = z = zero
     occ = _no_occlusion(zero, kept & not_(kept))
     if any_(kept):
         # eye -> world direction with the camera's orientation (a rotation: lengths are kept)
-        x, y, z, w = mat4_vec4(u, U_MV, ex, ey, ez, F0)
+        e = V_RAY_EYE
+        x, y, z, w = mat4_vec4(u, U_MV, inputs[e], inputs[e + 1], inputs[e + 2], F0)
         occ = occlusion_terms(gpos, x, y, z)
         kept = kept & not_(occ.occluded)
     return RayTerms((r, g, b, a0), a, (x, y, z), occ, (r, g, b, a), kept)
@@ -256,8 +260,6 @@ def ray_geometry(inp, u, textures, out, ends):
 @glsl_function
 def ray_fragment(frag_coord, inputs, front_facing, u, textures, out):
     """alpha = texture(objectTex, gUV).a * gVisibility; discard where 0 or behind the static scene."""
-    uv, e = V_RAY_UV, V_RAY_EYE
-    k = ray_terms(u, textures[T_OBJECT], textures[T_POSITION], inputs[uv], inputs[uv + 1], inputs[V_RAY_VISIBILITY],
-                  inputs[e], inputs[e + 1], inputs[e + 2])
+    k = ray_terms(u, textures[T_OBJECT], textures[T_POSITION], inputs)
     out[0, 0], out[0, 1], out[0, 2], out[0, 3] = k.color
     return k.kept

@@ -21,8 +21,8 @@ alone.
 The whole body is one function, ``final_terms``: it returns every named intermediate (the
 direction, the G-buffer reads, N.L, ambient, diffuse, the caustics' k, the fog factor, the
 colour after each term) as a ``FinalTerms`` record. The shader ``final_fragment`` keeps only
-its colour (final_terms is inlined, so LLVM drops the rest and the machine code is the
-shader's); the pixel history (refrender/scene/history/final.py) calls the same compiled
+its colour (numba inlines final_terms into it before compiling, glsl_body, so the values it
+does not use are dead code and the machine code is the shader's own); the pixel history (refrender/scene/history/final.py) calls the same compiled
 function for one fragment and prints its fields, with the rules of ``RULES`` below: what it
 shows is the shader's own arithmetic, not a re-computation.
 """
@@ -35,8 +35,8 @@ from refrender import raster as gl
 from refrender.raster.interface import Var
 from refrender.raster.sampling import texture_3d, texture_cube
 from refrender.scene.shaders.common import fog_factor, fog_mix
-from refrender.scene.shaders.glsl import (F0, F05, F1, F2, any_, dot3, glsl_function, glsl_inline, length3, mix,
-                                         normalize3, not_, select, smoothstep, vec3_at)
+from refrender.scene.shaders.glsl import (F0, F05, F1, F2, any_, dot3, glsl_body, glsl_function, glsl_inline, length3,
+                                         mix, normalize3, not_, select, smoothstep, vec3_at)
 
 INTERFACE = gl.Interface(
     attributes=[Var("position", "vec2")],
@@ -109,7 +109,7 @@ FinalTerms = namedtuple("FinalTerms", (
     "albedo", "encoded", "position",  # texture(gColor | gNormal | gPosition, dir), RGBA
     "is_sea",                   # position.w == 0: no object in this direction
     # the open sea: the water surface
-    "surface",                  # is_sea and dir.y > surfaceLimit (and the SURFACE term on)
+    "surface",                  # is_sea and dir.y > surfaceLimit: the surface is seen
     "surface_dist", "surface_q", "shimmer", "surface_fade", "surface_k", "surface_color",
     "after_surface",            # c on the sea: seaColor, mixed toward surfaceColor by surface_k
     # an object
@@ -153,12 +153,14 @@ def final_vertex(attribs, vertex_id, instance_id, uniforms, textures, out):
     out[0], out[1], out[2], out[3] = attribs[vertex_id, 0], attribs[vertex_id, 1], F0, F1
 
 
-@glsl_inline
+@glsl_body
 def final_terms(u, g_color, g_normal, g_position, caustics, fx, fy):
     """The final pass at window point (fx, fy) (gl_FragCoord.xy), every named intermediate
     as a FinalTerms. One fragment, or eight in lanes: every choice on a value is a select (the
     sea or an object, N.L > 0, the surface's limit), and a whole part is skipped when no lane
-    needs it (any_), so one fragment computes exactly the branch it takes."""
+    needs it (any_), so one fragment computes exactly the branch it takes. The operations keep
+    the order the shader body always had (each channel's product beside its sum, the uniforms
+    read where they are used): the kernel compiles to the same machine code as before."""
     terms = int(u[U_TERMS])
     dx, dy, dz = compute_vector(u, fx, fy)
     sea_r, sea_g, sea_b = vec3_at(u, U_SEA)
@@ -171,7 +173,7 @@ def final_terms(u, g_color, g_normal, g_position, caustics, fx, fy):
     # No object: the open sea, and above it the water surface.
     r, g, b = select(is_sea, sea_r, F0), select(is_sea, sea_g, F0), select(is_sea, sea_b, F0)
     surface = is_sea & (dy > u[U_SURFACE_LIMIT])
-    sr, sg, sb = vec3_at(u, U_SURFACE_COLOR)
+    sr = sg = sb = zero
     dist = qx = qz = shimmer = fade = ks = zero
     if terms & SURFACE and any_(surface):
         dist = u[U_WATER] / dy
@@ -180,28 +182,32 @@ def final_terms(u, g_color, g_normal, g_position, caustics, fx, fy):
         shimmer = texture_3d(caustics, qx * st + t, qz * st, t * F05)[3]
         fade = smoothstep(u[U_SURFACE_LIMIT], F1, dy)
         ks = shimmer * fade
-        r, g, b = select(surface, mix(r, sr, ks), r), select(surface, mix(g, sg, ks), g), select(surface, mix(b, sb, ks), b)
-    else:
-        surface = no
+        sr, sg, sb = vec3_at(u, U_SURFACE_COLOR)
+        r, g, b = (select(surface, mix(r, sr, ks), r), select(surface, mix(g, sg, ks), g),
+                   select(surface, mix(b, sb, ks), b))
     after_surface = (r, g, b)
-    kr, kg, kb = vec3_at(u, U_LIGHT_COLOR)
-    lx, ly, lz = vec3_at(u, U_LIGHT_DIR)
+    kr = kg = kb = lx = ly = lz = zero
     n = (zero, zero, zero)
     ndl, lit = zero, no
     ambient = diffuse = light = caustic = fogged = contribution = (zero, zero, zero)
     sample = k = distance = f = zero
     if any_(not_(is_sea)):
         n = normalize3((nr * F2 - F1, ng * F2 - F1, nb * F2 - F1))
+        kr, kg, kb = vec3_at(u, U_LIGHT_COLOR)
+        lx, ly, lz = vec3_at(u, U_LIGHT_DIR)
         ndl = dot3(n, (lx, ly, lz))
         lit = ndl > F0
         if terms & LIGHT:
             # Phong without the specular term (eq. 17-20): ambient + diffuse where N.L > 0.
             amb = u[U_AMBIENT]
-            ambient = (cr * amb, cg * amb, cb * amb)
-            diffuse = (cr * kr * ndl, cg * kg * ndl, cb * kb * ndl)
-            or_ = select(lit, ambient[0] + diffuse[0], ambient[0])
-            og = select(lit, ambient[1] + diffuse[1], ambient[1])
-            ob = select(lit, ambient[2] + diffuse[2], ambient[2])
+            ar, ag, ab = cr * amb, cg * amb, cb * amb
+            dr = cr * kr * ndl
+            or_ = select(lit, ar + dr, ar)
+            dg = cg * kg * ndl
+            og = select(lit, ag + dg, ag)
+            db = cb * kb * ndl
+            ob = select(lit, ab + db, ab)
+            ambient, diffuse = (ar, ag, ab), (dr, dg, db)
         else:
             or_, og, ob = cr, cg, cb
         light = (or_, og, ob)
@@ -209,10 +215,13 @@ def final_terms(u, g_color, g_normal, g_position, caustics, fx, fy):
             # Caustics are focused sunlight: light the albedo reflects, on faces that see the sun.
             sample = caustics_triplanar(caustics, px, py, pz, n[0], n[1], n[2], u[U_STRETCH], u[U_TIME])
             k = sample * u[U_CAUSTICS]
-            contribution = (cr * kr * k, cg * kg * k, cb * kb * k)
-            or_ = select(lit, or_ + contribution[0], or_)
-            og = select(lit, og + contribution[1], og)
-            ob = select(lit, ob + contribution[2], ob)
+            xr = cr * kr * k
+            or_ = select(lit, or_ + xr, or_)
+            xg = cg * kg * k
+            og = select(lit, og + xg, og)
+            xb = cb * kb * k
+            ob = select(lit, ob + xb, ob)
+            contribution = (xr, xg, xb)
         caustic = (or_, og, ob)
         if terms & FOG:
             distance = length3((px, py, pz))

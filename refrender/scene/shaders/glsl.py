@@ -31,6 +31,11 @@ glsl_function = njit(cache=True, error_model="numpy")
 # Built-ins and shader helpers: compiled once, inlined by LLVM into every shader that calls
 # them (alwaysinline), which costs neither a call nor a re-typing per shader.
 glsl_inline = njit(cache=True, error_model="numpy", forceinline=True)
+# A shader's body that returns its named intermediates (shaders/final.py final_terms): inlined
+# by numba into the shader before typing, so the compiler sees the shader's own single body,
+# the values it does not use dead from the start; called from Python it is an ordinary
+# function (the pixel history's).
+glsl_body = njit(cache=True, error_model="numpy", inline="always")
 
 F0 = np.float32(0.0)
 F05 = np.float32(0.5)
