@@ -82,6 +82,34 @@ def test_static_depths_follow_lequal_and_end_in_the_gbuffer(small_scene, histori
         assert h["gbuffer"]["color"] == g.color.storage[face, j, i].tolist()
 
 
+def test_final_terms_follow_their_rules(histories):
+    """The history prints the shader's own intermediates (final_terms) with the rules of
+    shaders/final.py RULES; they obey those rules in float32 arithmetic written out here."""
+    from refrender.scene.shaders import final as SF
+
+    f32 = np.float32
+    seen = set()
+    for h in histories.values():
+        terms = {t["term"]: t for t in h["final"]["terms"]}
+        seen |= set(terms)
+        for t in terms.values():
+            assert t["rule"] in SF.RULES.values()
+        albedo = np.array(h["final"]["albedo"][:3], np.float32)
+        if "ambient" in terms:
+            assert terms["ambient"]["color"] == (albedo * f32(terms["ambient"]["values"]["ambient"])).tolist()
+            d = terms["diffuse"]["values"]
+            assert d["lit"] == (d["N.L"] > 0)
+            if d["lit"]:
+                expected = np.array(terms["ambient"]["color"], np.float32) + np.array(d["diffuse"], np.float32)
+                assert terms["diffuse"]["color"] == expected.tolist()
+            fog = terms["fog"]["values"]
+            assert fog["factor"] == float(min(max(f32(fog["distance"]) / f32(fog["fogDistance"]), f32(0)), f32(1)))
+            assert terms["fog"]["color"] == h["final"]["output"][:3]
+        else:
+            assert terms["sea"]["color"] == terms["sea"]["values"]["seaColor"]
+    assert seen == {"sea", "surface", "albedo", "ambient", "diffuse", "caustics", "fog"}
+
+
 def test_animated_fragments_have_a_reason_or_a_blend(histories):
     seen = set()
     for h in histories.values():
