@@ -147,6 +147,14 @@ def caustics_triplanar(caustics, px, py, pz, nx, ny, nz, stretch, t):
     return cx * abs(nx) + cy * abs(ny) + cz * abs(nz)
 
 
+@glsl_inline
+def lit_add(lit, c, albedo, light, s):
+    """One channel of light the albedo reflects where N.L > 0 (diffuse, caustics):
+    (c + albedo * lightColor * s where lit, else c; albedo * lightColor * s)."""
+    x = albedo * light * s
+    return select(lit, c + x, c), x
+
+
 @glsl_function
 def final_vertex(attribs, vertex_id, instance_id, uniforms, textures, out):
     """gl_Position = vec4(position, 0.0, 1.0): the full-screen quad."""
@@ -159,8 +167,8 @@ def final_terms(u, g_color, g_normal, g_position, caustics, fx, fy):
     as a FinalTerms. One fragment, or eight in lanes: every choice on a value is a select (the
     sea or an object, N.L > 0, the surface's limit), and a whole part is skipped when no lane
     needs it (any_), so one fragment computes exactly the branch it takes. The operations keep
-    the order the shader body always had (each channel's product beside its sum, the uniforms
-    read where they are used): the kernel compiles to the same machine code as before."""
+    the order the shader body always had (each channel's product beside its sum: lit_add; the
+    uniforms read where they are used): the kernel compiles to the same machine code as before."""
     terms = int(u[U_TERMS])
     dx, dy, dz = compute_vector(u, fx, fy)
     sea_r, sea_g, sea_b = vec3_at(u, U_SEA)
@@ -201,12 +209,9 @@ def final_terms(u, g_color, g_normal, g_position, caustics, fx, fy):
             # Phong without the specular term (eq. 17-20): ambient + diffuse where N.L > 0.
             amb = u[U_AMBIENT]
             ar, ag, ab = cr * amb, cg * amb, cb * amb
-            dr = cr * kr * ndl
-            or_ = select(lit, ar + dr, ar)
-            dg = cg * kg * ndl
-            og = select(lit, ag + dg, ag)
-            db = cb * kb * ndl
-            ob = select(lit, ab + db, ab)
+            or_, dr = lit_add(lit, ar, cr, kr, ndl)
+            og, dg = lit_add(lit, ag, cg, kg, ndl)
+            ob, db = lit_add(lit, ab, cb, kb, ndl)
             ambient, diffuse = (ar, ag, ab), (dr, dg, db)
         else:
             or_, og, ob = cr, cg, cb
@@ -215,12 +220,9 @@ def final_terms(u, g_color, g_normal, g_position, caustics, fx, fy):
             # Caustics are focused sunlight: light the albedo reflects, on faces that see the sun.
             sample = caustics_triplanar(caustics, px, py, pz, n[0], n[1], n[2], u[U_STRETCH], u[U_TIME])
             k = sample * u[U_CAUSTICS]
-            xr = cr * kr * k
-            or_ = select(lit, or_ + xr, or_)
-            xg = cg * kg * k
-            og = select(lit, og + xg, og)
-            xb = cb * kb * k
-            ob = select(lit, ob + xb, ob)
+            or_, xr = lit_add(lit, or_, cr, kr, k)
+            og, xg = lit_add(lit, og, cg, kg, k)
+            ob, xb = lit_add(lit, ob, cb, kb, k)
             contribution = (xr, xg, xb)
         caustic = (or_, og, ob)
         if terms & FOG:
