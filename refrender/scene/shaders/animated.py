@@ -98,10 +98,11 @@ RayTerms = namedtuple("RayTerms", (
 
 @glsl_inline
 def occlusion_terms(gpos, x, y, z):
-    """occluded(X) and its parts, an Occlusion."""
+    """occluded(X) and its parts, an Occlusion (p.w > 0: a static surface was drawn there)."""
     px, py, pz, pw = texture_cube(gpos, x, y, z)
+    written = pw > F0           # first, in the order the shader always had: the same machine code
     d_static, d_object = dot3((px, py, pz), (px, py, pz)), dot3((x, y, z), (x, y, z))
-    return Occlusion((px, py, pz, pw), d_static, d_object, (pw > F0) & (d_static < d_object))
+    return Occlusion((px, py, pz, pw), d_static, d_object, written & (d_static < d_object))
 
 
 @glsl_inline
