@@ -83,17 +83,19 @@ def uniform_values(scene, draw: passes.Draw, shot: Shot, terms: int = SF.ALL_TER
                                           clip_offset)
 
 
-def _call(scene, draw, shot, terms, state, face, clip_offset, extra) -> DrawCall | None:
+def _call(scene, draw, shot, terms, state, face, clip_offset, extra, uniforms=None) -> DrawCall | None:
     """The DrawCall of a row, or None where GL would draw nothing (no instance, no vertex or
-    no index): every device skips the same draws."""
+    no index): every device skips the same draws. ``uniforms``: the values, where the
+    caller has them (the static draws of a face share theirs)."""
     buffers = scene.assets.buffers
     vertices = extra.get(draw.vertices, buffers.get(draw.vertices))
     indices = buffers[draw.indices] if draw.indices else None
     n = passes.instance_count(draw, scene.cfg)
     if n == 0 or len(vertices) == 0 or (indices is not None and len(indices) == 0):
         return None
-    return DrawCall(draw, vertices, indices, n, uniform_values(scene, draw, shot, terms, state, face, clip_offset),
-                    face)
+    if uniforms is None:
+        uniforms = uniform_values(scene, draw, shot, terms, state, face, clip_offset)
+    return DrawCall(draw, vertices, indices, n, uniforms, face)
 
 
 def commands(scene, shot: Shot, terms: int = SF.ALL_TERMS, objects=passes.ANIMATED_OBJECTS,
@@ -102,11 +104,13 @@ def commands(scene, shot: Shot, terms: int = SF.ALL_TERMS, objects=passes.ANIMAT
     targets, a DrawCall for each draw GL would issue (run_frame's arguments)."""
     if "static" in passes_run:
         yield "static_target", shot.size
+        static = passes.draws("static")
         for face in range(6):
             yield "face_target", face
-            for draw in passes.draws("static"):
+            values = uniform_values(scene, static[0], shot, terms, None, face, clip_offset)   # one set a face
+            for draw in static:
                 if static_objects is None or draw.object in static_objects:
-                    yield _call(scene, draw, shot, terms, None, face, clip_offset, {})
+                    yield _call(scene, draw, shot, terms, None, face, clip_offset, {}, values)
     if "final" in passes_run:
         yield "window_target", shot.size
         (draw,) = passes.draws("final")
