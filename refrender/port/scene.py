@@ -243,7 +243,7 @@ class GLDevice:
         self.target = self.port.twin.framebuffer(self.size, self.size,
                                                  colors=[(self.cubes[k], face) for k in GBUFFER_COLORS],
                                                  depth=gl.DEPTH_COMPONENT24)
-        self.target.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
+        self.target.clear(color=passes.FACE_CLEAR_COLOR, depth=passes.FACE_CLEAR_DEPTH)
         self.faces.append(self.target)
 
     def window_target(self, size):

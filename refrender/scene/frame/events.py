@@ -59,7 +59,7 @@ class RecordingDevice:
         self.targets = [f"gbuffer/{a} face {name} ({fmt})" for a, fmt in FORMATS.items()]
         self.events.append({"kind": "clear", "pass": "static", "object": None, "face": name,
                             "call": "glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)",
-                            "clear": {"color": [0.0, 0.0, 0.0, 0.0], "depth": 1.0}, "targets": self.targets})
+                            "clear": {"color": list(passes.FACE_CLEAR_COLOR), "depth": passes.FACE_CLEAR_DEPTH}, "targets": self.targets})
 
     def window_target(self, size):
         self.targets = ["window color (RGBA8)"]

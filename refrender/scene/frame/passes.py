@@ -108,6 +108,7 @@ def face_uniforms(face: int, cfg, clip_offset=None) -> dict:
 
 
 GBUFFER_ATTACHMENTS = ("color", "normal", "position", "depth")   # GBuffer.arrays()'s keys, in order
+FACE_CLEAR_COLOR, FACE_CLEAR_DEPTH = (0.0, 0.0, 0.0, 0.0), 1.0   # each face's glClear (every device's)
 
 
 class GBuffer:
@@ -178,7 +179,7 @@ class RasterDevice:
         g = self.gbuffer
         self.target = gl.Framebuffer(g.size, g.size, colors=[g.color.storage[face], g.normal.storage[face],
                                                               g.position.storage[face]], depth=g.depth[face])
-        self.target.clear(color=(0.0, 0.0, 0.0, 0.0), depth=1.0)
+        self.target.clear(color=FACE_CLEAR_COLOR, depth=FACE_CLEAR_DEPTH)
 
     def window_target(self, size):
         self.window = gl.Framebuffer(size, size, colors=[gl.RGBA8], depth=None)

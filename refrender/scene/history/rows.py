@@ -23,10 +23,11 @@ the window pixel (discarded, or blended), and what is stored at the end. Each ro
 
 from __future__ import annotations
 
+from refrender.scene.frame import passes
 from refrender.scene.history.lookup import FACE_NAMES
 from refrender.scene.stage_images import cross_box
 
-CLEAR_COLOR = [0, 0, 0, 0]   # the G-buffer's glClear colour (frame/events.py) as RGBA8
+CLEAR_COLOR = [round(255 * c) for c in passes.FACE_CLEAR_COLOR]   # the G-buffer's glClear colour as RGBA8
 
 
 def _event_of(events: list, pass_name: str, obj=None, face=None) -> dict:
