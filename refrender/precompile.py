@@ -1,32 +1,41 @@
-"""On a cold kernel cache, a second process compiles half of the scene's programs.
+"""On a cold kernel cache, a pool of processes compiles the scene's programs side by side.
 
 numba compiles one function at a time in a process (its compiler holds a global lock), so
-without a helper the first render on a fresh machine compiles on one core before its
-first pixel, for longer than with one (docs/performance.md, "Current figures"). When the cache holds fewer tile kernels
+without help the first render on a fresh machine compiles on one core before its first
+pixel (docs/performance.md, "Warming the cache"). When the cache holds fewer tile kernels
 than the scene has programs and the process may use two cores or more, ``refrender
-render`` and ``refrender animate`` start a helper, ``python -m refrender.precompile``,
-with the scene's config and camera on its stdin, and share the work:
+render`` and ``refrender animate`` start a **compile pool**: up to (usable cores - 1)
+helpers, each ``python -m refrender.precompile`` with the scene's config, the camera and
+its share of the programs on its stdin, beside the command itself. ``refrender warm``
+(refrender/commands/warm.py) starts the same pool with ``--jobs`` processes.
 
-- the command starts the helper as soon as it has the config (before check_scene, whose
-  generators it compiles meanwhile), builds the assets and renders the static pass
-  (programs sea, sand, rock), then draws the seaweed once over a throwaway framebuffer
-  (program seaweed);
-- the helper draws, at frame 0, the final pass and then the bubbles and the rays, from the
-  command's camera and from six views along the axes, into throwaway framebuffers over a
-  G-buffer of zeros (programs final, bubble, ray). It generates no texture: it samples
-  1-texel stand-ins of the same formats and parameters (``stand_in_textures``), which
-  give the kernels the same types, so it does not compile the asset generators the
-  command compiles at the same time;
-- both save what they compile into numba's disk cache (locked against exactly this:
-  refrender/jitcache.py), and the command waits for the helper before its own final pass,
-  whose kernels it then loads from the cache.
+The shares (``partition``): the seven programs of refrender.scene.shaders.programs
+(``PROGRAMS``) go longest first, each to the process with the least work so far, by each
+program's measured cold compile time (``COMPILE_S``); the command starts with the asset
+generators' time (``GENERATORS_S``: it builds the real assets, and only it compiles the
+generators). On two cores that gives the helper the largest programs and the command the
+generators and the rest; on eight or more every program has a process of its own. The
+partition depends on the process count only, never on timing, so two runs share alike.
 
-Nothing the command writes depends on the helper: the machine code is the same whichever
-process compiles it, a kernel the helper did not reach (a program none of its views shows)
+- the command starts the pool as soon as it has the config (before check_scene, whose
+  generators it compiles meanwhile), builds the assets, then draws its own share once
+  over throwaway framebuffers of ``HELPER_SIZE`` (``Pool.own_share``), and waits for the
+  helpers before its first real pass, whose kernels it then loads from the cache;
+- a helper draws its share with stand-in assets (``stand_in_assets``: 1-texel textures and
+  small meshes of the real formats and dtypes, which give the kernels the real types, so
+  it does not compile the asset generators): the static programs into a throwaway
+  G-buffer, the final pass over a G-buffer of zeros, the animated programs from the
+  command's camera and six views along the axes (``draw_program``);
+- every process saves what it compiles into numba's disk cache (locked against exactly
+  this: refrender/jitcache.py).
+
+Nothing the command writes depends on the pool: the machine code is the same whichever
+process compiles it, a kernel a helper did not reach (a program none of its views shows)
 is compiled by the command when it first needs it, and a helper that cannot start, fails
-or runs past ``HELPER_TIMEOUT_S`` is stopped and ignored. The helper prints one line per
-function and per program it compiles, which the command's compile notice counts
-(refrender/compile_notice.py), and it exits when the command does. ``REFRENDER_COMPILE_HELPER=0`` turns it off.
+or runs past ``HELPER_TIMEOUT_S`` is stopped and ignored (the command compiles what it
+missed). Each helper prints one line per function and per program it compiles, which
+the command's compile notice counts (refrender/compile_notice.py), and it exits when the
+command does. ``REFRENDER_COMPILE_HELPER=0`` turns the pool off (one process).
 """
 
 from __future__ import annotations
@@ -36,38 +45,96 @@ import pickle
 import subprocess
 import sys
 import threading
+import time
 from contextlib import contextmanager
 
 from refrender.compile_notice import SCENE_PROGRAMS, cached_tile_kernels
 
 HELPER_TIMEOUT_S = 600.0      # far beyond a cold compile (a minute or two); a stuck helper is stopped
-HELPER_SIZE = 64              # the helper's framebuffers, pixels (big enough to cover bubbles)
-DONE = "compiled"             # the helper's line for each program compiled (its tile kernel)
+HELPER_SIZE = 64              # the throwaway framebuffers, pixels (big enough to cover bubbles)
+DONE = "compiled"             # a helper's line for each program compiled (its tile kernel)
 FUNCTION = "function"         # and for each other function compiled
+
+# The scene's programs (refrender.scene.shaders.programs.SCENE_PROGRAMS, in its order;
+# tests/test_precompile.py checks) and what each adds to a process's cold compile, in
+# seconds. Measured 2026-12-25 11:35 UTC on the 2-core development machine (AMD EPYC,
+# other work on it: load average 2.5-3.9) with tools/bench_cold_start.py --programs's
+# "in_order" run: one process with an empty cache draws the seven programs one after
+# another (draw_program over stand_in_assets, taskset -c 0) and times each draw: 20.9 s
+# for sea, the first, then the figures below. SHARED_S is what every process compiles
+# once, with its first program (the vertex stage, clipping, set-up, samplers, GLSL
+# built-ins): sea's 20.9 s less sea's own part, taken as rock's (both are the static
+# pass's plainest shaders). GENERATORS_S: check_scene and build_assets at the default
+# config, alone in a fresh process ("alone": 7.0 s), which only the command compiles.
+# Each program alone in a fresh process took 20-68 s there, under a load that moved
+# between runs (the "alone" runs): the absolute figures move with the load, their ratios
+# much less, and only the ratios matter here: they balance the pool's shares.
+PROGRAMS = ("sea", "sand", "rock", "final", "seaweed", "bubble", "ray")
+COMPILE_S = {"sea": 4.3, "sand": 7.9, "rock": 4.3, "final": 27.6, "seaweed": 10.7, "bubble": 8.5, "ray": 8.3}
+SHARED_S = 16.6
+GENERATORS_S = 7.0
 
 
 def _cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity: ``taskset -c 0,1`` gives 2)."""
+    return max(1, _cores())
+
+
+def enabled() -> bool:
+    return os.environ.get("REFRENDER_COMPILE_HELPER", "1") != "0"
+
+
 def wanted() -> bool:
-    """Whether a command that renders whole frames should start the helper now."""
-    return (os.environ.get("REFRENDER_COMPILE_HELPER", "1") != "0" and _cores() >= 2
-            and cached_tile_kernels() < SCENE_PROGRAMS)
+    """Whether a command that renders whole frames should start the pool now."""
+    return enabled() and _cores() >= 2 and cached_tile_kernels() < SCENE_PROGRAMS
+
+
+def partition(costs: dict, processes: int, pinned: float = 0.0, setup: float = 0.0) -> list[tuple[str, ...]]:
+    """Split the jobs of ``costs`` (name -> seconds) over ``processes`` processes, the
+    command first (it starts with ``pinned`` seconds of its own): longest first, each to the
+    process where it would finish earliest (the lowest index on a tie; equal costs go in
+    name order). A process pays ``setup`` once, with its first job (the functions every
+    program calls, which each process compiles for itself). Deterministic: the same
+    arguments give the same shares. Returns one tuple of names per process, in the order it
+    compiles them (longest first); a process may get none."""
+    if processes < 1:
+        raise ValueError(f"processes={processes}: expected at least 1")
+    loads = [float(pinned)] + [0.0] * (processes - 1)
+    shares: list[list[str]] = [[] for _ in range(processes)]
+    for name in sorted(costs, key=lambda n: (-costs[n], n)):
+        def finish(i):
+            return loads[i] + (0.0 if shares[i] else setup) + costs[name]
+
+        k = min(range(processes), key=lambda i: (finish(i), i))
+        loads[k] = finish(k)
+        shares[k].append(name)
+    return [tuple(s) for s in shares]
+
+
+def shares(processes: int) -> list[tuple[str, ...]]:
+    """The pool's shares for ``processes`` processes (the command's first): the programs by
+    COMPILE_S, each process paying SHARED_S once, the command starting with GENERATORS_S.
+    More processes than programs + 1 would get nothing: the pool is never larger."""
+    return partition(COMPILE_S, max(1, min(processes, len(PROGRAMS) + 1)), pinned=GENERATORS_S, setup=SHARED_S)
 
 
 class Helper:
-    """The helper process, from the command's side."""
+    """One helper process, from the command's side."""
 
-    def __init__(self, cfg, yaw: float, pitch: float):
+    def __init__(self, cfg, yaw: float, pitch: float, programs):
+        self.programs = tuple(programs)
         self.proc = subprocess.Popen([sys.executable, "-m", "refrender.precompile"], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
         self.reader = threading.Thread(target=self._read, daemon=True)
         self.reader.start()
         try:
-            self.proc.stdin.write(pickle.dumps((cfg, float(yaw), float(pitch))).hex())
+            self.proc.stdin.write(pickle.dumps((cfg, float(yaw), float(pitch), self.programs)).hex())
             self.proc.stdin.close()
-        except OSError:    # the helper died at once: the command compiles everything itself
+        except OSError:    # the helper died at once: the command compiles its share itself
             pass
 
     def _read(self):
@@ -79,19 +146,11 @@ class Helper:
             elif line.strip() == FUNCTION:
                 function_compiled_elsewhere()
 
-    def own_share(self, scene, gbuffer, yaw: float, pitch: float) -> None:
-        """The command's part after its static pass: the seaweed program, drawn once over a
-        throwaway framebuffer of the final pass's format."""
-        from refrender import raster as gl
-        from refrender.scene.frame import passes
-
-        fb = gl.Framebuffer(gbuffer.size, gbuffer.size, colors=[gl.RGBA8], depth=None)
-        passes.animated_pass(scene, fb, gbuffer, 0, yaw, pitch, objects=("seaweed",))
-
-    def wait(self) -> None:
-        """Until the helper has finished (its kernels are then in the cache)."""
+    def wait(self, deadline: float) -> None:
+        """Until the helper has finished (its kernels are then in the cache), or until
+        ``deadline`` (time.monotonic), when it is stopped."""
         try:
-            self.proc.wait(timeout=HELPER_TIMEOUT_S)
+            self.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
             self.close()
         self.reader.join()
@@ -102,45 +161,110 @@ class Helper:
             self.proc.wait()
 
 
-class _NoHelper:
-    def own_share(self, scene, gbuffer, yaw, pitch):
+class Pool:
+    """The command's side of the pool: its own share and its helpers."""
+
+    def __init__(self, cfg, yaw: float, pitch: float, processes: int):
+        self.yaw, self.pitch = float(yaw), float(pitch)
+        own, *theirs = shares(processes)
+        self.own, self.helpers = own, []
+        for share in theirs:
+            if not share:
+                continue
+            try:
+                self.helpers.append(Helper(cfg, yaw, pitch, share))
+            except OSError:   # no interpreter to start (an embedded Python): the command compiles it
+                break
+
+    def own_share(self, scene) -> None:
+        """Draw the command's share of the programs over throwaway framebuffers of
+        HELPER_SIZE, with the command's scene (its real assets) and camera."""
+        for name in self.own:
+            draw_program(scene, name, self.yaw, self.pitch)
+
+    def wait(self) -> None:
+        """Until every helper has finished or been stopped (HELPER_TIMEOUT_S from now)."""
+        deadline = time.monotonic() + HELPER_TIMEOUT_S
+        for helper in self.helpers:
+            helper.wait(deadline)
+
+    def close(self) -> None:
+        for helper in self.helpers:
+            helper.close()
+
+
+class _NoPool:
+    own, helpers = (), []
+
+    def own_share(self, scene):
         pass
 
     def wait(self):
         pass
 
+    def close(self):
+        pass
+
 
 @contextmanager
-def compile_helper(cfg, yaw: float = 0.0, pitch: float = 0.0, start: bool = True):
-    """``with compile_helper(cfg, yaw, pitch) as helper:`` build the scene and its G-buffer,
-    then ``helper.own_share(scene, gbuffer, yaw, pitch)`` and ``helper.wait()`` before the
-    first final pass. Without a helper (start=False, a warm cache, one core,
-    REFRENDER_COMPILE_HELPER=0) both do nothing. Enter it as early as the config is known:
-    the helper's work is the longer of the two."""
-    helper = _NoHelper()
-    if start and wanted():
-        try:
-            helper = Helper(cfg, yaw, pitch)
-        except OSError:   # no interpreter to start (an embedded Python): compile in this process
-            pass
+def compile_pool(cfg, yaw: float = 0.0, pitch: float = 0.0, start: bool = True, processes: int | None = None):
+    """``with compile_pool(cfg, yaw, pitch) as pool:`` build the scene, then
+    ``pool.own_share(scene)`` and ``pool.wait()`` before the first pass. Without a pool
+    (start=False, a warm cache, one core, REFRENDER_COMPILE_HELPER=0) both do nothing.
+    ``processes``: the pool's size, the command included (default: the usable cores; for
+    ``refrender warm``, which starts it whatever the cache holds, its --jobs). Enter it as
+    early as the config is known."""
+    pool = _NoPool()
+    if processes is not None or (start and wanted()):
+        count = usable_cores() if processes is None else processes
+        if enabled() and count >= 2:
+            pool = Pool(cfg, yaw, pitch, count)
     try:
-        yield helper
+        yield pool
     finally:
-        if isinstance(helper, Helper):
-            helper.close()
+        pool.close()
 
 
-# --- the helper process ----------------------------------------------------------------------
+# --- what each process draws -------------------------------------------------------------------
 
 AXIS_VIEWS = ((0.0, 0.0), (90.0, 0.0), (180.0, 0.0), (-90.0, 0.0), (0.0, 90.0), (0.0, -90.0))
 
+
+def stand_in_scene(cfg):
+    """The scene over stand-in assets (refrender.scene.generate.assets.stand_in_assets)."""
+    from refrender.scene.generate.assets import stand_in_assets
+    from refrender.scene.render import Scene
+
+    return Scene(cfg, stand_in_assets(cfg))
+
+
+def draw_program(scene, name: str, yaw: float = 0.0, pitch: float = 0.0, size: int = HELPER_SIZE) -> None:
+    """Draw the draws of one program of the scene over throwaway framebuffers of ``size``, as
+    the passes draw them (the same calls, so the same kernels): a static program into a
+    G-buffer of its own, the final pass over a G-buffer of zeros, an animated program over
+    one from the camera (yaw, pitch) and from six views along the axes (so that bubbles and
+    rays reach the tiles wherever they are)."""
+    from refrender import raster as gl
+    from refrender.scene.frame import passes
+
+    (draw,) = [d for d in passes.DRAWS if d.program == name]
+    if draw.pass_name == "static":
+        passes.gbuffer_pass(scene, size, objects=(draw.object,))
+    elif draw.pass_name == "final":
+        passes.final_pass(scene, passes.GBuffer(size), 0, yaw, pitch, size)
+    else:
+        gbuffer = passes.GBuffer(size)
+        for view_yaw, view_pitch in ((yaw, pitch), *AXIS_VIEWS):
+            fb = gl.Framebuffer(size, size, colors=[gl.RGBA8], depth=None)
+            passes.animated_pass(scene, fb, gbuffer, 0, view_yaw, view_pitch, objects=(draw.object,))
+
+
+# --- the helper process ----------------------------------------------------------------------
 
 def _exit_with_parent() -> None:
     parent = os.getppid()
 
     def watch():
-        import time
-
         while os.getppid() == parent:
             time.sleep(0.5)
         os._exit(0)
@@ -164,24 +288,12 @@ def _report_programs() -> None:
 
 
 def main() -> int:
-    cfg, yaw, pitch = pickle.loads(bytes.fromhex(sys.stdin.read()))
+    cfg, yaw, pitch, programs = pickle.loads(bytes.fromhex(sys.stdin.read()))
     _exit_with_parent()
     _report_programs()
-    from refrender import raster as gl
-    from refrender.scene.frame import passes
-    from refrender.scene.generate import assets as A
-    from refrender.scene.render import Scene
-
-    # Stand-in textures: the command generates the real ones (and compiles the generators);
-    # the kernels only need their types. The buffers these draws read are the real ones
-    # (numpy, milliseconds), so the bubbles and rays land where they are and reach the tiles.
-    buffers = {"full_screen_quad": A.FULL_SCREEN_QUAD, **A.particle_buffers(cfg)}
-    scene = Scene(cfg, A.Assets(config=cfg, textures=A.stand_in_textures(cfg), buffers=buffers))
-    gbuffer = passes.GBuffer(HELPER_SIZE)
-    fb, _ = passes.final_pass(scene, gbuffer, 0, yaw, pitch, HELPER_SIZE)
-    for view_yaw, view_pitch in ((yaw, pitch), *AXIS_VIEWS):
-        fb = gl.Framebuffer(HELPER_SIZE, HELPER_SIZE, colors=[gl.RGBA8], depth=None)
-        passes.animated_pass(scene, fb, gbuffer, 0, view_yaw, view_pitch, objects=("bubbles", "rays"))
+    scene = stand_in_scene(cfg)
+    for name in programs:
+        draw_program(scene, name, yaw, pitch)
     return 0
 
 

@@ -31,8 +31,9 @@ is gone. An animated file holds every
 frame until it is written, so frames x size^2 is at most {ANIMATION_PIXELS:,}
 pixels; a folder has no such limit. The last frame is at most {MAX_FRAME:,}
 (less for large particle counts: the error says how far).
-The first run compiles the pipeline, as for 'refrender render' (a second process
-compiles three of the seven programs; REFRENDER_COMPILE_HELPER=0 keeps it to this one).
+The first run compiles the pipeline, as for 'refrender render' (helper processes, one
+per further core, compile shares of the seven programs; REFRENDER_COMPILE_HELPER=0 keeps
+it to this one; 'refrender warm' compiles it ahead).
 """
 
 EPILOG = """\
@@ -79,7 +80,7 @@ def check_args(args, cfg, fmt) -> None:
 
 
 def run(args) -> int:
-    from refrender.precompile import compile_helper
+    from refrender.precompile import compile_pool
     from refrender.scene.config.limits import check_scene
     from refrender.scene.output import FRAME_NAME, OutputFolder, animation_target
 
@@ -87,22 +88,22 @@ def run(args) -> int:
     path, fmt = animation_target(args.output)
     check_args(args, cfg, fmt)
     folder = OutputFolder(path, owns=FRAME_NAME.fullmatch, what="frame_*.png files") if fmt == "FOLDER" else None
-    # the compile helper starts first: check_scene's generators compile meanwhile, here
-    with compile_helper(cfg, args.yaw, args.pitch, start=not args.dask) as helper:
+    # the compile pool starts first: check_scene's generators compile meanwhile, here
+    with compile_pool(cfg, args.yaw, args.pitch, start=not args.dask) as pool:
         check_scene(cfg)
         with Progress(args.frames, "animate", enabled=False if args.quiet else None) as bar:
             if folder is not None:
                 with folder as tmp:
-                    size = _render(args, cfg, bar, helper, lambda i, image: _save_frame(tmp, i, image), png=True)
+                    size = _render(args, cfg, bar, pool, lambda i, image: _save_frame(tmp, i, image), png=True)
             else:
                 images = []
-                size = _render(args, cfg, bar, helper, lambda i, image: images.append(_rgb(image)))
+                size = _render(args, cfg, bar, pool, lambda i, image: images.append(_rgb(image)))
                 _save_file(path, fmt, images, args.fps)
     print(f"{shown_path(path)}: {args.frames} frames ({fmt.lower()}), {size}x{size}")
     return 0
 
 
-def _render(args, cfg, bar, helper, keep, png=False) -> int:
+def _render(args, cfg, bar, pool, keep, png=False) -> int:
     """Render every frame, handing each to keep(index, image) as soon as it is made (with
     --dask and png, the image comes as PNG bytes, encoded by the worker)."""
     from refrender.scene.render import Scene
@@ -113,8 +114,9 @@ def _render(args, cfg, bar, helper, keep, png=False) -> int:
         return render_on(args.dask, args, cfg, bar, keep, png)
 
     scene = Scene(cfg)
-    helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
-    helper.wait()
+    pool.own_share(scene)    # this process's share of the programs, then the helpers'
+    pool.wait()
+    scene.gbuffer()
     bar.note("G-buffer")
     simulate_to(scene, args.start, args.quiet)
     for i, k in enumerate(range(args.start, args.start + args.frames)):

@@ -24,10 +24,10 @@ Reaching frame k simulates frames 0..k-1, so k has a limit that depends on the
 config (at most {MAX_FRAME:,}; the error says it). The output folder is checked
 before anything is rendered.
 The first run compiles the pipeline, and says so: under a minute to two on two cores
-(with the machine's load), where
-a second process compiles three of the seven programs (REFRENDER_COMPILE_HELPER=0
-keeps it to this one; measured figures: docs/performance.md); later runs load it
-from the cache (~/.cache/refrender, or $REFRENDER_CACHE_DIR).
+(with the machine's load), where helper processes, one per further core, compile
+shares of the seven programs (REFRENDER_COMPILE_HELPER=0 keeps it to this one;
+'refrender warm' compiles it ahead; measured figures: docs/performance.md); later
+runs load it from the cache (~/.cache/refrender, or $REFRENDER_CACHE_DIR).
 """
 
 EPILOG = """\
@@ -50,7 +50,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
-    from refrender.precompile import compile_helper
+    from refrender.precompile import compile_pool
     from refrender.provenance import provenance
     from refrender.scene.config.limits import check_scene
     from refrender.scene.output import check_image_path, save_png, window_image
@@ -59,14 +59,15 @@ def run(args) -> int:
     cfg = scene_config(args)
     out = check_image_path(args.output)
     frame = frame_from_args(args, cfg)
-    # the compile helper starts first: check_scene's generators compile meanwhile, here
-    with compile_helper(cfg, args.yaw, args.pitch) as helper:
+    # the compile pool starts first: check_scene's generators compile meanwhile, here
+    with compile_pool(cfg, args.yaw, args.pitch) as pool:
         check_scene(cfg)
         with Progress(3, "render", enabled=False if args.quiet else None) as bar:
             scene = Scene(cfg)
             bar.advance(note="assets")
-            helper.own_share(scene, scene.gbuffer(), args.yaw, args.pitch)
-            helper.wait()
+            pool.own_share(scene)    # this process's share of the programs, then the helpers'
+            pool.wait()
+            scene.gbuffer()
             bar.advance(note="G-buffer")
             simulate_to(scene, frame, args.quiet)
             image = scene.render(frame=frame, yaw=args.yaw, pitch=args.pitch)

@@ -16,7 +16,8 @@ from PIL import Image
 from refrender import raster as gl
 from refrender.cli import main
 from refrender.errors import UserError
-from refrender.scene.generate.assets import build_assets, export_assets, load_bundle, stand_in_textures
+from refrender.scene.generate.assets import (build_assets, export_assets, load_bundle, stand_in_assets,
+                                            stand_in_textures)
 from refrender.scene.config import Config
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -121,6 +122,23 @@ def test_stand_in_textures_give_kernels_the_real_textures_types(small):
                 real.target, real.internal_format, real.min_filter, real.mag_filter, real.wrap_s, real.wrap_t,
                 real.wrap_r, real.border_color, real.meaning), name
         assert typeof(upload_texture(fake).handle()) == typeof(upload_texture(real).handle()), name
+
+
+def test_stand_in_assets_give_every_draw_the_real_types(small):
+    """The compile pool's helpers draw every program over these: each texture and buffer a
+    draw reads has the real one's type (numba's typeof: dtype, rank, layout), and the rocks'
+    offsets are as many texels as the draw fetches (one per instance)."""
+    from numba import typeof
+
+    from refrender.scene.render import upload_texture
+
+    fake = stand_in_assets(small.config)
+    assert set(fake.textures) == set(small.textures) and set(fake.buffers) == set(small.buffers)
+    for name, real in small.textures.items():
+        assert typeof(upload_texture(fake.textures[name]).handle()) == typeof(upload_texture(real).handle()), name
+    for name, real in small.buffers.items():
+        assert typeof(fake.buffers[name]) == typeof(real), name
+    assert fake.textures["rock_offsets"].data.shape == (1, 1, small.config.rocksNum, 4)
 
 
 def test_two_builds_are_byte_identical(small):

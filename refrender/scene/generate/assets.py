@@ -192,6 +192,31 @@ def stand_in_textures(cfg) -> dict:
     return {t.name: t for t in out}
 
 
+STAND_IN_SEAWEED_AT = (0.0, -0.5, -3.0)   # a stand-in bundle's foot, in front of the yaw-0 view
+
+
+def stand_in_assets(cfg) -> Assets:
+    """Assets for compiling every program without the generators: stand_in_textures, a
+    rock_offsets of rocksNum texels (each at the origin, scale 1, as many as the rocks' draw
+    fetches), the sea cube as the mesh of the sea, the sand and the rocks, one seaweed
+    bundle in front of the viewer, and the real particle buffers (numpy, milliseconds). The
+    arrays have the real ones' dtypes and ranks, so the kernels compiled against them are the
+    real ones (refrender/precompile.py draws each program over these)."""
+    textures = stand_in_textures(cfg)
+    offsets = np.zeros((1, max(1, cfg.rocksNum), 4), np.float32)
+    offsets[..., 3] = 1.0
+    textures["rock_offsets"] = _texture("rock_offsets", gl.TEXTURE_2D, offsets, gl.NEAREST, (gl.CLAMP_TO_EDGE,) * 3,
+                                        "stand-in: every rock at the origin, scale 1", fmt=gl.RGBA32F)
+    cube, cube_indices = geometry.sea_cube()
+    bundle, bundle_indices = geometry.seaweed_bundle(1.0, 1.0, 0.0)
+    bundle[:, :3] += STAND_IN_SEAWEED_AT
+    buffers = {f"{name}_{part}": array for name in ("sea", "sand", "rock")
+               for part, array in (("vertices", cube), ("indices", cube_indices))}
+    buffers.update(seaweed_vertices=bundle.astype(np.float32), seaweed_indices=bundle_indices.astype(np.uint32),
+                   full_screen_quad=FULL_SCREEN_QUAD, **particle_buffers(cfg))
+    return Assets(config=cfg, textures=textures, buffers=buffers)
+
+
 def build_assets(cfg) -> Assets:
     """Every texture and buffer of the scene for ``cfg`` (a refrender.scene.config.Config)."""
     if cfg.rayLifeMin > cfg.rayLifeMax:
