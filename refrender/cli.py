@@ -15,7 +15,7 @@ from refrender.signals import handled
 
 # (subcommand module, in the order --help lists them)
 COMMANDS = ["render", "animate", "gbuffer", "explain", "stages", "serve", "assets", "config", "port", "compare",
-            "sweep", "cache"]
+            "sweep", "cache", "warm"]
 
 DESCRIPTION = """\
 refrender renders an animated underwater skybox (sand, rocks, seaweed, bubbles,
@@ -38,6 +38,7 @@ examples:
   refrender port run -o run/ --size 48     # the shipped GLSL port on this machine's OpenGL
   refrender compare run/ --report r.html   # a port's output against refrender, stage by stage
   refrender sweep sweep.toml -o sweep/     # configs x sizes x frames x cameras, resumable (--dask)
+  refrender warm                           # compile the pipeline on every core (a CI job's first step)
 
 Run 'refrender COMMAND --help' for the options of one command. Errors in the
 input are one line on stderr and exit status 2; an interrupt exits with 130
@@ -45,7 +46,7 @@ input are one line on stderr and exit status 2; an interrupt exits with 130
 terminal; REFRENDER_PROGRESS=lines prints it as plain lines (for logs). The
 first run on a machine compiles the pipeline (under a minute to two on two cores,
 with the machine's load; it says so; docs/performance.md has the measured figures) and caches it under
-~/.cache/refrender.
+~/.cache/refrender; 'refrender warm' does only that, on every core.
 """
 
 
