@@ -215,9 +215,9 @@ def compile_pool(cfg, yaw: float = 0.0, pitch: float = 0.0, start: bool = True, 
     ``refrender warm``, which starts it whatever the cache holds, its --jobs). Enter it as
     early as the config is known."""
     pool = _NoPool()
-    if processes is not None or (start and wanted()):
+    if start and (wanted() if processes is None else enabled()):
         count = usable_cores() if processes is None else processes
-        if enabled() and count >= 2:
+        if count >= 2:
             pool = Pool(cfg, yaw, pitch, count)
     try:
         yield pool
