@@ -4,14 +4,19 @@ not a test.
     python tools/bench_cold_start.py [--repeat 2] [--size 64] [--cores 0 0,1] [--no-warm]
     python tools/bench_cold_start.py --programs [--cores 0]
 
-Default: for each CPU list of ``--cores`` (``taskset -c LIST``), ``--repeat`` times, with
-a new empty REFRENDER_CACHE_DIR each time (a fresh machine's cache), the wall seconds of
+Default: ``--repeat`` times, for each CPU list of ``--cores`` in turn (``taskset -c LIST``,
+interleaved), with a new empty REFRENDER_CACHE_DIR each time (a fresh machine's cache),
+the wall seconds of
 
 - ``refrender render --size N -o x.png`` (its compile pool: refrender/precompile.py), and
 - ``refrender warm`` (every program and the asset generators, --jobs = the usable cores),
 
 each with ``uptime``'s load averages before and after (the machine may have other work:
-the figures move with it). Prints one JSON object: ``machine`` (tools/user_figures.py's),
+the figures move with it) and the CPU seconds the run got (``cpu_s``, the command's and
+its helpers' user + system time; ``cores_used`` = cpu_s / wall_s: below the cores it
+was given where other work took them), and ``process_cpu_s``, each process's own CPU
+seconds (polled from /proc every 0.1 s, largest first): the largest is the critical
+path the run would take with a free core per process. Prints one JSON object: ``machine`` (tools/user_figures.py's),
 per command and CPU list the runs, their median and loads, and ``ratio``: per command,
 the median on the second CPU list over the median on the first (the issue's target for
 two cores against one: at most 0.6).
@@ -41,7 +46,7 @@ from pathlib import Path
 TOOLS = Path(__file__).resolve().parent
 ROOT = TOOLS.parent
 sys.path.insert(0, str(TOOLS))
-from user_figures import machine  # noqa: E402
+from user_figures import _parents, machine  # noqa: E402
 
 PROGRAM_PROBE = """\
 import json, sys, time
@@ -70,6 +75,36 @@ def load() -> list[float]:
     return [round(x, 2) for x in os.getloadavg()]
 
 
+TICK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
+
+def _tree(root: int) -> list[int]:
+    """root and its descendants now (taskset execs the command in root's process)."""
+    parents, found = _parents(), [root]
+    for pid in found:
+        found += [child for child, parent in parents.items() if parent == pid and child not in found]
+    return found
+
+
+def _cpu_s(pid: int) -> float:
+    """User + system seconds of one process so far (/proc/PID/stat), 0 once it is gone."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return 0.0
+    fields = stat[stat.rindex(")") + 2:].split()
+    return (int(fields[11]) + int(fields[12])) / TICK
+
+
+def _children_cpu_s() -> float:
+    """User + system seconds of every child waited for so far (the command and its helpers:
+    a helper is reaped by the command, whose own rusage then holds it)."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def _env(cache: str) -> dict:
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
     env.update(REFRENDER_CACHE_DIR=cache, PYTHONPATH=str(ROOT), REFRENDER_PROGRESS="lines")
@@ -82,15 +117,26 @@ def timed(argv: list[str], cores: str) -> dict:
     cache = tempfile.mkdtemp(prefix="refrender-cold-")
     out = tempfile.mkdtemp(prefix="refrender-cold-out-")
     try:
-        before = load()
+        before, used = load(), _children_cpu_s()
         start = time.perf_counter()
-        r = subprocess.run(["taskset", "-c", cores, *argv], cwd=out, env=_env(cache), capture_output=True,
-                           text=True)
-        wall = time.perf_counter() - start
-        result = {"wall_s": round(wall, 2), "load_before": before, "load_after": load(), "rc": r.returncode,
-                  "stdout": r.stdout.strip().splitlines()[-1:]}
-        if r.returncode:
-            result["stderr"] = r.stderr.strip().splitlines()[-3:]
+        with tempfile.TemporaryFile("w+") as stdout, tempfile.TemporaryFile("w+") as stderr:
+            proc = subprocess.Popen(["taskset", "-c", cores, *argv], cwd=out, env=_env(cache), stdout=stdout,
+                                    stderr=stderr, text=True)
+            per_process = {}
+            while proc.poll() is None:
+                for pid in _tree(proc.pid):
+                    per_process[pid] = max(per_process.get(pid, 0.0), _cpu_s(pid))
+                time.sleep(0.1)
+            wall = time.perf_counter() - start
+            stdout.seek(0), stderr.seek(0)
+            out_text, err_text = stdout.read(), stderr.read()
+        cpu = _children_cpu_s() - used
+        result = {"wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "cores_used": round(cpu / wall, 2),
+                  "process_cpu_s": sorted((round(v, 1) for v in per_process.values() if v >= 0.5), reverse=True),
+                  "load_before": before, "load_after": load(), "rc": proc.returncode,
+                  "stdout": out_text.strip().splitlines()[-1:]}
+        if proc.returncode:
+            result["stderr"] = err_text.strip().splitlines()[-3:]
         return result
     finally:
         shutil.rmtree(cache, ignore_errors=True)
@@ -141,13 +187,14 @@ def main() -> int:
             commands["warm"] = [sys.executable, "-m", "refrender", "warm"]
         for name, argv in commands.items():
             report[name] = {"command": " ".join(["refrender", *argv[3:]])}
+            runs = {cores: [] for cores in cpu_lists}
+            for _ in range(args.repeat):      # interleaved: each CPU list sees the same stretch of load
+                for cores in cpu_lists:
+                    runs[cores].append(timed(argv, cores))
+                    print(f"{name} taskset -c {cores}: {runs[cores][-1]}", file=sys.stderr, flush=True)
             for cores in cpu_lists:
-                runs = []
-                for _ in range(args.repeat):
-                    runs.append(timed(argv, cores))
-                    print(f"{name} taskset -c {cores}: {runs[-1]}", file=sys.stderr, flush=True)
                 report[name][f"taskset -c {cores}"] = {
-                    "runs": runs, "median_s": round(statistics.median(r["wall_s"] for r in runs), 2)}
+                    "runs": runs[cores], "median_s": round(statistics.median(r["wall_s"] for r in runs[cores]), 2)}
         report["ratio"] = {name: round(report[name][f"taskset -c {cpu_lists[-1]}"]["median_s"]
                                        / report[name][f"taskset -c {cpu_lists[0]}"]["median_s"], 3)
                            for name in commands}
