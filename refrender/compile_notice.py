@@ -11,12 +11,12 @@ one line
 
 and the line again each time a program's tile kernel (the last and largest of its
 kernels) is compiled, and otherwise every ``UPDATE_S`` seconds while functions go on
-compiling: the count of functions is every compile the command causes, its helper's
+compiling: the count of functions is every compile the command causes, its helpers'
 included, and the seconds run from the first. The programs counted are those the
 command may compile less the tile kernels the cache holds already; where that leaves
 none (the tile kernels are cached and only other functions are not: a cache that an
 earlier, interrupted run filled in part), the line gives the functions and seconds only. A warm run loads everything from
-the cache, no event fires, and nothing is printed. The compile helper's process
+the cache, no event fires, and nothing is printed. Each helper of the compile pool
 (refrender/precompile.py) reports each function and program it compiles, and
 ``function_compiled_elsewhere`` / ``program_compiled_elsewhere`` add them to the count.
 """
@@ -58,7 +58,7 @@ def cached_tile_kernels() -> int:
 
 class _Counter:
     """Counts the functions and programs compiled and speaks (the listener below feeds it
-    numba's events; the compile helper's reader thread, the *_compiled_elsewhere calls).
+    numba's events; the compile pool's reader threads, the *_compiled_elsewhere calls).
     ``programs`` is what the command may compile; those already in the cache at the first
     compile are taken off (numba loads them without a compile event)."""
 

@@ -9,18 +9,19 @@ from refrender.errors import UserError
 HELP = "compile the pipeline into the kernel cache, on every core (a CI job's step before its tests)"
 
 DESCRIPTION = """\
-Compile everything a first 'refrender render' or 'refrender animate' compiles, and
-exit: the seven programs of the scene (sea, sand, rock, final, seaweed, bubble, ray)
-and the asset generators, into the kernel cache ('refrender cache path': ~/.cache/refrender,
-or $REFRENDER_CACHE_DIR). numba compiles one function at a time in a process, so the
-work is split over --jobs processes (this one and helpers, each with a share of the
-programs balanced by their measured compile times; refrender/precompile.py), with the
-compile notice's progress line on stderr. Later commands load the machine code from the
-cache and start at once.
-With a warm cache it says so in one line and exits. It is what a CI job runs before
-its tests (docs/golden.md, "Keeping the kernel cache in CI"), or an image build before
-it is shipped. The cache is per refrender version, Python, numba and CPU ('refrender
-cache key'); the images do not depend on which process compiled what.
+Compile everything a first 'refrender render' or 'refrender animate' compiles,
+then exit: the scene's seven programs (sea, sand, rock, final, seaweed, bubble,
+ray) and the asset generators, into the kernel cache ('refrender cache path':
+~/.cache/refrender, or $REFRENDER_CACHE_DIR). numba compiles one function at a
+time in a process, so the work is split over --jobs processes, this one and
+helpers, each with a share of the programs balanced by their measured compile
+times (refrender/precompile.py), with the compile notice's progress line on
+stderr. Later commands load the machine code from the cache and start at once.
+
+With a warm cache it says so in one line and exits. It is what a CI job runs
+before its tests (docs/golden.md, "Keeping the kernel cache in CI"), or an image
+build before it ships. The cache is per refrender version, Python, numba and CPU
+('refrender cache key'); the images do not depend on which process compiled what.
 """
 
 EPILOG = """\
@@ -40,7 +41,8 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser("warm", help=HELP, description=DESCRIPTION, epilog=EPILOG,
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", metavar="FILE", help="scene config file, as 'refrender render' takes it (default: "
-                   "the shipped default); the kernels do not depend on it, the generators' checks do")
+                   "the shipped default); the kernels are the same for every config that draws every "
+                   "object (one without rocks, say, leaves the rock program out)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help=f"processes compiling at once, 1 to {MAX_JOBS}, this one included (default: the usable "
                         f"cores, {usable_cores()} here; more than eight gain nothing: seven programs and the "
