@@ -10,12 +10,15 @@ its share of the programs on its stdin, beside the command itself. ``refrender w
 (refrender/commands/warm.py) starts the same pool with ``--jobs`` processes.
 
 The shares (``partition``): the seven programs of refrender.scene.shaders.programs
-(``PROGRAMS``) go longest first, each to the process with the least work so far, by each
-program's measured cold compile time (``COMPILE_S``); the command starts with the asset
+(``PROGRAMS``) go longest first, each to the process where it would finish earliest, by
+what each adds to a process's cold compile (``COMPILE_S``, measured; every process also
+pays ``SHARED_S`` once, the stages all programs call); the command starts with the asset
 generators' time (``GENERATORS_S``: it builds the real assets, and only it compiles the
-generators). On two cores that gives the helper the largest programs and the command the
-generators and the rest; on eight or more every program has a process of its own. The
-partition depends on the process count only, never on timing, so two runs share alike.
+generators). On two cores the helper gets final, sand and sea and the command the
+generators, seaweed, bubble, ray and rock (tests/test_precompile.py checks it is no
+worse balanced than the single helper's fixed final, bubble and ray); on eight or more
+every program has a process of its own. The partition depends on the process count
+only, never on timing, so two runs share alike.
 
 - the command starts the pool as soon as it has the config (before check_scene, whose
   generators it compiles meanwhile), builds the assets, then draws its own share once
