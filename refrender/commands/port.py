@@ -198,6 +198,7 @@ def _run_webgl(args, cfg, select, bar):
 def run_port(args) -> int:
     from refrender.port import layout
     from refrender.port.run import port_stages, run_meta
+    from refrender.scene.frame.driver import Shot
     from refrender.progress import Progress
     from refrender.scene.generate.assets import build_assets
     from refrender.scene.shaders.programs import SCENE_PROGRAMS
@@ -229,7 +230,7 @@ def run_port(args) -> int:
     size = cfg.winSize
     steps = 1 + sum(1 for s in select if not s.is_face)
     with Progress(steps, "port run", enabled=False if args.quiet else None) as bar:
-        arrays = port_stages(port, size, args.frame, args.yaw, args.pitch, select,
+        arrays = port_stages(port, Shot(args.frame, args.yaw, args.pitch, size), select,
                              advance=lambda note="": bar.advance(note=note))
     name = "refrender GLSL 4.30 reference port" + (f" with the GLSL files of {args.shaders}" if args.shaders else "")
     meta = run_meta(cfg, size, args.frame, args.yaw, args.pitch, port.twin, name, _run_command(args, cfg),

@@ -54,12 +54,14 @@ def render_item(job: ItemJob) -> dict:
     from refrender.golden.encoding import array_sha256
     from refrender.port.layout import STAGES, stage_file, stage_file_bytes
     from refrender.port.run import reference_stages
+    from refrender.scene.frame.driver import Shot
     from refrender.scene.frame.animation import SimState
 
     check_identity(job.client)
     scene = cached_scene(job.config_text, job.config_digest)
     scene.animation.restore(SimState.from_bytes(job.state))
-    arrays = reference_stages(scene, job.size, job.frame, job.yaw, job.pitch, [STAGES[n] for n in job.stages])
+    shot = Shot(job.frame, job.yaw, job.pitch, job.size)
+    arrays = reference_stages(scene, shot, [STAGES[n] for n in job.stages])
     files, hashes = {}, {}
     for name, array in arrays.items():
         files[stage_file(STAGES[name])], hashes[name] = stage_file_bytes(STAGES[name], array), array_sha256(array)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from refrender.port import layout, variants
 from refrender.port.judge import judge
 from refrender.port.run import reference_stages, scene_for
+from refrender.scene.frame.driver import Shot
 
 SUMMARY_FORMAT, SUMMARY_VERSION = "refrender-compare", 1
 
@@ -60,9 +61,10 @@ def compare_run(run, profile, select=None, advance=None) -> Outcome:
     asks for) and judge each stage of `run` against it."""
     select = select or [layout.STAGES[name] for name in run.arrays]
     scene = scene_for(run.cfg)
-    ref = reference_stages(scene, run.size, run.frame, run.yaw, run.pitch, select, advance=advance)
+    shot = Shot(run.frame, run.yaw, run.pitch, run.size)
+    ref = reference_stages(scene, shot, select, advance=advance)
     bits = run.meta["gl"].get("GL_SUBPIXEL_BITS")
-    cands = variants.candidates(scene, run.size, run.frame, run.yaw, run.pitch, select, profile, bits, advance,
+    cands = variants.candidates(scene, shot, select, profile, bits, advance,
                                 port_arrays=run.arrays)
     shift = profile.snap_shift(bits) if profile.raster else None
     reach = variants.reach(shift, profile.grid) if shift else 0.0

@@ -1,7 +1,8 @@
 """Every stage of the exchange layout, from the shipped GLSL port or from refrender.
 
-    arrays = port_stages(ScenePort(assets), size, frame, yaw, pitch)   # the GLSL port on this GL
-    arrays = reference_stages(Scene(cfg), size, frame, yaw, pitch)     # refrender
+    shot = Shot(frame, yaw, pitch, size)                  # refrender/scene/frame/driver.py
+    arrays = port_stages(ScenePort(assets), shot)         # the GLSL port on this GL
+    arrays = reference_stages(Scene(cfg), shot)           # refrender
     write_run(folder, run_meta(cfg, size, frame, yaw, pitch, port.twin), arrays)
 
 Both return {stage name: array} in the layout's orientation (refrender.port.layout):
@@ -16,6 +17,7 @@ import numpy as np
 
 from refrender.port import layout
 from refrender.scene.frame import passes
+from refrender.scene.frame.driver import Shot
 
 
 @lru_cache(maxsize=2)
@@ -31,41 +33,41 @@ def _upright(color: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(color[::-1])
 
 
-def port_stages(port, size: int, frame: int, yaw: float, pitch: float, select=None, advance=None) -> dict:
+def port_stages(port, shot: Shot, select=None, advance=None) -> dict:
     """The selected stages (all by default) rendered by a ScenePort; advance() after each pass."""
     advance = advance or (lambda note="": None)
     select = select or layout.stages()
-    g = port.static_pass(size)
+    g = port.static_pass(shot.size)
     advance("static pass")
     out = {}
     for stage in select:
         if stage.is_face:
             out[stage.name] = np.ascontiguousarray(g[stage.attachment][stage.face])
         else:
-            out[stage.name] = _upright(port.frame(g, frame, yaw, pitch, size, stage.terms, stage.objects))
+            out[stage.name] = _upright(port.frame(g, *shot, stage.terms, stage.objects))
             advance(stage.name)
     return out
 
 
-def reference_image(scene, g, stage, size, frame, yaw, pitch, clip_offset=None, coverage_offset=None) -> np.ndarray:
+def reference_image(scene, g, stage, shot: Shot, clip_offset=None, coverage_offset=None) -> np.ndarray:
     """One window stage by refrender from G-buffer g (clip_offset moves the animated objects'
     geometry, passes.clip_shift; coverage_offset grows or shrinks their coverage, passes._issue)."""
-    fb, _ = passes.final_pass(scene, g, frame, yaw, pitch, size, stage.terms)
+    fb, _ = passes.final_pass(scene, g, *shot, stage.terms)
     if stage.objects:
-        passes.animated_pass(scene, fb, g, frame, yaw, pitch, stage.objects, clip_offset=clip_offset,
+        passes.animated_pass(scene, fb, g, *shot[:3], stage.objects, clip_offset=clip_offset,
                              coverage_offset=coverage_offset)
     return _upright(fb.color[0])
 
 
-def reference_stages(scene, size: int, frame: int, yaw: float, pitch: float, select=None, g=None,
+def reference_stages(scene, shot: Shot, select=None, g=None,
                      clip_offset=None, advance=None, coverage_offset=None) -> dict:
     """The selected stages rendered by refrender (G-buffer g, or the scene's own; clip_offset
     and coverage_offset: see reference_image, applied to the static pass too when g is None)."""
     advance = advance or (lambda note="": None)
     select = select or layout.stages()
     if g is None:
-        g = (scene.gbuffer(size) if clip_offset is None and not coverage_offset else
-             passes.gbuffer_pass(scene, size, clip_offset=clip_offset, coverage_offset=coverage_offset)[0])
+        g = (scene.gbuffer(shot.size) if clip_offset is None and not coverage_offset else
+             passes.gbuffer_pass(scene, shot.size, clip_offset=clip_offset, coverage_offset=coverage_offset)[0])
     advance("static pass")
     arrays = g.arrays()
     out = {}
@@ -73,7 +75,7 @@ def reference_stages(scene, size: int, frame: int, yaw: float, pitch: float, sel
         if stage.is_face:
             out[stage.name] = np.ascontiguousarray(arrays[stage.attachment][stage.face])
         else:
-            out[stage.name] = reference_image(scene, g, stage, size, frame, yaw, pitch, clip_offset, coverage_offset)
+            out[stage.name] = reference_image(scene, g, stage, shot, clip_offset, coverage_offset)
             advance(stage.name)
     return out
 

@@ -91,8 +91,9 @@ def _texel_borders(u, size, width):
     return out
 
 
-def texel_borders(scene, size, frame, yaw, pitch, width: float) -> np.ndarray:
+def texel_borders(scene, shot, width: float) -> np.ndarray:
     """(size, size, 4) bool in the layout's orientation (row 0 = top): see _texel_borders."""
+    frame, yaw, pitch, size = shot
     u = passes.final_uniforms(scene, frame, yaw, pitch, size, SF.ALL_TERMS)
     return np.ascontiguousarray(_texel_borders(u, size, np.float64(width))[::-1])
 
@@ -168,13 +169,14 @@ def _depth_ties(scene, size, faces, out, advance):
 TIE_UNITS = 4   # DEPTH24 units: the gpu profile's depth24 bound, for each surface
 
 
-def candidates(scene, size, frame, yaw, pitch, select, profile, port_subpixel_bits=None, advance=None,
+def candidates(scene, shot, select, profile, port_subpixel_bits=None, advance=None,
                port_arrays=None) -> dict:
     """The candidate values of every selected stage (module doc); {} without the raster rule.
     port_arrays: the run's stages; with all its G-buffer stages, the window stages are also
     rendered by refrender over the port's own G-buffer (its texel-border shifts too)."""
     if not profile.raster:
         return {}
+    size = shot.size
     out = {s.name: [] for s in select}
     shift = profile.snap_shift(port_subpixel_bits)
     snap = snap_distance(profile, port_subpixel_bits)
@@ -204,7 +206,7 @@ def candidates(scene, size, frame, yaw, pitch, select, profile, port_subpixel_bi
             advance("static pass")
         if images:
             g = passes.gbuffer_pass(scene, size, **how)[0] if port_g is None else port_g
-            add(reference_stages(scene, size, frame, yaw, pitch, images, g=g, advance=advance, **how), why)
+            add(reference_stages(scene, shot, images, g=g, advance=advance, **how), why)
     if faces:
         _depth_ties(scene, size, faces, out, advance)
     colours = [s for s in faces if s.attachment == "color"]
@@ -217,7 +219,7 @@ def candidates(scene, size, frame, yaw, pitch, select, profile, port_subpixel_bi
     if not images:
         return out
     if port_g is not None:
-        add(reference_stages(scene, size, frame, yaw, pitch, images, g=port_g, advance=advance), "port-gbuffer")
+        add(reference_stages(scene, shot, images, g=port_g, advance=advance), "port-gbuffer")
     g = scene.gbuffer(size) if port_g is None else port_g
     animated = [s for s in images if s.objects]
     if animated and profile.texel_radius:
@@ -226,12 +228,12 @@ def candidates(scene, size, frame, yaw, pitch, select, profile, port_subpixel_bi
                 stand_in = footprint.FootprintScene(scene, profile.texel_radius, colour_high, alpha_high)
                 for stage in animated:
                     out[stage.name].append(Candidate(
-                        reference_image(stand_in, g, stage, size, frame, yaw, pitch), "footprint"))
+                        reference_image(stand_in, g, stage, shot), "footprint"))
                     advance(stage.name)
-    borders = texel_borders(scene, size, frame, yaw, pitch, 2.0 ** -profile.uvw_bits)
+    borders = texel_borders(scene, shot, 2.0 ** -profile.uvw_bits)
     for k, (axis, step) in enumerate(((2, -1), (2, 1), (1, -1), (1, 1))):
         shifted = shifted_gbuffer(g, axis, step)
-        for name, array in reference_stages(scene, size, frame, yaw, pitch, images, g=shifted,
+        for name, array in reference_stages(scene, shot, images, g=shifted,
                                             advance=advance).items():
             out[name].append(Candidate(array, "texel-border", borders[..., k], widen=False))
     return out

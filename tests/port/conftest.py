@@ -6,6 +6,7 @@ import shutil
 
 import pytest
 
+from refrender.scene.frame.driver import Shot
 from refrender.cli import main
 
 VIEW = ["--frame", "10", "--pitch", "-15"]     # every object is in view (tests/scene/test_llvmpipe_scene.py)
@@ -53,7 +54,7 @@ def reference_run(tmp_path_factory):
         renderer, version, vendor, subpixel_bits = "refrender itself", "none", None, 8
 
     cfg = load_config().replace(winSize=48)
-    arrays = reference_stages(scene_for(cfg), 48, 10, 0.0, -15.0)
+    arrays = reference_stages(scene_for(cfg), Shot(10, 0.0, -15.0, 48))
     folder = tmp_path_factory.mktemp("reference") / "run48"
     write_run(folder, run_meta(cfg, 48, 10, 0.0, -15.0, NoGL(), "refrender's own stages"), arrays)
     return folder

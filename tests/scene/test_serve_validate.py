@@ -21,6 +21,8 @@ import pytest
 
 from browser import _unavailable, find_browser
 
+from refrender.scene.frame.driver import Shot
+
 pytestmark = pytest.mark.slow  # the /validate page in Chromium
 
 TIMEOUT = 120.0
@@ -91,7 +93,7 @@ def refrender_read_back(cfg):
     from refrender.port import layout
     from refrender.port.run import reference_stages, scene_for
 
-    ref = reference_stages(scene_for(cfg.replace(winSize=N)), N, VIEW["frame"], VIEW["yaw"], VIEW["pitch"])
+    ref = reference_stages(scene_for(cfg.replace(winSize=N)), Shot(VIEW["frame"], VIEW["yaw"], VIEW["pitch"], N))
     arrays = {}
     ks = set()
     for s in layout.stages():
