@@ -269,3 +269,40 @@ def test_a_shader_with_a_value_branch_is_refused_with_a_clear_error():
                        attribs=attribs)
     gl.draw_arrays(fb, gl.State(), program(4, fs_value_branch), gl.TRIANGLES, 0, 3, attribs=attribs)
     assert np.asarray(fb.color[0])[8, 8, 0] in (0, 255)
+
+
+@pytest.mark.parametrize("fmt", ["RGBA8", "RGBA32F"])
+@pytest.mark.parametrize("target, shape", [(gl.TEXTURE_2D, (1, 3, 5)), (gl.TEXTURE_2D, (1, 5, 37)),
+                                           (gl.TEXTURE_3D, (3, 5, 7)), (gl.TEXTURE_2D, (1, 8, 16))])
+def test_nearest_repeat_boundaries_are_the_scalar_lookups_per_lane(target, shape, fmt):
+    """NEAREST with REPEAT at exact texel boundaries k/size and the floats either side, on sizes that
+    are not powers of two (and one that is): the lanes lookup reads, lane by lane, the scalar
+    lookup's texel, which is llvmpipe's itrunc(fract_safe(s) * size) (test_texture_reference's
+    nearest_repeat_npot; floor(s * size) & (size - 1) on a power of two)."""
+    from test_texture_reference import nearest_repeat_npot
+    rng = np.random.default_rng(65)
+    layers, height, width = shape
+    dim = 2 if target == gl.TEXTURE_2D else 3
+    k, j, i = np.meshgrid(np.arange(layers), np.arange(height), np.arange(width), indexing="ij")
+    index = np.stack([i, j, k, np.full_like(i, 1)], -1)
+    data = index.astype(np.uint8) if fmt == "RGBA8" else index.astype(np.float32)
+    tex = gl.Texture(target, width, height, depth=layers if target == gl.TEXTURE_3D else 1,
+                     internal_format=getattr(gl, fmt), data=data)
+    tex.set_parameters(min_filter=gl.NEAREST, mag_filter=gl.NEAREST, wrap_s=gl.REPEAT, wrap_t=gl.REPEAT,
+                       wrap_r=gl.REPEAT)
+    n = 1024
+    coords = np.zeros((3, n), np.float32)
+    for d, size in enumerate((width, height, layers)[:dim]):
+        b = (rng.integers(-3 * size, 3 * size + 1, n).astype(np.float32) / np.float32(size)).astype(np.float32)
+        beside = [b, np.nextafter(b, np.float32(-9)), np.nextafter(b, np.float32(9))]
+        coords[d] = np.choose(rng.integers(0, 3, n), beside)
+    h = tex.handle()
+    expected = gl.sample(h, coords[:dim].T.copy())
+    outs = np.zeros((1, 4, n), np.float32)
+    LOOKUPS[target](h, coords, outs)
+    assert same_bits(outs[0].T, expected)
+    scale = np.float32(1 / 255) if fmt == "RGBA8" else np.float32(1)
+    for d, size in enumerate((width, height, layers)[:dim]):
+        want = (nearest_repeat_npot(coords[d], size) if size & (size - 1)
+                else np.floor(coords[d] * np.float32(size)).astype(np.int64) & (size - 1))
+        assert np.array_equal(np.rint(expected[:, d] / scale).astype(np.int64), want), d

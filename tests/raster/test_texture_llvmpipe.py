@@ -11,7 +11,8 @@ llvmpipe's float path (float formats, CLAMP_TO_BORDER, MIRRORED_REPEAT), whose l
 multiply-adds. SRGB8_ALPHA8 (decoded, then the float path with fused lerps as llvmpipe's): 100%
 (its border colour not decoded, as llvmpipe) but for LINEAR with MIRRORED_REPEAT or REPEAT on
 a size that is not a power of two, where the float path's coordinates round differently
-(27-62%, worst 0.0004 UNORM8 steps).
+(27-62%, worst 0.0004 UNORM8 steps). NEAREST with REPEAT at exact texel boundaries, sizes powers
+of two or not, RGBA8 and RGBA32F, 2D and 3D: 100%.
 """
 
 import numpy as np
@@ -143,3 +144,41 @@ def test_incomplete_texture_matches_llvmpipe(twin):
     mine = ours(gl.TEXTURE_2D, storage, {}, coords)
     assert check("incomplete 2D", mine, gl_sample(twin, gl.TEXTURE_2D, storage, {}, coords)) == 1.0
     assert np.all(mine == np.float32([0, 0, 0, 1]))
+
+
+def repeat_boundary_coords(size, rng, n_random=256):
+    """Exact texel boundaries k/size (float32) over [-3, 3] texture widths, the floats either side
+    of each, 1.4, -0.6 and 2.2, and seeded random coordinates. No denormals (the floats either
+    side of 0): llvmpipe flushes them to zero, refrender does not (docs/semantics.md)."""
+    b = (np.arange(-3 * size, 3 * size + 1, dtype=np.float32) / np.float32(size)).astype(np.float32)
+    near = np.concatenate([b, np.nextafter(b, np.float32(-np.inf)), np.nextafter(b, np.float32(np.inf))])
+    near = near[(near == 0) | (np.abs(near) >= np.finfo(np.float32).tiny)]
+    fixed = np.array([1.4, -0.6, 2.2, -0.25 - 2.0**-25, -1e-30, 1e-30], np.float32)
+    return np.concatenate([near, fixed, rng.uniform(-3, 3, n_random).astype(np.float32)]).astype(np.float32)
+
+
+@pytest.mark.parametrize("fmt", ["RGBA8", "RGBA32F"])
+@pytest.mark.parametrize("target,shape", [(gl.TEXTURE_2D, (1, 3, 5)), (gl.TEXTURE_2D, (1, 5, 7)),
+                                          (gl.TEXTURE_2D, (1, 2, 37)), (gl.TEXTURE_2D, (1, 8, 16)),
+                                          (gl.TEXTURE_3D, (3, 5, 7)), (gl.TEXTURE_3D, (4, 2, 8))])
+def test_nearest_repeat_at_texel_boundaries_matches_llvmpipe(twin, fmt, target, shape):
+    """NEAREST with REPEAT reads llvmpipe's texel bit for bit at and beside every texel boundary:
+    on a size that is not a power of two itrunc(fract_safe(s) * size) (s = 1.4 on 5 texels reads
+    texel 1, not floor(7.0) mod 5 = 2), on a power of two floor(s * size) & (size - 1). Each texel
+    holds its own indices, so a wrong texel is a wrong value."""
+    rng = np.random.default_rng([SEED, 500, *shape])
+    layers, height, width = shape
+    dim = 2 if target == gl.TEXTURE_2D else 3
+    k, j, i = np.meshgrid(np.arange(layers), np.arange(height), np.arange(width), indexing="ij")
+    index = np.stack([i, j, k, np.full_like(i, 255)], -1)
+    storage = index.astype(np.uint8) if fmt == "RGBA8" else (index / np.float32(64)).astype(np.float32)
+    params = dict(min_filter=gl.NEAREST, mag_filter=gl.NEAREST, wrap_s=gl.REPEAT, wrap_t=gl.REPEAT,
+                  wrap_r=gl.REPEAT)
+    axes = [repeat_boundary_coords(n, rng) for n in (width, height, layers)[:dim]]
+    n = max(len(a) for a in axes)
+    coords = np.stack([np.resize(a, n) if d == 0 else rng.permutation(np.resize(a, n))
+                       for d, a in enumerate(axes)], 1).astype(np.float32)
+    internal_format = getattr(gl, fmt)
+    mine = ours(target, storage, params, coords, internal_format=internal_format)
+    theirs = gl_sample(twin, target, storage, params, coords, internal_format=internal_format)
+    assert check(f"NEAREST REPEAT {fmt} {shape}", mine, theirs) == 1.0

@@ -1,7 +1,8 @@
 """An independent float64 re-derivation of GL 4.3 texture sampling, for the texture tests (no tests here).
 
-Straight from the spec: eq. 8.7 (u = w_t * s), §8.14.2 NEAREST (floor) and LINEAR (eq. 8.9,
-8.10 with i0 = floor(u - 1/2), alpha = frac(u - 1/2)), table 8.19 (wrap), table 8.18 with
+Straight from the spec: eq. 8.7 (u = w_t * s), §8.14.2 NEAREST (floor; REPEAT on a size that is
+not a power of two in the equivalent form floor(size * fract(s)), nearest_repeat_npot) and LINEAR
+(eq. 8.9, 8.10 with i0 = floor(u - 1/2), alpha = frac(u - 1/2)), table 8.19 (wrap), table 8.18 with
 s = (s_c/|m_a| + 1)/2 (cube maps), border texels for CLAMP_TO_BORDER. Plain numpy over
 arrays of coordinates, sharing no code with refrender.raster.sampling.
 """
@@ -23,6 +24,18 @@ def wrap(i, size, mode):
         a = np.mod(i, 2 * size) - size
         return (size - 1) - np.where(a >= 0, a, -(1 + a))
     raise ValueError(mode)
+
+
+def nearest_repeat_npot(coord, size):
+    """NEAREST, REPEAT, a size that is not a power of two: wrap(floor(u)) = fmod(floor(s * size), size)
+    is, in exact arithmetic, floor(size * fract(s)); computed in that form with fract(s) and the
+    product rounded to float32 where llvmpipe rounds them (fract(s) clamped to the largest float32
+    below 1, lp_build_fract_safe), in the role the float32 rounding of u plays for the other modes."""
+    s = np.asarray(coord, np.float32)
+    with np.errstate(invalid="ignore"):
+        f = (s - np.floor(s)).astype(np.float32)
+    f = np.where(np.isnan(f), np.float32(1 - 2.0**-24), np.minimum(f, np.float32(1 - 2.0**-24))).astype(np.float32)
+    return np.floor((f * np.float32(size)).astype(np.float32)).astype(np.int64)
 
 
 def texels(values, k, j, i, border):
@@ -57,7 +70,10 @@ def _axis(coord, size, mode, linear):
     """
     u = (np.asarray(coord, np.float32) * np.float32(size)).astype(np.float64)
     if not linear:
-        i = wrap(np.floor(u).astype(np.int64), size, mode)
+        if mode == C.REPEAT and size & (size - 1):
+            i = nearest_repeat_npot(coord, size)
+        else:
+            i = wrap(np.floor(u).astype(np.int64), size, mode)
         return i, i, np.zeros_like(u)
     x = u - 0.5
     i0 = np.floor(x).astype(np.int64)

@@ -353,3 +353,34 @@ def test_cube_zero_direction_reads_the_centre_of_positive_z():
     value = (row[0] * 128 + row[1] * 128 + 128) >> 8
     expected = value.astype(np.float32) * np.float32(1.0 / 255.0)
     assert np.array_equal(got, np.stack([expected, expected]))
+
+
+@pytest.mark.parametrize("size", [5, 7, 37, 16])
+def test_nearest_repeat_is_the_spec_but_for_rounding_at_texel_boundaries(size):
+    """GL 4.3 §8.14.2 NEAREST: texel wrap(floor(u)), u = w_t * s (eq. 8.7), REPEAT's
+    fmod(i, size) (table 8.19), here in exact arithmetic (float64: s * size is exact for a float32
+    s). refrender follows llvmpipe (itrunc(fract_safe(s) * size) in float32 on sizes that are not
+    powers of two, floor(s * size) & (size - 1) on powers of two; docs/semantics.md), which is the
+    spec's texel wherever u is further than size * 2^-22 from an integer (fract(s) and the product
+    each round by at most size * 2^-24), and within that distance the spec's texel or a neighbour:
+    the spec leaves the rounding of u to the implementation."""
+    rng = np.random.default_rng(13)
+    storage = np.arange(size, dtype=np.float32).reshape(1, 1, size, 1)
+    tex = make(gl.TEXTURE_2D, storage, min_filter=gl.NEAREST, mag_filter=gl.NEAREST, wrap_s=gl.REPEAT,
+               wrap_t=gl.REPEAT)
+    k = np.arange(-3 * size, 3 * size + 1)
+    b = (k.astype(np.float32) / np.float32(size)).astype(np.float32)
+    s = np.concatenate([b, np.nextafter(b, np.float32(-9)), np.nextafter(b, np.float32(9)),
+                        ((k + 0.5) / size).astype(np.float32), ((k + 0.25) / size).astype(np.float32),
+                        np.float32([1.4, -0.6, 2.2]), rng.uniform(-3, 3, 1000).astype(np.float32)])
+    s = s[(s == 0) | (np.abs(s) >= np.finfo(np.float32).tiny)]          # no denormals
+    got = gl.sample(tex, np.stack([s, np.full_like(s, 0.5)], 1))[:, 0].astype(np.int64)
+    u = s.astype(np.float64) * size
+    spec = np.mod(np.floor(u), size).astype(np.int64)
+    near = np.abs(u - np.rint(u)) <= size * 2.0**-22
+    assert np.array_equal(got[~near], spec[~near])
+    assert np.all((got[near] == spec[near]) | (got[near] == (spec[near] + 1) % size)
+                  | (got[near] == (spec[near] - 1) % size))
+    assert 0.05 < near.mean() < 0.5                     # both kinds of coordinate are there
+    if size == 5:     # s = 1.4f = 1.39999998: u = 6.9999999, texel 1 (floor(float32(s * 5)) = 7 would read 2)
+        assert got[np.flatnonzero(s == np.float32(1.4))[0]] == 1

@@ -24,7 +24,8 @@ The package, one module per concern:
 
 The rules followed (every choice is argued in docs/semantics.md (Textures and sampling)):
 - unnormalised coordinates u = w_t * s, v = h_t * t, w = d_t * r (eq. 8.7, no offsets);
-- NEAREST: texel (wrap(floor(u)), wrap(floor(v)), ...) (§8.14.2);
+- NEAREST: texel (wrap(floor(u)), wrap(floor(v)), ...) (§8.14.2); REPEAT on a size that is not a
+  power of two as llvmpipe, itrunc(fract_safe(s) * size) in float32 (rules.nearest_index);
 - LINEAR, float path (float formats; UNORM8 with CLAMP_TO_BORDER or MIRRORED_REPEAT):
   i0 = wrap(floor(u - 1/2)), i1 = wrap(floor(u - 1/2) + 1), alpha = frac(u - 1/2), filtered
   as nested lerps a + alpha*(b - a) in s, then t, then r: eq. 8.9 / 8.10 rearranged, as

@@ -15,7 +15,7 @@ from refrender.raster.formats import SRGB8_TO_LINEAR
 
 from refrender.raster.constants import CLAMP_TO_BORDER
 from refrender.raster.sampling.handle import FILTER_LINEAR, view
-from refrender.raster.sampling.rules import F05, floor_int, sanitize, wrap, wrap_pair
+from refrender.raster.sampling.rules import F05, floor_int, nearest_index, sanitize, wrap_pair
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
@@ -121,12 +121,12 @@ def sample_2d(h, k, s, t):
     storage, fmt, scale, border, wrap_s, wrap_t = view(h), h.format, h.scale, h.border, h.wrap_s, h.wrap_t
     width = storage.shape[2]
     height = storage.shape[1]
+    if h.filter != FILTER_LINEAR:
+        i = nearest_index(s, width, wrap_s)
+        j = nearest_index(t, height, wrap_t)
+        return texel_or_border(fmt, storage, k, j, i, scale, border)
     u = sanitize(s * np.float32(width))
     v = sanitize(t * np.float32(height))
-    if h.filter != FILTER_LINEAR:
-        i = wrap(floor_int(u), width, wrap_s)
-        j = wrap(floor_int(v), height, wrap_t)
-        return texel_or_border(fmt, storage, k, j, i, scale, border)
     x = u - F05
     y = v - F05
     ix = floor_int(x)
@@ -156,14 +156,14 @@ def sample_3d(h, s, t, r):
     width = storage.shape[2]
     height = storage.shape[1]
     depth = storage.shape[0]
+    if h.filter != FILTER_LINEAR:
+        i = nearest_index(s, width, wrap_s)
+        j = nearest_index(t, height, wrap_t)
+        k = nearest_index(r, depth, wrap_r)
+        return texel_or_border(fmt, storage, k, j, i, scale, border)
     u = sanitize(s * np.float32(width))
     v = sanitize(t * np.float32(height))
     w = sanitize(r * np.float32(depth))
-    if h.filter != FILTER_LINEAR:
-        i = wrap(floor_int(u), width, wrap_s)
-        j = wrap(floor_int(v), height, wrap_t)
-        k = wrap(floor_int(w), depth, wrap_r)
-        return texel_or_border(fmt, storage, k, j, i, scale, border)
     x = u - F05
     y = v - F05
     z = w - F05

@@ -19,6 +19,8 @@ F256 = np.float32(256.0)
 # infinities or huge values to an integer is undefined in LLVM (and differs between
 # CPUs). NaN is treated as -2^30.
 COORD_LIMIT = np.float32(2.0**30)
+BELOW_ONE = np.float32(1.0 - 2.0**-24)  # the largest float32 below 1 (0x3F7FFFFF)
+FLOAT_MAX = np.float32(np.finfo(np.float32).max)
 
 
 @njit(cache=True)
@@ -67,6 +69,38 @@ def wrap(i, size, mode):
     if mode == CLAMP_TO_BORDER:
         return min(max(i, -1), size)  # -1 and size mean "border colour"
     return mirror(i, size)
+
+
+@njit(cache=True)
+def fract_safe(s):
+    """llvmpipe's lp_build_fract_safe (lp_bld_arit.c): min(s - floor(s), 1 - 2^-24) in float32.
+
+    s - floor(s) rounds to 1.0 for a tiny negative s, hence the clamp to the largest float below 1;
+    a finite s with |s| >= 2^30 is an integer (fract 0, as floor(s) == s there in llvmpipe); NaN and
+    infinities give 1 - 2^-24 (their fract is NaN, which the clamp replaces).
+    """
+    if abs(s) < COORD_LIMIT:
+        f = s - np.float32(floor_int(s))
+        return f if f < BELOW_ONE else BELOW_ONE
+    if abs(s) <= FLOAT_MAX:
+        return F0
+    return BELOW_ONE
+
+
+@njit(cache=True)
+def nearest_index(s, size, mode):
+    """The texel index NEAREST reads along one axis of `size` texels, as llvmpipe's
+    lp_build_sample_wrap_nearest (lp_bld_sample_soa.c) computes it.
+
+    REPEAT on a size that is not a power of two wraps first in float: itrunc(fract_safe(s) * size),
+    the product rounded to float32 (in [0, size): fract_safe(s) <= 1 - 2^-24). Every other case
+    (REPEAT on a power of two included): wrap(floor(s * size)) of table 8.19, the product rounded
+    to float32. Both are the spec's wrap(floor(u)), u = s * size (§8.14.2), but for the float
+    rounding at texel boundaries (docs/semantics.md, Textures and sampling).
+    """
+    if mode == REPEAT and (size & (size - 1)) != 0:
+        return np.int64(fract_safe(s) * np.float32(size))  # toward zero: the product is >= 0
+    return wrap(floor_int(sanitize(s * np.float32(size))), size, mode)
 
 
 @njit(cache=True)
