@@ -86,10 +86,10 @@ def _break_item(frame, size):
     real = getattr(run, "_real_reference_stages", run.reference_stages)
     run._real_reference_stages = real
 
-    def broken(scene, s, k, *args, **kwargs):
-        if (k, s) == (frame, size):
-            raise RuntimeError(f"broken at frame {k}")
-        return real(scene, s, k, *args, **kwargs)
+    def broken(scene, shot, *args, **kwargs):
+        if (shot.frame, shot.size) == (frame, size):
+            raise RuntimeError(f"broken at frame {shot.frame}")
+        return real(scene, shot, *args, **kwargs)
 
     run.reference_stages = broken if frame is not None else real
 
