@@ -8,6 +8,7 @@ keywords and the total against the limit).
 import pytest
 
 from refrender.cli import main
+from refrender.compile_notice import MESSAGE
 from refrender.errors import UserError
 from refrender.scene.config import Config, parse_config
 
@@ -74,18 +75,24 @@ def test_ray_lifetimes_name_the_line_and_the_default():
     ("srFog=1e-37\n", "scene.cfg:1: srFog: "),
     ("spHeighConst=3e38\nspAmpl=10\n", "scene.cfg:2: spAmpl: the sand mesh has heights beyond float32"),
     # a bundle keeps swQuadWidth / 2 from every rock: with 1e30 none has room, and 2000 tries each
-    # would take 72 s (docs/config.md); refused after 100,000 tries beyond two a bundle
+    # would take 70 s (docs/config.md); refused after 100,000 tries beyond two a bundle
     ("sClustersNum=50\nswNum=100\nswQuadWidth=1e30\n", "scene.cfg:3: swQuadWidth: placing 5000 seaweed bundles"),
 ])
 def test_config_check_refuses_what_a_render_refuses(tmp_path, capsys, text, start):
     cfg = tmp_path / "scene.cfg"
     cfg.write_text(text)
     assert main(["config", "check", str(cfg)]) == 2
-    err = capsys.readouterr().err
+    err = without_compile_notice(capsys.readouterr().err)
     assert err.startswith(f"refrender: error: {tmp_path / start}") and err.count("\n") == 1
     out = tmp_path / "x.png"
     assert main(["render", "-q", "--size", "8", "--config", str(cfg), "-o", str(out)]) == 2
-    assert capsys.readouterr().err == err and not out.exists()
+    assert without_compile_notice(capsys.readouterr().err) == err and not out.exists()
+
+
+def without_compile_notice(err: str) -> str:
+    """stderr less the compile notice's lines: on a cold numba cache the generators' first
+    compile is announced before the error (refrender/compile_notice.py)."""
+    return "".join(line for line in err.splitlines(True) if not line.startswith(MESSAGE))
 
 
 def test_rock_placement_has_a_budget_of_tries(tmp_path, capsys, monkeypatch):
@@ -102,8 +109,8 @@ def test_rock_placement_has_a_budget_of_tries(tmp_path, capsys, monkeypatch):
 # ----------------------------------------------------------------- how far the simulation goes
 
 # docs/config.md: the last frame is min(1,000,000, 300 s / step), the step (30 + 0.13 bubblesPerGen
-# + 0.0058 raysNum) us
-DEFAULT_LAST = min(1_000_000, int(300e6 / (30 + 0.13 * 16 + 0.0058 * 500)))  # 1,000,000 (8.6 million)
+# + 0.0071 raysNum) us
+DEFAULT_LAST = min(1_000_000, int(300e6 / (30 + 0.13 * 16 + 0.0071 * 500)))  # 1,000,000 (8.4 million)
 
 
 @pytest.mark.parametrize("args,said", [
@@ -126,11 +133,11 @@ def test_the_last_frame_follows_the_particle_counts():
 
     assert max_frame(Config()) == DEFAULT_LAST
     heavy = Config(bubblesPerGen=10000, raysNum=100000)
-    assert max_frame(heavy) == int(300e6 / (30 + 0.13 * 10000 + 0.0058 * 100000))  # 157,068
-    check_frame(heavy, 157068, "--frame 157068")
-    with pytest.raises(UserError, match="at most 157,068"):
-        check_frame(heavy, 157069, "--frame 157069")
-    assert max_frame(Config(bubblesPerGen=0, raysNum=100000)) == int(300e6 / (30 + 0.0058 * 100000))  # 491,803
+    assert max_frame(heavy) == int(300e6 / (30 + 0.13 * 10000 + 0.0071 * 100000))  # 147,058
+    check_frame(heavy, 147058, "--frame 147058")
+    with pytest.raises(UserError, match="at most 147,058"):
+        check_frame(heavy, 147059, "--frame 147059")
+    assert max_frame(Config(bubblesPerGen=0, raysNum=100000)) == int(300e6 / (30 + 0.0071 * 100000))  # 405,405
     assert max_frame(Config(bubblesPerGen=0, raysNum=0)) == 1_000_000  # 10 million by the step: the cap
 
 
