@@ -31,6 +31,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from user_figures import machine  # noqa: E402  (tools/ is not a package)
 
+STEPS = 2000  # simulation steps a "simulate" case runs
+SIM_STEP_STEPS = 20000  # and the bare step's case: its whole time is the signal (about 0.6 s)
+
 # The baseline: every count small, so that a case's figures are its quantity's own.
 BASE = dict(bGenNum=1, bubblesPerGen=1, raysNum=1, rocksNum=0, sClustersNum=0, sandGrid=8,
             texSize=16, textureWHD=8, swTexSize=8, sHeight=8.0, swObj=1, bubbleTexSize=4,
@@ -65,14 +68,13 @@ CASES = {
     # 30 rocks, then every try of 22 seaweed centres and bundles fails (swQuadWidth is huge)
     "placement_try": (dict(rocksNum=30, sClustersNum=2, swNum=10, swQuadWidth=1e30), 22 * 2000, "assets",
                       "placement try", "us", dict(rocksNum=30)),
-    "sim_step": (dict(), 2000, "simulate", "step", "us", None),
+    "sim_step": (dict(), SIM_STEP_STEPS, "simulate", "step", "us", None),
     "sim_bubble": (dict(bubblesPerGen=10000), 9999 * 2000, "simulate", "step per bubble", "us", None),
     "sim_ray": (dict(raysNum=100000), 99999 * 2000, "simulate", "step per ray", "us", None),
     # the keyword limit rocksNum=1000 where that many just fit (1.25 fits 966): the whole placement
     "rocks_1000_full": (dict(rocksNum=1000, rockSize=1.2), 1, "assets", "1000 rocks that just fit", "us",
                         dict(rocksNum=0, rockSize=1.2)),
 }
-STEPS = 2000  # simulation steps a "simulate" case runs
 
 CHILD = r"""
 import json, resource, sys, time
@@ -97,17 +99,17 @@ print(json.dumps({"seconds": time.perf_counter() - t,
 """
 
 
-def run_once(cfg: dict, what: str, size: int) -> dict:
-    out = subprocess.run([sys.executable, "-c", CHILD, json.dumps(cfg), what, str(size), str(STEPS)],
+def run_once(cfg: dict, what: str, size: int, steps: int = STEPS) -> dict:
+    out = subprocess.run([sys.executable, "-c", CHILD, json.dumps(cfg), what, str(size), str(steps)],
                          capture_output=True, text=True)
     if out.returncode != 0:
         raise SystemExit(f"measure_limits: a case failed ({json.dumps(cfg)}):\n{out.stderr.strip()}")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def run_best(cfg: dict, what: str, size: int, repeats: int) -> dict:
+def run_best(cfg: dict, what: str, size: int, repeats: int, steps: int = STEPS) -> dict:
     """The smallest time and peak memory of ``repeats`` runs."""
-    runs = [run_once(cfg, what, size) for _ in range(repeats)]
+    runs = [run_once(cfg, what, size, steps) for _ in range(repeats)]
     return {"seconds": min(r["seconds"] for r in runs), "rss_mib": min(r["rss_mib"] for r in runs)}
 
 
@@ -157,7 +159,8 @@ def main(argv=None) -> int:
         key = (what, json.dumps(base_cfg, sort_keys=True))
         if key not in bases:
             bases[key] = run_best(base_cfg, what, args.size, args.repeats)
-        base, got = bases[key], run_best(dict(BASE, **changes), what, args.size, args.repeats)
+        steps = SIM_STEP_STEPS if name == "sim_step" else STEPS
+        base, got = bases[key], run_best(dict(BASE, **changes), what, args.size, args.repeats, steps)
         subtract = 0.0 if name == "sim_step" else base["seconds"]  # sim_step: the whole step
         cases[name] = {"units": units, "seconds": round(got["seconds"], 4), "base_seconds": round(base["seconds"], 4),
                        "rss_mib": round(got["rss_mib"], 1),

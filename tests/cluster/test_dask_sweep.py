@@ -120,9 +120,9 @@ def test_a_failed_item_is_reported_and_the_others_go_on(tmp_path, cluster, addre
     (SPEC.replace("pitch = -10", "pitch = 100"), "line 4: cameras: pitch: expected degrees from -90 to 90"),
     (SPEC.replace("[0, 12]", "{ count = 5000 }"), "sweep.toml line 3: frames: 1 configs x 2 sizes x 5000 "
                                                   "frames x 2 cameras = 20,000 items, expected at most 10,000"),
-    # the shipped config simulates up to the cap of 1,000,000 frames; this one up to 157,068
+    # the shipped config simulates up to the cap of 1,000,000 frames; this one up to 147,058
     (SPEC.replace("[0, 12]", "[0, 200000]") + "set = { bubblesPerGen = 10000, raysNum = 100000 }\n",
-     "sweep.toml line 3: frames: frame 200,000: expected a frame number at most 157,068"),
+     "sweep.toml line 3: frames: frame 200,000: expected a frame number at most 147,058"),
     (SPEC + "[configs.big]\nset = { bGenNum = 3000, bubblesPerGen = 1000 }\n",
      "sweep.toml line 8: [configs.big] set: bubblesPerGen: bGenNum * bubblesPerGen = 3,000,000 bubbles"),
     (SPEC + "[configs.other]\nfile = 'nothere.cfg'\n", "nothere.cfg"),

@@ -239,10 +239,10 @@ CASES = [
     Case("version-true", edit_json(lambda m: m.update(version=True)), "run.json", '"version": 1; got'),
     Case("size-true", edit_json(lambda m: m.update(size=True)), "run.json", '"size": expected'),
     Case("size-too-large", edit_json(lambda m: m.update(size=5000)), "run.json", '"size": expected'),
-    # the shipped config simulates up to the cap of 1,000,000 frames; this one up to 157,068
+    # the shipped config simulates up to the cap of 1,000,000 frames; this one up to 147,058
     Case("frame-beyond-the-simulation-limit",
          edit_json(lambda m: (m["config"].update(bubblesPerGen=10000, raysNum=100000), m.update(frame=200_000))),
-         "run.json", '"frame": 200,000: expected a frame number at most 157,068'),
+         "run.json", '"frame": 200,000: expected a frame number at most 147,058'),
     Case("stage-name-a-dict", edit_json(lambda m: m.update(stages=[{"name": "frame"}])), "run.json",
          '"stages": expected a non-empty list of stage names'),
     Case("stages-empty", edit_json(lambda m: m.update(stages=[])), "run.json",

@@ -34,10 +34,10 @@ def seaweed_texture_height(cfg) -> int:
 # bound of the peak, since the transients of successive stages do not overlap. The table of
 # docs/config.md, "What a render costs", and the limits' texts are generated from these.
 COSTS = {  # quantity: (bytes, microseconds)
-    "bubble": (400, 0.48), "ray": (670, 1.4), "seaweed bundle": (2100, 48.0), "static triangle": (210, 0.84),
-    "texel 2D": (53, 0.27), "bubble texel": (190, 0.047), "ray texel": (130, 0.023), "texel 3D": (68, 0.030),
-    "seaweed texel": (130, 0.017), "strand row": (8, 0.034), "strand texel": (0, 0.0034),
-    "G-buffer texel": (30, 0.029), "rock pair": (0, 0.18), "placement try": (0, 7.2),
+    "bubble": (400, 0.44), "ray": (670, 1.3), "seaweed bundle": (2100, 58.0), "static triangle": (210, 0.57),
+    "texel 2D": (53, 0.26), "bubble texel": (190, 0.046), "ray texel": (130, 0.022), "texel 3D": (68, 0.030),
+    "seaweed texel": (130, 0.016), "strand row": (8, 0.028), "strand texel": (0, 0.0015),
+    "G-buffer texel": (30, 0.028), "rock pair": (0, 0.2), "placement try": (0, 7.0),
 }
 # quantity: (what is counted, how often it is paid, what makes the cost): the table's rows
 COST_ROWS = {
@@ -272,7 +272,7 @@ def check_scene(cfg) -> None:
 
 MAX_FRAME = 1_000_000  # in any config: 11 hours at 25 frames per second
 SIM_BUDGET_S = 300.0  # simulated frames before frame k cost at most this on the reference machine
-STEP_US = (30.0, 0.13, 0.0058)  # one step: fixed, per bubble of the set, per ray (microseconds)
+STEP_US = (30.0, 0.13, 0.0071)  # one step: fixed, per bubble of the set, per ray (microseconds)
 
 
 def step_us(cfg) -> float:
