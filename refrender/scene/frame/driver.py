@@ -1,6 +1,6 @@
 """One frame driver over devices (docs/scene.md, "The frame driver").
 
-A frame is the rows of passes.DRAWS in submission order. ``run_frame`` walks them once:
+A frame is the rows of draws.DRAWS (frame/draws.py) in submission order. ``run_frame`` walks them once:
 per cube face a glClear and the static draws, the final pass's quad, the animated draws;
 it resolves each row's buffers (the asset bundle's, or the frame's particles for
 ``frame:...``), its instance count and its uniform values (``uniform_values``: one
@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from refrender.scene.frame import passes
+from refrender.scene.frame import draws as table   # DRAWS and the uniform values
 from refrender.scene.shaders import final as SF
 
 
@@ -51,7 +51,7 @@ class DrawCall:
     """One row of DRAWS as it is issued: its vertex rows and indices (None: glDrawArrays),
     its instance count, its program's uniform values by name (the program's Interface packs
     them), and the cube face for a static draw."""
-    draw: passes.Draw
+    draw: table.Draw
     vertices: np.ndarray
     indices: np.ndarray | None
     instances: int
@@ -69,17 +69,17 @@ def frame_buffers(state) -> dict:
     return {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
 
 
-def uniform_values(scene, draw: passes.Draw, shot: Shot, terms: int = SF.ALL_TERMS, state=None, face=None,
+def uniform_values(scene, draw: table.Draw, shot: Shot, terms: int = SF.ALL_TERMS, state=None, face=None,
                    clip_offset=None) -> dict:
     """The uniform values of one draw, by its pass (docs/scene.md): the static programs' per
     cube face, the final pass's for the shot and its `terms`, the animated programs' for the
     shot's camera, the frame's ``state`` and the draw row's fog keyword. clip_offset: see
-    passes.clip_shift (refrender.port.variants only)."""
+    draws.clip_shift (refrender.port.variants only)."""
     if draw.pass_name == "static":
-        return passes.face_uniforms(face, scene.cfg, clip_offset)
+        return table.face_uniforms(face, scene.cfg, clip_offset)
     if draw.pass_name == "final":
-        return passes.final_uniform_values(scene, shot.frame, shot.yaw, shot.pitch, shot.size, terms)
-    return passes.animated_uniform_values(scene, state, shot.yaw, shot.pitch, passes.fog_distance(scene.cfg, draw),
+        return table.final_uniform_values(scene, shot.frame, shot.yaw, shot.pitch, shot.size, terms)
+    return table.animated_uniform_values(scene, state, shot.yaw, shot.pitch, table.fog_distance(scene.cfg, draw),
                                           clip_offset)
 
 
@@ -90,7 +90,7 @@ def _call(scene, draw, shot, terms, state, face, clip_offset, extra, uniforms=No
     buffers = scene.assets.buffers
     vertices = extra.get(draw.vertices, buffers.get(draw.vertices))
     indices = buffers[draw.indices] if draw.indices else None
-    n = passes.instance_count(draw, scene.cfg)
+    n = table.instance_count(draw, scene.cfg)
     if n == 0 or len(vertices) == 0 or (indices is not None and len(indices) == 0):
         return None
     if uniforms is None:
@@ -98,13 +98,13 @@ def _call(scene, draw, shot, terms, state, face, clip_offset, extra, uniforms=No
     return DrawCall(draw, vertices, indices, n, uniforms, face)
 
 
-def commands(scene, shot: Shot, terms: int = SF.ALL_TERMS, objects=passes.ANIMATED_OBJECTS,
+def commands(scene, shot: Shot, terms: int = SF.ALL_TERMS, objects=table.ANIMATED_OBJECTS,
              passes_run=("static", "final", "animated"), static_objects=None, clip_offset=None):
     """The frame's commands in submission order: (method, argument) for the device's
     targets, a DrawCall for each draw GL would issue (run_frame's arguments)."""
     if "static" in passes_run:
         yield "static_target", shot.size
-        static = passes.draws("static")
+        static = table.draws("static")
         for face in range(6):
             yield "face_target", face
             values = uniform_values(scene, static[0], shot, terms, None, face, clip_offset)   # one set a face
@@ -113,17 +113,17 @@ def commands(scene, shot: Shot, terms: int = SF.ALL_TERMS, objects=passes.ANIMAT
                     yield _call(scene, draw, shot, terms, None, face, clip_offset, {}, values)
     if "final" in passes_run:
         yield "window_target", shot.size
-        (draw,) = passes.draws("final")
+        (draw,) = table.draws("final")
         yield _call(scene, draw, shot, terms, None, None, clip_offset, {})
     if "animated" in passes_run:
         state = scene.animation.at(shot.frame)
         extra = frame_buffers(state)
-        for draw in passes.draws("animated"):
+        for draw in table.draws("animated"):
             if draw.object in objects:
                 yield _call(scene, draw, shot, terms, state, None, clip_offset, extra)
 
 
-def run_frame(scene, device, shot: Shot, terms: int = SF.ALL_TERMS, objects=passes.ANIMATED_OBJECTS,
+def run_frame(scene, device, shot: Shot, terms: int = SF.ALL_TERMS, objects=table.ANIMATED_OBJECTS,
               passes_run=("static", "final", "animated"), static_objects=None, stop=None, clip_offset=None):
     """Issue the frame's commands to ``device`` (module doc) and return it. ``scene`` is
     anything with cfg, assets, animation and time(frame) (a Scene, a ScenePort).

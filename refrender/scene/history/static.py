@@ -8,6 +8,7 @@ import numpy as np
 from refrender import raster as gl
 from refrender.raster.fragment_ops import depth_passes, depth_to_unorm24, float_to_unorm8
 from refrender.scene.frame import passes
+from refrender.scene.shaders.programs import GBUFFER_STATE
 
 DEPTH24_MAX = 2 ** 24 - 1
 RESULT_WORDS = {"written": "passed, written", "depth_fail": "failed: not written",
@@ -24,7 +25,7 @@ def triangle_vertices(indices, primitive: int) -> list[int] | None:
 def static_step(scene, records, face: dict, texel: dict, gbuffer) -> dict:
     """The texel's fragments in submission order (sea, sand, rocks), the stored depth before
     each one and the LEQUAL test's verdict; the stored value starts at the clear value 1.0."""
-    state = passes.GBUFFER_STATE
+    state = GBUFFER_STATE
     func = gl.enum_name(state.depth_func, "depth_func")
     stored = DEPTH24_MAX                     # glClear(DEPTH_BUFFER_BIT) with depth 1.0
     by_object = {d.object: d for d in passes.draws("static")}
