@@ -37,15 +37,10 @@ from refrender.atomicfile import umask
 from refrender.pngfile import png_bytes
 from refrender.scene.frame import passes
 from refrender.scene import stages as catalogue
-from refrender.scene.shaders import final as SF
 
 FORMAT, VERSION = "refrender-port-run", 1
 FACES = catalogue.FACE_FOLDERS              # posx negx posy negy posz negz: gbuffer/<face>/...
-FACE_LABELS = dict(zip(FACES, catalogue.FACE_LABELS))
 ATTACHMENTS = passes.GBUFFER_ATTACHMENTS
-FINAL_TERMS = SF.TERM_SETS      # final/<term>: the final pass's `terms` bits
-ANIMATED_OBJECTS = passes.ANIMATED_OBJECTS
-FORMATS = {a: fmt for a, (fmt, _) in catalogue.ATTACHMENTS.items()}   # each attachment's stage format
 # the layout's own part: each stage format's file suffix and stored dtype
 SUFFIX = {"unorm8": ".png", "float32": ".npy", "depth24": ".npy"}
 DTYPE = {"unorm8": np.dtype("|u1"), "float32": np.dtype("<f4"), "depth24": np.dtype("<u4")}
