@@ -146,3 +146,25 @@ def test_srgb_clear_encodes_only_with_framebuffer_srgb():
     assert formats.clear_srgb8(0.0) == 0 and formats.clear_srgb8(1.0) == 255 and formats.clear_srgb8(np.nan) == 0
     fb.clear(color=(0.5, 0.5, 0.5, 0.5))
     assert fb.color[0][0, 0].tolist() == [128, 128, 128, 128]
+
+
+
+def test_a_handle_takes_numbas_fast_dispatch_and_keeps_its_format_in_its_type():
+    """Each format's texture handle has a fingerprint, so numba's C dispatcher types it without
+    Python (engine/format_key.py says why), a different one per format, and its numba type
+    names the format."""
+    from numba import typeof
+    from numba._dispatcher import compute_fingerprint
+
+    from refrender.raster.engine.format_key import FormatKey, key_of
+
+    sampled = [f for f in formats.REGISTRY if f.filterable]
+    prints, keys = set(), set()
+    for f in sampled:
+        handle = gl.Texture(C.TEXTURE_2D, 2, 2, internal_format=f.gl_enum).handle()
+        assert FormatKey(f.key) is handle.format          # one object a format: one dtype, one fingerprint
+        prints.add(compute_fingerprint((handle, handle)))   # raises where numba would type it in Python
+        keys.add(key_of(typeof(handle).types[handle._fields.index("format")]))
+    assert len(prints) == len(sampled) and keys == {f.key for f in sampled}
+    with pytest.raises(TypeError):
+        key_of(typeof(np.uint8(0)))

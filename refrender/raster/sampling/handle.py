@@ -34,8 +34,9 @@ class _HandleFields(NamedTuple):
 class TextureHandle(_HandleFields):
     """What `Texture.handle()` returns and shaders receive: where the storage is, plus the sampling state.
 
-    A plain (named) tuple of numbers on purpose (and a FormatKey, which is nothing at run time
-    but makes the format part of the handle's numba type: engine/format_key.py). numba reference-counts every array it takes
+    A plain (named) tuple of numbers on purpose (and a FormatKey, a one-byte record scalar never
+    read, whose dtype makes the format part of the handle's numba type: engine/format_key.py).
+    numba reference-counts every array it takes
     out of a tuple or a structure, with atomic operations that cost more than a bilinear
     lookup (docs/performance.md has the figures) and make threads sharing a handle stall each other. The
     samplers rebuild a view of the storage from `address` and the shape (`_view`, borrow.array_at):
