@@ -99,6 +99,28 @@ RULES = {
     "fog": "f = clamp(length(P) / fogDistance, 0, 1); c = mix(c, seaColor, f)",
 }
 
+# The steps the pixel history shows (refrender/scene/history/final.py formats them, knowing no
+# term), in the order the shader takes them: (term, its rule in RULES, when, values, colour).
+# when: the FinalTerms masks that must hold for the step to be shown ("!" for false); values:
+# the step's named inputs and intermediates, "label=source" (or "source" alone, its own label),
+# a source being a FinalTerms field, a field's component "dir[1]", a uniform "u.<name>", or
+# "field?mask" (the field where the mask holds, zeros where it does not); colour: the
+# FinalTerms field of the colour after the step, "albedo[:3]" its rgb. A new term is a row.
+HISTORY = (
+    ("sea", "sea", "is_sea", "seaColor=sea_color", "sea_color"),
+    ("surface", "surface_unseen", "is_sea !surface", "dir.y=dir[1] surfaceLimit=u.surfaceLimit", "after_surface"),
+    ("surface", "surface", "is_sea surface", "dist=surface_dist q=surface_q shimmer smoothstep=surface_fade "
+     "k=surface_k surfaceColor=surface_color", "after_surface"),
+    ("albedo", "albedo", "!is_sea", "", "albedo[:3]"),
+    ("ambient", "ambient", "!is_sea", "ambient=u.ambient", "ambient"),
+    ("diffuse", "diffuse", "!is_sea", "N=normal L=light_dir N.L=ndl lit lightColor=light_color diffuse=diffuse?lit",
+     "after_light"),
+    ("caustics", "caustics", "!is_sea lit", "sample=caustic_sample causticStrength=u.causticStrength k=caustic_k "
+     "contribution=caustic_contribution T=u.time stretch=u.stretch", "after_caustics"),
+    ("caustics", "caustics", "!is_sea !lit", "lit", "after_caustics"),
+    ("fog", "fog", "!is_sea", "distance fogDistance=u.fogDistance factor=fog_factor seaColor=sea_color", "after_fog"),
+)
+
 # What final_terms returns: every named value of the shader, for one fragment or eight lanes.
 # Vectors are tuples; a part the fragment skips (the surface on an object, the caustics where
 # N.L <= 0, a term switched off) leaves its values 0 (and its masks false), the colours
