@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from refrender.golden.store import make_case_id
+from refrender.scene.frame.draws import ANIMATED_OBJECTS, draws
 from refrender.scene.shaders import final as SF
 from refrender.scene.stages import of_kind
 
@@ -27,8 +28,9 @@ GBUFFER_VIEWS = ("color", "normal", "position-depth")
 # every frame case.
 TERM_CAMERA = (0.0, -15.0)
 TERM_CAMERAS = {"surface": (0.0, 40.0)}
-# (object, camera): each animated object over the final pass, where it shows.
-ANIMATED = (("rays", (0.0, 40.0)), ("bubbles", (0.0, -10.0)), ("seaweed", (0.0, -20.0)))
+# (object, camera): each animated object over the final pass, from the camera of its draw row
+# (refrender/scene/frame/draws.py), a view in which it shows.
+ANIMATED = tuple((d.object, d.camera) for d in draws("animated"))
 FRAME_NUMBERS = (0, 30)
 FRAME_CAMERAS = ((0.0, -15.0), (120.0, 30.0))
 TERMS_FRAME = 10  # the frame of the final-term and animated-object cases
@@ -59,8 +61,6 @@ class GoldenCase:
     def objects(self) -> tuple:
         """The animated objects drawn over the final pass."""
         if self.suite == "frame":
-            from refrender.scene.frame.passes import ANIMATED_OBJECTS
-
             return ANIMATED_OBJECTS
         return (self.name,) if self.suite == "animated" else ()
 

@@ -26,7 +26,8 @@ class Draw:
     (or, for 'frame:...', of the frame's animation state); `instances` is 1 or the config
     keyword that gives the count; `textures` name bundle textures or G-buffer attachments
     ('gbuffer:color' ...), in the program's sampler order; `fog` the config keyword of the
-    animated programs' uniform fogDistance."""
+    animated programs' uniform fogDistance; `camera` (yaw, pitch), for an animated object, a
+    view in which it shows: its golden case animated/<object> (refrender/scene/golden_cases.py)."""
     pass_name: str
     object: str
     program: str
@@ -37,6 +38,7 @@ class Draw:
     state: gl.State
     textures: tuple
     fog: str | None = None
+    camera: tuple | None = None
 
 
 STATIC_TEXTURES = ("sand", "green", "rock", "rock_offsets")
@@ -49,12 +51,14 @@ DRAWS = (
     Draw("final", "final", "final", gl.TRIANGLES, "full_screen_quad", None, 1, FINAL_STATE,
          ("gbuffer:color", "gbuffer:normal", "gbuffer:position", "caustics")),
     Draw("animated", "seaweed", "seaweed", gl.TRIANGLES, "seaweed_vertices", "seaweed_indices", 1,
-         BLEND_STATE, ("seaweed", "gbuffer:position"), fog="swFogPos"),
+         BLEND_STATE, ("seaweed", "gbuffer:position"), fog="swFogPos", camera=(0.0, -20.0)),
     Draw("animated", "bubbles", "bubble", gl.POINTS, "frame:bubbles", None, "bGenNum", BLEND_STATE,
-         ("bubble", "gbuffer:position"), fog="srFog"),
+         ("bubble", "gbuffer:position"), fog="srFog", camera=(0.0, -10.0)),
     Draw("animated", "rays", "ray", gl.POINTS, "frame:rays", None, 1, BLEND_STATE, ("ray", "gbuffer:position"),
-         fog="srFog"),
+         fog="srFog", camera=(0.0, 40.0)),
 )
+
+
 def draws(pass_name: str) -> list[Draw]:
     return [d for d in DRAWS if d.pass_name == pass_name]
 

@@ -64,9 +64,14 @@ class DrawCall:
         return len(self.indices) if self.indices is not None else len(self.vertices)
 
 
+FRAME_BUFFER = "frame:"   # a draw row's vertices named frame:<field> are that field of the frame's state
+
+
 def frame_buffers(state) -> dict:
-    """The vertex buffers a frame's animation state supplies (DRAWS' ``frame:...`` names)."""
-    return {"frame:bubbles": state.bubbles, "frame:rays": state.rays}
+    """The vertex buffers a frame's animation state supplies: for each draw row whose
+    vertices are ``frame:<field>``, that field of ``state`` (frame/animation.py's FrameState)."""
+    return {d.vertices: getattr(state, d.vertices[len(FRAME_BUFFER):]) for d in table.DRAWS
+            if d.vertices.startswith(FRAME_BUFFER)}
 
 
 def uniform_values(scene, draw: table.Draw, shot: Shot, terms: int = SF.ALL_TERMS, state=None, face=None,
