@@ -9,7 +9,7 @@ import signal
 import sys
 
 from refrender import __version__
-from refrender.compile_notice import SCENE_PROGRAMS, compile_notice
+from refrender.compile_notice import compile_notice
 from refrender.errors import Terminated, UserError, one_line
 from refrender.signals import handled
 
@@ -105,13 +105,22 @@ def _interrupted(exc: BaseException, arrived) -> int | None:
     return None
 
 
+def scene_programs(pass_name: str | None = None) -> int:
+    """The scene's programs (of one pass), for the compile notice: read from the draw table
+    when numba first compiles, so that a command that compiles nothing imports no scene."""
+    from refrender.scene.frame.draws import DRAWS
+
+    return len({d.program for d in DRAWS if pass_name in (None, d.pass_name)})
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(negative_values(sys.argv[1:] if argv is None else list(argv)))
     if not getattr(args, "command", None):
         parser.print_help()
         return 0
-    notice = compile_notice(programs=getattr(args, "programs", SCENE_PROGRAMS), enabled=not getattr(args, "quiet", False))
+    notice_pass = getattr(args, "notice_pass", None)     # a command that draws one pass only
+    notice = compile_notice(programs=lambda: scene_programs(notice_pass), enabled=not getattr(args, "quiet", False))
     with handled() as arrived, notice:
         try:
             return int(args.run(args) or 0)

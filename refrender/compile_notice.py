@@ -31,7 +31,6 @@ from contextlib import contextmanager
 from pathlib import Path
 
 MESSAGE = "compiling the pipeline (first run only, cached afterwards)"
-SCENE_PROGRAMS = 7  # the scene's programs (refrender.scene.shaders.programs; tests/test_compile_notice.py checks)
 TILE_KERNEL = "shade_tiles_"   # engine/specialize.bind names a program's tile kernel module so
 
 
@@ -59,8 +58,9 @@ def cached_tile_kernels() -> int:
 class _Counter:
     """Counts the functions and programs compiled and speaks (the listener below feeds it
     numba's events; the compile pool's reader threads, the *_compiled_elsewhere calls).
-    ``programs`` is what the command may compile; those already in the cache at the first
-    compile are taken off (numba loads them without a compile event)."""
+    ``programs`` is what the command may compile (a count, or a function that gives it, called
+    at the first compile); those already in the cache then are taken off (numba loads them
+    without a compile event)."""
 
     def __init__(self, programs: int, stream, clock=time.monotonic):
         self.programs, self.stream, self.clock = programs, stream, clock
@@ -78,7 +78,8 @@ class _Counter:
                 # saves after the event) before this read, which would then count it as cached:
                 # a program count off by one, nothing else.
                 self.spoken = True
-                self.programs = max(self.programs - cached_tile_kernels(), 0)
+                programs = self.programs() if callable(self.programs) else self.programs
+                self.programs = max(programs - cached_tile_kernels(), 0)
                 self.started_at = self.clock()
                 self._say()
 
@@ -107,9 +108,10 @@ class _Counter:
 
 
 @contextmanager
-def compile_notice(programs: int = SCENE_PROGRAMS, enabled: bool = True, stream=None, clock=time.monotonic):
+def compile_notice(programs=0, enabled: bool = True, stream=None, clock=time.monotonic):
     """Within the block, say on ``stream`` (stderr) when numba compiles, with a count out of
-    ``programs`` (the scene has seven: refrender.scene.shaders.programs) less those cached,
+    ``programs`` (an int, or a function giving it at the first compile: the CLI's counts the
+    scene's programs, refrender.scene.shaders.programs, which this layer may not import) less those cached,
     the functions compiled and the seconds since the first (``clock``: display only)."""
     if not enabled:
         yield None

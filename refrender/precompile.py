@@ -51,31 +51,39 @@ import threading
 import time
 from contextlib import contextmanager
 
-from refrender.compile_notice import SCENE_PROGRAMS, cached_tile_kernels
+from refrender.compile_notice import cached_tile_kernels
 
 HELPER_TIMEOUT_S = 600.0      # far beyond a cold compile (a minute or two); a stuck helper is stopped
 HELPER_SIZE = 64              # the throwaway framebuffers, pixels (big enough to cover bubbles)
 DONE = "compiled"             # a helper's line for each program compiled (its tile kernel)
 FUNCTION = "function"         # and for each other function compiled
 
-# The scene's programs (refrender.scene.shaders.programs.SCENE_PROGRAMS, in its order;
-# tests/test_precompile.py checks) and what each adds to a process's cold compile, in
-# seconds. Measured 2026-12-25 11:35 UTC on the 2-core development machine (AMD EPYC,
-# other work on it: load average 2.5-3.9) with tools/bench_cold_start.py --programs's
-# "in_order" run: one process with an empty cache draws the seven programs one after
-# another (draw_program over stand_in_assets, taskset -c 0) and times each draw: 20.9 s
-# for sea, the first, then the figures below. SHARED_S is what every process compiles
-# once, with its first program (the vertex stage, clipping, set-up, samplers, GLSL
-# built-ins): sea's 20.9 s less sea's own part, taken as rock's (both are the static
-# pass's plainest shaders). GENERATORS_S: check_scene and build_assets at the default
-# config, alone in a fresh process ("alone": 7.0 s), which only the command compiles.
-# Each program alone in a fresh process took 20-68 s there, under a load that moved
-# between runs (the "alone" runs): the absolute figures move with the load, their ratios
-# much less, and only the ratios matter here: they balance the pool's shares.
-PROGRAMS = ("sea", "sand", "rock", "final", "seaweed", "bubble", "ray")
-COMPILE_S = {"sea": 4.3, "sand": 7.9, "rock": 4.3, "final": 27.6, "seaweed": 10.7, "bubble": 8.5, "ray": 8.3}
+# The scene's programs and what each adds to a process's cold compile, in seconds: PROGRAMS
+# and COMPILE_S are read from refrender.scene.shaders.programs (each program's compile_s,
+# measured there with tools/bench_cold_start.py --programs) when first used (module
+# __getattr__, compile_costs), so the pool's start pays that import (0.18 s) and a new program
+# is one row there. SHARED_S is what every process compiles once, with its first program (the
+# vertex stage, clipping, set-up, samplers, GLSL built-ins): sea's 20.9 s in the same run
+# less sea's own part. GENERATORS_S: check_scene and build_assets at the default config,
+# alone in a fresh process (7.0 s), which only the command compiles.
 SHARED_S = 16.6
 GENERATORS_S = 7.0
+
+
+def compile_costs() -> dict:
+    """COMPILE_S: program name -> its compile_s, in the scene's program order."""
+    from refrender.scene.shaders.programs import SCENE_PROGRAMS
+
+    return {name: p.compile_s for name, p in SCENE_PROGRAMS.items()}
+
+
+def __getattr__(name: str):
+    """PROGRAMS (the scene's program names, in its order) and COMPILE_S, read when first used."""
+    if name == "PROGRAMS":
+        return tuple(compile_costs())
+    if name == "COMPILE_S":
+        return compile_costs()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _cores() -> int:
@@ -93,7 +101,7 @@ def enabled() -> bool:
 
 def wanted() -> bool:
     """Whether a command that renders whole frames should start the pool now."""
-    return enabled() and _cores() >= 2 and cached_tile_kernels() < SCENE_PROGRAMS
+    return enabled() and _cores() >= 2 and cached_tile_kernels() < len(compile_costs())
 
 
 def partition(costs: dict, processes: int, pinned: float = 0.0, setup: float = 0.0) -> list[tuple[str, ...]]:
@@ -122,7 +130,8 @@ def shares(processes: int) -> list[tuple[str, ...]]:
     """The pool's shares for ``processes`` processes (the command's first): the programs by
     COMPILE_S, each process paying SHARED_S once, the command starting with GENERATORS_S.
     More processes than programs + 1 would get nothing: the pool is never larger."""
-    return partition(COMPILE_S, max(1, min(processes, len(PROGRAMS) + 1)), pinned=GENERATORS_S, setup=SHARED_S)
+    costs = compile_costs()
+    return partition(costs, max(1, min(processes, len(costs) + 1)), pinned=GENERATORS_S, setup=SHARED_S)
 
 
 class Helper:

@@ -109,9 +109,23 @@ def test_quiet_says_nothing():
 
 
 def test_the_notice_counts_the_scenes_programs():
-    """compile_notice.SCENE_PROGRAMS is written out so that the notice and the compile helper
-    need not import the scene; it must stay the scene's count."""
-    from refrender.compile_notice import SCENE_PROGRAMS
+    """The CLI's count is the draw table's programs (of one pass for `refrender gbuffer`),
+    read at the first compile: nothing before it imports the scene."""
+    from refrender.cli import scene_programs
     from refrender.scene.shaders.programs import SCENE_PROGRAMS as programs
 
-    assert SCENE_PROGRAMS == len(programs)
+    assert scene_programs() == len(programs) == 7
+    assert scene_programs("static") == 3 and scene_programs("animated") == 3
+
+
+def test_a_count_given_as_a_function_is_read_at_the_first_compile():
+    @njit
+    def five(x):
+        return 5 * x
+
+    calls = []
+    out = io.StringIO()
+    with compile_notice(programs=lambda: calls.append(1) or 4, stream=out, clock=Clock()):
+        assert calls == []
+        five(1)
+    assert calls == [1] and "0/4 programs" in out.getvalue()

@@ -11,20 +11,25 @@ import pytest
 from PIL import Image
 
 from refrender import compile_notice, precompile
-from refrender.compile_notice import SCENE_PROGRAMS
 from refrender.cli import main
 from refrender.scene.config import load_config
 
 
 # --- the shares: no process, no timing -----------------------------------------------------------
 
+SCENE_PROGRAMS = 7
+
+
 def test_the_programs_are_the_scenes():
-    """precompile.PROGRAMS is written out (the pool's start imports no scene); it must stay
-    the scene's programs, in order, each with a measured cost."""
+    """precompile.PROGRAMS and COMPILE_S are the program table's (each program's compile_s),
+    in order, each with a measured cost."""
     from refrender.scene.shaders.programs import SCENE_PROGRAMS as programs
 
     assert precompile.PROGRAMS == tuple(programs) and len(precompile.PROGRAMS) == SCENE_PROGRAMS
-    assert set(precompile.COMPILE_S) == set(programs) and all(s > 0 for s in precompile.COMPILE_S.values())
+    assert precompile.COMPILE_S == {n: p.compile_s for n, p in programs.items()}
+    assert all(s > 0 for s in precompile.COMPILE_S.values())
+    with pytest.raises(AttributeError):
+        precompile.NOT_A_NAME
 
 
 def test_the_partition_is_longest_first_balanced_and_deterministic():

@@ -32,7 +32,7 @@ def add_parser(subparsers) -> None:
                               formatter_class=argparse.RawDescriptionHelpFormatter)
     add_output_folder(p, "it holds nothing but G-buffer files")
     add_scene_options(p, camera=False)
-    p.set_defaults(run=run, programs=3)   # sea, sand, rock (refrender.compile_notice)
+    p.set_defaults(run=run, notice_pass="static")   # the compile notice counts the static programs (cli.py)
 
 
 # what export_gbuffer writes: the command may replace a folder that holds only these

@@ -65,7 +65,7 @@ def run(args) -> int:
     cfg = load_config(args.config)
     # All the tile kernels cached: load everything in this process (seconds), compiling
     # whatever an interrupted run left out; else the pool, then the same pass to fill gaps.
-    pool_size = jobs if cached_tile_kernels() < precompile.SCENE_PROGRAMS else 1
+    pool_size = jobs if cached_tile_kernels() < len(precompile.PROGRAMS) else 1
     compiled = _Compiled()
     with compiled, precompile.compile_pool(cfg, processes=pool_size) as pool:
         check_scene(cfg)

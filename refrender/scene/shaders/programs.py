@@ -24,13 +24,15 @@ STAGES = ("vertex", "geometry", "fragment")
 @dataclass(frozen=True)
 class SceneProgram:
     """One program: numba shaders, interface, and the GLSL files of its twin per stage
-    (libraries first, the stage's own file last)."""
+    (libraries first, the stage's own file last); compile_s, what it adds to a process's cold
+    compile (measured: the comment above the rows), balances the compile pool's shares (refrender/precompile.py)."""
     name: str
     interface: gl.Interface
     vertex: object
     fragment: object
     glsl: dict = field(default_factory=dict)
     geometry: object = None
+    compile_s: float = 0.0
 
     def program(self, lanes: bool = True) -> gl.Program:
         """The raster program; its fragment shader runs eight fragments at once unless lanes=False
@@ -64,22 +66,40 @@ def glsl_files() -> list[str]:
 STATIC_FRAGMENT_LIBS = ("gbuffer.glsl",)
 ANIMATED_FRAGMENT_LIBS = ("fog.glsl", "animated.glsl")
 
+# compile_s: what each program adds to a process's cold compile, in seconds. Measured
+# 2026-12-25 11:35 UTC on the 2-core development machine (AMD EPYC, other work on it: load
+# average 2.5-3.9) with tools/bench_cold_start.py --programs's "in_order" run: one process with
+# an empty cache draws the seven programs one after another (precompile.draw_program over
+# stand_in_assets, taskset -c 0) and times each draw: 20.9 s for sea, the first, then the
+# figures below; sea's own part is taken as rock's (both are the static pass's plainest
+# shaders), the rest of its 20.9 s is precompile.SHARED_S, what every process compiles once.
+# Each program alone in a fresh process took 20-68 s there, under a load that moved between
+# runs: the absolute figures move with the load, their ratios much less, and only the ratios
+# matter: they balance the pool's shares. A new program measures its own with the same tool.
+
 SEA = SceneProgram("sea", SS.INTERFACE, SS.terrain_vertex, SS.sea_fragment,
-                   {"vertex": ("terrain.vert",), "fragment": STATIC_FRAGMENT_LIBS + ("sea.frag",)})
+                   {"vertex": ("terrain.vert",), "fragment": STATIC_FRAGMENT_LIBS + ("sea.frag",)},
+                   compile_s=4.3)
 SAND = SceneProgram("sand", SS.INTERFACE, SS.terrain_vertex, SS.sand_fragment,
-                    {"vertex": ("terrain.vert",), "fragment": STATIC_FRAGMENT_LIBS + ("sand.frag",)})
+                    {"vertex": ("terrain.vert",), "fragment": STATIC_FRAGMENT_LIBS + ("sand.frag",)},
+                    compile_s=7.9)
 ROCK = SceneProgram("rock", SS.INTERFACE, SS.rock_vertex, SS.rock_fragment,
-                    {"vertex": ("rock.vert",), "fragment": STATIC_FRAGMENT_LIBS + ("rock.frag",)})
+                    {"vertex": ("rock.vert",), "fragment": STATIC_FRAGMENT_LIBS + ("rock.frag",)},
+                    compile_s=4.3)
 FINAL = SceneProgram("final", SF.INTERFACE, SF.final_vertex, SF.final_fragment,
-                     {"vertex": ("final.vert",), "fragment": ("fog.glsl", "final.frag")})
+                     {"vertex": ("final.vert",), "fragment": ("fog.glsl", "final.frag")},
+                     compile_s=27.6)
 SEAWEED = SceneProgram("seaweed", SA.SEAWEED, SA.seaweed_vertex, SA.seaweed_fragment,
-                       {"vertex": ("seaweed.vert",), "fragment": ANIMATED_FRAGMENT_LIBS + ("seaweed.frag",)})
+                       {"vertex": ("seaweed.vert",), "fragment": ANIMATED_FRAGMENT_LIBS + ("seaweed.frag",)},
+                       compile_s=10.7)
 BUBBLE = SceneProgram("bubble", SA.BUBBLE, SA.bubble_vertex, SA.bubble_fragment,
                       {"vertex": ("bubble.vert",), "geometry": ("bubble.geom",),
-                       "fragment": ANIMATED_FRAGMENT_LIBS + ("bubble.frag",)}, geometry=SA.bubble_geometry)
+                       "fragment": ANIMATED_FRAGMENT_LIBS + ("bubble.frag",)}, geometry=SA.bubble_geometry,
+                      compile_s=8.5)
 RAY = SceneProgram("ray", SA.RAY, SA.ray_vertex, SA.ray_fragment,
                    {"vertex": ("ray.vert",), "geometry": ("ray.geom",),
-                    "fragment": ANIMATED_FRAGMENT_LIBS + ("ray.frag",)}, geometry=SA.ray_geometry)
+                    "fragment": ANIMATED_FRAGMENT_LIBS + ("ray.frag",)}, geometry=SA.ray_geometry,
+                   compile_s=8.3)
 
 SCENE_PROGRAMS = {p.name: p for p in (SEA, SAND, ROCK, FINAL, SEAWEED, BUBBLE, RAY)}
 
