@@ -71,6 +71,10 @@ CASES = {
     "sim_step": (dict(), SIM_STEP_STEPS, "simulate", "step", "us", None),
     "sim_bubble": (dict(bubblesPerGen=10000), 9999 * 2000, "simulate", "step per bubble", "us", None),
     "sim_ray": (dict(raysNum=100000), 99999 * 2000, "simulate", "step per ray", "us", None),
+    # a current on (frame/currents.py): per bubble, against a current on one bubble; less sim_bubble's
+    # figure, what the current adds (limits.CURRENT_STEP_US)
+    "sim_bubble_current": (dict(bubblesPerGen=10000, currentSpeed=1.0), 9999 * 2000, "simulate",
+                           "step per bubble with a current", "us", dict(currentSpeed=1.0)),
     # the keyword limit rocksNum=1000 where that many just fit (1.25 fits 966): the whole placement
     "rocks_1000_full": (dict(rocksNum=1000, rockSize=1.2), 1, "assets", "1000 rocks that just fit", "us",
                         dict(rocksNum=0, rockSize=1.2)),
@@ -119,6 +123,7 @@ def stated() -> dict:
     out = {k: v for k, v in limits.COSTS.items()}
     fixed, per_bubble, per_ray = limits.STEP_US
     out.update({"step": (None, fixed), "step per bubble": (None, per_bubble), "step per ray": (None, per_ray),
+                "step per bubble with a current": (None, per_bubble + limits.CURRENT_STEP_US),
                 "1000 rocks that just fit": (None, limits.ROCKS_FULL_S * 1e6)})
     return out
 

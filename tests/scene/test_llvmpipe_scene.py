@@ -6,12 +6,17 @@ the six cube faces with instancing and texelFetch(gl_InstanceID), the final pass
 animated pass with geometry shaders and blending. Every G-buffer attachment of every
 face, every final-pass term, every animated object and whole frames must be identical
 byte for byte, at 48 px (the goldens' size) and 80 px (neither a power of two, so the
-viewport's rounding rules matter: docs/semantics.md), for two frames and two cameras.
+viewport's rounding rules matter: docs/semantics.md), for two frames and two cameras, with
+the default config and with examples/extended.cfg (the original's future work that
+refrender builds: currents, a reef, spire rocks; docs/original.md section 7).
 """
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from refrender.scene.config import load_config
 from refrender.scene.stages import FACE_LABELS, STAGES
 
 pytestmark = pytest.mark.llvmpipe
@@ -21,11 +26,24 @@ VIEWS = [(10, 0.0, -10.0), (30, 120.0, 0.0)]         # (frame, yaw, pitch): ever
 WINDOW_STAGES = [s for s in STAGES if s.kind != "gbuffer"]   # every final term, animated object, the frame
 
 
+EXTENDED = Path(__file__).resolve().parents[2] / "examples" / "extended.cfg"
+
+
+@pytest.fixture(scope="module", params=["default", "extended"])
+def scene(request, small_scene):
+    """The scene of the default config (the goldens'), then of examples/extended.cfg."""
+    if request.param == "default":
+        return small_scene
+    from refrender.scene.render import Scene
+
+    return Scene(load_config(EXTENDED).replace(winSize=small_scene.cfg.winSize))
+
+
 @pytest.fixture(scope="module")
-def port(twin, small_scene):
+def port(twin, scene):
     from refrender.port.scene import ScenePort
 
-    return ScenePort(small_scene.assets, twin)
+    return ScenePort(scene.assets, twin)
 
 
 @pytest.fixture(scope="module")
@@ -53,8 +71,8 @@ def assert_identical(label, ours, theirs):
 
 @pytest.mark.parametrize("size", SIZES)
 @pytest.mark.parametrize("attachment", ["color", "normal", "position", "depth"])
-def test_static_pass_identical(small_scene, port_gbuffers, size, attachment):
-    ours = small_scene.gbuffer(size).arrays()[attachment]
+def test_static_pass_identical(scene, port_gbuffers, size, attachment):
+    ours = scene.gbuffer(size).arrays()[attachment]
     theirs = port_gbuffers[size][attachment]
     for face in range(6):
         assert_identical(f"{size} px static {attachment} {FACE_LABELS[face]}", ours[face], theirs[face])
@@ -62,22 +80,22 @@ def test_static_pass_identical(small_scene, port_gbuffers, size, attachment):
 
 @pytest.mark.parametrize("size", SIZES)
 @pytest.mark.parametrize("view", VIEWS, ids=[f"frame{f}-yaw{int(y)}-pitch{int(p)}" for f, y, p in VIEWS])
-def test_final_and_animated_passes_identical(small_scene, port, port_gbuffers, size, view):
+def test_final_and_animated_passes_identical(scene, port, port_gbuffers, size, view):
     frame, yaw, pitch = view
     g = port_gbuffers[size]
     for stage in WINDOW_STAGES:
-        ours = small_scene.render_framebuffer(frame, yaw, pitch, size, stage.terms, stage.objects).color[0]
+        ours = scene.render_framebuffer(frame, yaw, pitch, size, stage.terms, stage.objects).color[0]
         assert_identical(f"{size} px {stage.name} {view}", ours,
                          port.frame(g, frame, yaw, pitch, size, stage.terms, stage.objects))
 
 
-def test_the_compared_views_show_every_object(small_scene):
+def test_the_compared_views_show_every_object(scene):
     """The comparisons above would pass trivially for an object that is not in view: each
     animated object must change some pixels of the compared views."""
     for obj in ("seaweed", "bubbles", "rays"):
         changed = 0
         for frame, yaw, pitch in VIEWS:
-            base = small_scene.render(frame, yaw, pitch, 48, objects=())
-            changed += int((small_scene.render(frame, yaw, pitch, 48, objects=(obj,)) != base).any(-1).sum())
+            base = scene.render(frame, yaw, pitch, 48, objects=())
+            changed += int((scene.render(frame, yaw, pitch, 48, objects=(obj,)) != base).any(-1).sum())
         print(f"{obj}: {changed} pixels changed over the compared views at 48 px")
         assert changed > 0, obj

@@ -149,4 +149,20 @@ KEYWORDS += (
             0.0, 100.0, own=True),
     Keyword("swSwayStep", "float", 0.01, "seaweed tops move this far every frame, world units", 0.0, 10.0, own=True),
     Keyword("swSwayLimit", "float", 0.5, "seaweed tops turn back past this offset, world units", 0.0, 100.0, own=True),
+    # --- beyond the original: its future work (docs/original.md section 7), off by default ---
+    Keyword("currentSpeed", "float", 0.0, "peak speed of the water current, units/s per component; 0 turns "
+            "currents off (docs/scene.md, Currents)", 0.0, 100.0,
+            "faster than this a bubble crosses the default fog distance (srFog 140) in under 2 s", own=True),
+    Keyword("currentScale", "float", 0.05, "how fast the current changes with depth, noise cells per world unit",
+            0.0, 100.0, "beyond this the current turns within a hundredth of a unit of depth, far less than a bubble", own=True),
+    Keyword("currentChange", "float", 0.2, "how fast the current changes with time, noise cells per second",
+            0.0, 100.0, "beyond this the current turns several times a frame at the default timeStep", own=True),
+    Keyword("swCurrentBend", "float", 0.5, "seaweed tops move this far per unit of current speed, seconds",
+            0.0, 100.0, "a bend of 100 s at the peak speed moves the tops beyond the fog distance", own=True),
+    Keyword("reefHeight", "float", 0.0, "height of the reef's ridges on the sand, world units; 0: no reef",
+            0.0, 1000.0, "ridges higher than this reach beyond the water surface and the fog distance", own=True),
+    Keyword("reefScale", "float", 30.0, "size of one cell of the reef's noise, world units", 0.0, 1e6,
+            "with cells larger than this the sand under the fog distance is one flat slope", own=True, lo_open=True),
+    Keyword("rockSpire", "float", 0.0, "draws each rock's top up into a spire, 1 + rockSpire times as high at "
+            "the top; 0: the original's domes", 0.0, 100.0, "beyond this a rock is a needle a hundred times its height", own=True),
 )

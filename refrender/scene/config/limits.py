@@ -251,7 +251,7 @@ def check_scene(cfg) -> None:
     from refrender.scene.generate.assets import perm, stream
 
     with _located(cfg, SAND_KEYWORDS):
-        sand = geometry.SandSurface(cfg, perm(cfg.seed, "sand_height"))
+        sand = geometry.SandSurface(cfg, perm(cfg.seed, "sand_height"), perm(cfg.seed, "reef"))
     with _located(cfg, ROCK_KEYWORDS):
         template, _ = geometry.rock_template(cfg, perm(cfg.seed, "rock_mesh"))
     with _located(cfg, ("rockGrid",) + ROCK_KEYWORDS + ("srFog", "rocksNum")):
@@ -273,11 +273,16 @@ def check_scene(cfg) -> None:
 MAX_FRAME = 1_000_000  # in any config: 11 hours at 25 frames per second
 SIM_BUDGET_S = 300.0  # simulated frames before frame k cost at most this on the reference machine
 STEP_US = (30.0, 0.13, 0.0071)  # one step: fixed, per bubble of the set, per ray (microseconds)
+# What a current adds to a step per bubble: measure_limits' sim_bubble_current less its sim_bubble,
+# one run (2026-12-25 14:02 UTC, other work on the machine: 0.2374 against 0.2028 us a bubble).
+CURRENT_STEP_US = 0.035
 
 
 def step_us(cfg) -> float:
     """Estimated cost of one simulation step, microseconds (tools/measure_limits.py)."""
     fixed, per_bubble, per_ray = STEP_US
+    if float(cfg.currentSpeed) > 0.0:          # frame/currents.py: the noise at every bubble
+        per_bubble += CURRENT_STEP_US
     return fixed + per_bubble * cfg.bubblesPerGen + per_ray * cfg.raysNum
 
 
@@ -327,7 +332,8 @@ def costs_markdown(default, heavy) -> str:
                     f"| {why} |\n")
     fixed, per_bubble, per_ray = STEP_US
     rows.append(f"| simulation step | | {time_text(fixed)} + {time_text(per_bubble)} a bubble of the set + "
-                f"{time_text(per_ray)} a ray | `Animation`: one frame's particle update |\n")
+                f"{time_text(per_ray)} a ray; with a current (`currentSpeed` > 0), {time_text(CURRENT_STEP_US)} "
+                f"more a bubble | `Animation`: one frame's particle update |\n")
     worst_rock_try = 1000 * COSTS["rock pair"][1]
     rows.append(
         f"\nWork that memory does not bound: `rocksNum` is at most 1000, since placing a rock tests it "

@@ -28,6 +28,9 @@ back to zero, then the ray respawns elsewhere with a new lifetime.
 Seaweed: the top vertices move by swSwayStep every frame until they pass
 swSwayLimit, then turn back (a triangle wave of the frame number).
 
+Currents (off by default, currentSpeed = 0): a horizontal flow of depth and time that
+carries the bubbles and bends the seaweed (frame/currents.py).
+
 Random draws for jitter and respawns come from two Generators seeded from
 cfg.seed with spawn keys of their own, consumed in particle order each frame.
 """
@@ -45,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from refrender.errors import UserError
+from refrender.scene.frame import currents
 from refrender.scene.generate import particles
 
 GRAVITY = 9.81  # m/s^2 (eq. 5)
@@ -179,6 +183,11 @@ class _Systems:
         jitter = self.bubble_rng.standard_normal((n, 2)).astype(np.float32)
         kick = f32(cfg.bubbleJitter) * f32(math.sqrt(cfg.timeStep))
         new_pos = self.b_pos + dt * self.b_vel  # eq. (13): the old velocity
+        if currents.on(cfg):  # the current carries the bubble (frame/currents.py)
+            t = self.frame * float(cfg.timeStep)
+            v = currents.velocity(cfg, -float(cfg.bDepth) + self.b_pos[:, 1].astype(np.float64), t).astype(np.float32)
+            new_pos[:, 0] += dt * v[:, 0]
+            new_pos[:, 2] += dt * v[:, 1]
         self.b_vel = self.b_vel + dt * acc  # eq. (11, 12)
         self.b_vel[:, 0] += kick * jitter[:, 0]
         self.b_vel[:, 2] += kick * jitter[:, 1]
@@ -232,15 +241,21 @@ def frame_at_time(cfg, t: float) -> int:
 
 
 def sway(cfg, frame: int) -> np.ndarray:
-    """Offset of the seaweed's top vertices: +swSwayStep per frame up to the limit, then back."""
+    """Offset of the seaweed's top vertices: +swSwayStep per frame up to the limit, then back;
+    with a current, plus swCurrentBend times the current at the planting depth
+    (frame/currents.py), summed in float64 and rounded once."""
     step, limit = float(cfg.swSwayStep), float(cfg.swSwayLimit)
-    if step <= 0.0 or limit <= 0.0:
-        return np.zeros(2, np.float32)
-    half = max(1, math.ceil(limit / step))  # frames from 0 to the limit
-    p = frame % (4 * half)
-    k = p if p <= half else (2 * half - p if p <= 3 * half else p - 4 * half)
-    d = step * k
-    return np.array([d * math.cos(SWAY_ANGLE), d * math.sin(SWAY_ANGLE)], np.float32)
+    dx = dz = 0.0
+    if step > 0.0 and limit > 0.0:
+        half = max(1, math.ceil(limit / step))  # frames from 0 to the limit
+        p = frame % (4 * half)
+        k = p if p <= half else (2 * half - p if p <= 3 * half else p - 4 * half)
+        d = step * k
+        dx, dz = d * math.cos(SWAY_ANGLE), d * math.sin(SWAY_ANGLE)
+    if currents.on(cfg):
+        v = currents.velocity(cfg, [-float(cfg.swDepth)], frame * float(cfg.timeStep))[0]
+        dx, dz = dx + float(cfg.swCurrentBend) * v[0], dz + float(cfg.swCurrentBend) * v[1]
+    return np.array([dx, dz], np.float32)
 
 
 class _Checkpoints:

@@ -36,7 +36,7 @@ FULL_SCREEN_QUAD = np.array([[-1, -1], [1, -1], [1, 1], [-1, -1], [1, 1], [-1, 1
 STREAMS = (
     "sand_height", "rock_mesh", "rock_offsets", "sand_tex_tone", "sand_tex_grain",
     "green_tex_patch", "green_tex_shade", "rock_tex_brown", "rock_tex_grey", "rock_tex_green",
-    "seaweed_tex", "caustics", "seaweed_layout", "bubble_generators", "bubble_start", "ray_start",
+    "seaweed_tex", "caustics", "seaweed_layout", "bubble_generators", "bubble_start", "ray_start", "reef",
 )
 
 
@@ -224,7 +224,7 @@ def build_assets(cfg) -> Assets:
                         f"rayLifeMax={cfg.rayLifeMax}; expected rayLifeMin <= rayLifeMax")
     seed = cfg.seed
     assets = Assets(config=cfg, textures=build_textures(cfg))
-    sand = geometry.SandSurface(cfg, perm(seed, "sand_height"))
+    sand = geometry.SandSurface(cfg, perm(seed, "sand_height"), perm(seed, "reef"))
     b = assets.buffers
     b["sea_vertices"], b["sea_indices"] = geometry.sea_cube()
     b["sand_vertices"], b["sand_indices"] = sand.mesh(cfg.sandTexRepeat)

@@ -7,6 +7,10 @@
   rpHeighConst, displaced radially by max(0.2, 1 + n), n = fbm_norm of 3D noise with
   the rp* parameters at the hemisphere point (world units). The rim is at y = 0, so
   the mesh has no edge or hole above its base.
+- Reef (reefHeight > 0; off by default): the sand's heights plus reefHeight times ridges of
+  their own noise (reef_ridges) at reefScale world units a noise cell.
+- Rock spire (rockSpire > 0; off by default): the template's heights times
+  1 + rockSpire * dome^4 (dome = the hemisphere's height, 1 at the top): a second shape.
 - Rock instances: (x, y, z, scale); world = scale * template + (x, y, z). Discs of
   radius scale * footprint (the template's largest horizontal reach) do not overlap;
   y puts the lowest rim point exactly on the sand (all other rim points are in it),
@@ -37,6 +41,7 @@ ROCK_SCALE = (0.6, 1.4)  # per-instance uniform scale range
 ROCK_GAP = 1.0  # extra clearance between rock footprints, world units
 ROCK_MIN_BUMP = 0.2  # the noise never pulls the rock surface in below this fraction
 PLACE_TRIES = 2000
+SPIRE_POWER = 4  # rockSpire stretches a rock's height by 1 + rockSpire * dome^4: the top most, the flanks little
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
@@ -82,7 +87,7 @@ def _vertex_rows(pos: np.ndarray, indices: np.ndarray, uv: np.ndarray) -> np.nda
 class SandSurface:
     """The sand grid's heights and the height of the drawn (triangulated) surface anywhere."""
 
-    def __init__(self, cfg, perm: np.ndarray):
+    def __init__(self, cfg, perm: np.ndarray, reef_perm: np.ndarray | None = None):
         self.n = cfg.sandGrid
         self.extent = cfg.sandExtent
         self.coords = np.linspace(-self.extent, self.extent, self.n + 1)
@@ -91,6 +96,8 @@ class SandSurface:
                           cfg.spAmpl, False, True)
         # heights[j, i]: row j along z, column i along x; stored as it is uploaded (float32).
         heights = -cfg.sDepth + cfg.spHeighConst * noise
+        if cfg.reefHeight > 0.0:    # off by default: the original's bottom, bit for bit
+            heights = heights + cfg.reefHeight * reef_ridges(self.coords / cfg.reefScale, reef_perm)
         _check_finite(cfg, heights, "sand", "sDepth, spHeighConst, spFreq, spPersist, spAmpl and sandNoiseScale")
         self.heights = heights.astype(np.float32)
 
@@ -118,6 +125,18 @@ class SandSurface:
         return _vertex_rows(pos, indices, np.stack([us.ravel(), vs.ravel()], axis=1)), indices
 
 
+REEF_OCTAVES = 2   # the reef's noise: two octaves, the second at twice the frequency
+REEF_WIDTH = 0.25  # a ridge is where |noise| < REEF_WIDTH (its crest where the noise is 0)
+
+
+def reef_ridges(u: np.ndarray, perm: np.ndarray) -> np.ndarray:
+    """The reef's height profile on the grid (u[i], u[j]), in [0, 1]: (1 - min(1, |n| /
+    REEF_WIDTH))^2 with n the normalised fbm2 of REEF_OCTAVES octaves (persistence 0.5):
+    narrow ridges along the noise's zero lines, a network like a reef's, flat sand between."""
+    n = fbm2_grid(u, u, perm, REEF_OCTAVES, 0.5, 1.0, 1.0, False, True)
+    return (1.0 - np.minimum(1.0, np.abs(n) / REEF_WIDTH)) ** 2
+
+
 def rock_template(cfg, perm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The rock template mesh (vertices float32 (N, 8), indices uint32); see module doc."""
     n = cfg.rockGrid
@@ -143,6 +162,8 @@ def rock_template(cfg, perm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     x = radius * hx * bump
     z = radius * hz * bump
     y = np.where(edge, 0.0, cfg.rpHeighConst * dome * bump)  # the rim sits exactly at the base
+    if cfg.rockSpire > 0.0:   # the second shape: the top drawn up into a spire (off by default)
+        y = y * (1.0 + cfg.rockSpire * dome ** SPIRE_POWER)
     pos = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
     _check_finite(cfg, pos, "rock", "rockSize, rpHeighConst, rpFreq, rpPersist and rpAmpl")
     uv = np.stack([(u.ravel() + 1.0) / 2.0, (v.ravel() + 1.0) / 2.0], axis=1)

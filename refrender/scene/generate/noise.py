@@ -115,6 +115,15 @@ def perlin2(x, y, perm, period):
 
 
 @njit(cache=True)
+def perlin2_points(xs, ys, perm, period):
+    """perlin2 at each point (xs[k], ys[k]), float64."""
+    out = np.empty(len(xs))
+    for k in range(len(xs)):
+        out[k] = perlin2(xs[k], ys[k], perm, period)
+    return out
+
+
+@njit(cache=True)
 def perlin3(x, y, z, perm, period):
     """3D gradient noise at (x, y, z); the lattice repeats every ``period`` cells."""
     fx = np.floor(x)
