@@ -113,11 +113,9 @@ def _sand_colour_bounds(positions, is_sand, sand, green, scale, offset, lo, hi, 
 
 def sand_mask(scene, positions: np.ndarray) -> np.ndarray:
     """(..., n, n) bool: the positions (w = 1) that lie on the triangulated sand."""
-    from refrender.scene.generate.assets import perm
-    from refrender.scene.generate.geometry import SandSurface
+    from refrender.scene.generate.assets import sand_surface
 
-    cfg = scene.cfg
-    sand = SandSurface(cfg, perm(cfg.seed, "sand_height"))
+    sand = sand_surface(scene.cfg)
     heights = sand.height_at(positions[..., 0], positions[..., 2])
     return (positions[..., 3] == 1.0) & (np.abs(positions[..., 1] - heights) < SAND_HEIGHT_EPSILON)
 

@@ -13,7 +13,7 @@ from refrender.scene.config.limits import step_us
 from refrender.scene.frame import currents
 from refrender.scene.frame.animation import Animation, sway
 from refrender.scene.generate import geometry
-from refrender.scene.generate.assets import build_assets, perm
+from refrender.scene.generate.assets import build_assets, perm, sand_surface
 from refrender.scene.generate.noise import fbm2_grid, make_permutation, perlin2
 
 f32 = np.float32
@@ -89,11 +89,9 @@ def test_currents_change_the_animation_key_and_cost_steps():
 
 def test_the_reef_adds_ridges_of_its_own_noise_only_when_asked():
     base = Config(**SMALL)
-    assert np.array_equal(geometry.SandSurface(base, perm(base.seed, "sand_height"), perm(base.seed, "reef")).heights,
-                          geometry.SandSurface(base, perm(base.seed, "sand_height")).heights)
     reef = base.replace(reefHeight=5.0, reefScale=20.0)
-    sand = geometry.SandSurface(base, perm(base.seed, "sand_height"))
-    with_reef = geometry.SandSurface(reef, perm(reef.seed, "sand_height"), perm(reef.seed, "reef"))
+    sand = sand_surface(base)
+    with_reef = sand_surface(reef)
     u = sand.coords / 20.0
     n = fbm2_grid(u, u, perm(reef.seed, "reef"), 2, 0.5, 1.0, 1.0, False, True)
     ridge = (1.0 - np.minimum(1.0, np.abs(n) / 0.25)) ** 2

@@ -15,7 +15,7 @@ SMALL = dict(sandGrid=32, rocksNum=12, sClustersNum=4, swNum=5, bGenNum=7)
 
 
 def sand_of(cfg):
-    return geometry.SandSurface(cfg, perm(cfg.seed, "sand_height"))
+    return geometry.SandSurface(cfg, perm(cfg.seed, "sand_height"), perm(cfg.seed, "reef"))
 
 
 def triangle_normals(vertices, indices):

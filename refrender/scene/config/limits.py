@@ -248,10 +248,10 @@ def check_scene(cfg) -> None:
     Generator streams): sand heights and the rock mesh within float32, every rock placed, and
     the rock and seaweed placements within their budgets of tries."""
     from refrender.scene.generate import geometry
-    from refrender.scene.generate.assets import perm, stream
+    from refrender.scene.generate.assets import perm, sand_surface, stream
 
     with _located(cfg, SAND_KEYWORDS):
-        sand = geometry.SandSurface(cfg, perm(cfg.seed, "sand_height"), perm(cfg.seed, "reef"))
+        sand = sand_surface(cfg)
     with _located(cfg, ROCK_KEYWORDS):
         template, _ = geometry.rock_template(cfg, perm(cfg.seed, "rock_mesh"))
     with _located(cfg, ("rockGrid",) + ROCK_KEYWORDS + ("srFog", "rocksNum")):

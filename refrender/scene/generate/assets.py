@@ -50,6 +50,12 @@ def perm(seed: int, name: str) -> np.ndarray:
     return make_permutation(stream(seed, name))
 
 
+def sand_surface(cfg) -> geometry.SandSurface:
+    """The sand as drawn, reef included: every user (the assets, the placement checks, the
+    port's sand footprint) builds it here, from its two streams."""
+    return geometry.SandSurface(cfg, perm(cfg.seed, "sand_height"), perm(cfg.seed, "reef"))
+
+
 @dataclass(frozen=True)
 class TextureAsset:
     """One texture as uploaded: data (layers, height, width, channels), row j = 0 is t = 0.
@@ -224,7 +230,7 @@ def build_assets(cfg) -> Assets:
                         f"rayLifeMax={cfg.rayLifeMax}; expected rayLifeMin <= rayLifeMax")
     seed = cfg.seed
     assets = Assets(config=cfg, textures=build_textures(cfg))
-    sand = geometry.SandSurface(cfg, perm(seed, "sand_height"), perm(seed, "reef"))
+    sand = sand_surface(cfg)
     b = assets.buffers
     b["sea_vertices"], b["sea_indices"] = geometry.sea_cube()
     b["sand_vertices"], b["sand_indices"] = sand.mesh(cfg.sandTexRepeat)

@@ -87,7 +87,8 @@ def _vertex_rows(pos: np.ndarray, indices: np.ndarray, uv: np.ndarray) -> np.nda
 class SandSurface:
     """The sand grid's heights and the height of the drawn (triangulated) surface anywhere."""
 
-    def __init__(self, cfg, perm: np.ndarray, reef_perm: np.ndarray | None = None):
+    def __init__(self, cfg, perm: np.ndarray, reef_perm: np.ndarray):
+        """perm, reef_perm: the permutations of the streams sand_height and reef (assets.sand_surface)."""
         self.n = cfg.sandGrid
         self.extent = cfg.sandExtent
         self.coords = np.linspace(-self.extent, self.extent, self.n + 1)
