@@ -4,7 +4,9 @@
 
 Writes one PNG per figure and docs/gallery.md listing them with what each shows.
 Everything is rendered by refrender itself from the default config (with the
-overrides each figure names), so the gallery is as deterministic as the goldens.
+overrides each figure names), so the gallery is as deterministic as the goldens; the
+last figures show the original's future work that refrender builds, from
+examples/extended.cfg (docs/original.md section 7).
 Every image is opaque, as a window or `refrender render` shows it: a frame's RGB
 (its alpha is no opacity), a texture with alpha drawn the way the scene draws it
 (the green patches mixed over the sand, a bubble or a seaweed strand blended over black).
@@ -97,7 +99,22 @@ def build(size: int, out: Path) -> list[tuple[str, str]]:
         s = Scene(cfg.replace(spOctaves=o, spPersist=p, spFreq=f, spAmpl=a, spHeighConst=h))
         put(f"terrain-{label}", s.render(0, 0.0, PITCH_DOWN, terms=SF.LIGHT, objects=()),
             f"terrain with octaves {o}, persistence {p}, frequency {f}, amplitude {a}, height {h}")
+    # Beyond the original (docs/original.md section 7): examples/extended.cfg beside the default
+    extended = load_config(EXTENDED).replace(winSize=size)
+    ext = Scene(extended)
+    put("extended-scene", np.concatenate([scene.render(60, 0.0, -10.0), ext.render(60, 0.0, -10.0)], axis=1),
+        "beyond the original: the default scene (left) and examples/extended.cfg (right), frame 60")
+    put("extended-floor", ext.render(0, 0.0, PITCH_DOWN, terms=SF.LIGHT | SF.FOG, objects=()),
+        "a reef's ridges on the sand and spire rocks (reefHeight, rockSpire), lit and fogged")
+    drift = Scene(cfg.replace(currentSpeed=extended.currentSpeed, swCurrentBend=extended.swCurrentBend))
+    put("extended-currents", np.concatenate([scene.render(200, 0.0, -5.0, objects=("bubbles", "seaweed")),
+                                             drift.render(200, 0.0, -5.0, objects=("bubbles", "seaweed"))], axis=1),
+        "bubbles and seaweed at frame 200 without a current (left) and with currentSpeed "
+        f"{extended.currentSpeed:g} (right)")
     return rows
+
+
+EXTENDED = Path(__file__).resolve().parents[1] / "examples" / "extended.cfg"
 
 
 def main(argv=None) -> int:
@@ -109,7 +126,9 @@ def main(argv=None) -> int:
     rows = build(args.size, out)
     lines = ["# Gallery: the original's figures, rendered by refrender", "",
              f"Made by `python tools/gallery.py --size {args.size}` from the default config "
-             "(docs/original.md section 6 lists the figures).", ""]
+             "(docs/original.md section 6 lists the figures); the last three show the parts of the "
+             "original's future work that refrender builds, from examples/extended.cfg (docs/original.md "
+             "section 7), all of them off in the default config.", ""]
     for name, caption in rows:
         lines += [f"## {caption}", "", f"![{caption}](gallery/{name}.png)", ""]
     (out.parent / "gallery.md").write_text("\n".join(lines), encoding="utf-8")
