@@ -1,6 +1,6 @@
 """Benchmark of the skybox: a script, not a test.
 
-    python tools/bench_scene.py [--size 800] [--repeat 3] [--skip-cli] [--cold-one-process]
+    python tools/bench_scene.py [--size 800] [--repeat 3] [--skip-cli] [--cold-one-process] [--config FILE]
 
 Prints one JSON object:
 - cli_cold_s: `refrender render` in a fresh process with an empty numba cache
@@ -18,6 +18,7 @@ Prints one JSON object:
   time on this machine's GL (port_llvmpipe_s: refrender.port.scene.ScenePort, each pass
   ended by glFinish, no read-back) and refrender_s / port_llvmpipe_s (ratio). Both sides
   run the same frames, interleaved, after a warm-up; medians of --repeat;
+- config: the passes' config file (--config; the CLI runs use the shipped one);
 - gl_renderer, gl_version, numba_threads, llvmpipe_threads (LP_NUM_THREADS, else
   llvmpipe's default, the CPU count), load_average_start / _end (1 minute).
 Targets (docs/performance.md, 2-core machine): every pass at or below the port on llvmpipe (ratio <= 1),
@@ -81,8 +82,9 @@ def _port_passes(port, size, frame):
     return ts, tf, ta
 
 
-def passes_in_process(size: int, repeat: int) -> dict:
-    """refrender and the GLSL port on llvmpipe, the same passes interleaved, medians."""
+def passes_in_process(size: int, repeat: int, config=None) -> dict:
+    """refrender and the GLSL port on llvmpipe, the same passes interleaved, medians
+    (config: a config file, default the shipped one)."""
     import numba
 
     from refrender.port.scene import ScenePort
@@ -90,7 +92,7 @@ def passes_in_process(size: int, repeat: int) -> dict:
     from refrender.scene.config import load_config
     from refrender.scene.render import Scene
 
-    cfg = load_config().replace(winSize=size)
+    cfg = load_config(config).replace(winSize=size)
     t_assets, scene = _time(lambda: Scene(cfg))
     twin = GLTwin()
     port = ScenePort(scene.assets, twin)
@@ -120,10 +122,13 @@ def main(argv=None) -> int:
     p.add_argument("--size", type=int, default=800)
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--skip-cli", action="store_true", help="only the in-process timings")
+    p.add_argument("--config", default=None, metavar="FILE",
+                   help="the passes with this config (e.g. examples/extended.cfg); default: the shipped one")
     p.add_argument("--cold-one-process", action="store_true",
                    help="also the cold CLI run without the compile helper (a minute more)")
     args = p.parse_args(argv)
-    result = {"size": args.size, "repeat": args.repeat, "load_average_start": os.getloadavg()[0]}
+    result = {"size": args.size, "repeat": args.repeat, "config": args.config or "default",
+              "load_average_start": os.getloadavg()[0]}
     if not args.skip_cli:
         with tempfile.TemporaryDirectory() as tmp:
             out = os.path.join(tmp, "u.png")
@@ -136,7 +141,7 @@ def main(argv=None) -> int:
                                    REFRENDER_COMPILE_HELPER="0")
                 result.update(cli_cold_one_process_s=round(alone, 3),
                               cli_cold_one_process_peak_rss_mib=round(rss3, 1))
-    result.update(passes_in_process(args.size, args.repeat))
+    result.update(passes_in_process(args.size, args.repeat, args.config))
     result["load_average_end"] = os.getloadavg()[0]
     result["targets"] = {"ratio_per_pass": 1.0, "cli_cold_s": 15.0, "cli_peak_rss_mib (warm)": 400.0}
     print(json.dumps(result, indent=1))
