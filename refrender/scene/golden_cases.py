@@ -39,7 +39,9 @@ TERMS_FRAME = 10  # the frame of the final-term and animated-object cases
 @dataclass(frozen=True)
 class GoldenCase:
     """One golden: suite "gbuffer", "final", "animated" or "frame"; name is the G-buffer view,
-    the term or the object (None for frames)."""
+    the term or the object (None for frames); config: "default" (the shipped config) or
+    "extended" (examples/extended.cfg in a clone: the original's future work, EXTENDED_CONFIG),
+    whose ids begin with "extended-"."""
 
     suite: str
     name: str | None
@@ -48,13 +50,16 @@ class GoldenCase:
     yaw: float = 0.0
     pitch: float = 0.0
     terms: int = SF.ALL_TERMS
+    config: str = "default"
 
     @property
     def id(self) -> str:
-        """The manifest's case id, e.g. final/lit__frame-10__yaw-0__pitch--15__size-48."""
+        """The manifest's case id, e.g. final/lit__frame-10__yaw-0__pitch--15__size-48, or
+        extended-frame/frame-0__yaw-0__pitch--15__size-48."""
+        suite = self.suite if self.config == "default" else f"{self.config}-{self.suite}"
         if self.suite == "gbuffer":
-            return make_case_id("gbuffer", self.name, size=self.size)
-        return make_case_id(self.suite, self.name, frame=self.frame, yaw=int(self.yaw), pitch=int(self.pitch),
+            return make_case_id(suite, self.name, size=self.size)
+        return make_case_id(suite, self.name, frame=self.frame, yaw=int(self.yaw), pitch=int(self.pitch),
                             size=self.size)
 
     @property
@@ -63,6 +68,18 @@ class GoldenCase:
         if self.suite == "frame":
             return ANIMATED_OBJECTS
         return (self.name,) if self.suite == "animated" else ()
+
+
+EXTENDED_CONFIG = "examples/extended.cfg"   # the extended cases' config, relative to a clone's root
+
+
+def extended_cases(size: int) -> list[GoldenCase]:
+    """The cases of the extended config (currents, a reef, spire rocks: docs/original.md
+    section 7): its G-buffer's positions and depths, and whole frames at the frame cases'
+    cameras and frames. The default config's cases (suite_cases) stay the original's."""
+    cases = [GoldenCase("gbuffer", "position-depth", size, config="extended")]
+    return cases + [GoldenCase("frame", None, size, frame, yaw, pitch, config="extended")
+                    for yaw, pitch in FRAME_CAMERAS for frame in FRAME_NUMBERS]
 
 
 def suite_cases(size: int) -> list[GoldenCase]:

@@ -1,7 +1,8 @@
 """Golden images of every pass and of whole frames (issue 4 deliverable 5).
 
 The cases are refrender.scene.golden_cases.suite_cases(48): the G-buffer's attachments,
-each final-pass term, each animated object and whole frames. Small sizes keep the suite
+each final-pass term, each animated object and whole frames; and extended_cases(48), the
+G-buffer's positions and whole frames of examples/extended.cfg. Small sizes keep the suite
 fast; the comparison is exact (decoded pixels and float arrays bit for bit). Regenerate
 with REFRENDER_UPDATE_GOLDENS (docs/golden.md) and review every changed image.
 
@@ -12,10 +13,28 @@ cases are rendered as tasks on Dask (refrender.distributed.goldens) and checked 
 import numpy as np
 import pytest
 
-from refrender.scene.golden_cases import ANIMATED, case_params, render_case, suite_cases
+from pathlib import Path
+
+from refrender.scene.golden_cases import ANIMATED, EXTENDED_CONFIG, case_params, extended_cases, render_case, suite_cases
 
 GOLDEN_SIZE = 48  # as tests/scene/conftest.py
 CASES = suite_cases(GOLDEN_SIZE)
+EXTENDED_CASES = extended_cases(GOLDEN_SIZE)   # the original's future work (docs/original.md section 7)
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def case_config(case):
+    from refrender.scene.config import load_config
+
+    path = None if case.config == "default" else ROOT / EXTENDED_CONFIG
+    return load_config(path).replace(winSize=GOLDEN_SIZE)
+
+
+@pytest.fixture(scope="session")
+def extended_scene():
+    from refrender.scene.render import Scene
+
+    return Scene(case_config(EXTENDED_CASES[0]))
 
 
 @pytest.fixture(scope="session")
@@ -32,16 +51,14 @@ def dask_renders(request):
         return render_goldens(executor, load_config().replace(winSize=GOLDEN_SIZE), CASES)
 
 
-@pytest.mark.parametrize("case", CASES, ids=[c.id.replace("/", ":") for c in CASES])
+@pytest.mark.parametrize("case", CASES + EXTENDED_CASES, ids=[c.id.replace("/", ":") for c in CASES + EXTENDED_CASES])
 def test_golden_case(golden, request, dask_renders, case):
-    from refrender.scene.config import load_config
-
-    if dask_renders is None:
-        out = render_case(request.getfixturevalue("small_scene"), case)
-    else:
+    if dask_renders is not None and case.id in dask_renders:
         out = dask_renders[case.id]
-    cfg = load_config().replace(winSize=GOLDEN_SIZE)
-    golden.check(case.id, image=out["image"], arrays=out["arrays"], params=case_params(cfg, case))
+    else:                      # the extended cases render here (the Dask path takes one config)
+        scene = request.getfixturevalue("small_scene" if case.config == "default" else "extended_scene")
+        out = render_case(scene, case)
+    golden.check(case.id, image=out["image"], arrays=out["arrays"], params=case_params(case_config(case), case))
 
 
 def test_suite_names_every_golden():
@@ -50,7 +67,7 @@ def test_suite_names_every_golden():
     from pathlib import Path
 
     manifest = json.loads((Path(__file__).parents[1] / "golden" / "manifest.json").read_text(encoding="utf-8"))
-    assert sorted(c.id for c in CASES) == sorted(manifest["cases"])
+    assert sorted(c.id for c in CASES + EXTENDED_CASES) == sorted(manifest["cases"])
 
 
 def test_animated_objects_change_the_image(small_scene):
