@@ -28,7 +28,7 @@ from refrender import raster as gl
 from refrender.errors import UserError
 from refrender.scene.frame import passes
 from refrender.scene.frame.animation import Animation
-from refrender.scene.frame.driver import Shot, run_frame
+from refrender.scene.frame.driver import FRAME_BUFFER, Shot, run_frame
 from refrender.scene.shaders import final as SF
 from refrender.scene.shaders.programs import SCENE_PROGRAMS, STAGES, glsl_files, read_glsl
 
@@ -159,9 +159,9 @@ class ScenePort:
             self._vertex_arrays[cache_key] = (PreparedVertexArray(vao, [b for b in (vbo, ibo) if b]), rows, indices)
         return self._vertex_arrays[cache_key][0]
 
-    def _draw(self, fb, call, textures, key):
+    def issue(self, fb, call, textures, key):
         """One DrawCall (refrender/scene/frame/driver.py) on the twin: its vertex array (cached
-        under ``key``), its uniform block, its textures."""
+        under ``key``), its uniform block, its textures (GLDevice.draw)."""
         draw = call.draw
         prog = self.program(draw.program)
         vao = self._vertex_array(draw.program, key, call.vertices, call.indices)
@@ -169,7 +169,8 @@ class ScenePort:
         self.twin.draw_arrays(fb, draw.state, prog, _MODES[draw.mode], 0, call.count, attribs=vao,
                               uniforms=ubytes, textures=textures, instance_count=call.instances)
 
-    def _textures(self, names, gbuffer=None):
+    def bound_textures(self, names, gbuffer=None):
+        """A draw row's textures: uploaded bundle textures, or ``gbuffer:<attachment>`` cube maps."""
         return tuple(gbuffer[n.split(":")[1]] if n.startswith("gbuffer:") else self.textures[n] for n in names)
 
     # --- the passes: the frame driver on the GL device ----------------------------------
@@ -207,7 +208,8 @@ class ScenePort:
             self.animated_pass(fb, gbuffer, frame, yaw, pitch, objects)
         return fb.read_color(0)
 
-    def _release(self, key):
+    def release(self, key):
+        """Free the vertex arrays cached under ``key`` (a frame's particle buffers, after their draw)."""
         for cache_key in [k for k in self._vertex_arrays if k[1] == key]:
             prepared = self._vertex_arrays.pop(cache_key)[0]
             prepared.vao.release()
@@ -253,11 +255,11 @@ class GLDevice:
     def draw(self, call):
         draw = call.draw
         fb = self.target if call.face is not None else self.window
-        frame_buffer = draw.vertices.startswith("frame:")
+        frame_buffer = draw.vertices.startswith(FRAME_BUFFER)
         key = f"{draw.vertices}@{self.frame}" if frame_buffer else draw.vertices
-        self.port._draw(fb, call, self.port._textures(draw.textures, self.cubes), key)
+        self.port.issue(fb, call, self.port.bound_textures(draw.textures, self.cubes), key)
         if frame_buffer:
-            self.port._release(key)
+            self.port.release(key)
 
 
 _PASS_VERTEX = "#version 430 core\nvoid main() { gl_Position = vec4(0.0); }\n"
