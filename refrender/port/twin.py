@@ -27,7 +27,8 @@ Conventions for the GLSL side (so the twin needs no per-test glue):
 GL 4.3 state applied per draw: §13.6.1 glViewport / glDepthRange, §14.6.1
 glCullFace / glFrontFace, §13.4 glProvokingVertex, §17.3.6 glDepthFunc /
 glDepthMask, §17.3.8 glEnablei(GL_BLEND, i) / glBlendFunc / glBlendEquation,
-§17.4.1 glDrawBuffers. Framebuffer objects (§9.2, cube faces via
+§17.4.1 glDrawBuffers, §14.4 glEnable(GL_PROGRAM_POINT_SIZE) / glPointSize /
+glPointParameteri(GL_POINT_SPRITE_COORD_ORIGIN). Framebuffer objects (§9.2, cube faces via
 glFramebufferTexture2D §9.2.8) are built by hand, since moderngl cannot attach
 a cube-map face.
 
@@ -92,6 +93,8 @@ class _GL:
         "glBlendFunc": (ctypes.c_uint, ctypes.c_uint),
         "glBlendEquation": (ctypes.c_uint,),
         "glColorMask": (ctypes.c_ubyte,) * 4,
+        "glPointSize": (ctypes.c_float,),
+        "glPointParameteri": (ctypes.c_uint, ctypes.c_int),
         "glGenFramebuffers": (ctypes.c_int, ctypes.POINTER(ctypes.c_uint)),
         "glDeleteFramebuffers": (ctypes.c_int, ctypes.POINTER(ctypes.c_uint)),
         "glBindFramebuffer": (ctypes.c_uint, ctypes.c_uint),
@@ -378,6 +381,10 @@ class GLTwin:
         raw.glBlendEquation(state.blend_equation)
         srgb = getattr(state, "framebuffer_srgb", False)
         (raw.glEnable if srgb else raw.glDisable)(GL_FRAMEBUFFER_SRGB)
+        (raw.glEnable if getattr(state, "program_point_size", False) else raw.glDisable)(C.PROGRAM_POINT_SIZE)
+        raw.glPointSize(float(getattr(state, "point_size", 1.0)))
+        raw.glPointParameteri(C.POINT_SPRITE_COORD_ORIGIN, int(getattr(state, "point_sprite_coord_origin",
+                                                                       C.UPPER_LEFT)))
 
     def upload(self, prog, attribs, indices=None):
         """Vertex (and index) buffers made once, for draws that repeat (benchmarks).

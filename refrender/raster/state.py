@@ -3,7 +3,8 @@
 Initial values are GL's own (§13.6.1 viewport and depth range, table 23.x state
 tables): depth test off with LESS, depth writes on, culling off with BACK,
 front face CCW, last-vertex provoking convention, blending off with ONE/ZERO
-and FUNC_ADD, FRAMEBUFFER_SRGB disabled (§17.3.9).
+and FUNC_ADD, FRAMEBUFFER_SRGB disabled (§17.3.9); points (§14.4): PROGRAM_POINT_SIZE
+disabled, point size 1.0, POINT_SPRITE_COORD_ORIGIN UPPER_LEFT (table 23.9).
 """
 
 from refrender.errors import UserError
@@ -35,7 +36,8 @@ class State:
                  cull_face=False, cull_mode=C.BACK, front_face=C.CCW,
                  provoking_vertex=C.LAST_VERTEX_CONVENTION,
                  blend=False, blend_src=C.ONE, blend_dst=C.ZERO, blend_equation=C.FUNC_ADD,
-                 coverage_offset=0.0, framebuffer_srgb=False):
+                 coverage_offset=0.0, framebuffer_srgb=False, program_point_size=False, point_size=1.0,
+                 point_sprite_coord_origin=C.UPPER_LEFT):
         if viewport is not None:
             if len(viewport) != 4 or int(viewport[2]) <= 0 or int(viewport[3]) <= 0:
                 raise UserError(f"raster State: viewport={viewport!r}, expected (x, y, w, h) "
@@ -65,6 +67,15 @@ class State:
         # glEnable(GL_FRAMEBUFFER_SRGB) (§17.3.9): writes to SRGB8_ALPHA8 attachments are
         # encoded linear -> sRGB, and blending on them is done on decoded (linear) values
         self.framebuffer_srgb = bool(framebuffer_srgb)
+        # §14.4: glEnable(GL_PROGRAM_POINT_SIZE) (the size is the vertex shader's gl_PointSize),
+        # glPointSize (GL_INVALID_VALUE for size <= 0: a UserError here) and
+        # glPointParameteri(GL_POINT_SPRITE_COORD_ORIGIN) (§14.4.1); raster/points.py reads them
+        self.program_point_size = bool(program_point_size)
+        self.point_size = float(point_size)
+        if not self.point_size > 0.0 or self.point_size == float("inf"):
+            raise UserError(f"raster State: point_size={point_size!r}, expected a finite size > 0")
+        self.point_sprite_coord_origin = _check(point_sprite_coord_origin, (C.LOWER_LEFT, C.UPPER_LEFT),
+                                                "point_sprite_coord_origin")
         # Not GL 4.3 state: refrender's conservative rasterization for the port judge
         # (refrender.port.variants), after NV_conservative_raster_dilate. A pixel centre is
         # covered when it lies inside the triangle grown (> 0) or shrunk (< 0) by this many
