@@ -135,6 +135,19 @@ def _clip_polygon(poly, origin, n, tmp, tmp_origin, plane, interp):
 
 
 @njit(cache=True, error_model="numpy")
+def window_position(v, vp, fused, dst):
+    """§13.6, §13.6.1: dst = (x_w, y_w, z_w, 1/w_c) of clip-space vertex v, x_d = x_c * (1 / w_c),
+    then x_w = (p_x / 2) x_d + o_x fused (one rounding, llvmpipe's fmuladd) or not (see _emit)."""
+    oow = F1 / v[3]
+    for c in range(3):
+        if fused:
+            dst[c] = fma32(v[c] * oow, vp[2 * c], vp[2 * c + 1])
+        else:
+            dst[c] = v[c] * oow * vp[2 * c] + vp[2 * c + 1]
+    dst[3] = oow
+
+
+@njit(cache=True, error_model="numpy")
 def _emit(poly, origin, i0, i1, i2, vp, out_pos, out_var, k, fused_originals):
     """Perspective divide and viewport transform of three polygon vertices into slot k.
 
@@ -148,14 +161,7 @@ def _emit(poly, origin, i0, i1, i2, vp, out_pos, out_var, k, fused_originals):
     for j in range(3):
         i = (i0, i1, i2)[j]
         v = poly[i]
-        fused = fused_originals and origin[i] >= 0
-        oow = F1 / v[3]
-        for c in range(3):
-            if fused:
-                out_pos[k, j, c] = fma32(v[c] * oow, vp[2 * c], vp[2 * c + 1])
-            else:
-                out_pos[k, j, c] = v[c] * oow * vp[2 * c] + vp[2 * c + 1]
-        out_pos[k, j, 3] = oow
+        window_position(v, vp, fused_originals and origin[i] >= 0, out_pos[k, j])
         for c in range(nv):
             out_var[k, j, c] = v[4 + c]
 
