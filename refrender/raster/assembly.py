@@ -6,6 +6,8 @@ i, so every triangle keeps the strip's winding; the provoking vertex is i+2
 (last-vertex convention) or i (first). Fan triangle i is (0, i+1, i+2), provoking
 i+2 or i+1. Independent triangle i is (3i, 3i+1, 3i+2), provoking 3i+2 or 3i.
 
+Points (§10.1.1) are one vertex each: point i is vertex i of the sequence.
+
 Under the first-vertex convention the vertices are listed starting from the
 provoking one, as Mesa's draw module does (draw_decompose_tmp.h): odd strip
 triangles as (i, i+2, i+1) and fan triangles as (i+1, i+2, 0). The winding is the
@@ -45,8 +47,8 @@ def assemble(mode, n, last_convention):
             tris = np.stack([i + 1, i + 2, np.zeros(k, np.int64)], axis=1)
         provoking = i + 2 if last_convention else i + 1
     else:
-        raise UserError(f"raster draw: primitive mode {mode!r}; expected TRIANGLES, "
-                        "TRIANGLE_STRIP or TRIANGLE_FAN (POINTS only as geometry-shader input)")
+        raise UserError(f"raster draw: primitive mode {mode!r}; expected POINTS, TRIANGLES, "
+                        "TRIANGLE_STRIP or TRIANGLE_FAN")
     return tris.reshape(-1, 3), np.ascontiguousarray(provoking)
 
 
@@ -73,3 +75,14 @@ def assemble_instances(mode, local, n_shaded, instance_count, last_convention):
     prim_id = np.tile(np.arange(n_prim, dtype=np.int64), instance_count)
     instance = np.repeat(np.arange(instance_count, dtype=np.int64), n_prim)
     return tris, provoking, prim_id, instance
+
+
+def assemble_points(local, n_shaded, instance_count):
+    """Points of every instance, instance-major (§10.5), as rows of the shaded vertex array.
+
+    Returns (rows (P,), prim_id (P,), instance (P,)), all int64."""
+    n = len(local)
+    rows = (np.arange(instance_count, dtype=np.int64)[:, None] * n_shaded + local[None, :]).reshape(-1)
+    prim_id = np.tile(np.arange(n, dtype=np.int64), instance_count)
+    instance = np.repeat(np.arange(instance_count, dtype=np.int64), n)
+    return np.ascontiguousarray(rows), prim_id, instance

@@ -5,9 +5,8 @@ vertex shading -> [geometry shader] -> primitive assembly -> clipping, divide,
 viewport -> set-up (snap, facing, culling) -> binning -> per-tile rasterization,
 interpolation, fragment shader, depth test, blending, colour conversion.
 
-POINTS are accepted only as geometry-shader input: refrender does not rasterize
-points, so POINTS without a geometry shader raise UserError rather than drawing
-something that does not match GL.
+POINTS with a geometry shader are its input; without one they are rasterized as points
+(§14.4: raster/points.py sets them up, the tile kernel shades them as it shades triangles).
 """
 
 import numpy as np
@@ -15,12 +14,13 @@ from numba.core.errors import TypingError
 
 from refrender.errors import UserError
 from refrender.raster import constants as C
-from refrender.raster.assembly import assemble_instances
+from refrender.raster.assembly import assemble_instances, assemble_points
 from refrender.raster.clip import clip_and_project
 from refrender.raster.engine.specialize import bind
 from refrender.raster.engine import overlap
 from refrender.raster.fragment_ops import fragment_ops
 from refrender.raster.geometry import run_geometry
+from refrender.raster.points import point_sizes, setup_points
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
 from refrender.raster.tiles import (TRACE_RECORD, Bins, RenderTargets, SetUpTriangles, TileVariant, interpolate_batch,
                                    shade_tiles)
@@ -98,56 +98,89 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     # a pending draw (engine/overlap.py) that renders into what this one reads ends first
     overlap.finish_if_sharing([attribs, uniforms] + [h.keep for h in textures if hasattr(h, "keep")])
     verts = shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures)
-    n_shaded = len(vertex_ids)
+    set_up, src2, prim_id, instance = _set_up(fb, state, prog, mode, verts, local, len(vertex_ids), instance_count,
+                                              uniforms, textures, last)
+    trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
+    trace_buf[:2] = (-1, -1) if trace is None else trace
+    if len(set_up.edges):
+        _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, trace is not None)
+    if trace is None:
+        return None
+    return _trace_rows(trace_buf, src2, prim_id, instance, set_up.planes, prog.interpolation)
+
+
+def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, uniforms, textures, last):
+    """The primitives after the vertex shader, set up for the tile kernel: geometry shading,
+    assembly, clipping and set-up of triangles or points. Returns (SetUpTriangles, src2, prim_id,
+    instance): src2[i] is the primitive (prim_id, instance) that set-up primitive i comes from."""
+    vp, bounds = _viewport(fb, state)
     if prog.geometry is not None:
         if mode != C.POINTS:
             raise UserError(f"raster draw: mode {mode!r} with a geometry shader; its input "
                             "layout is points, so the mode must be POINTS")
-        rows = (np.arange(instance_count, dtype=np.int64)[:, None] * n_shaded
-                + local[None, :]).reshape(-1)
+        rows, _, _ = assemble_points(local, n_shaded, instance_count)
         points = np.ascontiguousarray(verts[rows])
         verts, tris, provoking, point = run_geometry(prog, points, uniforms, textures, last)
         n_seq = max(len(local), 1)
         prim_id, instance = point % n_seq, point // n_seq
+        set_up, src2 = _set_up_triangles(state, prog, _with_point_coord(prog, verts), tris, provoking, vp,
+                                         bounds, last)
+    elif mode == C.POINTS:
+        rows, prim_id, instance = assemble_points(local, n_shaded, instance_count)
+        edges, bias, bbox, planes, src2, front = setup_points(
+            _with_point_coord(prog, verts), rows, point_sizes(state, prog, verts, rows), vp, prog.interpolation,
+            prog.n_fs_in - 2 if prog.point_coord else -1, state.point_sprite_coord_origin == C.UPPER_LEFT,
+            bounds)
+        set_up = SetUpTriangles(edges, bias, bbox, planes, front)
     else:
-        if mode == C.POINTS:
-            raise UserError("raster draw: POINTS without a geometry shader; refrender "
-                            "rasterizes triangles only (use a geometry shader that emits strips)")
         tris, provoking, prim_id, instance = assemble_instances(mode, local, n_shaded,
                                                                 instance_count, last)
-    vp, bounds = _viewport(fb, state)
+        set_up, src2 = _set_up_triangles(state, prog, _with_point_coord(prog, verts), tris, provoking, vp,
+                                         bounds, last)
+    return set_up, src2, prim_id, instance
+
+
+def _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, wait):
+    """Binning and the tile kernel: coverage, the fragment shader, the per-fragment operations."""
+    offsets, tile_tris, tiles_x = bin_triangles(set_up.bbox, fb.width, fb.height)
+    # Non-empty tiles, shaded by several threads (each takes the next tile): each tile
+    # is one thread's, so the per-pixel order is the submission order whatever the
+    # thread count. Busiest tiles first (by triangle count; a stable sort), so that the
+    # threads' last tiles are small ones and they finish together.
+    counts = offsets[1:] - offsets[:-1]
+    tile_ids = np.flatnonzero(counts > 0).astype(np.int64)
+    tile_ids = tile_ids[np.argsort(-counts[tile_ids], kind="stable")]
+    depth_format = fb.depth_format if state.depth_test and fb.depth is not None else 0
+    targets = render_targets(fb, state)
+    variant = TileVariant(lanes=prog.lanes, depth_format=depth_format or 0,
+                          srgb_writes=bool(targets.srgb8.any()))
+    run = bind(shade_tiles, prog.fragment, constants=variant.constants())
+    args = (Bins(tile_ids, offsets, tile_tris, tiles_x), set_up,
+            prog.interpolation, uniforms, textures, prog.n_outputs, fragment_ops(state),
+            targets, trace_buf)
+    if prog.lanes:
+        _check_lanes(run, prog, args)
+    writes = [*fb.color] + ([fb.depth] if fb.depth is not None else [])
+    overlap.run_items(run, len(tile_ids), args, writes, wait=wait)
+
+
+def _with_point_coord(prog, verts):
+    """The vertex rows with gl_PointCoord's two input floats appended (zeros: points set up their
+    planes, triangles leave them 0) when the program reads it."""
+    if not prog.point_coord:
+        return verts
+    return np.ascontiguousarray(np.concatenate([verts, np.zeros((len(verts), 2), np.float32)], axis=1))
+
+
+def _set_up_triangles(state, prog, verts, tris, provoking, vp, bounds, last):
+    """Clipping, divide, viewport and triangle set-up (clip.py, rasterize.py): (SetUpTriangles, src2)."""
     pos, var, src = clip_and_project(verts, tris, provoking, prog.interpolation, vp, last,
                                      prog.geometry is None)
     cull_front, cull_back, front_is_ccw = cull_flags(state)
     edges, bias, bbox, area, planes, src2, front = setup_triangles(
         pos, var, src, prog.interpolation, cull_front, cull_back, front_is_ccw, bounds, last,
         np.float64(state.coverage_offset))
-    offsets, tile_tris, tiles_x = bin_triangles(bbox, fb.width, fb.height)
-    trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
-    trace_buf[:2] = (-1, -1) if trace is None else trace
-    if len(edges):
-        # Non-empty tiles, shaded by several threads (each takes the next tile): each tile
-        # is one thread's, so the per-pixel order is the submission order whatever the
-        # thread count. Busiest tiles first (by triangle count; a stable sort), so that the
-        # threads' last tiles are small ones and they finish together.
-        counts = offsets[1:] - offsets[:-1]
-        tile_ids = np.flatnonzero(counts > 0).astype(np.int64)
-        tile_ids = tile_ids[np.argsort(-counts[tile_ids], kind="stable")]
-        depth_format = fb.depth_format if state.depth_test and fb.depth is not None else 0
-        targets = render_targets(fb, state)
-        variant = TileVariant(lanes=prog.lanes, depth_format=depth_format or 0,
-                              srgb_writes=bool(targets.srgb8.any()))
-        run = bind(shade_tiles, prog.fragment, constants=variant.constants())
-        args = (Bins(tile_ids, offsets, tile_tris, tiles_x), SetUpTriangles(edges, bias, bbox, planes, front),
-                prog.interpolation, uniforms, textures, prog.n_outputs, fragment_ops(state),
-                targets, trace_buf)
-        if prog.lanes:
-            _check_lanes(run, prog, args)
-        writes = [*fb.color] + ([fb.depth] if fb.depth is not None else [])
-        overlap.run_items(run, len(tile_ids), args, writes, wait=trace is not None)
-    if trace is None:
-        return None
-    return _trace_rows(trace_buf, src2, prim_id, instance, planes, prog.interpolation)
+    return SetUpTriangles(edges, bias, bbox, planes, front), src2
 
 
 def _check_lanes(run, prog, args):

@@ -26,6 +26,13 @@ written twice:
   its ``layout(binding = i)``);
 - the GLSL declarations of every stage (``glsl_declarations("fragment")``), with
   the same names, types, qualifiers, locations and bindings.
+
+Built-in variables (GLSL 4.30 §7.1) are declared by their GLSL names and never appear in
+the GLSL declarations: ``Var("gl_PointSize", "float")`` among ``vertex_out`` is the float the
+vertex shader writes as the point size (PROGRAM_POINT_SIZE, GL 4.3 §14.4; it travels on
+as a fragment input the shader may ignore), and ``fragment_in=[Var("gl_PointCoord", "vec2")]``
+gives the fragment shader gl_PointCoord as its two inputs after the varyings
+(``IFACE.varying("gl_PointCoord")``).
 """
 
 from __future__ import annotations
@@ -41,6 +48,7 @@ FLOATS = {"float": 1, "int": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat4": 16}
 SAMPLERS = ("sampler2D", "sampler3D", "samplerCube")
 QUALIFIER_GLSL = {C.SMOOTH: "smooth", C.FLAT: "flat", C.NOPERSPECTIVE: "noperspective"}
 INT_EXACT = 2 ** 24
+FRAGMENT_BUILTINS = {"gl_PointCoord": "vec2"}     # the fragment_in a program may declare
 
 
 @dataclass(frozen=True)
@@ -78,7 +86,7 @@ class Interface:
     """The declared interface of one program (module doc)."""
 
     def __init__(self, attributes=(), uniforms=(), samplers=(), vertex_out=(), geometry_out=(),
-                 outputs=(), geometry_max_vertices=0):
+                 outputs=(), geometry_max_vertices=0, fragment_in=()):
         self.attributes = tuple(attributes)
         self.uniforms = tuple(uniforms)
         self.samplers = tuple(samplers)
@@ -97,6 +105,25 @@ class Interface:
         for o in self.outputs:
             if o.type != "vec4":
                 raise UserError(f"raster Interface: output {o.name!r} must be a vec4")
+        self.fragment_in = tuple(fragment_in)
+        for b in self.fragment_in:
+            if FRAGMENT_BUILTINS.get(b.name) != b.type:
+                raise UserError(f"raster Interface: fragment_in {b.name!r} ({b.type}); the built-in inputs "
+                                f"are {', '.join(f'{n} ({t})' for n, t in FRAGMENT_BUILTINS.items())}")
+        if "gl_PointSize" in self._vertex_out and self.vertex_out[
+                list(self._vertex_out).index("gl_PointSize")].type != "float":
+            raise UserError("raster Interface: vertex output 'gl_PointSize' must be a float")
+
+    # --- built-ins (GLSL 4.30 §7.1) -----------------------------------------------------
+    @property
+    def point_size_output(self) -> int:
+        """Index of gl_PointSize among the vertex shader's outputs (after gl_Position), or -1."""
+        return self._vertex_out.get("gl_PointSize", -1)
+
+    @property
+    def reads_point_coord(self) -> bool:
+        """Whether the fragment shader reads gl_PointCoord (its two inputs after the varyings)."""
+        return any(b.name == "gl_PointCoord" for b in self.fragment_in)
 
     # --- offsets ------------------------------------------------------------------------
     def uniform(self, name: str) -> int:
@@ -112,6 +139,8 @@ class Interface:
         shader's outputs when there is one, else the vertex shader's), after gl_Position
         in a vertex row (add 4 for the `out` array of the stage that writes it)."""
         table = self._geometry_out if self.geometry_out else self._vertex_out
+        if name == "gl_PointCoord" and self.reads_point_coord:
+            return self.n_gs_out if self.geometry_out else self.n_vs_out
         return table[name]
 
     def fragment_inputs(self, values) -> dict:
@@ -197,6 +226,8 @@ class Interface:
 
 
 def _varying(direction, v, suffix=""):
+    if v.name.startswith("gl_"):
+        return f"// {v.name}: built-in"
     qualifier = QUALIFIER_GLSL[v.qualifier]
     text = f"{qualifier} {direction} {v.type} {v.name}{suffix};"
     return text + (f"  // {v.comment}" if v.comment else "")

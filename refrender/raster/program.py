@@ -7,6 +7,11 @@ Shaders are numba @njit functions with the signatures of docs/architecture.md.
 fragment shader receives: the vertex outputs, or the geometry outputs when there
 is a geometry shader. A program may instead take a declared `interface`
 (raster/interface.py), from which the counts and qualifiers are derived.
+
+Points (§14.4, GLSL 4.30 §7.1): `point_size` is the index, among the vertex shader's outputs
+after gl_Position, of the float it writes as gl_PointSize (-1: it writes none); with
+`point_coord` the fragment shader reads gl_PointCoord as its last two inputs, after the
+varyings (interpolated as POINT_COORD_QUALIFIER; zero for triangles, where GL leaves it undefined).
 """
 
 import numpy as np
@@ -14,6 +19,11 @@ from numba.core.registry import CPUDispatcher
 
 from refrender.errors import UserError
 from refrender.raster import constants as C
+
+# gl_PointCoord is a perspective-corrected input in llvmpipe (its GLSL variable has no qualifier,
+# so NIR and TGSI give it INTERP_MODE_NONE, perspective; lp_setup_point.c texcoord_coef then
+# multiplies its plane by 1/w_c): refrender's SMOOTH
+POINT_COORD_QUALIFIER = C.SMOOTH
 
 
 def _check_shader(fn, keyword, required):
@@ -29,15 +39,18 @@ class Program:
     """A linked program (§7.3). Attributes mirror the constructor's keywords."""
 
     def __init__(self, vertex, fragment, geometry=None, n_vs_out=0, n_gs_out=0,
-                 gs_max_vertices=0, interpolation=None, n_outputs=1, lanes=False, interface=None):
+                 gs_max_vertices=0, interpolation=None, n_outputs=1, lanes=False, interface=None,
+                 point_size=-1, point_coord=False):
         self.interface = interface
         if interface is not None:
-            if n_vs_out or n_gs_out or gs_max_vertices or interpolation is not None or n_outputs != 1:
-                raise UserError("raster Program: give either interface= or the counts "
-                                "(n_vs_out, n_gs_out, gs_max_vertices, interpolation, n_outputs), not both")
+            if (n_vs_out or n_gs_out or gs_max_vertices or interpolation is not None or n_outputs != 1
+                    or point_size != -1 or point_coord):
+                raise UserError("raster Program: give either interface= or the counts (n_vs_out, n_gs_out, "
+                                "gs_max_vertices, interpolation, n_outputs, point_size, point_coord), not both")
             n_vs_out, n_gs_out = interface.n_vs_out, interface.n_gs_out
             gs_max_vertices, n_outputs = interface.geometry_max_vertices, interface.n_outputs
             interpolation = interface.interpolation
+            point_size, point_coord = interface.point_size_output, interface.reads_point_coord
         self.vertex = _check_shader(vertex, "vertex", True)
         self.fragment = _check_shader(fragment, "fragment", True)
         self.geometry = _check_shader(geometry, "geometry", False)
@@ -52,20 +65,29 @@ class Program:
         if self.geometry is not None and self.gs_max_vertices < 1:
             raise UserError("raster Program: a geometry shader needs gs_max_vertices >= 1 "
                             "(layout(max_vertices = N) out)")
-        n_in = self.n_fs_in
+        self.point_size = int(point_size)
+        self.point_coord = bool(point_coord)
+        if not -1 <= self.point_size < self.n_vs_out:
+            raise UserError(f"raster Program: point_size={point_size!r} is not one of the vertex shader's "
+                            f"{self.n_vs_out} outputs (or -1)")
+        n_in = self.n_fs_in - (2 if self.point_coord else 0)
         if interpolation is None:
             interpolation = (C.SMOOTH,) * n_in
         interpolation = tuple(interpolation)
         if len(interpolation) != n_in:
             raise UserError(f"raster Program: interpolation has {len(interpolation)} qualifiers; "
                             f"expected {n_in}, one per fragment-input float")
+        if self.point_coord:
+            interpolation += (POINT_COORD_QUALIFIER,) * 2
         for q in interpolation:
             if q not in (C.SMOOTH, C.FLAT, C.NOPERSPECTIVE):
                 raise UserError(f"raster Program: interpolation qualifier {q!r}; expected "
                                 "SMOOTH, FLAT or NOPERSPECTIVE")
-        self.interpolation = np.asarray(interpolation, np.int32).reshape(n_in)
+        self.interpolation = np.asarray(interpolation, np.int32).reshape(self.n_fs_in)
 
     @property
     def n_fs_in(self):
-        """Floats per vertex after the last vertex-processing stage (besides gl_Position)."""
-        return self.n_gs_out if self.geometry is not None else self.n_vs_out
+        """The fragment shader's input floats: those of the last vertex-processing stage (besides
+        gl_Position), then gl_PointCoord's two when the program reads it."""
+        n = self.n_gs_out if self.geometry is not None else self.n_vs_out
+        return n + (2 if self.point_coord else 0)

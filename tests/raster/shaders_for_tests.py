@@ -153,3 +153,42 @@ def fs_masked_branch(frag_coord, inputs, front_facing, uniforms, textures, out):
         kept = kept | (y < np.float32(0.1))
     out[0, 0], out[0, 1], out[0, 2], out[0, 3] = r, g, y, F1
     return kept
+
+
+# --- points (GL 4.3 §14.4): one program for the conformance test and the llvmpipe cross-check
+# attribs row = clip position (4), colour (4), gl_PointSize (1)
+POINT_IFACE = gl.Interface(
+    attributes=[gl.Var("position", "vec4"), gl.Var("colour", "vec4"), gl.Var("size", "float")],
+    vertex_out=[gl.Var("v_colour", "vec4"), gl.Var("gl_PointSize", "float")],
+    fragment_in=[gl.Var("gl_PointCoord", "vec2")],
+    outputs=[gl.Var("frag", "vec4"), gl.Var("coord", "vec4")])
+POINT_COORD = POINT_IFACE.varying("gl_PointCoord")
+
+
+@njit(cache=True)
+def vs_point(attribs, vertex_id, instance_id, uniforms, textures, out):
+    """gl_Position = position, v_colour = colour, gl_PointSize = size."""
+    for c in range(9):
+        out[c] = attribs[vertex_id, c]
+
+
+@njit(cache=True)
+def fs_point(frag_coord, inputs, front_facing, uniforms, textures, out):
+    """frag = v_colour; coord = (gl_PointCoord, v_colour.a, gl_FragCoord.w)."""
+    for c in range(4):
+        out[0, c] = inputs[c]
+    out[1, 0], out[1, 1] = inputs[POINT_COORD], inputs[POINT_COORD + 1]
+    out[1, 2], out[1, 3] = inputs[3], frag_coord[3]
+    return True
+
+
+POINT_GLSL_VS = "#version 430\n" + POINT_IFACE.glsl_declarations("vertex") + """
+void main() { gl_Position = position; v_colour = colour; gl_PointSize = size; }
+"""
+POINT_GLSL_FS = "#version 430\n" + POINT_IFACE.glsl_declarations("fragment") + """
+void main() { frag = v_colour; coord = vec4(gl_PointCoord, v_colour.a, gl_FragCoord.w); }
+"""
+
+
+def point_program():
+    return gl.Program(vertex=vs_point, fragment=fs_point, interface=POINT_IFACE)

@@ -5,7 +5,7 @@ The scene spans many 64x64 tiles, overlaps heavily (depth test, blending, three
 draw buffers including RGBA32F) and crosses the near plane, so any thread-order
 dependence in binning or per-tile shading would show up in the hash. A second draw
 samples textures by both filter paths (the threads share the texture handles), a third
-shades eight fragments at once (lanes).
+shades eight fragments at once (lanes), and a fourth draws wide points.
 """
 
 import hashlib
@@ -24,7 +24,7 @@ ROOT = HERE.parents[1]
 
 def render_hash():
     sys.path.insert(0, str(HERE))
-    from shaders_for_tests import fs_inputs, fs_lanes_mix, fs_textures, program
+    from shaders_for_tests import fs_inputs, fs_lanes_mix, fs_textures, point_program, program
 
     rng = np.random.default_rng(99)
     n = 400
@@ -56,8 +56,15 @@ def render_hash():
     gl.draw_arrays(fb, state, program(4, fs_lanes_mix, n_outputs=2, lanes=True), gl.TRIANGLES, 0, 3 * n,
                    attribs=attribs[::-1].copy(), uniforms=np.array([0.75], np.float32),
                    textures=(cube.handle(), vol.handle(), flat.handle()))
+    # and points (raster/points.py), wide and overlapping, across many tiles
+    sizes = rng.uniform(0.5, 40.0, (3 * n, 1))
+    points_fb = gl.Framebuffer(200, 150, colors=[gl.RGBA8, gl.RGBA32F], depth=gl.DEPTH_COMPONENT24)
+    points_fb.clear(color=(0.1, 0.2, 0.3, 1.0), depth=1.0)
+    gl.draw_arrays(points_fb, gl.State(depth_test=True, blend=True, blend_src=gl.SRC_ALPHA,
+                                       blend_dst=gl.ONE_MINUS_SRC_ALPHA, program_point_size=True),
+                   point_program(), gl.POINTS, 0, 3 * n, attribs=np.concatenate([attribs, sizes], 1).astype(np.float32))
     digest = hashlib.sha256()
-    for array in fb.color + [fb.depth]:
+    for array in fb.color + [fb.depth] + points_fb.color + [points_fb.depth]:
         digest.update(np.ascontiguousarray(array).tobytes())
     return digest.hexdigest()
 

@@ -83,8 +83,6 @@ def test_pixel_trace_records_fragments_in_order():
 
 
 @pytest.mark.parametrize("call, message", [
-    (lambda fb, p: gl.draw_arrays(fb, gl.State(), p, gl.POINTS, 0, 3, attribs=np.zeros((3, 4))),
-     "POINTS without a geometry shader"),
     (lambda fb, p: gl.draw_arrays(fb, gl.State(), p, 0x0001, 0, 3, attribs=np.zeros((3, 4))),
      "primitive mode"),
     (lambda fb, p: gl.draw_arrays(fb, gl.State(), p, gl.TRIANGLES, 0, 6, attribs=np.zeros((3, 4))),
