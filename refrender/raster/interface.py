@@ -110,8 +110,7 @@ class Interface:
             if FRAGMENT_BUILTINS.get(b.name) != b.type:
                 raise UserError(f"raster Interface: fragment_in {b.name!r} ({b.type}); the built-in inputs "
                                 f"are {', '.join(f'{n} ({t})' for n, t in FRAGMENT_BUILTINS.items())}")
-        if "gl_PointSize" in self._vertex_out and self.vertex_out[
-                list(self._vertex_out).index("gl_PointSize")].type != "float":
+        if any(v.name == "gl_PointSize" and v.type != "float" for v in self.vertex_out):
             raise UserError("raster Interface: vertex output 'gl_PointSize' must be a float")
 
     # --- built-ins (GLSL 4.30 §7.1) -----------------------------------------------------
