@@ -72,8 +72,8 @@ class State:
         # glPointParameteri(GL_POINT_SPRITE_COORD_ORIGIN) (§14.4.1); raster/points.py reads them
         self.program_point_size = bool(program_point_size)
         self.point_size = float(point_size)
-        if not self.point_size > 0.0 or self.point_size == float("inf"):
-            raise UserError(f"raster State: point_size={point_size!r}, expected a finite size > 0")
+        if not self.point_size > 0.0:
+            raise UserError(f"raster State: point_size={point_size!r}, expected a size > 0")
         self.point_sprite_coord_origin = _check(point_sprite_coord_origin, (C.LOWER_LEFT, C.UPPER_LEFT),
                                                 "point_sprite_coord_origin")
         # Not GL 4.3 state: refrender's conservative rasterization for the port judge
