@@ -70,6 +70,12 @@ FRAMEBUFFER_SRGB = 0x8DB9
 TEXTURE_2D = 0x0DE1
 TEXTURE_3D = 0x806F
 TEXTURE_CUBE_MAP = 0x8513
+TEXTURE_2D_ARRAY = 0x8C1A
+
+# Depth texture comparison (§8.23.1): TEXTURE_COMPARE_MODE values (the funcs are the depth
+# functions above)
+NONE = 0
+COMPARE_REF_TO_TEXTURE = 0x884E
 
 # Texture filters (§8.14, §8.15) and wrap modes (table 8.19)
 NEAREST = 0x2600
@@ -97,7 +103,8 @@ ENUM_NAMES = {
     "winding": ("CW", "CCW"),
     "provoking_vertex": ("FIRST_VERTEX_CONVENTION", "LAST_VERTEX_CONVENTION"),
     "format": ("RGBA8", "RGBA32F", "R8", "R32F", "RG8", "SRGB8_ALPHA8", "DEPTH_COMPONENT24", "DEPTH_COMPONENT32F"),
-    "target": ("TEXTURE_2D", "TEXTURE_3D", "TEXTURE_CUBE_MAP"),
+    "target": ("TEXTURE_2D", "TEXTURE_3D", "TEXTURE_CUBE_MAP", "TEXTURE_2D_ARRAY"),
+    "compare_mode": ("NONE", "COMPARE_REF_TO_TEXTURE"),
     "filter": ("NEAREST", "LINEAR", "NEAREST_MIPMAP_NEAREST", "LINEAR_MIPMAP_NEAREST", "NEAREST_MIPMAP_LINEAR",
                "LINEAR_MIPMAP_LINEAR"),
     "wrap": ("REPEAT", "CLAMP_TO_EDGE", "CLAMP_TO_BORDER", "MIRRORED_REPEAT"),

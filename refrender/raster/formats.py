@@ -18,11 +18,13 @@ A Format says how a texel is stored and what it means:
   (table 15.1 / §8.21 texture base-format conversion: RED -> (r, 0, 0, 1), RG -> (r, g, 0, 1),
   RGBA -> (r, g, b, a));
 - `renderable`: a colour (or depth) attachment may have it (§9.4);
-- `filterable`: a texture of it may be sampled (refrender: textures of colour formats only);
+- `filterable`: a texture of it may be sampled (the colour formats, and the depth formats: depth
+  textures, sampled as (d, 0, 0, 1) or through a depth comparison, §8.23);
 - `moderngl`: (components, dtype string) as moderngl spells it for ctx.texture, so the OpenGL
   twin (refrender/port/twin.py) makes the same format from this table; `moderngl_internal`
   is the internal_format moderngl must be given explicitly (sRGB: moderngl's default for
-  (4, 'f1') is RGBA8), else None. Depth formats have none (the twin makes them itself).
+  (4, 'f1') is RGBA8), else None. Depth formats have none (the twin makes them itself, with
+  glTexImage2D).
 
 The compile-time key: a format's `key` is its GL enum. Texture handles carry it in their numba
 type (sampling/handle.py), so each lookup compiles for the one format it reads; the tile kernel's
@@ -32,6 +34,8 @@ fixed-point filter if it takes the 8.8 path).
 
 The conversions (see docs/semantics.md, Formats):
 - UNORM8 -> float: c * (1/255.0f) (eq. 2.1 as llvmpipe computes it);
+- DEPTH_COMPONENT24 -> float: k * (float)(1/(2^24 - 1)) (eq. 2.1; llvmpipe's
+  lp_build_unsigned_norm_to_float for 24 bits, which fit a float32 mantissa);
 - float -> UNORM8: RNE(clamp(c) * 255.0f) (eq. 2.3; fragment_ops.float_to_unorm8);
 - sRGB8 -> linear (§8.24, eq. 8.14 approximated as llvmpipe does): SRGB8_TO_LINEAR below;
 - linear -> sRGB8 (§17.3.9, eq. 17.1 approximated as llvmpipe does): fragment_ops.linear_to_srgb8.
@@ -87,16 +91,17 @@ SRGB8_ALPHA8 = Format("SRGB8_ALPHA8", C.SRGB8_ALPHA8, np.uint8, 4, "srgb", 8, "R
 RGBA32F = Format("RGBA32F", C.RGBA32F, np.float32, 4, "float", 32, "RGBA", True, True, (4, "f4"))
 R32F = Format("R32F", C.R32F, np.float32, 1, "float", 32, "RED", True, True, (1, "f4"))
 # depth: moderngl's ctx.depth_texture() is DEPTH_COMPONENT24; it has no DEPTH_COMPONENT32F (the
-# twin makes that one with glTexImage2D), so neither has a moderngl spelling
+# twin makes both with glTexImage2D), so neither has a moderngl spelling. Both are textures too
+# (depth textures, §8.23): D24 samples as k * (1/(2^24 - 1)) in float32, D32F as stored.
 DEPTH_COMPONENT24 = Format("DEPTH_COMPONENT24", C.DEPTH_COMPONENT24, np.uint32, 1, "depth", 24,
-                           "DEPTH_COMPONENT", True, False, None)
+                           "DEPTH_COMPONENT", True, True, None)
 DEPTH_COMPONENT32F = Format("DEPTH_COMPONENT32F", C.DEPTH_COMPONENT32F, np.float32, 1, "depth", 32,
-                            "DEPTH_COMPONENT", True, False, None)
+                            "DEPTH_COMPONENT", True, True, None)
 
 REGISTRY = (RGBA8, RG8, R8, SRGB8_ALPHA8, RGBA32F, R32F, DEPTH_COMPONENT24, DEPTH_COMPONENT32F)
 BY_ENUM = {f.gl_enum: f for f in REGISTRY}
 COLOR_FORMATS = tuple(f for f in REGISTRY if f.is_color and f.renderable)
-TEXTURE_FORMATS = tuple(f for f in REGISTRY if f.is_color and f.filterable)
+TEXTURE_FORMATS = tuple(f for f in REGISTRY if f.filterable)    # colour formats first (layout_default)
 DEPTH_FORMATS = tuple(f for f in REGISTRY if f.kind == "depth")
 
 

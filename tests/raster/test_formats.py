@@ -34,7 +34,7 @@ def test_every_row_is_consistent():
             assert components == f.channels
             assert np.dtype({"f1": np.uint8, "f4": np.float32}[dtype]) == np.dtype(f.dtype)
         else:
-            assert f.moderngl is None and not f.filterable
+            assert f.moderngl is None and f.filterable        # depth textures (§8.23)
     assert formats.by_enum(0x8058) is formats.RGBA8 and formats.RGBA8.moderngl == (4, "f1")
     assert formats.SRGB8_ALPHA8.gl_enum == 0x8C43 and formats.RG8.gl_enum == 0x822B
 
@@ -66,8 +66,8 @@ def test_an_attached_array_carries_its_format():
         gl.Framebuffer(3, 2, colors=[(array, gl.RG8)], depth=None)                     # 4 channels, not 2
     with pytest.raises(UserError):
         gl.Framebuffer(3, 2, colors=[gl.DEPTH_COMPONENT24], depth=None)
-    with pytest.raises(UserError):
-        gl.Texture(gl.TEXTURE_2D, 2, 2, internal_format=gl.DEPTH_COMPONENT24)
+    with pytest.raises(UserError):                                                    # depth textures are 2D
+        gl.Texture(gl.TEXTURE_CUBE_MAP, 2, 2, internal_format=gl.DEPTH_COMPONENT24)    # (and 2D arrays) only
 
 
 def _round32(q):

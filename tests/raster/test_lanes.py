@@ -139,7 +139,10 @@ def lookups_2d(h, coords, outs):
 def lookups_3d(h, coords, outs):
     for g in range(0, coords.shape[1], L.WIDTH):
         x = L.lanes_rows(coords, g)
-        r = gl.texture_3d(h, x[0], x[1], x[2])
+        if h.target == gl.TEXTURE_2D_ARRAY:   # the same three coordinates (s, t, layer)
+            r = gl.texture_2d_array(h, x[0], x[1], x[2])
+        else:
+            r = gl.texture_3d(h, x[0], x[1], x[2])
         o = L.lanes_out(outs, g)
         for c in range(4):
             o[0, c] = r[c]
@@ -155,11 +158,13 @@ def lookups_cube(h, coords, outs):
             o[0, c] = r[c]
 
 
-LOOKUPS = {gl.TEXTURE_2D: lookups_2d, gl.TEXTURE_3D: lookups_3d, gl.TEXTURE_CUBE_MAP: lookups_cube}
+LOOKUPS = {gl.TEXTURE_2D: lookups_2d, gl.TEXTURE_3D: lookups_3d, gl.TEXTURE_CUBE_MAP: lookups_cube,
+           gl.TEXTURE_2D_ARRAY: lookups_3d}
 
 
 TEXTURES = [(gl.TEXTURE_2D, (1, 5, 8)), (gl.TEXTURE_2D, (1, 8, 4)), (gl.TEXTURE_3D, (3, 5, 6)),
-            (gl.TEXTURE_3D, (4, 8, 2)), (gl.TEXTURE_CUBE_MAP, (6, 8, 8)), (gl.TEXTURE_CUBE_MAP, (6, 5, 5))]
+            (gl.TEXTURE_3D, (4, 8, 2)), (gl.TEXTURE_CUBE_MAP, (6, 8, 8)), (gl.TEXTURE_CUBE_MAP, (6, 5, 5)),
+            (gl.TEXTURE_2D_ARRAY, (3, 5, 6)), (gl.TEXTURE_2D_ARRAY, (4, 8, 4))]
 
 
 @pytest.mark.parametrize("fmt", ["RGBA8", "R8", "RG8", "SRGB8_ALPHA8", "RGBA32F"])
@@ -178,7 +183,8 @@ def test_lookups_are_the_scalar_lookups_per_lane(target, shape, fmt):
         for wrap in (gl.REPEAT, gl.CLAMP_TO_EDGE, gl.CLAMP_TO_BORDER, gl.MIRRORED_REPEAT):
             data = (rng.integers(0, 256, shape + (channels,), dtype=np.uint8) if dtype == np.uint8
                     else rng.random(shape + (channels,)).astype(np.float32))
-            tex = gl.Texture(target, shape[2], shape[1], depth=shape[0] if target == gl.TEXTURE_3D else 1,
+            tex = gl.Texture(target, shape[2], shape[1],
+                             depth=shape[0] if target in (gl.TEXTURE_3D, gl.TEXTURE_2D_ARRAY) else 1,
                              internal_format=internal, data=data)
             tex.set_parameters(min_filter=filt, mag_filter=gl.NEAREST if filt == gl.NEAREST else gl.LINEAR,
                                wrap_s=wrap, wrap_t=wrap, wrap_r=wrap, border_color=(0.25, 0.5, 1.0, 0.75))

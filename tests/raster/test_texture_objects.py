@@ -114,7 +114,8 @@ def test_handles_shared_by_threads_match_serial_lookups():
 
 @pytest.mark.parametrize("call, words", [
     (lambda: gl.Texture(0x1234, 4, 4), "target"),
-    (lambda: gl.Texture(gl.TEXTURE_2D, 4, 4, internal_format=gl.DEPTH_COMPONENT24), "internal_format"),
+    (lambda: gl.Texture(gl.TEXTURE_2D, 4, 4, internal_format=gl.RGBA8 + 1), "internal_format"),
+    (lambda: gl.Texture(gl.TEXTURE_3D, 4, 4, 2, internal_format=gl.DEPTH_COMPONENT24), "depth formats"),
     (lambda: gl.Texture(gl.TEXTURE_2D, 0, 4), "width"),
     (lambda: gl.Texture(gl.TEXTURE_2D, 4, 2.5), "height"),
     (lambda: gl.Texture(gl.TEXTURE_CUBE_MAP, 4, 2), "square"),

@@ -5,10 +5,13 @@ What a shader sees, mirroring GLSL:
     texture_2d(h, s, t)          texture(sampler2D, vec2(s, t))
     texture_3d(h, s, t, r)       texture(sampler3D, vec3(s, t, r))
     texture_cube(h, x, y, z)     texture(samplerCube, vec3(x, y, z))
+    texture_2d_array(h, s, t, r) texture(sampler2DArray, vec3(s, t, r))
+    texture_2d_shadow(h, s, t, ref)  texture(sampler2DShadow, vec3(s, t, ref)): one float32
     texel_fetch_2d(h, i, j)      texelFetch(sampler2D, ivec2(i, j), 0)
     texel_fetch_3d(h, i, j, k)   texelFetch(sampler3D, ivec3(i, j, k), 0)
+    texel_fetch_2d_array(h, i, j, layer)  texelFetch(sampler2DArray, ivec3(i, j, layer), 0)
 
-each returning a 4-tuple of float32. `h` is `Texture.handle()`, a TextureHandle (below).
+each returning a 4-tuple of float32 (texture_2d_shadow: one float32). `h` is `Texture.handle()`, a TextureHandle (below).
 Called with f32x8 coordinates (a lanes shader, engine/lanes.py) they return four f32x8, the
 same bits lane by lane (lanes_path.py).
 
@@ -39,7 +42,13 @@ The rules followed (every choice is argued in docs/semantics.md (Textures and sa
   alone with its wrap modes;
 - an incomplete texture (a *_MIPMAP_* minification filter on our single-level textures,
   §8.17) samples (0, 0, 0, 1) (§11.1.3.5), texelFetch included;
-- UNORM8 texels convert as c * (1/255) in float32 (eq. 2.1, written the llvmpipe way).
+- UNORM8 texels convert as c * (1/255) in float32 (eq. 2.1, written the llvmpipe way);
+  DEPTH_COMPONENT24 as k * (1/(2^24 - 1)), a depth texture samples as (d, 0, 0, 1);
+- 2D arrays: layer clamp(rne(r), 0, layers - 1) as llvmpipe (rules.layer_index; the spec's
+  floor(r + 1/2) but at r = k + 1/2 with k even), then the 2D lookup in that layer;
+- depth comparison (§8.23.1): float_path.sample_2d_compare, the func compiled in from the
+  handle's key (engine/format_key.py), D_ref clamped to [0, 1] for DEPTH_COMPONENT24, LINEAR
+  filtering the four 0/1 results with llvmpipe's weights (rules.linear_axis).
 
 All arithmetic is float32; there is no allocation and no Python object on these paths.
 """
@@ -47,13 +56,15 @@ All arithmetic is float32; there is no allocation and no Python object on these 
 from numba import njit
 from numba.extending import overload
 
-from refrender.raster.constants import TEXTURE_2D, TEXTURE_3D
+from refrender.raster.constants import TEXTURE_2D, TEXTURE_2D_ARRAY, TEXTURE_3D
 from refrender.raster.engine.lanes import f32x8
 from refrender.raster.sampling.handle import FILTER_INCOMPLETE, FILTER_LINEAR, FILTER_NEAREST, TextureHandle  # noqa: F401
-from refrender.raster.sampling.lanes_path import texture_2d_lanes, texture_3d_lanes, texture_cube_lanes
+from refrender.raster.sampling.lanes_path import (texture_2d_array_lanes, texture_2d_lanes, texture_2d_shadow_lanes,
+                                                  texture_3d_lanes, texture_cube_lanes)
 from refrender.raster.sampling.rules import cube_face_st  # noqa: F401
-from refrender.raster.sampling.scalar import (nearest_cube_texel, texel_fetch_2d, texel_fetch_3d,  # noqa: F401
-                                              texture_2d_scalar, texture_3d_scalar, texture_cube_scalar)
+from refrender.raster.sampling.scalar import (nearest_cube_texel, texel_fetch_2d, texel_fetch_2d_array,  # noqa: F401
+                                              texel_fetch_3d, texture_2d_array_scalar, texture_2d_scalar,
+                                              texture_2d_shadow_scalar, texture_3d_scalar, texture_cube_scalar)
 
 
 @njit(cache=True, forceinline=True)
@@ -74,6 +85,22 @@ def texture_cube(h, x, y, z):
     return _texture_cube(h, x, y, z)
 
 
+@njit(cache=True, forceinline=True)
+def texture_2d_array(h, s, t, r):
+    """texture(sampler2DArray, vec3(s, t, r)) (§8.14.2): the layer clamp(rne(r), 0, layers - 1)
+    as llvmpipe rounds it (rules.layer_index), then the 2D lookup of that layer alone: NEAREST,
+    or LINEAR by the 8.8 fixed-point path or the float path as for texture_2d."""
+    return _texture_2d_array(h, s, t, r)
+
+
+@njit(cache=True, forceinline=True)
+def texture_2d_shadow(h, s, t, ref):
+    """texture(sampler2DShadow, vec3(s, t, ref)) (§8.23.1) on a depth texture: one float32 (an
+    f32x8 in lanes), the comparison D_ref FUNC D_t of the texel NEAREST reads (0 or 1), or of
+    the four LINEAR reads filtered with llvmpipe's weights (float_path.sample_2d_compare)."""
+    return _texture_2d_shadow(h, s, t, ref)
+
+
 # Each texture function has a scalar form and a lanes form, chosen by the coordinates' type;
 # both give the same bits lane by lane. Both are inlined into the shader (a call costs about
 # 4 ns, a third of a bilinear lookup); the float path inside them stays a call.
@@ -82,19 +109,19 @@ def _texture_2d(h, s, t):
     raise NotImplementedError("jitted code only")
 
 
+@overload(_texture_2d, jit_options={"forceinline": True})
+def _choose_2d(h, s, t):
+    if f32x8 in (s, t):
+        return texture_2d_lanes
+    return lambda h, s, t: texture_2d_scalar(h, s, t)
+
+
 def _texture_3d(h, s, t, r):
     raise NotImplementedError("jitted code only")
 
 
 def _texture_cube(h, x, y, z):
     raise NotImplementedError("jitted code only")
-
-
-@overload(_texture_2d, jit_options={"forceinline": True})
-def _choose_2d(h, s, t):
-    if f32x8 in (s, t):
-        return texture_2d_lanes
-    return lambda h, s, t: texture_2d_scalar(h, s, t)
 
 
 @overload(_texture_3d, jit_options={"forceinline": True})
@@ -111,6 +138,25 @@ def _choose_cube(h, x, y, z):
     return lambda h, x, y, z: texture_cube_scalar(h, x, y, z)
 
 
+def _three_coordinate_lookup(lanes_form, scalar_form):
+    """A stub whose overload is `lanes_form` where a coordinate is an f32x8, else `scalar_form`
+    (the lookups added with arguments (h, a, b, c), as their lanes forms take them)."""
+    def stub(h, a, b, c):
+        raise NotImplementedError("jitted code only")
+
+    def choose(h, a, b, c):
+        if f32x8 in (a, b, c):
+            return lanes_form
+        return lambda h, a, b, c: scalar_form(h, a, b, c)
+
+    overload(stub, jit_options={"forceinline": True})(choose)
+    return stub
+
+
+_texture_2d_array = _three_coordinate_lookup(texture_2d_array_lanes, texture_2d_array_scalar)
+_texture_2d_shadow = _three_coordinate_lookup(texture_2d_shadow_lanes, texture_2d_shadow_scalar)
+
+
 # ---- array helpers for tests and tools (one lookup per row) ----
 
 
@@ -122,11 +168,13 @@ def handle_target(h):
 
 @njit(cache=True)
 def sample_many(h, coords, out):
-    """out[n] = texture_2d/3d/cube(h, *coords[n]) by the handle's target: coords (N, 2) or (N, 3)."""
+    """out[n] = texture_2d/3d/cube/2d_array(h, *coords[n]) by the handle's target: coords (N, 2) or (N, 3)."""
     target = h.target
     for n in range(coords.shape[0]):
         if target == TEXTURE_2D:
             texel = texture_2d(h, coords[n, 0], coords[n, 1])
+        elif target == TEXTURE_2D_ARRAY:
+            texel = texture_2d_array(h, coords[n, 0], coords[n, 1], coords[n, 2])
         elif target == TEXTURE_3D:
             texel = texture_3d(h, coords[n, 0], coords[n, 1], coords[n, 2])
         else:
@@ -136,11 +184,21 @@ def sample_many(h, coords, out):
 
 @njit(cache=True)
 def fetch_many(h, indices, out):
-    """out[n] = texel_fetch_2d/3d(h, *indices[n]): indices (N, 2) for 2D, (N, 3) for 3D."""
+    """out[n] = texel_fetch_2d/3d/2d_array(h, *indices[n]): indices (N, 2) for 2D, (N, 3) for 3D
+    and 2D arrays."""
     target = h.target
     for n in range(indices.shape[0]):
         if target == TEXTURE_2D:
             texel = texel_fetch_2d(h, indices[n, 0], indices[n, 1])
+        elif target == TEXTURE_2D_ARRAY:
+            texel = texel_fetch_2d_array(h, indices[n, 0], indices[n, 1], indices[n, 2])
         else:
             texel = texel_fetch_3d(h, indices[n, 0], indices[n, 1], indices[n, 2])
         out[n, 0], out[n, 1], out[n, 2], out[n, 3] = texel
+
+
+@njit(cache=True)
+def sample_shadow_many(h, coords, out):
+    """out[n] = texture_2d_shadow(h, *coords[n]): coords (N, 3) (s, t, ref), out (N,)."""
+    for n in range(coords.shape[0]):
+        out[n] = texture_2d_shadow(h, coords[n, 0], coords[n, 1], coords[n, 2])

@@ -10,12 +10,13 @@ from numba.extending import overload
 
 from refrender.raster import formats
 from refrender.raster.engine.approx import fma32
-from refrender.raster.engine.format_key import key_of
+from refrender.raster.engine.format_key import compare_of, key_of
 from refrender.raster.formats import SRGB8_TO_LINEAR
 
+from refrender.raster import constants as C
 from refrender.raster.constants import CLAMP_TO_BORDER
 from refrender.raster.sampling.handle import FILTER_LINEAR, view
-from refrender.raster.sampling.rules import F05, floor_int, nearest_index, sanitize, wrap_pair
+from refrender.raster.sampling.rules import F05, floor_int, linear_axis, nearest_index, sanitize, wrap_pair
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
@@ -197,3 +198,81 @@ def sample_3d(h, s, t, r):
     slice0 = filter_lerp4(fmt, filter_lerp4(fmt, t000, t100, alpha), filter_lerp4(fmt, t010, t110, alpha), beta)
     slice1 = filter_lerp4(fmt, filter_lerp4(fmt, t001, t101, alpha), filter_lerp4(fmt, t011, t111, alpha), beta)
     return filter_lerp4(fmt, slice0, slice1, gamma)
+
+
+# ---- depth texture comparison (§8.23.1): sampler2DShadow ----
+
+def clamp_ref(fmt, ref):
+    """D_ref as compared (§8.23.1): clamped to [0, 1] for a fixed-point depth format
+    (DEPTH_COMPONENT24), NaN -> 0 (llvmpipe's lp_build_clamp_zero_one_nanzero in
+    lp_build_sample_common); as given for DEPTH_COMPONENT32F."""
+    raise NotImplementedError("jitted code only")
+
+
+def _clamp_ref_unorm(fmt, ref):
+    if ref > F0:
+        return ref if ref < F1 else F1
+    return F0
+
+
+@overload(clamp_ref, jit_options={"forceinline": True})
+def _clamp_ref_of_format(fmt, ref):
+    if formats.by_enum(key_of(fmt)).dtype == np.float32:
+        return lambda fmt, ref: ref
+    return _clamp_ref_unorm
+
+
+def compare_ref(fmt, ref, d):
+    """D_ref FUNC D_t (§8.23.1 table 8.22) for the func in the key, chosen at compile time as
+    llvmpipe compiles it into the shader variant (lp_build_sample_comparefunc): ordered
+    comparisons (NaN gives false) except NOTEQUAL, which is unordered (NaN gives true)."""
+    raise NotImplementedError("jitted code only")
+
+
+_COMPARES = {
+    C.NEVER: lambda fmt, ref, d: False,
+    C.LESS: lambda fmt, ref, d: ref < d,
+    C.EQUAL: lambda fmt, ref, d: ref == d,
+    C.LEQUAL: lambda fmt, ref, d: ref <= d,
+    C.GREATER: lambda fmt, ref, d: ref > d,
+    C.NOTEQUAL: lambda fmt, ref, d: ref != d,
+    C.GEQUAL: lambda fmt, ref, d: ref >= d,
+    C.ALWAYS: lambda fmt, ref, d: True,
+}
+
+
+@overload(compare_ref, jit_options={"forceinline": True})
+def _compare_ref_of_key(fmt, ref, d):
+    return _COMPARES[compare_of(fmt)]
+
+
+@njit(cache=True, forceinline=True)
+def _tested(fmt, storage, k, j, i, scale, border, ref):
+    """The comparison's result for texel (i, j) of layer k (or the border colour's red)."""
+    return compare_ref(fmt, ref, texel_or_border(fmt, storage, k, j, i, scale, border)[0])
+
+
+@njit(cache=True)
+def sample_2d_compare(h, k, s, t, ref):
+    """texture(sampler2DShadow, vec3(s, t, ref)) in layer k of a depth texture whose key has a
+    compare func (§8.23.1): NEAREST returns the comparison of the texel NEAREST reads, 1.0 or
+    0.0; LINEAR compares each of the four texels first and filters the 0/1 results as llvmpipe
+    does (lp_build_sample_image_linear with lp_build_masklerp2d, lp_bld_sample_soa.c): with the
+    weights a, b of rules.linear_axis, row0 = (a if t01 passes) + (1 - a if t00 passes), row1
+    likewise, result = fma(b, row1 - row0, row0) (lp_build_lerp: a fused multiply-add)."""
+    storage, fmt, scale, border = view(h), h.format, h.scale, h.border
+    ref = clamp_ref(fmt, ref)
+    width = storage.shape[2]
+    height = storage.shape[1]
+    if h.filter != FILTER_LINEAR:
+        i = nearest_index(s, width, h.wrap_s)
+        j = nearest_index(t, height, h.wrap_t)
+        return F1 if _tested(fmt, storage, k, j, i, scale, border, ref) else F0
+    i0, i1, a = linear_axis(s, width, h.wrap_s)
+    j0, j1, b = linear_axis(t, height, h.wrap_t)
+    na = F1 - a
+    row0 = (a if _tested(fmt, storage, k, j0, i1, scale, border, ref) else F0) + \
+        (na if _tested(fmt, storage, k, j0, i0, scale, border, ref) else F0)
+    row1 = (a if _tested(fmt, storage, k, j1, i1, scale, border, ref) else F0) + \
+        (na if _tested(fmt, storage, k, j1, i0, scale, border, ref) else F0)
+    return fma32(b, row1 - row0, row0)

@@ -19,8 +19,8 @@ class _HandleFields(NamedTuple):
     height: int
     width: int
     channels: int
-    kind: object        # a zero of the storage dtype (np.uint8 or np.float32): types the view
-    format: object      # FormatKey: the format (raster/formats.py) in the handle's numba type
+    kind: object        # a zero of the storage dtype (np.uint8, np.uint32 or np.float32): types the view
+    format: object      # FormatKey: the format (raster/formats.py) and the compare func in the handle's numba type
     target: int
     filter: int         # FILTER_*
     fixed: int          # 1: LINEAR goes through the 8.8 fixed-point path, see _fixed_coord
@@ -28,7 +28,7 @@ class _HandleFields(NamedTuple):
     wrap_t: int
     wrap_r: int
     border: tuple       # 4 float32, clamped to the format and as the format's components
-    scale: object       # float32: 1/255 for UNORM8 and sRGB8 (its alpha), 1 for float formats
+    scale: object       # float32: 1/255 for UNORM8 and sRGB8 (its alpha), 1/(2^24-1) for DEPTH24, 1 for float formats
 
 
 class TextureHandle(_HandleFields):
@@ -47,14 +47,17 @@ class TextureHandle(_HandleFields):
     compiled code beyond the life of its Python object.
     """
 
-    def __new__(cls, storage, fmt, target, filter, fixed, wrap_s, wrap_t, wrap_r, border, scale):
-        """`fmt` is the texture's Format (raster/formats.py); storage has its dtype and channels."""
+    def __new__(cls, storage, fmt, target, filter, fixed, wrap_s, wrap_t, wrap_r, border, scale, compare=0):
+        """`fmt` is the texture's Format (raster/formats.py); storage has its dtype and channels.
+        `compare`: the depth comparison func (GL enum) where TEXTURE_COMPARE_MODE is
+        COMPARE_REF_TO_TEXTURE, else 0; it goes into the format key (engine/format_key.py)."""
         if not storage.flags.c_contiguous or storage.ndim != 4 or storage.ctypes.data % 4:
             raise ValueError("TextureHandle: storage must be a C-contiguous, 4-byte aligned 4-D array")
         if storage.dtype != fmt.dtype or storage.shape[3] != fmt.channels:
             raise ValueError(f"TextureHandle: storage {storage.dtype} x {storage.shape[3]} is not {fmt.name}")
-        kind = np.uint8(0) if storage.dtype == np.uint8 else np.float32(0)
-        self = super().__new__(cls, storage.ctypes.data, *storage.shape, kind, FormatKey(fmt.key), int(target),
+        kind = storage.dtype.type(0)
+        self = super().__new__(cls, storage.ctypes.data, *storage.shape, kind, FormatKey(fmt.key, compare),
+                               int(target),
                                int(filter),
                                int(fixed), int(wrap_s), int(wrap_t), int(wrap_r),
                                tuple(np.float32(c) for c in border), np.float32(scale))

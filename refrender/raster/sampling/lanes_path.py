@@ -22,20 +22,23 @@ floats, v * scale, as texel() computes). The other paths (NEAREST elsewhere, flo
 LINEAR, CLAMP_TO_BORDER, MIRRORED_REPEAT, one-channel NEAREST) run lane by lane through the
 scalar functions (scalar.py).
 
-texture_2d_lanes / texture_3d_lanes / texture_cube_lanes at the end are the lanes forms of the
-shader-facing texture functions; the package picks them when a coordinate is an f32x8.
+texture_2d_lanes / texture_3d_lanes / texture_cube_lanes / texture_2d_array_lanes /
+texture_2d_shadow_lanes at the end are the lanes forms of the shader-facing texture functions;
+the package picks them when a coordinate is an f32x8. The 2D array and shadow lookups run lane
+by lane through their scalar functions (no vector code yet: the same bits by construction).
 """
 
 import numpy as np
 from llvmlite import ir
-from numba import types
+from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
 from refrender.raster.constants import CLAMP_TO_EDGE, REPEAT
 from refrender.raster.engine.lanes import WIDTH, as_lanes, f32x8, lane, splat, with_lane
 from refrender.raster.sampling.handle import FILTER_INCOMPLETE, FILTER_NEAREST, fixed_word, plain_rgba
-from refrender.raster.sampling.scalar import texture_2d_scalar, texture_3d_scalar, texture_cube_scalar
+from refrender.raster.sampling.scalar import (texture_2d_array_scalar, texture_2d_scalar, texture_2d_shadow_scalar,
+                                              texture_3d_scalar, texture_cube_scalar)
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
@@ -298,6 +301,26 @@ def nearest_cube(typingctx, address, kind, x, y, z, size, scale):
 # ---- the lanes forms of texture_2d / texture_3d / texture_cube (the package chooses them when
 # a coordinate is f32x8; plain Python functions that numba compiles into the caller) ----
 
+def _lane_by_lane(scalar_form):
+    """The lanes form of a three-coordinate lookup that has no vector code: `scalar_form` on
+    each lane (the same bits by construction)."""
+    def lanes_form(h, a, b, c):
+        a, b, c = as_lanes(a), as_lanes(b), as_lanes(c)
+        red = green = blue = alpha = as_lanes(F0)
+        for k in range(WIDTH):
+            v = scalar_form(h, lane(a, k), lane(b, k), lane(c, k))
+            red, green = with_lane(red, k, v[0]), with_lane(green, k, v[1])
+            blue, alpha = with_lane(blue, k, v[2]), with_lane(alpha, k, v[3])
+        return red, green, blue, alpha
+    return lanes_form
+
+
+# the other paths of 3D and cube lookups, lane by lane (jitted: the lanes forms call them; not
+# cached, as closures: inlined into their cached callers)
+_texture_3d_by_lane = njit(forceinline=True)(_lane_by_lane(texture_3d_scalar))
+_texture_cube_by_lane = njit(forceinline=True)(_lane_by_lane(texture_cube_scalar))
+
+
 def texture_2d_lanes(h, s, t):
     s, t = as_lanes(s), as_lanes(t)
     if h.filter == FILTER_INCOMPLETE:
@@ -320,12 +343,7 @@ def texture_3d_lanes(h, s, t, r):
     if h.fixed:
         sizes, wraps = (h.width, h.height, h.layers), (h.wrap_s, h.wrap_t, h.wrap_r)
         return fixed_grid8(h.address, fixed_word(h.format), (s, t, q), sizes, wraps, h.scale)
-    red = green = blue = alpha = as_lanes(F0)
-    for k in range(WIDTH):
-        c = texture_3d_scalar(h, lane(s, k), lane(t, k), lane(q, k))
-        red, green = with_lane(red, k, c[0]), with_lane(green, k, c[1])
-        blue, alpha = with_lane(blue, k, c[2]), with_lane(alpha, k, c[3])
-    return red, green, blue, alpha
+    return _texture_3d_by_lane(h, s, t, q)
 
 
 def texture_cube_lanes(h, x, y, z):
@@ -337,9 +355,16 @@ def texture_cube_lanes(h, x, y, z):
     if (h.filter == FILTER_NEAREST and h.wrap_s == CLAMP_TO_EDGE and h.wrap_t == CLAMP_TO_EDGE
             and plain_rgba(h.format)):               # the G-buffer's lookups (RGBA8, RGBA32F)
         return nearest_cube(h.address, h.kind, x, y, z, h.width, h.scale)
-    red = green = blue = alpha = as_lanes(F0)
+    return _texture_cube_by_lane(h, x, y, z)
+
+
+texture_2d_array_lanes = _lane_by_lane(texture_2d_array_scalar)     # the layer differs per lane
+
+
+def texture_2d_shadow_lanes(h, a, b, c):
+    """(s, t, ref) = (a, b, c): texture_2d_shadow_scalar lane by lane; one f32x8."""
+    s, t, ref = as_lanes(a), as_lanes(b), as_lanes(c)
+    out = as_lanes(F0)
     for k in range(WIDTH):
-        c = texture_cube_scalar(h, lane(x, k), lane(y, k), lane(z, k))
-        red, green = with_lane(red, k, c[0]), with_lane(green, k, c[1])
-        blue, alpha = with_lane(blue, k, c[2]), with_lane(alpha, k, c[3])
-    return red, green, blue, alpha
+        out = with_lane(out, k, texture_2d_shadow_scalar(h, lane(s, k), lane(t, k), lane(ref, k)))
+    return out

@@ -14,7 +14,9 @@ from refrender.raster.constants import CLAMP_TO_BORDER, CLAMP_TO_EDGE, REPEAT
 
 F0 = np.float32(0.0)
 F05 = np.float32(0.5)
+F1 = np.float32(1.0)
 F256 = np.float32(256.0)
+INT32_LIMIT = np.float32(2.0**31)
 # Coordinates are clamped to +-2^30 before the float -> int conversion: converting NaN,
 # infinities or huge values to an integer is undefined in LLVM (and differs between
 # CPUs). NaN is treated as -2^30.
@@ -117,6 +119,73 @@ def wrap_pair(i0, size, mode):
     if mode == CLAMP_TO_BORDER:
         return min(max(i0, -1), size), min(max(i0 + 1, -1), size)
     return mirror(i0, size), mirror(i0 + 1, size)
+
+
+@njit(cache=True)
+def layer_index(r, layers):
+    """The layer a 2D array lookup reads (§8.14.2 for TEXTURE_2D_ARRAY: layer =
+    clamp(floor(r + 1/2), 0, layers - 1)), as llvmpipe computes it: lp_build_iround(r) then
+    lp_build_layer_coord's clamp (lp_bld_sample_soa.c, lp_build_sample_common). iround is the
+    CPU's float -> int conversion in round-to-nearest-even (cvtps2dq), so r = k + 1/2 goes to the
+    even neighbour (0.5 -> 0, 1.5 -> 2, 2.5 -> 2) where the spec's floor(r + 1/2) gives k + 1;
+    NaN and |r| >= 2^31 convert to INT_MIN, which the clamp makes layer 0."""
+    if not (r > -INT32_LIMIT and r < INT32_LIMIT):      # NaN too
+        return np.int64(0)
+    k = np.int64(np.rint(r))
+    return min(max(k, np.int64(0)), np.int64(layers - 1))
+
+
+@njit(cache=True)
+def linear_axis(s, size, mode):
+    """(i0, i1, weight) along one axis for LINEAR as llvmpipe's float (SoA) path computes them
+    (lp_build_sample_wrap_linear, lp_bld_sample_soa.c), for the depth comparison's filter
+    (float_path.sample_2d_compare), whose 0/1 results make every rounding of the weight visible:
+
+    - REPEAT, size a power of two: x = s * size - 1/2, i0 = floor(x) & (size - 1), i1 = (i0 + 1) & ...,
+      weight = x - floor(x);
+    - REPEAT, other sizes (lp_build_coord_repeat_npot_linear): x = fract(s) * size - 1/2 with
+      fract(s) = s - floor(s), i0 = floor(x), or size - 1 where x < 0; i1 = i0 + 1, or 0 where
+      i0 = size - 1; weight = x - floor(x);
+    - CLAMP_TO_EDGE: x = max(min(s * size, size) - 1/2, 0), i0 = floor(x),
+      i1 = min(i0 + 1, size - 1), weight = x - floor(x) (0 left of the first texel centre);
+    - CLAMP_TO_BORDER: x = s * size - 1/2, i0 = floor(x), i1 = i0 + 1 (clamped to [-1, size]:
+      -1 and size read the border colour);
+    - MIRRORED_REPEAT (lp_build_coord_mirror): m = |2 * (s/2 - rne(s/2))|, x = m * size - 1/2,
+      i0 = max(floor(x), 0), i1 = min(floor(x) + 1, size - 1), weight = x - floor(x).
+    Products and sums in float32; coordinates beyond +-2^30 are clamped first (sanitize).
+    """
+    fsize = np.float32(size)
+    if mode == REPEAT:
+        if (size & (size - 1)) == 0:
+            x = sanitize(s * fsize) - F05
+            i = floor_int(x)
+            return i & (size - 1), (i + 1) & (size - 1), x - np.float32(i)
+        f = s - np.float32(floor_int(s)) if abs(s) < COORD_LIMIT else F0
+        x = f * fsize - F05
+        i = floor_int(x)
+        weight = x - np.float32(i)
+        if x < F0:
+            i = size - 1
+        return i, (0 if i == size - 1 else i + 1), weight
+    if mode == CLAMP_TO_EDGE:
+        u = s * fsize
+        if not u <= fsize:            # NaN too (GALLIVM_NAN_RETURN_OTHER_SECOND_NONNAN)
+            u = fsize
+        x = u - F05
+        if x < F0:
+            x = F0
+        i = floor_int(sanitize(x))
+        return i, min(i + 1, size - 1), x - np.float32(i)
+    if mode == CLAMP_TO_BORDER:
+        x = sanitize(s * fsize) - F05
+        i = floor_int(x)
+        return min(max(i, -1), size), min(max(i + 1, -1), size), x - np.float32(i)
+    h = sanitize(s) * F05                  # MIRRORED_REPEAT
+    m = h - np.rint(h)
+    m = abs(m + m)
+    x = m * fsize - F05
+    i = floor_int(x)
+    return max(i, 0), min(i + 1, size - 1), x - np.float32(i)
 
 
 # ---- the 8.8 fixed-point coordinates of llvmpipe's AoS path (lp_bld_sample_aos.c) ----

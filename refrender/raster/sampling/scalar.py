@@ -3,12 +3,14 @@
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from refrender.raster.constants import CLAMP_TO_EDGE
+from refrender.raster.engine.format_key import compare_of
 from refrender.raster.sampling.fixed_path import fixed_2d, fixed_3d
-from refrender.raster.sampling.float_path import sample_2d, sample_3d, texel
+from refrender.raster.sampling.float_path import sample_2d, sample_2d_compare, sample_3d, texel
 from refrender.raster.sampling.handle import FILTER_INCOMPLETE, view
-from refrender.raster.sampling.rules import cube_face_st, floor_int, sanitize, wrap
+from refrender.raster.sampling.rules import cube_face_st, floor_int, layer_index, sanitize, wrap
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
@@ -47,6 +49,42 @@ def texture_cube_scalar(h, x, y, z):
     return sample_2d(h, face, s, t)
 
 
+def _shadow(fmt, h, k, s, t, ref):
+    """sample_2d_compare where the handle's key has a compare func, else the depth itself (a
+    shadow sampler on a texture whose TEXTURE_COMPARE_MODE is NONE: undefined in GL 4.3
+    §11.1.3.5; refrender returns d, the red component); chosen at compile time."""
+    raise NotImplementedError("jitted code only")
+
+
+@overload(_shadow, jit_options={"forceinline": True})
+def _shadow_of_key(fmt, h, k, s, t, ref):
+    if compare_of(fmt):
+        return lambda fmt, h, k, s, t, ref: sample_2d_compare(h, k, s, t, ref)
+    return lambda fmt, h, k, s, t, ref: sample_2d(h, k, s, t)[0]
+
+
+@njit(cache=True, forceinline=True)
+def texture_2d_shadow_scalar(h, s, t, ref):
+    """texture(sampler2DShadow, vec3(s, t, ref)) for one fragment (§8.23.1): a float32, the
+    comparison's result (NEAREST 0 or 1, LINEAR the filtered results); 0 for an incomplete
+    texture (the red component of (0, 0, 0, 1), §11.1.3.5)."""
+    if h.filter == FILTER_INCOMPLETE:
+        return F0
+    return _shadow(h.format, h, 0, np.float32(s), np.float32(t), np.float32(ref))
+
+
+@njit(cache=True, forceinline=True)
+def texture_2d_array_scalar(h, s, t, r):
+    """texture(sampler2DArray, vec3(s, t, r)) for one fragment: layer rules.layer_index(r), then
+    the 2D lookup in that layer alone (the fixed-point path where the handle says so)."""
+    if h.filter == FILTER_INCOMPLETE:
+        return F0, F0, F0, F1
+    k = layer_index(np.float32(r), h.layers)
+    if h.fixed:
+        return fixed_2d(h, k, np.float32(s), np.float32(t))
+    return sample_2d(h, k, np.float32(s), np.float32(t))
+
+
 @njit(cache=True, forceinline=True)
 def fetch(h, k, j, i):
     """texelFetch shared by 2D and 3D (§11.1.3.2).
@@ -74,6 +112,13 @@ def texel_fetch_2d(h, i, j):
 def texel_fetch_3d(h, i, j, k):
     """texelFetch(sampler3D, ivec3(i, j, k), 0) (§11.1.3.2)."""
     return fetch(h, k, j, i)
+
+
+@njit(cache=True)
+def texel_fetch_2d_array(h, i, j, layer):
+    """texelFetch(sampler2DArray, ivec3(i, j, layer), 0) (§11.1.3.2): the layer as given, not
+    clamped; out of range like i and j (the zero texel)."""
+    return fetch(h, layer, j, i)
 
 
 @njit(cache=True)
