@@ -67,6 +67,10 @@ GL_TEXTURE_WRAP_R = 0x8072
 GL_TEXTURE_BORDER_COLOR = 0x1004
 GL_TEXTURE_MAX_LEVEL = 0x813D
 GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
+GL_TEXTURE_COMPARE_MODE = 0x884C
+GL_TEXTURE_COMPARE_FUNC = 0x884D
+GL_TEXTURE0 = 0x84C0
+GL_UNSIGNED_INT = 0x1405
 GL_FRAMEBUFFER_SRGB = C.FRAMEBUFFER_SRGB
 
 
@@ -99,6 +103,7 @@ class _GL:
                                    ctypes.c_uint, ctypes.c_int),
         "glDrawBuffers": (ctypes.c_int, ctypes.POINTER(ctypes.c_uint)),
         "glBindTexture": (ctypes.c_uint, ctypes.c_uint),
+        "glActiveTexture": (ctypes.c_uint,),
         "glTexParameteri": (ctypes.c_uint, ctypes.c_uint, ctypes.c_int),
         "glTexParameterfv": (ctypes.c_uint, ctypes.c_uint, ctypes.POINTER(ctypes.c_float)),
         "glGenTextures": (ctypes.c_int, ctypes.POINTER(ctypes.c_uint)),
@@ -137,13 +142,48 @@ def _color_format(entry):
     return fmt
 
 
+class _DepthTexture:
+    """A 2D depth texture made with glTexImage2D (moderngl uploads depth as floats, which would
+    round DEPTH_COMPONENT24's k): what TwinTexture.tex needs (glo, use, release)."""
+
+    def __init__(self, raw, fmt, storage):
+        _, height, width, _ = storage.shape
+        self.raw = raw
+        name = ctypes.c_uint(0)
+        raw.glGenTextures(1, ctypes.byref(name))
+        self.glo = name.value
+        raw.glBindTexture(C.TEXTURE_2D, self.glo)
+        if fmt.gl_enum == C.DEPTH_COMPONENT24:
+            # GL_UNSIGNED_INT depth u means u / (2^32 - 1); Mesa's conversion to 24 bits rounds
+            # k << 8 | k >> 16 (exactly k / (2^24 - 1)) down to k - 1 for 0.3% of k (measured on
+            # 22.3.6); k << 8 | 0x80, half a step above, stores k for every k measured
+            k = np.ascontiguousarray(storage[0, :, :, 0], dtype=np.uint32)
+            data = np.ascontiguousarray((k << np.uint32(8)) | np.uint32(0x80))
+            raw.glTexImage2D(C.TEXTURE_2D, 0, fmt.gl_enum, width, height, 0, GL_DEPTH_COMPONENT,
+                             GL_UNSIGNED_INT, data.ctypes.data)
+        else:
+            data = np.ascontiguousarray(storage[0, :, :, 0], dtype=np.float32)
+            raw.glTexImage2D(C.TEXTURE_2D, 0, fmt.gl_enum, width, height, 0, GL_DEPTH_COMPONENT,
+                             GL_FLOAT, data.ctypes.data)
+        raw.glBindTexture(C.TEXTURE_2D, 0)
+
+    def use(self, location=0):
+        self.raw.glActiveTexture(GL_TEXTURE0 + location)
+        self.raw.glBindTexture(C.TEXTURE_2D, self.glo)
+
+    def release(self):
+        name = ctypes.c_uint(self.glo)
+        self.raw.glDeleteTextures(1, ctypes.byref(name))
+
+
 class TwinTexture:
     """A GL texture made from the same numpy storage as a gl.Texture.
 
     storage: (layers, height, width, channels) of a texture format's dtype (raster/formats.py);
-    layers = 1 (2D), depth (3D) or 6 (cube, face order +X, -X, +Y, -Y, +Z, -Z);
+    layers = 1 (2D), depth (3D, 2D array) or 6 (cube, face order +X, -X, +Y, -Y, +Z, -Z);
     row 0 = t = 0, uploaded first, as GL does (§8.4.4). internal_format: the format's GL enum;
-    None takes the first texture format of the storage's layout (uint8 x 4 is RGBA8).
+    None takes the first texture format of the storage's layout (uint8 x 4 is RGBA8, uint32 x 1
+    DEPTH_COMPONENT24). Depth formats: TEXTURE_2D only (_DepthTexture).
     """
 
     def __init__(self, twin, target, storage, internal_format=None):
@@ -157,11 +197,15 @@ class TwinTexture:
         if fmt not in formats.TEXTURE_FORMATS or np.dtype(fmt.dtype) != storage.dtype or fmt.channels != comps:
             raise ValueError(f"gltwin: texture storage {storage.dtype} x {comps} is not a texture format "
                              f"({formats.names(formats.TEXTURE_FORMATS)})")
-        comps, dtype, extra = _moderngl_spelling(fmt)
         self.format = fmt
         self.target = target
         self.twin = twin
-        if target == C.TEXTURE_2D:
+        comps, dtype, extra = (1, None, {}) if fmt.kind == "depth" else _moderngl_spelling(fmt)
+        if fmt.kind == "depth":
+            if target != C.TEXTURE_2D:
+                raise ValueError("gltwin: depth textures are TEXTURE_2D")
+            self.tex = _DepthTexture(twin.raw, fmt, storage)
+        elif target == C.TEXTURE_2D:
             self.tex = ctx.texture((width, height), comps, storage[0].tobytes(), dtype=dtype, **extra)
         elif target == C.TEXTURE_3D:     # moderngl's texture3d takes no internal_format: set it by hand
             self.tex = ctx.texture3d((width, height, layers), comps, storage.tobytes(), dtype=dtype)
@@ -173,6 +217,10 @@ class TwinTexture:
                 raw.glTexImage3D(C.TEXTURE_3D, 0, extra["internal_format"], width, height, layers, 0,
                                  GL_RGBA, GL_UNSIGNED_BYTE, storage.ctypes.data)
                 raw.glBindTexture(C.TEXTURE_3D, 0)
+        elif target == C.TEXTURE_2D_ARRAY:   # moderngl's texture_array takes no internal_format either
+            if extra:
+                raise ValueError(f"gltwin: 2D array textures of {fmt.name} are not supported")
+            self.tex = ctx.texture_array((width, height, layers), comps, storage.tobytes(), dtype=dtype)
         elif target == C.TEXTURE_CUBE_MAP:
             if layers != 6 or width != height:
                 raise ValueError("gltwin: a cube map needs 6 square faces")
@@ -187,13 +235,14 @@ class TwinTexture:
 
     def set_parameters(self, min_filter=C.NEAREST_MIPMAP_LINEAR, mag_filter=C.LINEAR,
                        wrap_s=C.REPEAT, wrap_t=C.REPEAT, wrap_r=C.REPEAT,
-                       border_color=(0.0, 0.0, 0.0, 0.0)):
-        """glTexParameter with gl.Texture.set_parameters' keywords (§8.10)."""
+                       border_color=(0.0, 0.0, 0.0, 0.0), compare_mode=C.NONE, compare_func=C.LEQUAL):
+        """glTexParameter with gl.Texture.set_parameters' keywords (§8.10, §8.23.1)."""
         raw = self.twin.raw
         raw.glBindTexture(self.target, self.tex.glo)
         for pname, value in ((GL_TEXTURE_MIN_FILTER, min_filter), (GL_TEXTURE_MAG_FILTER, mag_filter),
                              (GL_TEXTURE_WRAP_S, wrap_s), (GL_TEXTURE_WRAP_T, wrap_t),
-                             (GL_TEXTURE_WRAP_R, wrap_r)):
+                             (GL_TEXTURE_WRAP_R, wrap_r), (GL_TEXTURE_COMPARE_MODE, compare_mode),
+                             (GL_TEXTURE_COMPARE_FUNC, compare_func)):
             raw.glTexParameteri(self.target, pname, int(value))
         raw.glTexParameterfv(self.target, GL_TEXTURE_BORDER_COLOR,
                              (ctypes.c_float * 4)(*[float(c) for c in border_color]))
@@ -294,11 +343,13 @@ class TwinFramebuffer:
     @property
     def depth(self):
         """Like refrender's fb.depth: DEPTH24 as uint32 k (value k / (2^24 - 1)), DEPTH32F as
-        float32 (glReadPixels with GL_FLOAT returns the stored values of a float buffer)."""
+        float32 (glReadPixels with GL_FLOAT returns the stored values of a float buffer). The
+        viewport is given: moderngl sizes a framebuffer without colour attachments (0, 0)."""
+        full = (0, 0, self.width, self.height)
         if self.depth_format == C.DEPTH_COMPONENT32F:
-            data = self.fbo.read(components=1, attachment=-1, dtype="f4")
+            data = self.fbo.read(viewport=full, components=1, attachment=-1, dtype="f4")
             return np.frombuffer(data, np.float32).reshape(self.height, self.width).copy()
-        data = self.fbo.read(components=1, attachment=-1, dtype="u4")
+        data = self.fbo.read(viewport=full, components=1, attachment=-1, dtype="u4")
         return np.frombuffer(data, np.uint32).reshape(self.height, self.width) >> np.uint32(8)
 
     def read_depth(self):
