@@ -4,6 +4,7 @@
 
     fixed_cube8(address, kind, x, y, z, size, wrap_s, wrap_t, scale)
     fixed_grid8(address, kind, coords, sizes, wraps, scale)      # 2D (s, t) or 3D (s, t, r)
+    fixed_array8(address, kind, s, t, r, sizes, wraps, scale)    # a 2D array's layer, then 2D
     nearest_cube(address, kind, x, y, z, size, scale)            # NEAREST, CLAMP_TO_EDGE, RGBA
 
 Each returns four f32x8 (r, g, b, a). Every step is the scalar path's, per lane:
@@ -24,8 +25,9 @@ scalar functions (scalar.py).
 
 texture_2d_lanes / texture_3d_lanes / texture_cube_lanes / texture_2d_array_lanes /
 texture_2d_shadow_lanes at the end are the lanes forms of the shader-facing texture functions;
-the package picks them when a coordinate is an f32x8. The 2D array and shadow lookups run lane
-by lane through their scalar functions (no vector code yet: the same bits by construction).
+the package picks them when a coordinate is an f32x8. The 2D array's fixed-point path is vector
+code (fixed_array8: the layer per lane as rules.layer_index, then fixed_grid8's bilinear); its
+other paths and the shadow lookups run lane by lane through their scalar functions.
 """
 
 import numpy as np
@@ -262,6 +264,34 @@ def fixed_grid8(typingctx, address, kind, coords, sizes, wraps, scale):
     return ret(address, kind, coords, sizes, wraps, scale), codegen
 
 
+def _layer(builder, r, layers):
+    """rules.layer_index per lane: clamp(rne(r), 0, layers - 1), NaN and |r| >= 2^31 -> 0
+    (the out-of-range lanes are zeroed before the conversion, which LLVM leaves undefined there)."""
+    valid = builder.and_(builder.fcmp_ordered(">", r, _vf(-2.0 ** 31)), builder.fcmp_ordered("<", r, _vf(2.0 ** 31)))
+    k = builder.fptosi(_call(builder, "llvm.rint.v8f32", builder.select(valid, r, _vf(0.0))), VI)
+    last = _splat_i(builder, builder.sub(builder.trunc(layers, I32), ir.Constant(I32, 1)))
+    return _select_min(builder, _select_max(builder, k, _vi(0)), last)
+
+
+@intrinsic
+def fixed_array8(typingctx, address, kind, s, t, r, sizes, wraps, scale):
+    """A 2D array's 8.8 fixed-point LINEAR lookup: the layer of rules.layer_index per lane, then
+    the bilinear filter of that layer; sizes (width, height, layers), wraps (wrap_s, wrap_t)."""
+    if not all(v == f32x8 for v in (s, t, r)) or kind not in (types.uint32, types.uint16, types.uint8):
+        return None
+    ret = types.UniTuple(f32x8, 4)
+
+    def codegen(context, builder, sig, args):
+        address_v, _, s_v, t_v, r_v, sizes_v, wraps_v, scale_v = args
+        n = cgutils.unpack_tuple(builder, sizes_v)
+        w = cgutils.unpack_tuple(builder, wraps_v)
+        layer = _layer(builder, r_v, n[2])
+        v = _bilinear(builder, address_v, kind, layer, s_v, t_v, n[0], n[1], w[0], w[1])
+        return _channels(context, builder, v, scale_v, ret)
+
+    return ret(address, kind, s, t, r, sizes, wraps, scale), codegen
+
+
 def _nearest_axis(builder, s, size32):
     """wrap(floor_int(sanitize(s * size)), size, CLAMP_TO_EDGE) per lane (float_path.sample_2d):
     |u| <= 2^30 after sanitize, so the truncation fits in 32 bits."""
@@ -315,10 +345,11 @@ def _lane_by_lane(scalar_form):
     return lanes_form
 
 
-# the other paths of 3D and cube lookups, lane by lane (jitted: the lanes forms call them; not
+# the other paths of 3D, cube and 2D array lookups, lane by lane (jitted: the lanes forms call them; not
 # cached, as closures: inlined into their cached callers)
 _texture_3d_by_lane = njit(forceinline=True)(_lane_by_lane(texture_3d_scalar))
 _texture_cube_by_lane = njit(forceinline=True)(_lane_by_lane(texture_cube_scalar))
+_texture_2d_array_by_lane = njit(forceinline=True)(_lane_by_lane(texture_2d_array_scalar))
 
 
 def texture_2d_lanes(h, s, t):
@@ -358,7 +389,15 @@ def texture_cube_lanes(h, x, y, z):
     return _texture_cube_by_lane(h, x, y, z)
 
 
-texture_2d_array_lanes = _lane_by_lane(texture_2d_array_scalar)     # the layer differs per lane
+def texture_2d_array_lanes(h, a, b, c):
+    """(s, t, r) = (a, b, c): the 8.8 fixed-point path as vector code (fixed_array8), the other
+    paths lane by lane."""
+    if h.filter == FILTER_INCOMPLETE:
+        return as_lanes(F0), as_lanes(F0), as_lanes(F0), as_lanes(F1)
+    if h.fixed:
+        return fixed_array8(h.address, fixed_word(h.format), as_lanes(a), as_lanes(b), as_lanes(c),
+                            (h.width, h.height, h.layers), (h.wrap_s, h.wrap_t), h.scale)
+    return _texture_2d_array_by_lane(h, a, b, c)
 
 
 def texture_2d_shadow_lanes(h, a, b, c):
