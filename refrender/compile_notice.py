@@ -23,12 +23,10 @@ the cache, no event fires, and nothing is printed. Each helper of the compile po
 
 from __future__ import annotations
 
-import os
 import sys
 import threading
 import time
 from contextlib import contextmanager
-from pathlib import Path
 
 MESSAGE = "compiling the pipeline (first run only, cached afterwards)"
 TILE_KERNEL = "shade_tiles_"   # engine/specialize.bind names a program's tile kernel module so
@@ -45,14 +43,16 @@ UPDATE_S = 10.0   # between two lines while compiling goes on without a program 
 
 
 def cached_tile_kernels() -> int:
-    """How many tile kernels numba's cache folder holds (an index file per kernel). Their
-    modules are generated under the cache folder (refrender/raster/engine/specialize.py), so
-    this does not depend on where refrender is installed (nor do refrender's own functions'
-    entries: refrender/jitcache.py files them by their path relative to the package)."""
-    folder = os.environ.get("NUMBA_CACHE_DIR")
-    if not folder or not Path(folder).is_dir():
-        return 0
-    return sum(1 for _ in Path(folder).rglob(f"{TILE_KERNEL}*.nbi"))
+    """How many tile kernels of the current sources numba's cache folder holds (an index
+    file per kernel). The folder holds the units of several versions (refrender/jitcache.py),
+    so a tile kernel counts only where every unit its generated module binds is current
+    (jitcache.cached_kernels): after an edit of one program's shaders, that program is not
+    counted as cached. The modules are generated under the cache folder
+    (refrender/raster/engine/specialize.py), so this does not depend on where refrender is
+    installed."""
+    from refrender.jitcache import cached_kernels
+
+    return cached_kernels(TILE_KERNEL)
 
 
 class _Counter:

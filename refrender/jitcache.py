@@ -1,34 +1,67 @@
-"""Where numba's on-disk cache lives, so that a cached kernel is never stale.
+"""numba's on-disk cache, kept per unit, so that a cached kernel is never stale and an edit
+recompiles only what depends on it.
 
-numba's cache checks only the source file a function is defined in: a cached
-function that calls one in another file, or reads a constant imported from one,
-keeps the old callee or value after that file changes. refrender therefore
-points numba's cache (``NUMBA_CACHE_DIR``) at a folder named after a hash of the
-source files compiled code can depend on: every module that uses one of numba's
-compilers (njit, overload, ...), and every refrender module those import at module level, transitively (found from
-their import statements; an import inside a function binds no global that
-compiled code could read). An edit to one of them selects a fresh, empty cache, and compiled
-code from one version is never mixed with another's; an edit to a module no
-compiled code can see (the commands, the CLI, the web pages, the golden report and
-summary pages) leaves the cache warm. (The golden harness's store, manifest and
-comparisons are in: its fuzzy comparison is a numba kernel, and importing it runs the
-package's ``__init__``, which imports them; likewise the port's run and variants.)
-The folder is ``$REFRENDER_CACHE_DIR/numba/<hash>`` (default
-``~/.cache/refrender``), and the modules refrender generates for numba to cache
-(refrender/raster/engine/specialize.py) go to ``kernels/<hash>`` beside it. A
-``NUMBA_CACHE_DIR`` set by the user is left alone.
+numba's cache checks only the source file a function is defined in: a cached function
+that calls one in another file, or reads a constant imported from one, keeps the old
+callee or value after that file changes. refrender therefore gives every module of the
+package a **unit digest**: a sha256 of the relative paths and contents of the module and
+of every refrender module it imports at module level, transitively (its closure, found
+from its import statements). That is everything a numba function of the module can
+depend on: the globals it reads are bound by its module's own statements from the
+modules it imports, the functions it calls are globals or attributes of imported
+modules, and what numba puts of other modules into its machine code (a callee, an
+``overload`` of a stub, a ``glsl_inline`` built-in, a ``glsl_body`` inlined before
+typing) is defined in an imported module or in one that module imports. An import inside
+a function binds no global that compiled code could read. ``from refrender.raster import
+constants`` names the submodule, not ``raster/__init__.py`` (Python binds a package's
+attribute of a submodule's name to that submodule; tests/test_jitcache.py checks that no
+__init__ of the package rebinds one), so an edit of one raster module reaches the modules
+that import it and not every importer of the package; a package's __init__ is in the
+closure where a name it defines is imported from it.
 
-Every edit of those sources would leave another 20-50 MB version behind, so the cache
-is bounded: each run stamps its version's folder (its mtime), and the first run of a new
-version deletes all but the ``KEEP_VERSIONS`` most recently used versions (``prune``).
-A process still running an older version loses nothing it has loaded; numba recreates
-the folder if it saves again.
+``RelocatableLocator`` (put first among numba's locators) stamps each package module's
+cache entries with its unit digest (numba's "source stamp", which it checks on every
+load) and puts the digest's first 16 hex digits into the entries' file names (the
+"disambiguator", beside the function's line): an edit of a module changes the digests of
+that module and of the modules that import it, directly or not, and so exactly their
+entries are missed and compiled again; every other module's entries are loaded as they
+are. Two versions in use side by side (two branches, a test's edited copy of the
+package) have files of their own and do not overwrite each other's. Modules that
+refrender generates for numba to cache (refrender/raster/engine/specialize.py: a
+program's kernels, specialised with its shaders) are named after a hash of the unit
+digests of the kernel's module and of each shader's module, and name those units in
+their second line: an edit of one program's shader module renames that program's
+kernels only. So after an edit of one scene shader a render recompiles that program's
+kernels and the few functions of that module, a fifth of a cold compile or less
+(docs/performance.md, "Warming the cache", has the figures).
 
-This runs when ``refrender`` is imported, before any numba function of it is
-defined. Finding those modules means parsing every file of the package (0.4 s); the
-result is kept in ``compiled-sources.json`` beside the cache folders, under a hash of
-every package file's path and contents, so a command's start reads and hashes the files
-(milliseconds) and parses them again only after an edit.
+The folder is one for every version of the sources: ``$REFRENDER_CACHE_DIR/numba/units``
+(default ``~/.cache/refrender``), the generated kernel modules in ``kernels/units``
+beside it. numba's index holds the rest of what machine code depends on: the entry's
+key the signature, the target (triple, CPU name and features) and the function's
+bytecode, the index the numba version (an index of another numba is overwritten) and
+its name the Python version. A ``NUMBA_CACHE_DIR`` set by the user is left alone.
+
+The cache is bounded. Every version of the sources (``version()``: a hash of every
+source compiled code can depend on, ``compiled_sources()``, the union of the compiling
+modules' closures; an edit of a command, the CLI or a page leaves it) has a record,
+``numba/units/versions/<version>.json``, of the unit digests it uses, stamped (its
+mtime) by every run. The first run of a new version writes its record and deletes what
+no unit of the ``KEEP_VERSIONS`` most recently used versions needs (``prune``): numba's
+files of package functions whose digest (in the file name) none of them uses, generated
+kernel modules that bind such a unit and numba's files of kernel modules that are gone,
+older records, and the folders of the layout before units (a folder per version). A
+process still running an older version loses nothing it has loaded; numba recreates
+what it saves again. ``cached_kernels`` counts the generated kernels of the current
+version only (their modules' units all current), for the compile notice
+(refrender/compile_notice.py) and the compile pool (refrender/precompile.py).
+
+This runs when ``refrender`` is imported, before any numba function of it is defined.
+Finding the imports means parsing every file of the package (0.4 s); the result is kept
+in ``compiled-sources.json`` beside the cache folders, under a hash of every package
+file's path and contents, so a command's start reads and hashes the files
+(milliseconds) and parses them again only after an edit. The digests are those of the
+files as this process read them at its start.
 
 numba's cache is not safe for two processes that compile at once (numba issues #4807 and
 #10128): ``IndexDataCacheFile.save`` reads a function's index, picks the first free data
@@ -46,26 +79,21 @@ A cache folder can move (a CI cache restored into a fresh clone at another path,
 container, a second checkout). numba's own locator misses every entry there: it files a
 module's cache under a folder named after a hash of the module's absolute folder, and
 numba before 0.68 (numba PR #10659; pyproject allows 0.58) also rejects an index whose
-source file's (mtime, size) differs, as every fresh checkout's does. So in refrender's own
-versioned folder ``RelocatableLocator`` (put first among numba's locators, with the lock)
-files each package module's cache under ``refrender/<its folder relative to the package>``
-and every generated kernel module's under ``kernels``, and stamps a module by the sha256 of
-its contents (tests/test_cache_restore.py restores a cache into another clone). A cached
-kernel still cannot be stale: the version folder is named after the relative paths and the
-contents of every source compiled code can depend on, so two trees that find the same
-folder hold the same compiled sources wherever they lie; a module's stamp is its content;
-a generated kernel module's name hashes its source, that digest and its shaders' files;
-numba's index key still holds the signature, the target (triple, CPU name and features)
-and the function's bytecode, and the index's name the Python version; and no compiled code
-depends on where the files lie. Files of no such module (a test's kernels, a scratch kernel
-module) and a ``NUMBA_CACHE_DIR`` of the user's keep numba's own locator. What else the
-machine code depends on (Python, numba, llvmlite, NumPy, the CPU) is ``refrender cache
-key``, a CI cache's key (refrender/commands/cache.py, docs/golden.md).
+source file's (mtime, size) differs, as every fresh checkout's does. So in refrender's
+folder ``RelocatableLocator`` (with the lock) files each package module's cache under
+``refrender/<its folder relative to the package>`` and every generated kernel module's
+under ``kernels``, and its stamps are digests of contents and relative paths only
+(a generated module's: its contents, its name hashing its units; tests/test_cache_restore.py
+restores a cache into another clone). No compiled code depends on where the files lie.
+Files of no such module (a test's kernels, a scratch kernel module) and a
+``NUMBA_CACHE_DIR`` of the user's keep numba's own locator. What else the machine code
+depends on (Python, numba, llvmlite, NumPy, the CPU) is ``refrender cache key``, a CI
+cache's key with the version (refrender/commands/cache.py, docs/golden.md).
 
 A ``NUMBA_CACHE_DIR`` that refrender itself set, in this process or a parent's (the
 compile helper, Dask workers, a test's subprocess), is told apart from a user's by
 ``REFRENDER_SET_NUMBA_CACHE_DIR`` holding the same path: a child names its folder again
-from its own ``REFRENDER_CACHE_DIR`` and sources, and keeps the relocatable layout.
+from its own ``REFRENDER_CACHE_DIR``, and keeps the relocatable layout.
 """
 
 from __future__ import annotations
@@ -103,13 +131,20 @@ def _module_level(tree):
             todo.extend(child for child in ast.iter_child_nodes(node) if isinstance(child, ast.stmt))
 
 
-def _imported_modules(path: Path) -> set[str]:
-    """The refrender modules a file imports at module level (``import refrender.x``, ``from
-    refrender.x import y`` and ``from refrender.x import submodule``, relative imports
-    resolved), as dotted names."""
+def _imported_modules(path: Path, root: Path | None = None) -> set[str]:
+    """The refrender modules a file's module-level statements name, as dotted names: ``import
+    refrender.x`` names refrender.x; ``from refrender.x import y`` names the module
+    refrender.x.y where the package has one (Python binds a package's attribute of a
+    submodule's name to that submodule: tests/test_jitcache.py checks that no __init__ of
+    the package rebinds one) and refrender.x otherwise (a name its file defines, or ``*``).
+    Relative imports are resolved (in a file outside the package they are left out)."""
     import ast
 
-    here = ["refrender", *path.relative_to(PACKAGE_ROOT).with_suffix("").parts]
+    root = root or PACKAGE_ROOT
+    try:
+        here = ["refrender", *path.relative_to(root).with_suffix("").parts]
+    except ValueError:
+        here = None
     found = set()
     for node in _module_level(ast.parse(path.read_bytes())):
         if isinstance(node, ast.Import):
@@ -117,18 +152,22 @@ def _imported_modules(path: Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
+                if here is None:
+                    continue
                 base = ".".join(here[:-node.level] + ([base] if base else []))
-            found.add(base)
-            found.update(f"{base}.{a.name}" for a in node.names)
+            for a in node.names:
+                sub = f"{base}.{a.name}"
+                found.add(sub if a.name != "*" and _module_file(sub, root) is not None else base)
     return {m for m in found if m == "refrender" or m.startswith("refrender.")}
 
 
-def _module_file(name: str) -> Path | None:
+def _module_file(name: str, root: Path | None = None) -> Path | None:
+    root = root or PACKAGE_ROOT
     parts = name.split(".")[1:]
     if not parts:
-        return PACKAGE_ROOT / "__init__.py"
+        return root / "__init__.py"
     rel = Path(*parts)
-    for candidate in (PACKAGE_ROOT / rel.with_suffix(".py"), PACKAGE_ROOT / rel / "__init__.py"):
+    for candidate in (root / rel.with_suffix(".py"), root / rel / "__init__.py"):
         if candidate.is_file():
             return candidate
     return None
@@ -156,66 +195,113 @@ def _compiles(path: Path) -> bool:
     return False
 
 
-def compiled_sources() -> list[Path]:
-    """Every module that uses a numba compiler and every refrender module it imports,
-    transitively, with the packages' __init__ files on the way (importing a.b.c runs a and
-    a.b first)."""
-    todo = [p for p in PACKAGE_ROOT.rglob("*.py") if _compiles(p)]
-    seen: set[Path] = set()
+def _analyse(root: Path, paths) -> tuple[list[str], dict[str, list[str]]]:
+    """(the files that use a numba compiler, each file's module-level imports as files), by
+    paths relative to ``root``."""
+    rel = lambda p: p.relative_to(root).as_posix()   # noqa: E731
+    compiling = sorted(rel(p) for p in paths if _compiles(p))
+    imports = {}
+    for path in paths:
+        deps = {_module_file(m, root) for m in _imported_modules(path, root)}
+        imports[rel(path)] = sorted(rel(f) for f in deps if f is not None and f != path)
+    return compiling, imports
+
+
+def _closure(imports: dict[str, list[str]], start: str) -> list[str]:
+    """``start`` and every file it imports at module level, transitively (sorted)."""
+    seen, todo = set(), [start]
     while todo:
-        path = todo.pop()
-        if path in seen:
-            continue
-        seen.add(path)
-        for name in _imported_modules(path):
-            parts = name.split(".")
-            for k in range(1, len(parts) + 1):
-                f = _module_file(".".join(parts[:k]))
-                if f is not None and f not in seen:
-                    todo.append(f)
+        name = todo.pop()
+        if name not in seen:
+            seen.add(name)
+            todo.extend(imports.get(name, ()))
     return sorted(seen)
 
 
+def compiled_sources() -> list[Path]:
+    """Every module that uses a numba compiler and every refrender module it imports at
+    module level, transitively (the union of their units' closures; computed afresh)."""
+    paths = sorted(PACKAGE_ROOT.rglob("*.py"))
+    compiling, imports = _analyse(PACKAGE_ROOT, paths)
+    return sorted({PACKAGE_ROOT / f for c in compiling for f in _closure(imports, c)})
+
+
 ANALYSIS_NAME = "compiled-sources.json"
+DIGEST_LEN = 16    # a unit digest's length in file names and records (64 bits)
 
 
-def _package_files() -> dict[Path, bytes]:
-    return {path: path.read_bytes() for path in sorted(PACKAGE_ROOT.rglob("*.py"))}
+def _length_prefixed(h, *parts: bytes) -> None:
+    for part in parts:
+        h.update(len(part).to_bytes(8, "little"))
+        h.update(part)
 
 
-def _files_key(files: dict[Path, bytes]) -> str:
-    """sha256 of every package file's path and contents, each length-prefixed."""
+class _Units:
+    """The package's files as this process found them: each file's sha256, the files that
+    use a numba compiler and each file's module-level imports, and from them each file's
+    unit digest (``digest``)."""
+
+    def __init__(self, root: Path, shas: dict[str, str], compiling: list[str], imports: dict[str, list[str]]):
+        self.root, self.shas, self.compiling, self.imports = root, shas, compiling, imports
+        self._digests: dict[str, str] = {}
+
+    def closure(self, rel: str) -> list[str]:
+        return _closure(self.imports, rel)
+
+    def digest(self, rel: str) -> str | None:
+        """sha256 of the relative paths and contents (their sha256) of the file and every file
+        of its closure; None for a file this process did not find."""
+        if rel not in self.shas:
+            return None
+        if rel not in self._digests:
+            h = hashlib.sha256(b"refrender unit 1")
+            for name in self.closure(rel):
+                _length_prefixed(h, name.encode(), self.shas[name].encode())
+            self._digests[rel] = h.hexdigest()
+        return self._digests[rel]
+
+    def sources(self) -> list[str]:
+        return sorted({f for c in self.compiling for f in self.closure(c)})
+
+
+def _read_units(root: Path) -> _Units:
+    """The package's files read and hashed (milliseconds) and their analysis, kept in
+    ``base_dir()/compiled-sources.json`` under a hash of every file's path and contents: the
+    analysis depends on nothing but those files, and parsing them all took 0.4 s of every
+    command's start (``refrender --help`` included). A record that is missing, unreadable
+    or for other files is recomputed and rewritten (atomically; not at all where the folder
+    cannot be written)."""
+    paths = sorted(root.rglob("*.py"))
+    shas = {p.relative_to(root).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest() for p in paths}
     h = hashlib.sha256()
-    for path, data in files.items():
-        for part in (path.relative_to(PACKAGE_ROOT).as_posix().encode(), data):
-            h.update(len(part).to_bytes(8, "little"))
-            h.update(part)
-    return h.hexdigest()
-
-
-def _remembered_compiled_sources(files: dict[Path, bytes]) -> list[Path]:
-    """compiled_sources(), kept in ``base_dir()/compiled-sources.json`` under _files_key: the
-    result depends on nothing but those files, and parsing them all took 0.4 s of every
-    command's start (``refrender --help`` included), where reading and hashing them takes
-    a few milliseconds. A record that is missing, unreadable or for other files is
-    recomputed and rewritten (atomically; not at all where the folder cannot be written)."""
-    key = _files_key(files)
+    for rel, sha in shas.items():
+        _length_prefixed(h, rel.encode(), sha.encode())
+    key = h.hexdigest()
     record = base_dir() / ANALYSIS_NAME
     try:
         saved = json.loads(record.read_text(encoding="utf-8"))
-        if saved["key"] == key:
-            paths = [PACKAGE_ROOT / rel for rel in saved["sources"]]
-            if all(path in files for path in paths):
-                return paths
-    except (OSError, ValueError, KeyError, TypeError):
+        if saved["key"] == key and set(saved["imports"]) == set(shas):
+            compiling, imports = list(saved["compiling"]), {k: list(v) for k, v in saved["imports"].items()}
+            if all(c in shas for c in compiling) and all(d in shas for v in imports.values() for d in v):
+                return _Units(root, shas, compiling, imports)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         pass
-    paths = compiled_sources()
+    compiling, imports = _analyse(root, paths)
     try:
-        write_cache_file(record, json.dumps({"key": key, "sources": [p.relative_to(PACKAGE_ROOT).as_posix()
-                                                                      for p in paths]}))
+        write_cache_file(record, json.dumps({"key": key, "compiling": compiling, "imports": imports}))
     except OSError:
         pass
-    return paths
+    return _Units(root, shas, compiling, imports)
+
+
+@lru_cache(maxsize=None)
+def _units_of(root: Path, base: str) -> _Units:
+    return _read_units(root)
+
+
+def units() -> _Units:
+    """This process's _Units of PACKAGE_ROOT (read once; ``_units_of.cache_clear()`` reads again)."""
+    return _units_of(PACKAGE_ROOT, str(base_dir()))
 
 
 def write_cache_file(path: Path, text: str) -> None:
@@ -234,77 +320,187 @@ def write_cache_file(path: Path, text: str) -> None:
     write_atomic(path, text)
 
 
-@lru_cache(maxsize=None)
 def package_digest() -> str:
-    """sha256 of the sources compiled code can depend on (compiled_sources: paths and contents)."""
-    files = _package_files()
-    h = hashlib.sha256()
-    for path in _remembered_compiled_sources(files):
-        h.update(str(path.relative_to(PACKAGE_ROOT)).encode())
-        h.update(files[path])
+    """sha256 of every source compiled code can depend on (the union of the units'
+    closures: paths and contents): the whole pipeline's version."""
+    u = units()
+    h = hashlib.sha256(b"refrender sources 2")
+    for rel in u.sources():
+        _length_prefixed(h, rel.encode(), u.shas[rel].encode())
     return h.hexdigest()
 
 
 def version() -> str:
-    """The cache's name for this version of the compiled sources (package_digest, shortened)."""
+    """The name of this version of the compiled sources (package_digest, shortened): what
+    ``refrender cache key`` holds, and the record of the units it uses (prune)."""
     return package_digest()[:16]
 
 
+def unit_digest(py_file: str | os.PathLike) -> str | None:
+    """A package file's unit digest (_Units.digest); None for a file outside the package or
+    one this process did not find."""
+    path = Path(os.path.realpath(py_file))
+    u = units()
+    if not path.is_relative_to(u.root):
+        return None
+    return u.digest(path.relative_to(u.root).as_posix())
+
+
+@lru_cache(maxsize=None)
+def _outside_digest(path: str) -> str:
+    """For a module outside the package (a test's shaders): sha256 of its contents and of
+    the unit digests of the package modules it imports at module level."""
+    file = Path(path)
+    h = hashlib.sha256(b"refrender outside unit 1")
+    _length_prefixed(h, file.read_bytes())
+    for name in sorted(_imported_modules(file)):
+        dep = _module_file(name)
+        if dep is not None:
+            _length_prefixed(h, name.encode(), (unit_digest(dep) or "").encode())
+    return h.hexdigest()
+
+
+def module_digest(py_file: str | os.PathLike) -> str:
+    """What compiled code of the module in ``py_file`` can depend on, as a digest: a package
+    module's unit digest, else _outside_digest."""
+    return unit_digest(py_file) or _outside_digest(os.path.realpath(py_file))
+
+
+def current_units() -> frozenset[str]:
+    """The unit digests (shortened) of every file of this process's package (not only the
+    compiled sources: a module whose functions are compiled by a decorator it imports, a
+    shader module, need not be imported by one that uses numba's compilers itself)."""
+    u = units()
+    return frozenset(u.digest(rel)[:DIGEST_LEN] for rel in u.shas)
+
+
+LAYOUT = "units"   # the folder under numba/ and kernels/ that holds every version's units
+
+
+def numba_folder() -> Path:
+    """numba's cache folder under base_dir(): one for every version of the sources."""
+    return base_dir() / "numba" / LAYOUT
+
+
 def kernels_dir() -> Path:
-    """Where this version's generated kernel modules go (refrender/raster/engine/specialize.py)."""
-    return base_dir() / "kernels" / version()
+    """Where the generated kernel modules go (refrender/raster/engine/specialize.py)."""
+    return base_dir() / "kernels" / LAYOUT
 
 
-# --- a bounded cache: the most recently used versions only ------------------------------------
+# --- generated kernel modules: which units each was made from ------------------------------------
+
+UNITS_MARK = "# refrender units:"   # a generated kernel module's line naming the units it binds
+
+
+def kernel_units(py_file: Path) -> frozenset[str] | None:
+    """The (shortened) unit digests a generated kernel module's line UNITS_MARK names; None
+    where the file is missing or has no such line."""
+    try:
+        with open(py_file, encoding="utf-8") as f:
+            head = [f.readline() for _ in range(4)]
+    except (OSError, UnicodeDecodeError):
+        return None
+    for line in head:
+        if line.startswith(UNITS_MARK):
+            return frozenset(line[len(UNITS_MARK):].split())
+    return None
+
+
+def cached_kernels(prefix: str) -> int:
+    """How many generated kernel modules named ``prefix...`` numba's cache folder
+    (``NUMBA_CACHE_DIR``) holds an index file of whose units are all this version's: a
+    kernel of an older version (its module binds a unit since edited) is not counted."""
+    folder = os.environ.get("NUMBA_CACHE_DIR")
+    if not folder or not os.path.isdir(folder):
+        return 0
+    live, kernels, current = current_units(), kernels_dir(), set()
+    for index in Path(folder).rglob(f"{prefix}*.nbi"):
+        stem = index.name.split(".")[0]
+        if stem not in current:
+            bound = kernel_units(kernels / f"{stem}.py")
+            if bound and bound <= live:
+                current.add(stem)
+    return len(current)
+
+
+# --- a bounded cache: the units of the most recently used versions only --------------------------
 
 KEEP_VERSIONS = 4
 _VERSION_NAME = re.compile(r"[0-9a-f]{16}")
 _FLAT_KERNEL = re.compile(r"\w+_[0-9a-f]{24}\.py")   # kernels/<stem>.py, the layout before versions
+# a package function's numba files: <qualname>-<line>.<unit digest>.py<version>....nbi / .<n>.nbc
+_ENTRY_UNIT = re.compile(r"-\d+\.([0-9a-f]{%d})\.py\d" % DIGEST_LEN)
+RECORDS = "versions"   # numba/units/versions/<version>.json: the units a version uses
 
 
-def prune(base: Path, current: str, keep: int = KEEP_VERSIONS) -> None:
-    """Stamp ``base/numba/current`` as used now; when it is new, delete the versions
-    (``numba/<v>`` and ``kernels/<v>``) beyond the ``keep`` most recently used, counting the
-    current one, kernel folders whose version has no numba folder, and flat kernel files of
-    the older layout. Names that are not a version's are left alone; errors are ignored
-    (a cache that cannot be tidied still works)."""
-    numba_root, kernels_root = base / "numba", base / "kernels"
-    mine = numba_root / current
+def prune(base: Path, current: str, live, keep: int = KEEP_VERSIONS) -> None:
+    """Stamp the record of version ``current`` (``numba/units/versions/<current>.json``, the
+    unit digests ``live`` it uses) as used now; when it is new, write it and delete what no
+    unit of the ``keep`` most recently used versions (this one included) needs: numba's
+    files of package functions whose unit digest (in the file name) none of them uses,
+    generated kernel modules binding a unit none of them uses and numba's files of kernel
+    modules that are gone, older records, and the folders of the layout before units (a
+    folder per version, flat kernel files). Names that are not refrender's are left alone;
+    errors are ignored (a cache that cannot be tidied still works)."""
+    records = base / "numba" / LAYOUT / RECORDS
+    mine = records / f"{current}.json"
     try:
-        if mine.is_dir():
+        if mine.is_file():
             os.utime(mine)
             return
-        mine.mkdir(parents=True, exist_ok=True)
-        used = []
-        for entry in numba_root.iterdir():
-            if entry.name != current and _VERSION_NAME.fullmatch(entry.name) and entry.is_dir():
-                used.append((entry.stat().st_mtime, entry.name))
+        write_cache_file(mine, json.dumps(sorted(live)))
+        used = sorted(((p.stat().st_mtime, p.name), p) for p in records.glob("*.json")
+                      if _VERSION_NAME.fullmatch(p.stem) and p != mine)
     except OSError:
         return
-    for _, name in sorted(used, reverse=True)[keep - 1:]:
-        shutil.rmtree(numba_root / name, ignore_errors=True)
+    kept = {str(d) for d in live}
+    for _, record in used[::-1][:keep - 1]:
+        try:
+            kept.update(str(d) for d in json.loads(record.read_text(encoding="utf-8")))
+        except (OSError, ValueError, TypeError):
+            pass
+    for _, record in used[::-1][keep - 1:]:
+        _unlink(record)
+    _sweep(base, kept)
+
+
+def _unlink(path: Path) -> None:
     try:
-        entries = list(kernels_root.iterdir())
+        path.unlink()
     except OSError:
-        return
-    for entry in entries:
-        if _VERSION_NAME.fullmatch(entry.name) and entry.name != current:
-            if not (numba_root / entry.name).is_dir():
+        pass
+
+
+def _sweep(base: Path, kept: set[str]) -> None:
+    numba_units, kernels = base / "numba" / LAYOUT, base / "kernels" / LAYOUT
+    for entry in (numba_units / "refrender").rglob("*.nb[ic]"):
+        unit = _ENTRY_UNIT.search(entry.name)
+        if unit and unit.group(1) not in kept:
+            _unlink(entry)
+    alive = set()
+    for module in kernels.glob("*.py") if kernels.is_dir() else ():
+        bound = kernel_units(module)
+        if bound is not None and bound <= kept:
+            alive.add(module.stem)
+        else:
+            _unlink(module)
+    for entry in (numba_units / "kernels").glob("*.nb[ic]"):
+        if entry.name.split(".")[0] not in alive:
+            _unlink(entry)
+    for root in (base / "numba", base / "kernels"):   # the layout before units
+        try:
+            entries = list(root.iterdir())
+        except OSError:
+            continue
+        for entry in entries:
+            if _VERSION_NAME.fullmatch(entry.name) and entry.is_dir():
                 shutil.rmtree(entry, ignore_errors=True)
-        elif _FLAT_KERNEL.fullmatch(entry.name) and entry.is_file():
-            try:
-                entry.unlink()
-            except OSError:
-                pass
+            elif root.name == "kernels" and _FLAT_KERNEL.fullmatch(entry.name) and entry.is_file():
+                _unlink(entry)
 
 
 SET_MARK = "REFRENDER_SET_NUMBA_CACHE_DIR"   # NUMBA_CACHE_DIR's value where refrender set it
 _configured: str | None = None                # the NUMBA_CACHE_DIR configure() chose
-
-
-def numba_folder() -> Path:
-    """This version's numba cache folder under base_dir()."""
-    return base_dir() / "numba" / version()
 
 
 def users_numba_cache_dir() -> str | None:
@@ -322,7 +518,7 @@ def configure() -> None:
     _adapt_when_imported()
     if users_numba_cache_dir():
         return
-    prune(base_dir(), version())
+    prune(base_dir(), version(), current_units())
     folder = str(numba_folder())
     _configured = os.environ["NUMBA_CACHE_DIR"] = os.environ[SET_MARK] = folder
     config = sys.modules.get("numba.core.config")
@@ -413,16 +609,26 @@ def _locator_class(caching):
             self._py_file = py_file
             self._lineno = py_func.__code__.co_firstlineno
             self._cache_path = os.path.join(_configured, *subpath.split("/"))
+            self._subpath = subpath
 
         def get_cache_path(self):
             return self._cache_path
 
         def get_source_stamp(self):
-            st = os.stat(self._py_file)
-            return _content_stamp(self._py_file, st.st_mtime_ns, st.st_size)
+            """A package module's unit digest: its contents and those of every module it
+            imports, so that an edit of a callee's module invalidates the caller's entries
+            too; a generated kernel module's contents (its name hashes its units)."""
+            digest = None if self._subpath == "kernels" else unit_digest(self._py_file)
+            if digest is None:
+                st = os.stat(self._py_file)
+                digest = _content_stamp(self._py_file, st.st_mtime_ns, st.st_size)
+            return digest
 
         def get_disambiguator(self):
-            return str(self._lineno)
+            """The line, and the stamp (shortened): each version of a unit has index and data
+            files of its own, so that versions in use side by side (two branches, a test's
+            edited copy) do not overwrite each other's, and prune can tell them apart."""
+            return f"{self._lineno}.{self.get_source_stamp()[:DIGEST_LEN]}"
 
         @classmethod
         def from_function(cls, py_func, py_file):

@@ -62,3 +62,37 @@ def twin():
         pytest.skip(str(exc))
     print(f"\nOpenGL twin: {gl_twin.renderer}, {gl_twin.version}")
     return gl_twin
+
+
+class TileKernels:
+    """A stand-in numba cache folder (``numba``, NUMBA_CACHE_DIR) and kernel folder under a
+    test's own REFRENDER_CACHE_DIR, holding what refrender/compile_notice.py counts: a tile
+    kernel's index file, and its generated module naming the units it binds (refrender/
+    jitcache.py's cached_kernels counts it only where those are this tree's)."""
+
+    def __init__(self, base: Path):
+        self.base, self.numba = base, base / "numba"
+
+    def add(self, stem: str, current: bool = True, index: str = "run-10.0.py311.nbi") -> None:
+        from refrender import jitcache
+
+        unit = min(jitcache.current_units()) if current else "0" * jitcache.DIGEST_LEN   # no tree's unit
+        module = jitcache.kernels_dir() / f"{stem}.py"
+        module.parent.mkdir(parents=True, exist_ok=True)
+        module.write_text(f"# Generated\n{jitcache.UNITS_MARK} {unit}\n")
+        entries = self.numba / "kernels"
+        entries.mkdir(parents=True, exist_ok=True)
+        (entries / f"{stem}.{index}").write_bytes(b"")
+
+    def remove(self, stem: str) -> None:
+        for entry in (self.numba / "kernels").glob(f"{stem}.*"):
+            entry.unlink()
+
+
+@pytest.fixture
+def tile_kernels(tmp_path, monkeypatch):
+    """An empty TileKernels cache, in NUMBA_CACHE_DIR and REFRENDER_CACHE_DIR for the test."""
+    cache = TileKernels(tmp_path / "refrender-cache")
+    monkeypatch.setenv("REFRENDER_CACHE_DIR", str(cache.base))
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(cache.numba))
+    return cache

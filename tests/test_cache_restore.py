@@ -97,10 +97,10 @@ def test_a_cache_restored_into_a_clone_at_another_path_compiles_nothing(tmp_path
     env.pop("REFRENDER_PROGRESS", None)
     _render(ROOT, tmp_path / "here.png", env)
 
-    version, source = jitcache.version(), jitcache.base_dir()
+    layout, source = jitcache.LAYOUT, jitcache.base_dir()
     restored = tmp_path / "restored-cache"
     for part in ("numba", "kernels"):
-        _copy(source / part / version, restored / part / version)
+        _copy(source / part / layout, restored / part / layout)
     clone = tmp_path / "elsewhere" / "clone"
     subprocess.run(["git", "clone", "--quiet", "--no-hardlinks", str(ROOT), str(clone)], check=True,
                    capture_output=True)
@@ -112,9 +112,9 @@ def test_a_cache_restored_into_a_clone_at_another_path_compiles_nothing(tmp_path
                               env=there, capture_output=True, text=True, check=True).stdout.strip()
     assert Path(imported) == clone / "refrender" / "__init__.py"
 
-    before = _entries(restored / "numba" / version)
+    before = _entries(restored / "numba" / layout)
     r = _render(clone, tmp_path / "there.png", there)
     assert MESSAGE not in r.stderr
-    assert _entries(restored / "numba" / version) == before                 # nothing compiled, nothing saved
+    assert _entries(restored / "numba" / layout) == before                  # nothing compiled, nothing saved
     assert (tmp_path / "there.png").read_bytes() == (tmp_path / "here.png").read_bytes()
-    assert (restored / "numba" / version / "refrender").is_dir()            # the relative layout
+    assert (restored / "numba" / layout / "refrender").is_dir()             # the relative layout

@@ -27,10 +27,9 @@ def kernel(module):
 
 
 @pytest.fixture(autouse=True)
-def empty_cache(tmp_path, monkeypatch):
-    """No tile kernel cached (cached_tile_kernels reads NUMBA_CACHE_DIR)."""
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
-    return tmp_path / "numba"
+def empty_cache(tile_kernels):
+    """No tile kernel cached (cached_tile_kernels reads NUMBA_CACHE_DIR: conftest.py)."""
+    return tile_kernels
 
 
 def test_a_compile_is_announced_once_and_a_warm_call_says_nothing():
@@ -80,18 +79,18 @@ def test_the_line_comes_again_while_other_functions_compile():
 def test_programs_in_the_cache_are_not_counted(empty_cache):
     """A cache that holds some tile kernels: the rest are counted; one that holds them all (a
     new install path with a warm cache, which compiles refrender's own functions again, not
-    the generated kernels) gives the functions and seconds alone."""
-    kernels = empty_cache / "kernels_ab"
-    kernels.mkdir(parents=True)
+    the generated kernels) gives the functions and seconds alone. A tile kernel of an older
+    version (its module binds a unit since edited: one program's shaders) is not cached."""
     for k in range(5):
-        (kernels / f"shade_tiles_{k:024x}.run-10.py311.nbi").write_bytes(b"")
+        empty_cache.add(f"shade_tiles_{k:024x}")
+    empty_cache.add(f"shade_tiles_{5:024x}", current=False)
     assert notice.cached_tile_kernels() == 5
     out = io.StringIO()
     with compile_notice(programs=7, stream=out, clock=Clock()) as counter:
         counter.ended(kernel("refrender_kernels.shade_tiles_cd34"))
     assert out.getvalue().splitlines()[-1] == f"{MESSAGE}: 1/2 programs, 1 function, 0 s"
     for k in range(5, 7):
-        (kernels / f"shade_tiles_{k:024x}.run-10.py311.nbi").write_bytes(b"")
+        empty_cache.add(f"shade_tiles_{k:024x}")
     out = io.StringIO()
     with compile_notice(programs=7, stream=out, clock=Clock()) as counter:
         counter.ended(kernel("refrender.raster.clip"))

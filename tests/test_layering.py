@@ -10,9 +10,9 @@ ROOT = Path(__file__).resolve().parents[1] / "refrender"
 
 # lowest first; the same list as docs/architecture.md, "The layout at a glance"
 LAYERS = [
-    ("errors", "atomicfile", "pngfile", "htmlpage", "progress", "provenance", "compile_notice"),
+    ("errors", "atomicfile", "pngfile", "htmlpage", "progress", "provenance"),
     ("jitcache", "signals", "inputfiles"),
-    ("raster", "golden"),
+    ("raster", "golden", "compile_notice"),
     ("scene",),
     ("port", "precompile"),
     ("web", "distributed"),

@@ -73,20 +73,18 @@ def test_the_pools_shares_by_core_count():
 slow = pytest.mark.slow  # the compile pool in subprocesses
 
 
-def test_the_helper_starts_only_on_a_cold_cache_with_two_cores(tmp_path, monkeypatch):
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+def test_the_helper_starts_only_on_a_cold_cache_with_two_cores(tile_kernels, monkeypatch):
     monkeypatch.setenv("REFRENDER_COMPILE_HELPER", "1")
     monkeypatch.setattr(precompile, "_cores", lambda: 2)
     assert precompile.wanted()                                   # no cache folder yet
-    kernels = tmp_path / "numba" / "kernels_ab"
-    kernels.mkdir(parents=True)
     for k in range(SCENE_PROGRAMS - 1):
-        (kernels / f"shade_tiles_{k:024x}.run-10.py311.nbi").write_bytes(b"")
-    (kernels / "shade_vertex_rows_0.run-5.py311.nbi").write_bytes(b"")   # not a tile kernel
+        tile_kernels.add(f"shade_tiles_{k:024x}")
+    tile_kernels.add("shade_vertex_rows_0")                      # not a tile kernel
+    tile_kernels.add("shade_tiles_old", current=False)           # an older version's
     assert precompile.cached_tile_kernels() == SCENE_PROGRAMS - 1 and precompile.wanted()
-    (kernels / "shade_tiles_last.run-10.py311.nbi").write_bytes(b"")
+    tile_kernels.add("shade_tiles_last")
     assert not precompile.wanted()                               # every program cached
-    (kernels / "shade_tiles_last.run-10.py311.nbi").unlink()
+    tile_kernels.remove("shade_tiles_last")
     monkeypatch.setattr(precompile, "_cores", lambda: 1)
     assert not precompile.wanted()                               # nothing to share the work with
     monkeypatch.setattr(precompile, "_cores", lambda: 2)
@@ -106,10 +104,9 @@ def test_the_helper_process_draws_and_reports_only_what_it_compiled():
     assert set(lines) <= {precompile.DONE, precompile.FUNCTION} and lines.count(precompile.DONE) <= 3
 
 
-def test_what_the_helper_compiled_is_counted_while_a_notice_is_active(tmp_path, monkeypatch):
+def test_what_the_helper_compiled_is_counted_while_a_notice_is_active(tile_kernels):
     import io
 
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))         # no tile kernel cached
     compile_notice.program_compiled_elsewhere()                  # no notice: nothing happens
     out = io.StringIO()
     with compile_notice.compile_notice(programs=7, stream=out, clock=lambda: 0.0):
