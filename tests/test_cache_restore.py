@@ -37,7 +37,7 @@ def test_the_path_refuses_a_numba_cache_dir_of_the_users_own(tmp_path, monkeypat
 def test_the_key_names_the_sources_the_versions_and_the_target(monkeypatch):
     parts = dict(cache_command.key_parts())
     key = cache_command.cache_key()
-    assert key.startswith(f"refrender-{jitcache.version()}-")
+    assert key.startswith("refrender-") and key.endswith(f"-{jitcache.version()}")   # the sources last
     for name in ("numba", "llvmlite", "numpy"):
         assert f"-{name}{parts[name]}-" in key
     assert parts["cpu"] in key.split("-") and "," not in key and len(key) < 512   # a usable actions/cache key
@@ -54,8 +54,8 @@ def test_a_generic_target_has_a_key_of_its_own():
                               capture_output=True, text=True, check=True, cwd=ROOT).stdout.strip()
 
     host, generic = key(), key(NUMBA_CPU_NAME="generic")
-    assert generic.split("-")[-2] == "generic" and host.split("-")[-2] != "generic"
-    assert host.split("-")[:-2] == generic.split("-")[:-2]
+    assert generic.split("-")[-3] == "generic" and host.split("-")[-3] != "generic"
+    assert host.split("-")[:-3] == generic.split("-")[:-3] and host.split("-")[-1] == generic.split("-")[-1]
 
 
 # --- the recipe: restore into another clone -----------------------------------------------------
