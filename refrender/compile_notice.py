@@ -1,8 +1,9 @@
 """A word on stderr while numba compiles the pipeline, and never on a warm run.
 
-A fresh machine (or a new refrender version: refrender/jitcache.py) has an empty
-kernel cache, and the first command compiles for under a minute to two on two cores
-(docs/performance.md, "Current figures") before its first pixel. numba announces each
+A fresh machine has an empty kernel cache, and the first command compiles for under a
+minute to two on two cores (docs/performance.md, "Current figures") before its first
+pixel; after an edit of refrender's compiled sources it compiles what depends on the
+edited files (refrender/jitcache.py), seconds for one program's shaders. numba announces each
 compilation that the disk cache could not serve ("numba:compile" events fire only on
 a cache miss), so listening to them tells exactly when to speak: at the first miss,
 one line
