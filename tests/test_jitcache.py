@@ -159,9 +159,12 @@ def test_an_edit_changes_the_digests_of_exactly_the_units_that_import_it(tmp_pat
 def test_the_shipped_shaders_are_units_of_their_own():
     """An edit of one program's shader module moves the digests of the modules that import
     it (the program table, the history, the port's variants), never a raster module's, nor
-    another program's shaders'."""
+    another program's shaders'. And the shader modules import the raster modules they use,
+    not the package (whose __init__ imports every stage): an edit of the fragment stage
+    recompiles the tile kernels, not every program's vertex kernels and shaders."""
     u = jitcache.units()
     for shader in ("scene/shaders/final.py", "scene/shaders/static.py", "scene/shaders/animated.py"):
+        assert "raster/fragment_ops.py" not in u.closure(shader), shader
         dependents = {rel for rel in u.shas if shader in u.closure(rel)}
         assert not any(rel.startswith("raster/") for rel in dependents), shader
         assert not {"scene/shaders/final.py", "scene/shaders/static.py", "scene/shaders/animated.py",

@@ -21,9 +21,10 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-from refrender import raster as gl
 from refrender.raster import constants as C
-from refrender.raster.interface import Var
+# The raster modules it uses, not the package: its compiled code is cached under a digest of
+# what it imports (refrender/jitcache.py), and the package imports every stage.
+from refrender.raster.interface import Interface, Var
 from refrender.raster.sampling import texture_2d, texture_cube
 from refrender.scene.shaders.common import fog_factor, fog_mix
 from refrender.scene.shaders.glsl import (F0, F05, F1, any_, dot3, glsl_body, glsl_function, glsl_inline, length3,
@@ -43,16 +44,16 @@ UNIFORMS = (
 SAMPLERS = (Var("objectTex", "sampler2D"), Var("gPosition", "samplerCube"))
 OUTPUTS = (Var("fragColor", "vec4"),)
 
-SEAWEED = gl.Interface(
+SEAWEED = Interface(
     attributes=[Var("position", "vec3"), Var("uv", "vec2"), Var("top", "float")],
     uniforms=UNIFORMS, samplers=SAMPLERS, outputs=OUTPUTS,
     vertex_out=[Var("vPosition", "vec3", comment="world position"), Var("vUV", "vec2")])
-BUBBLE = gl.Interface(
+BUBBLE = Interface(
     attributes=[Var("offset", "vec3", comment="from the generator"), Var("radius", "float")],
     uniforms=UNIFORMS, samplers=SAMPLERS, outputs=OUTPUTS,
     vertex_out=[Var("vSize", "float"), Var("vCentre", "vec3", comment="world position of the centre")],
     geometry_out=[Var("gUV", "vec2"), Var("gCentre", "vec3", C.FLAT)], geometry_max_vertices=4)
-RAY = gl.Interface(
+RAY = Interface(
     attributes=[Var("position", "vec3"), Var("visibility", "float")],
     uniforms=UNIFORMS, samplers=SAMPLERS, outputs=OUTPUTS,
     vertex_out=[Var("vVisibility", "float")],

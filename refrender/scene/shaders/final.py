@@ -31,14 +31,15 @@ from __future__ import annotations
 
 from collections import namedtuple
 
-from refrender import raster as gl
-from refrender.raster.interface import Var
+# The raster modules it uses, not the package: its compiled code is cached under a digest of
+# what it imports (refrender/jitcache.py), and the package imports every stage.
+from refrender.raster.interface import Interface, Var
 from refrender.raster.sampling import texture_3d, texture_cube
 from refrender.scene.shaders.common import fog_factor, fog_mix
 from refrender.scene.shaders.glsl import (F0, F05, F1, F2, any_, dot3, glsl_body, glsl_function, glsl_inline, length3,
                                          mix, normalize3, not_, select, smoothstep, vec3_at)
 
-INTERFACE = gl.Interface(
+INTERFACE = Interface(
     attributes=[Var("position", "vec2")],
     uniforms=[Var("mv", "mat4", comment="the camera's orientation (ModelView, camera to world)"),
               Var("size", "vec2", comment="Width, Height"),

@@ -10,12 +10,13 @@ from objects by that w. The three programs share one interface.
 
 from __future__ import annotations
 
-from refrender import raster as gl
 from refrender.raster.sampling import texel_fetch_2d, texture_2d
-from refrender.raster.interface import Var
+# The raster modules it uses, not the package: its compiled code is cached under a digest of
+# what it imports (refrender/jitcache.py), and the package imports every stage.
+from refrender.raster.interface import Interface, Var
 from refrender.scene.shaders.glsl import F0, F05, F1, glsl_function, glsl_inline, mat4_vec4, mix
 
-INTERFACE = gl.Interface(
+INTERFACE = Interface(
     attributes=[Var("position", "vec3"), Var("normal", "vec3"), Var("uv", "vec2")],
     uniforms=[Var("vp", "mat4", comment="projection * the cube face's view"),
               Var("seaColor", "vec3")],
