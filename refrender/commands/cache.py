@@ -19,9 +19,9 @@ from refrender.errors import UserError, shown
 HELP = "print the kernel cache's key or folder (for a CI cache)"
 
 DESCRIPTION = """\
-The first run of a refrender version compiles the pipeline (docs/performance.md) into
-a cache folder; later runs load it, and after an edit recompile only what depends on
-the edited files. A CI job can keep that folder between runs: restore 'refrender cache
+The first run on an empty cache compiles the pipeline (docs/performance.md) into a
+cache folder; later runs load it, and after an edit recompile only what depends on the
+edited files. A CI job can keep that folder between runs: restore 'refrender cache
 path' under the key 'refrender cache key' (or, where that misses, the newest cache whose
 key differs in the sources alone: the key without its last part), and save it after the
 job when the key missed. The folder may be restored into a clone at another path: what
@@ -35,12 +35,13 @@ examples:
   refrender cache path                     # ~/.cache/refrender, or $REFRENDER_CACHE_DIR
   NUMBA_CPU_NAME=generic refrender cache key   # a cache for any CPU of this architecture
 
-The key changes exactly when the compiled code would: Python, numba, llvmlite, NumPy,
+The key changes exactly when some compiled code would: Python, numba, llvmlite, NumPy,
 the target numba compiles for (triple, CPU name, CPU features), and last the version of
 the sources compiled code can see (a cache of another version still holds the units the
-two share: numba checks each module's entries against its own sources). A cache built on one CPU model is reused only on the same one;
-for runners of mixed CPUs, set NUMBA_CPU_NAME=generic for the whole job (its key
-says 'generic'; the images are the same bytes, the renders about 2% slower).
+two share: numba checks each module's entries against its own sources). A cache built
+on one CPU model is reused only on the same one; for runners of mixed CPUs, set
+NUMBA_CPU_NAME=generic for the whole job (its key says 'generic'; the images are the
+same bytes, the renders about 2% slower).
 A recipe for GitHub Actions: docs/golden.md, "Keeping the kernel cache in CI".
 """
 
