@@ -11,8 +11,16 @@ depend on: the globals it reads are bound by its module's own statements from th
 modules it imports, the functions it calls are globals or attributes of imported
 modules, and what numba puts of other modules into its machine code (a callee, an
 ``overload`` of a stub, a ``glsl_inline`` built-in, a ``glsl_body`` inlined before
-typing) is defined in an imported module or in one that module imports. An import inside
-a function binds no global that compiled code could read. ``from refrender.raster import
+typing) is defined in an imported module or in one that module imports. (That holds
+while an ``overload`` or ``intrinsic`` is registered in the module that defines its stub,
+as refrender's are, engine/masks.py and raster/sampling: a registration for a stub of
+another module would reach code that never imports it.) An import inside a function
+binds no global that compiled code could read. Registrations that act by type for every
+function compiled in the process (an operator's typing and lowering for a type of
+refrender's: engine/masks.py's ``&`` on lane masks, engine/lanes.py's data models and
+casts) reach functions whose modules never import them, so the modules that make them
+(and what they import) are in every unit's closure: an edit of masks.py or lanes.py
+recompiles everything. ``from refrender.raster import
 constants`` names the submodule, not ``raster/__init__.py`` (Python binds a package's
 attribute of a submodule's name to that submodule; tests/test_jitcache.py checks that no
 __init__ of the package rebinds one), so an edit of one raster module reaches the modules
@@ -180,13 +188,28 @@ _COMPILERS = {"njit", "jit", "cfunc", "vectorize", "guvectorize", "overload", "o
 
 def _compiles(path: Path) -> bool:
     """Whether the file uses one of numba's compilers (as a decorator, a call or an import)."""
+    return _uses_numba(path, _COMPILERS)
+
+
+# numba's registrations that act by type, for every function compiled in the process: an
+# operator's typing and lowering for a type of refrender's (engine/masks.py's ``&`` on
+# masks), a type's data model, a cast. A function handed such a value compiles with them
+# though its module need not import the registering one.
+_REGISTRATIONS = {"lower_builtin", "infer_global", "register_model", "typeof_impl", "lower_cast", "type_callable",
+                  "infer_getattr", "lower_getattr", "lower_getattr_generic", "lower_setattr",
+                  "make_attribute_wrapper", "overload_method", "overload_attribute", "infer", "lower_constant",
+                  "box", "unbox"}
+
+
+def _uses_numba(path: Path, names: set[str]) -> bool:
+    """Whether the file uses one of numba's ``names`` (imported from numba, or as numba.x.name)."""
     import ast
 
     for node in ast.walk(ast.parse(path.read_bytes())):
         if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "numba":
-            if any(a.name in _COMPILERS for a in node.names):
+            if any(a.name in names for a in node.names):
                 return True
-        elif isinstance(node, ast.Attribute) and node.attr in _COMPILERS:   # numba.njit, numba.a.b
+        elif isinstance(node, ast.Attribute) and node.attr in names:   # numba.njit, numba.a.b
             root = node.value
             while isinstance(root, ast.Attribute):
                 root = root.value
@@ -195,21 +218,24 @@ def _compiles(path: Path) -> bool:
     return False
 
 
-def _analyse(root: Path, paths) -> tuple[list[str], dict[str, list[str]]]:
-    """(the files that use a numba compiler, each file's module-level imports as files), by
-    paths relative to ``root``."""
+def _analyse(root: Path, paths) -> tuple[list[str], list[str], dict[str, list[str]]]:
+    """(the files that use a numba compiler, those that register typing or lowering by type
+    (_REGISTRATIONS), each file's module-level imports as files), by paths relative to
+    ``root``."""
     rel = lambda p: p.relative_to(root).as_posix()   # noqa: E731
     compiling = sorted(rel(p) for p in paths if _compiles(p))
+    registering = sorted(rel(p) for p in paths if _uses_numba(p, _REGISTRATIONS))
     imports = {}
     for path in paths:
         deps = {_module_file(m, root) for m in _imported_modules(path, root)}
         imports[rel(path)] = sorted(rel(f) for f in deps if f is not None and f != path)
-    return compiling, imports
+    return compiling, registering, imports
 
 
-def _closure(imports: dict[str, list[str]], start: str) -> list[str]:
-    """``start`` and every file it imports at module level, transitively (sorted)."""
-    seen, todo = set(), [start]
+def _closure(imports: dict[str, list[str]], start: str, registering=()) -> list[str]:
+    """``start`` and every file it imports at module level, and the files that register
+    typing or lowering by type with theirs, transitively (sorted)."""
+    seen, todo = set(), [start, *registering]
     while todo:
         name = todo.pop()
         if name not in seen:
@@ -222,8 +248,8 @@ def compiled_sources() -> list[Path]:
     """Every module that uses a numba compiler and every refrender module it imports at
     module level, transitively (the union of their units' closures; computed afresh)."""
     paths = sorted(PACKAGE_ROOT.rglob("*.py"))
-    compiling, imports = _analyse(PACKAGE_ROOT, paths)
-    return sorted({PACKAGE_ROOT / f for c in compiling for f in _closure(imports, c)})
+    compiling, registering, imports = _analyse(PACKAGE_ROOT, paths)
+    return sorted({PACKAGE_ROOT / f for c in compiling for f in _closure(imports, c, registering)})
 
 
 ANALYSIS_NAME = "compiled-sources.json"
@@ -238,15 +264,16 @@ def _length_prefixed(h, *parts: bytes) -> None:
 
 class _Units:
     """The package's files as this process found them: each file's sha256, the files that
-    use a numba compiler and each file's module-level imports, and from them each file's
-    unit digest (``digest``)."""
+    use a numba compiler, those that register typing or lowering by type, and each file's
+    module-level imports, and from them each file's unit digest (``digest``)."""
 
-    def __init__(self, root: Path, shas: dict[str, str], compiling: list[str], imports: dict[str, list[str]]):
-        self.root, self.shas, self.compiling, self.imports = root, shas, compiling, imports
+    def __init__(self, root: Path, shas: dict[str, str], compiling: list[str], registering: list[str],
+                 imports: dict[str, list[str]]):
+        self.root, self.shas, self.compiling, self.registering, self.imports = root, shas, compiling, registering, imports
         self._digests: dict[str, str] = {}
 
     def closure(self, rel: str) -> list[str]:
-        return _closure(self.imports, rel)
+        return _closure(self.imports, rel, self.registering)
 
     def digest(self, rel: str) -> str | None:
         """sha256 of the relative paths and contents (their sha256) of the file and every file
@@ -281,17 +308,19 @@ def _read_units(root: Path) -> _Units:
     try:
         saved = json.loads(record.read_text(encoding="utf-8"))
         if saved["key"] == key and set(saved["imports"]) == set(shas):
-            compiling, imports = list(saved["compiling"]), {k: list(v) for k, v in saved["imports"].items()}
-            if all(c in shas for c in compiling) and all(d in shas for v in imports.values() for d in v):
-                return _Units(root, shas, compiling, imports)
+            compiling, registering = list(saved["compiling"]), list(saved["registering"])
+            imports = {k: list(v) for k, v in saved["imports"].items()}
+            if all(c in shas for c in compiling + registering) and all(d in shas for v in imports.values() for d in v):
+                return _Units(root, shas, compiling, registering, imports)
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         pass
-    compiling, imports = _analyse(root, paths)
+    compiling, registering, imports = _analyse(root, paths)
     try:
-        write_cache_file(record, json.dumps({"key": key, "compiling": compiling, "imports": imports}))
+        write_cache_file(record, json.dumps({"key": key, "compiling": compiling, "registering": registering,
+                                             "imports": imports}))
     except OSError:
         pass
-    return _Units(root, shas, compiling, imports)
+    return _Units(root, shas, compiling, registering, imports)
 
 
 @lru_cache(maxsize=None)
@@ -357,6 +386,8 @@ def _outside_digest(path: str) -> str:
         dep = _module_file(name)
         if dep is not None:
             _length_prefixed(h, name.encode(), (unit_digest(dep) or "").encode())
+    for rel in units().registering:
+        _length_prefixed(h, rel.encode(), units().digest(rel).encode())
     return h.hexdigest()
 
 

@@ -91,6 +91,7 @@ def test_the_analysis_is_remembered_for_exactly_the_same_files(tmp_path, monkeyp
         first = digest()
         saved = json.loads(record.read_text())
         assert saved["compiling"] == ["kernel.py"] and saved["imports"]["kernel.py"] == ["consts.py"]
+        assert saved["registering"] == []
         assert jitcache.units().sources() == ["consts.py", "kernel.py"]
         record.write_text(json.dumps(dict(saved, imports=dict(saved["imports"], **{"kernel.py": []}))))
         assert digest() != first                              # the record is what is used
@@ -119,6 +120,8 @@ UNITS = {
                   "@njit(cache=True)\ndef shade(x):\n    return shared.base(x) + 10\n",
     "alone.py": "from numba import njit\n\n\n@njit(cache=True)\ndef h(x):\n    return x - 1\n",
     "command.py": "from refrender import shade_a, shade_b\n",
+    "lanes.py": "from numba.extending import lower_builtin\nfrom refrender import lane_consts\n",  # by type: all
+    "lane_consts.py": "WIDTH = 8\n",
 }
 
 
@@ -154,6 +157,9 @@ def test_an_edit_changes_the_digests_of_exactly_the_units_that_import_it(tmp_pat
     first = before["alone.py"]
     assert changed("alone.py", "x - 1", "x - 2") == {"alone.py"}
     assert changed("alone.py", "x - 2", "x - 1") == {"alone.py"} and before["alone.py"] == first  # by content
+    # a registration by type (an operator's lowering for a type) reaches every function
+    # compiled: what registers it, and what that imports, is in every unit
+    assert changed("lane_consts.py", "8", "16") == set(UNITS)
 
 
 def test_the_shipped_shaders_are_units_of_their_own():
@@ -517,3 +523,24 @@ def test_an_edit_recompiles_the_units_that_depend_on_it_and_serves_nothing_stale
     assert deeper["values"] == [8 + 12, 102 + 12, 1]
     assert deeper["compiled"] == ["callee.g", "shared.base", "tile", "tile"]
     assert run()["compiled"] == []
+
+
+def test_every_overload_is_registered_beside_its_stub():
+    """A unit holds what its module imports; an ``@overload(stub)`` registered in another
+    module than the stub's would change the machine code of callers that never import it
+    (refrender/jitcache.py): every decorator overload of the package names a function its
+    own module defines (engine/masks.py registers its own stubs' in a loop, by call)."""
+    import ast
+
+    found = 0
+    for path in sorted(jitcache.PACKAGE_ROOT.rglob("*.py")):
+        tree = ast.parse(path.read_bytes())
+        defined = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+        for node in ast.walk(tree):
+            for deco in getattr(node, "decorator_list", ()):
+                if isinstance(deco, ast.Call) and getattr(deco.func, "id", getattr(deco.func, "attr", "")) == "overload":
+                    target = deco.args[0] if deco.args else None
+                    found += 1
+                    assert isinstance(target, ast.Name) and target.id in defined, \
+                        f"{path.relative_to(jitcache.PACKAGE_ROOT)}:{deco.lineno}"
+    assert found >= 5
