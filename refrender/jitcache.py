@@ -40,8 +40,8 @@ program's kernels, specialised with its shaders) are named after a hash of the u
 digests of the kernel's module and of each shader's module, and name those units in
 their second line: an edit of one program's shader module renames that program's
 kernels only. So after an edit of one scene shader a render recompiles that program's
-kernels and the few functions of that module, a fifth of a cold compile or less
-(docs/performance.md, "Warming the cache", has the figures).
+kernels and the few functions of that module: an eighth of a cold compile's functions,
+about a fifth of its time or less (docs/performance.md, "What an edit recompiles").
 
 The folder is one for every version of the sources: ``$REFRENDER_CACHE_DIR/numba/units``
 (default ``~/.cache/refrender``), the generated kernel modules in ``kernels/units``
