@@ -37,7 +37,7 @@ def test_the_path_refuses_a_numba_cache_dir_of_the_users_own(tmp_path, monkeypat
 def test_the_key_names_the_sources_the_versions_and_the_target(monkeypatch):
     parts = dict(cache_command.key_parts())
     key = cache_command.cache_key()
-    assert key.startswith(f"refrender-{jitcache.version()}-")
+    assert key.startswith("refrender-") and key.endswith(f"-{jitcache.version()}")   # the sources last
     for name in ("numba", "llvmlite", "numpy"):
         assert f"-{name}{parts[name]}-" in key
     assert parts["cpu"] in key.split("-") and "," not in key and len(key) < 512   # a usable actions/cache key
@@ -54,8 +54,8 @@ def test_a_generic_target_has_a_key_of_its_own():
                               capture_output=True, text=True, check=True, cwd=ROOT).stdout.strip()
 
     host, generic = key(), key(NUMBA_CPU_NAME="generic")
-    assert generic.split("-")[-2] == "generic" and host.split("-")[-2] != "generic"
-    assert host.split("-")[:-2] == generic.split("-")[:-2]
+    assert generic.split("-")[-3] == "generic" and host.split("-")[-3] != "generic"
+    assert host.split("-")[:-3] == generic.split("-")[:-3] and host.split("-")[-1] == generic.split("-")[-1]
 
 
 # --- the recipe: restore into another clone -----------------------------------------------------
@@ -97,10 +97,10 @@ def test_a_cache_restored_into_a_clone_at_another_path_compiles_nothing(tmp_path
     env.pop("REFRENDER_PROGRESS", None)
     _render(ROOT, tmp_path / "here.png", env)
 
-    version, source = jitcache.version(), jitcache.base_dir()
+    layout, source = jitcache.LAYOUT, jitcache.base_dir()
     restored = tmp_path / "restored-cache"
     for part in ("numba", "kernels"):
-        _copy(source / part / version, restored / part / version)
+        _copy(source / part / layout, restored / part / layout)
     clone = tmp_path / "elsewhere" / "clone"
     subprocess.run(["git", "clone", "--quiet", "--no-hardlinks", str(ROOT), str(clone)], check=True,
                    capture_output=True)
@@ -112,9 +112,9 @@ def test_a_cache_restored_into_a_clone_at_another_path_compiles_nothing(tmp_path
                               env=there, capture_output=True, text=True, check=True).stdout.strip()
     assert Path(imported) == clone / "refrender" / "__init__.py"
 
-    before = _entries(restored / "numba" / version)
+    before = _entries(restored / "numba" / layout)
     r = _render(clone, tmp_path / "there.png", there)
     assert MESSAGE not in r.stderr
-    assert _entries(restored / "numba" / version) == before                 # nothing compiled, nothing saved
+    assert _entries(restored / "numba" / layout) == before                  # nothing compiled, nothing saved
     assert (tmp_path / "there.png").read_bytes() == (tmp_path / "here.png").read_bytes()
-    assert (restored / "numba" / version / "refrender").is_dir()            # the relative layout
+    assert (restored / "numba" / layout / "refrender").is_dir()             # the relative layout
