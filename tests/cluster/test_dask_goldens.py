@@ -18,7 +18,7 @@ from refrender.distributed.goldens import render_goldens
 from refrender.golden import GoldenStore
 from refrender.golden.encoding import array_sha256, read_png
 from refrender.scene.config import load_config
-from refrender.scene.golden_cases import case_params, suite_cases
+from refrender.scene.golden_cases import case_params, extended_cases, suite_cases
 
 pytestmark = pytest.mark.slow  # local Dask clusters
 
@@ -57,7 +57,8 @@ def test_golden_suite_through_the_executor_passes_and_fails(address, tmp_path):
                           "-o", f"golden_dir={goldens}", "-o", f"golden_results_dir={results}"],
                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
     assert run.returncode == 1, run.stdout + run.stderr
-    assert "1 failed, 14 passed" in run.stdout, run.stdout
+    cases = len(suite_cases(SIZE)) + len(extended_cases(SIZE))   # the extended ones render in pytest
+    assert f"1 failed, {cases - 1} passed" in run.stdout, run.stdout
     summary = json.loads((results / "summary.json").read_text(encoding="utf-8"))
     failed = [r["case"] for r in summary["cases"] if r["outcome"] == "failed"]
     assert failed == [wrong.id], summary
