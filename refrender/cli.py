@@ -13,8 +13,10 @@ from refrender.compile_notice import compile_notice
 from refrender.errors import Terminated, UserError, one_line
 from refrender.signals import handled
 
-# (subcommand module, in the order --help lists them)
-COMMANDS = ["render", "animate", "gbuffer", "explain", "stages", "serve", "assets", "config", "port", "compare",
+# (subcommand module, in the order --help lists them; each registers its own command name:
+# `refrender port` is commands/ports.py, so that no module of the CLI is named like the WebGL
+# port's refrender/port/webgl/port.js, which readers of imports by file name tie to it)
+COMMANDS = ["render", "animate", "gbuffer", "explain", "stages", "serve", "assets", "config", "ports", "compare",
             "sweep", "cache", "warm"]
 
 DESCRIPTION = """\
