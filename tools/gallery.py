@@ -22,6 +22,7 @@ import numpy as np
 
 from refrender.scene.shaders import final as SF
 from refrender.scene.config import load_config
+from refrender.scene.golden_cases import EXTENDED_CONFIG
 from refrender.scene.gbuffer_export import previews
 from refrender.scene.output import save_png, window_image
 from refrender.scene.render import Scene
@@ -114,7 +115,7 @@ def build(size: int, out: Path) -> list[tuple[str, str]]:
     return rows
 
 
-EXTENDED = Path(__file__).resolve().parents[1] / "examples" / "extended.cfg"
+EXTENDED = Path(__file__).resolve().parents[1] / EXTENDED_CONFIG
 
 
 def main(argv=None) -> int:

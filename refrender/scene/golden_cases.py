@@ -77,9 +77,13 @@ def extended_cases(size: int) -> list[GoldenCase]:
     """The cases of the extended config (currents, a reef, spire rocks: docs/original.md
     section 7): its G-buffer's positions and depths, and whole frames at the frame cases'
     cameras and frames. The default config's cases (suite_cases) stay the original's."""
-    cases = [GoldenCase("gbuffer", "position-depth", size, config="extended")]
-    return cases + [GoldenCase("frame", None, size, frame, yaw, pitch, config="extended")
-                    for yaw, pitch in FRAME_CAMERAS for frame in FRAME_NUMBERS]
+    return [GoldenCase("gbuffer", "position-depth", size, config="extended"), *_frame_cases(size, "extended")]
+
+
+def _frame_cases(size: int, config: str) -> list[GoldenCase]:
+    """Whole frames at FRAME_CAMERAS and FRAME_NUMBERS."""
+    return [GoldenCase("frame", None, size, frame, yaw, pitch, config=config)
+            for yaw, pitch in FRAME_CAMERAS for frame in FRAME_NUMBERS]
 
 
 def suite_cases(size: int) -> list[GoldenCase]:
@@ -88,8 +92,7 @@ def suite_cases(size: int) -> list[GoldenCase]:
     cases += [GoldenCase("final", s.item, size, TERMS_FRAME, *TERM_CAMERAS.get(s.item, TERM_CAMERA), s.terms)
               for s in of_kind("final") if s.item != "all"]
     cases += [GoldenCase("animated", obj, size, TERMS_FRAME, yaw, pitch) for obj, (yaw, pitch) in ANIMATED]
-    cases += [GoldenCase("frame", None, size, frame, yaw, pitch)
-              for yaw, pitch in FRAME_CAMERAS for frame in FRAME_NUMBERS]
+    cases += _frame_cases(size, "default")
     return cases
 
 

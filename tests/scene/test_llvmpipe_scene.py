@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from refrender.scene.config import load_config
+from refrender.scene.golden_cases import EXTENDED_CONFIG
 from refrender.scene.stages import FACE_LABELS, STAGES
 
 pytestmark = pytest.mark.llvmpipe
@@ -26,7 +27,7 @@ VIEWS = [(10, 0.0, -10.0), (30, 120.0, 0.0)]         # (frame, yaw, pitch): ever
 WINDOW_STAGES = [s for s in STAGES if s.kind != "gbuffer"]   # every final term, animated object, the frame
 
 
-EXTENDED = Path(__file__).resolve().parents[2] / "examples" / "extended.cfg"
+EXTENDED = Path(__file__).resolve().parents[2] / EXTENDED_CONFIG
 
 
 @pytest.fixture(scope="module", params=["default", "extended"])
