@@ -10,8 +10,9 @@ HELP = "compile the pipeline into the kernel cache, on every core (a CI job's st
 
 DESCRIPTION = """\
 Compile everything a first 'refrender render' or 'refrender animate' compiles,
-then exit: the scene's seven programs (sea, sand, rock, final, seaweed, bubble,
-ray) and the asset generators, into the kernel cache ('refrender cache path':
+then exit: the scene's eight programs (sea, sand, rock, final, seaweed, bubble,
+ray, snow: compiled over a few stand-in flakes where the config has none) and the
+asset generators, into the kernel cache ('refrender cache path':
 ~/.cache/refrender, or $REFRENDER_CACHE_DIR). numba compiles one function at a
 time in a process, so the work is split over --jobs processes, this one and
 helpers, each with a share of the programs balanced by their measured compile
@@ -45,7 +46,7 @@ def add_parser(subparsers) -> None:
                    "object (one without rocks, say, leaves the rock program out)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help=f"processes compiling at once, 1 to {MAX_JOBS}, this one included (default: the usable "
-                        f"cores, {usable_cores()} here; more than eight gain nothing: seven programs and the "
+                        f"cores, {usable_cores()} here; more than nine gain nothing: eight programs and the "
                         "generators)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress line (the compile notice)")
     p.set_defaults(run=run)

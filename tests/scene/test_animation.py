@@ -177,3 +177,25 @@ def test_a_frame_beyond_the_limit_is_refused_before_any_step(cfg, assets):
     with pytest.raises(UserError, match="expected a frame number at most"):
         anim.at(max_frame(cfg) + 1)
     assert anim._systems is None
+
+
+def test_snow_sinks_and_wraps_around_the_cube(cfg):
+    """snow_at (docs/scene.md, Marine snow): y = ((y0 - snowSink * factor * t + R) mod 2R) - R, x and z
+    fixed, the size factor carried, back to front; computed here from the formula."""
+    from refrender.scene.frame.animation import snow_at
+
+    c = cfg.replace(snowCount=4, snowRadius=2.0, snowSink=0.5, timeStep=0.25)
+    start = np.array([[0.5, 1.9, 0.0, 1.0, 0.7], [1.0, -1.95, 0.5, 1.4, 1.2], [0.0, 0.0, 0.1, 0.5, 0.5],
+                      [0.2, 0.3, 1.5, 1.0, 1.0]], np.float32)
+    frame = 3                                          # t = 0.75
+    rows = snow_at(c, start, frame)
+    expect = []
+    for x, y, z, sink, size in start.astype(np.float64):
+        y = (y - 0.5 * sink * 0.75 + 2.0) % 4.0 - 2.0
+        expect.append((x, y, z, size))
+    expect = np.array(expect, np.float32)
+    expect = expect[np.argsort(-(expect[:, :3].astype(np.float64) ** 2).sum(axis=1), kind="stable")]
+    assert np.array_equal(rows, expect)
+    assert rows[:, 1].min() >= -2.0 and rows[:, 1].max() < 2.0     # the second flake wrapped to the top
+    assert snow_at(c, start, 0)[:, 3].tolist() != []               # frame 0: the start positions
+    assert np.array_equal(Animation(c, build_assets(c.replace(snowCount=0))).at(5).snow, np.zeros((0, 4), np.float32))

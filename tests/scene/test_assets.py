@@ -18,7 +18,7 @@ from refrender.cli import main
 from refrender.errors import UserError
 from refrender.scene.generate.assets import (build_assets, export_assets, load_bundle, stand_in_assets,
                                             stand_in_textures)
-from refrender.scene.config import Config
+from refrender.scene.config import Config, load_config
 
 ROOT = Path(__file__).resolve().parents[2]
 SMALL = dict(textureWHD=16, texSize=32, sandGrid=24, rocksNum=8, sClustersNum=3, swNum=4, bGenNum=5,
@@ -43,7 +43,7 @@ def digests(assets):
 def test_every_texture_as_the_contract_says(default):
     cfg = default.config
     t = default.textures
-    assert set(t) == {"sand", "green", "rock", "seaweed", "bubble", "ray", "caustics", "rock_offsets"}
+    assert set(t) == {"sand", "green", "rock", "seaweed", "bubble", "ray", "snow", "caustics", "rock_offsets"}
     for name, tex in t.items():
         assert tex.name == name and tex.min_filter in FILTERS and tex.mag_filter in FILTERS
         assert tex.data.ndim == 4 and tex.data.flags.c_contiguous
@@ -58,6 +58,7 @@ def test_every_texture_as_the_contract_says(default):
     assert {t["caustics"].wrap_s, t["caustics"].wrap_t, t["caustics"].wrap_r} == {gl.REPEAT}
     assert t["bubble"].wrap_s == t["bubble"].wrap_t == gl.CLAMP_TO_EDGE
     assert t["ray"].wrap_s == t["ray"].wrap_t == gl.CLAMP_TO_BORDER and t["ray"].border_color[3] == 0.0
+    assert t["snow"].wrap_s == t["snow"].wrap_t == gl.CLAMP_TO_EDGE and t["snow"].min_filter == gl.LINEAR
     offsets = t["rock_offsets"]
     assert offsets.data.shape == (1, 1, cfg.rocksNum, 4)
     assert (offsets.min_filter, offsets.mag_filter, offsets.wrap_s) == (gl.NEAREST, gl.NEAREST, gl.CLAMP_TO_EDGE)
@@ -73,6 +74,7 @@ def test_every_buffer_as_the_contract_says(default):
         "seaweed_vertices": (12 * cfg.sClustersNum * cfg.swNum, 6),
         "seaweed_indices": (18 * cfg.sClustersNum * cfg.swNum,),
         "bubble_generators": (cfg.bGenNum, 3), "bubble_start": (cfg.bubblesPerGen, 9), "ray_start": (cfg.raysNum, 8),
+        "snow_start": (cfg.snowCount, 5),
     }
     assert set(b) == set(shapes)
     for name, shape in shapes.items():
@@ -168,8 +170,9 @@ def test_changing_one_setting_leaves_unrelated_assets_alone(small):
     after = digests(build_assets(Config().replace(**{**SMALL, "swObj": 3})))
     assert {k for k in before if before[k] != after[k]} == {"texture:seaweed"}
     after = digests(build_assets(Config().replace(**{**SMALL, "seed": 2})))
-    fixed = {"texture:bubble", "texture:ray", "buffer:sea_vertices", "buffer:full_screen_quad",
-             "buffer:sea_indices", "buffer:sand_indices", "buffer:rock_indices"}
+    fixed = {"texture:bubble", "texture:ray", "texture:snow", "buffer:sea_vertices", "buffer:full_screen_quad",
+             "buffer:sea_indices", "buffer:sand_indices", "buffer:rock_indices",
+             "buffer:snow_start"}   # empty: snowCount is 0 (snow is off by default)
     assert {k for k in before if before[k] == after[k]} == fixed  # everything random follows the seed
 
 
@@ -221,7 +224,7 @@ def test_cli_writes_the_bundle(tmp_path, capsys):
     cfg = tmp_path / "small.cfg"
     cfg.write_text("".join(f"{k}={v}\n" for k, v in SMALL.items()))
     assert main(["assets", "-o", str(tmp_path / "out"), "--config", str(cfg)]) == 0
-    assert "wrote 10 files" in capsys.readouterr().out
+    assert "wrote 11 files" in capsys.readouterr().out     # assets.json, assets.npz, a PNG per 2D texture and more
     manifest, _ = load_bundle(tmp_path / "out")
     assert manifest["config"]["textureWHD"] == 16
     bad = tmp_path / "bad.cfg"
@@ -234,3 +237,28 @@ def test_cli_writes_the_bundle(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "crowded.cfg:1: rocksNum=500: only" in err and "Traceback" not in err
     assert not (tmp_path / "y").exists()
+
+
+def test_the_snow_texture_is_the_documented_soft_disc(default):
+    """docs/assets.md: 16 x 16, alpha = 0.85 (1 - q)^2 inside the disc (q = r^2 / (size / 2)^2 at
+    the texel centre), 0 outside, colour (0.9, 0.95, 1): each byte RNE(value * 255)."""
+    data = default.textures["snow"].data[0]
+    assert data.shape == (16, 16, 4)
+    for j, i in ((7, 7), (0, 0), (7, 0), (3, 12)):
+        x, y = i + 0.5 - 8.0, j + 0.5 - 8.0
+        q = (x * x + y * y) / 64.0
+        alpha = 0.85 * (1.0 - q) ** 2 if q < 1.0 else 0.0
+        assert tuple(data[j, i]) == (round(0.9 * 255), round(0.95 * 255), 255, round(alpha * 255)), (i, j)
+
+
+def test_snow_flakes_fill_the_cube_around_the_viewer():
+    from refrender.scene.generate.assets import particle_starts
+
+    cfg = load_config().replace(snowCount=500, snowRadius=7.0)
+    flakes = particle_starts(cfg)["snow_start"]
+    assert flakes.shape == (500, 5) and flakes.dtype == np.float32
+    assert np.abs(flakes[:, :3]).max() <= 7.0 and np.abs(flakes[:, :3]).max() > 6.5
+    assert flakes[:, 3:].min() >= 0.5 and flakes[:, 3:].max() < 1.5
+    # its own stream: turning snow on changes no other asset
+    other = particle_starts(cfg.replace(snowCount=0))
+    assert all(np.array_equal(other[k], particle_starts(cfg)[k]) for k in ("bubble_start", "ray_start"))

@@ -165,4 +165,14 @@ KEYWORDS += (
             "with cells larger than this the sand under the fog distance is one flat slope", own=True, lo_open=True),
     Keyword("rockSpire", "float", 0.0, "draws each rock's top up into a spire, 1 + rockSpire times as high at "
             "the top; 0: the original's domes", 0.0, 100.0, "beyond this a rock is a needle a hundred times its height", own=True),
+    Keyword("snowCount", "uint", 0, "flakes of marine snow drifting around the viewer, drawn as point sprites "
+            "(docs/scene.md, Marine snow); 0: none", 0, 100000, _MEM, own=True),
+    Keyword("snowRadius", "float", 12.0, "half the side of the cube of water centred on the viewer that the flakes "
+            "fill, world units", 0.0, 1000.0, "a flake farther than this is beyond the default fog distance, srFog 140, "
+            "for every direction", own=True, lo_open=True),
+    Keyword("snowSize", "float", 0.08, "diameter of a flake, world units (its point size is this seen at its "
+            "distance, 1 to 16 pixels)", 0.0, 10.0, "a flake of 10 units is a snowball: wider than a rock", own=True,
+            lo_open=True),
+    Keyword("snowSink", "float", 0.15, "how fast the flakes sink, units/s (each flake 0.5 to 1.5 times this)",
+            0.0, 100.0, "faster than this a flake crosses the snow cube in under a second", own=True),
 )

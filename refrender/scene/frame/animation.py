@@ -28,6 +28,9 @@ back to zero, then the ray respawns elsewhere with a new lifetime.
 Seaweed: the top vertices move by swSwayStep every frame until they pass
 swSwayLimit, then turn back (a triangle wave of the frame number).
 
+Marine snow (off by default, snowCount = 0): flakes sinking through a cube of water
+around the viewer, in closed form (``snow_at``): no state, so any frame costs the same.
+
 Currents (off by default, currentSpeed = 0): a horizontal flow of depth and time that
 carries the bubbles and bends the seaweed (frame/currents.py).
 
@@ -78,6 +81,7 @@ class FrameState:
     bubbles: np.ndarray  # (bubblesPerGen, 4): offset xyz from the generator, radius
     rays: np.ndarray  # (raysNum, 4): position xyz, visibility (back to front)
     sway: np.ndarray  # (2,): dx, dz of the seaweed's top vertices
+    snow: np.ndarray  # (snowCount, 4): flake position xyz, size factor (back to front)
 
 
 @dataclass(frozen=True)
@@ -226,6 +230,22 @@ class _Systems:
 
 
 
+def snow_at(cfg, start: np.ndarray, frame: int) -> np.ndarray:
+    """The marine snow at a frame: float32 (snowCount, 4), position xyz and size factor, back to
+    front. Each flake sinks at snowSink times its factor and wraps around the cube of half side
+    R = snowRadius: y = ((y0 - sink t + R) mod 2R) - R at t = frame * timeStep, in float64 and
+    rounded once (Python's modulo: the result has the divisor's sign, so it lies in [0, 2R))."""
+    t = frame * float(cfg.timeStep)
+    r = float(cfg.snowRadius)
+    p = start[:, 0:3].astype(np.float64)
+    sink = float(cfg.snowSink) * start[:, 3].astype(np.float64)
+    p[:, 1] = np.mod(p[:, 1] - sink * t + r, 2.0 * r) - r
+    rows = np.concatenate([p, start[:, 4:5].astype(np.float64)], axis=1).astype(np.float32)
+    # back to front, as the rays: the viewer is at the origin, so the order does not depend on the camera
+    d = (rows[:, 0:3].astype(np.float64) ** 2).sum(axis=1)
+    return rows[np.argsort(-d, kind="stable")]
+
+
 def frame_at_time(cfg, t: float) -> int:
     """The frame shown at simulated time t: the nearest one (halves round up). UserError
     where no frame is meant (timeStep 0) or the frame is beyond any that can be reached."""
@@ -311,7 +331,7 @@ class Animation:
         self.assets = assets
         self._systems = None
         h = hashlib.sha256(_simulated_config(cfg).digest().encode())
-        for name in ("bubble_start", "ray_start"):  # all the animation reads of the assets
+        for name in ("bubble_start", "ray_start", "snow_start"):  # all the animation reads of the assets
             h.update(np.ascontiguousarray(assets.buffers[name]).tobytes())
         self.key = h.hexdigest()
 
@@ -357,4 +377,5 @@ class Animation:
         # back to front: the viewer is at the origin, so distance does not depend on the camera
         d = (rays[:, 0:3].astype(np.float64) ** 2).sum(axis=1)
         rays = rays[np.argsort(-d, kind="stable")]
-        return FrameState(int(frame), bubbles, rays, sway(self.cfg, int(frame)))
+        return FrameState(int(frame), bubbles, rays, sway(self.cfg, int(frame)),
+                          snow_at(self.cfg, self.assets.buffers["snow_start"], int(frame)))

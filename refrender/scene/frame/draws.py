@@ -17,7 +17,7 @@ import numpy as np
 from refrender import raster as gl
 from refrender.scene.frame.camera import cube_face_view, model_view, perspective, view_from_model_view
 from refrender.scene.shaders import final as SF
-from refrender.scene.shaders.programs import BLEND_STATE, FINAL_STATE, GBUFFER_STATE
+from refrender.scene.shaders.programs import BLEND_STATE, FINAL_STATE, GBUFFER_STATE, SPRITE_STATE
 
 
 @dataclass(frozen=True)
@@ -27,7 +27,9 @@ class Draw:
     keyword that gives the count; `textures` name bundle textures or G-buffer attachments
     ('gbuffer:color' ...), in the program's sampler order; `fog` the config keyword of the
     animated programs' uniform fogDistance; `camera` (yaw, pitch), for an animated object, a
-    view in which it shows: its golden case animated/<object> (refrender/scene/golden_cases.py)."""
+    view in which it shows: its golden case animated/<object> (refrender/scene/golden_cases.py);
+    `enabled_by`, for an object off by default (the original's future work), the config keyword
+    whose value 0 turns it off: its golden case is drawn with the extended config."""
     pass_name: str
     object: str
     program: str
@@ -39,6 +41,7 @@ class Draw:
     textures: tuple
     fog: str | None = None
     camera: tuple | None = None
+    enabled_by: str | None = None
 
 
 STATIC_TEXTURES = ("sand", "green", "rock", "rock_offsets")
@@ -56,6 +59,8 @@ DRAWS = (
          ("bubble", "gbuffer:position"), fog="srFog", camera=(0.0, -10.0)),
     Draw("animated", "rays", "ray", gl.POINTS, "frame:rays", None, 1, BLEND_STATE, ("ray", "gbuffer:position"),
          fog="srFog", camera=(0.0, 40.0)),
+    Draw("animated", "snow", "snow", gl.POINTS, "frame:snow", None, 1, SPRITE_STATE, ("snow", "gbuffer:position"),
+         fog="srFog", camera=(0.0, -10.0), enabled_by="snowCount"),
 )
 
 
@@ -111,13 +116,15 @@ def final_uniforms(scene, frame: int, yaw: float, pitch: float, size: int, terms
     return SF.INTERFACE.pack_uniforms(final_uniform_values(scene, frame, yaw, pitch, size, terms))
 
 
-ANIMATED_OBJECTS = tuple(d.object for d in DRAWS if d.pass_name == "animated")   # seaweed, bubbles, rays
+ANIMATED_OBJECTS = tuple(d.object for d in DRAWS if d.pass_name == "animated")   # seaweed, bubbles, rays, snow
 
 
-def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_distance: float,
+def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_distance: float, size: int,
                             clip_offset=None) -> dict:
     """vp, view, projection, mv in float64, each rounded once; light = view @ (normalize(lightDir)
-    * rayLength, 0) in float64. clip_offset: see clip_shift (it moves vp and projection)."""
+    * rayLength, 0) in float64; pointScale = snowSize * P[1][1] * size / 2 in float64 (a flake's
+    diameter in pixels at w = 1, for a size x size window). clip_offset: see clip_shift (it
+    moves vp and projection)."""
     cfg = scene.cfg
     mv = model_view(yaw, pitch)
     view = view_from_model_view(mv)
@@ -125,6 +132,7 @@ def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_di
     light = light_direction(cfg) * cfg.rayLength
     return {"vp": proj @ view, "view": view, "projection": proj, "mv": mv, "seaColor": cfg.seaColor,
             "fogDistance": fog_distance, "sway": frame_state.sway, "light": view @ np.array([*light, 0.0]),
+            "pointScale": float(cfg.snowSize) * perspective()[1, 1] * int(size) / 2.0,
             "generators": scene.assets.buffers["bubble_generators"]}
 
 

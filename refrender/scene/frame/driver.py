@@ -85,7 +85,7 @@ def uniform_values(scene, draw: table.Draw, shot: Shot, terms: int = SF.ALL_TERM
     if draw.pass_name == "final":
         return table.final_uniform_values(scene, shot.frame, shot.yaw, shot.pitch, shot.size, terms)
     return table.animated_uniform_values(scene, state, shot.yaw, shot.pitch, table.fog_distance(scene.cfg, draw),
-                                          clip_offset)
+                                          shot.size if shot.size is not None else scene.cfg.winSize, clip_offset)
 
 
 def _call(scene, draw, shot, terms, state, face, clip_offset, extra, uniforms=None) -> DrawCall | None:

@@ -175,7 +175,9 @@ def state_dict(state: gl.State) -> dict:
             "blend_dst": name(state.blend_dst, "blend_factor"),
             "blend_equation": name(state.blend_equation, "blend_equation"),
             "front_face": name(state.front_face, "winding"),
-            "provoking_vertex": name(state.provoking_vertex, "provoking_vertex")}
+            "provoking_vertex": name(state.provoking_vertex, "provoking_vertex"),
+            "program_point_size": state.program_point_size, "point_size": state.point_size,
+            "point_sprite_coord_origin": name(state.point_sprite_coord_origin, "point_sprite_coord_origin")}
 
 
 def draw_table(cfg) -> list[dict]:

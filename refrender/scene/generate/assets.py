@@ -37,6 +37,7 @@ STREAMS = (
     "sand_height", "rock_mesh", "rock_offsets", "sand_tex_tone", "sand_tex_grain",
     "green_tex_patch", "green_tex_shade", "rock_tex_brown", "rock_tex_grey", "rock_tex_green",
     "seaweed_tex", "caustics", "seaweed_layout", "bubble_generators", "bubble_start", "ray_start", "reef",
+    "snow",
 )
 
 
@@ -128,6 +129,7 @@ BUFFER_COLUMNS = {
     "bubble_generators": ("x", "y", "z"),
     "bubble_start": particles.BUBBLE_COLUMNS,
     "ray_start": particles.RAY_COLUMNS,
+    "snow_start": particles.SNOW_COLUMNS,
 }
 BUFFER_MEANING = {
     "sea_vertices": "the sea cube's 8 corners, world space (normal and uv are 0)",
@@ -144,6 +146,7 @@ BUFFER_MEANING = {
     "bubble_generators": "world position of each bubble generator (one instance each)",
     "bubble_start": "bubble particle set at frame 0, offsets relative to the generator",
     "ray_start": "sun-ray particles at frame 0",
+    "snow_start": "marine snow flakes at time 0 (none unless snowCount > 0): position, sink and size factors",
 }
 
 
@@ -176,6 +179,8 @@ def _texture_recipes(cfg) -> list:
          lambda: textures.bubble_texture(cfg.bubbleTexSize)),
         ("ray", gl.TEXTURE_2D, gl.LINEAR, (gl.CLAMP_TO_BORDER,) * 3, "sun-ray strip: s across the ray, t along it",
          textures.RAY_COLOR + (0.0,), lambda: textures.ray_texture(cfg.rayTexSize, cfg.rayTexSize)),
+        ("snow", gl.TEXTURE_2D, gl.LINEAR, clamp, "marine-snow flake: a soft disc, across a point sprite "
+         "(gl_PointCoord)", none, lambda: textures.snow_texture()),
         ("caustics", gl.TEXTURE_3D, gl.LINEAR, rep,
          "Voronoi caustic intensity in alpha (RGB white); sample at P * stretch", none,
          lambda: voronoi.caustics_texture(stream(seed, "caustics"), cfg.textureWHD, cfg.pointsNum)),
@@ -261,7 +266,8 @@ def particle_starts(cfg) -> dict:
     """The particle sets at frame 0, all that the animation reads of the assets: for a process
     that simulates without rendering (a distributed render's client), in milliseconds."""
     return {"bubble_start": particles.bubble_start(cfg, stream(cfg.seed, "bubble_start")),
-            "ray_start": particles.ray_start(cfg, stream(cfg.seed, "ray_start"))}
+            "ray_start": particles.ray_start(cfg, stream(cfg.seed, "ray_start")),
+            "snow_start": particles.snow_start(cfg, stream(cfg.seed, "snow"))}
 
 
 # ----------------------------------------------------------------- export

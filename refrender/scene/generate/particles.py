@@ -13,6 +13,10 @@ Sun rays (eq. 21, 22): a point on the water surface y = wLvlHeight, a lifetime i
 frames, the visibility at frame 0, its maximum, the step of eq. 21
 (maxVisibility / (2 lifetime)) and the direction the visibility moves (+1 rising,
 -1 falling), so the rays start at random points of their cycle.
+
+Marine snow (off by default, snowCount = 0): flakes uniform in the cube [-snowRadius,
+snowRadius]^3 around the viewer, each with a sink-speed factor in [0.5, 1.5) and a size
+factor in [0.5, 1.5); the animation moves them in closed form (frame/animation.py, snow_at).
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ RAY_VISIBILITY = (0.25, 0.6)  # maxVisibility range
 BUBBLE_COLUMNS = ("offset_x", "offset_y", "offset_z", "velocity_x", "velocity_y", "velocity_z",
                   "radius", "mass", "phase")
 RAY_COLUMNS = ("x", "y", "z", "lifetime", "visibility", "max_visibility", "step", "direction")
+SNOW_COLUMNS = ("x", "y", "z", "sink", "size")
+SNOW_FACTOR = (0.5, 1.5)  # range of a flake's sink-speed and size factors
 
 
 def bubble_start(cfg, rng: np.random.Generator) -> np.ndarray:
@@ -66,3 +72,12 @@ def ray_start(cfg, rng: np.random.Generator) -> np.ndarray:
     direction = np.where(rng.uniform(size=n) < 0.5, 1.0, -1.0)
     cols = [x, y, z, lifetime, visibility, max_vis, step, direction]
     return np.stack(cols, axis=1).astype(np.float32).reshape(n, len(RAY_COLUMNS))
+
+
+def snow_start(cfg, rng: np.random.Generator) -> np.ndarray:
+    """float32 (snowCount, 5) in SNOW_COLUMNS order: the position at time 0, uniform in the cube of
+    half side snowRadius around the viewer, then the sink and size factors (uniform in SNOW_FACTOR)."""
+    n = cfg.snowCount
+    position = rng.uniform(-cfg.snowRadius, cfg.snowRadius, size=(n, 3))
+    factors = rng.uniform(*SNOW_FACTOR, size=(n, 2))
+    return np.concatenate([position, factors], axis=1).astype(np.float32).reshape(n, len(SNOW_COLUMNS))

@@ -106,6 +106,22 @@ def bubble_texture(size: int) -> np.ndarray:
     return _rgba(np.ones((size, size, 3)), alpha)
 
 
+SNOW_TEX_SIZE = 16      # texels: the largest flake is 16 pixels (scene/shaders/animated.py)
+SNOW_COLOR = (0.9, 0.95, 1.0)
+SNOW_ALPHA = 0.85
+
+
+def snow_texture(size: int = SNOW_TEX_SIZE) -> np.ndarray:
+    """A marine-snow flake: a soft disc. With q = (x^2 + y^2) / r^2 (texel centre relative to the
+    texture centre, r = size / 2), alpha = SNOW_ALPHA * (1 - q)^2 inside the disc, 0 outside;
+    SNOW_COLOR everywhere (so LINEAR filtering at the rim does not darken it)."""
+    c = np.arange(size, dtype=np.float64) + 0.5 - size / 2.0
+    x, y = np.meshgrid(c, c)
+    q = (x * x + y * y) / (size / 2.0) ** 2
+    alpha = np.where(q >= 1.0, 0.0, SNOW_ALPHA * (1.0 - q) ** 2)
+    return _rgba(np.broadcast_to(np.asarray(SNOW_COLOR), (size, size, 3)), alpha)
+
+
 def ray_texture(width: int, height: int) -> np.ndarray:
     """Sun-ray strip: light turquoise; s runs across the ray, t along it. Alpha falls toward
     the two long edges (s = 0, 1) as (4 s (1 - s))^2 and is constant along t."""

@@ -1,8 +1,8 @@
-"""The animated pass's shaders: seaweed, bubbles and sun rays, blended over the final image
-(docs/scene.md, "Animated pass"). GLSL twins: seaweed.*, bubble.*, ray.* and animated.glsl
-(with fog.glsl) in this folder.
+"""The animated pass's shaders: seaweed, bubbles, sun rays and (off by default) marine snow,
+blended over the final image (docs/scene.md, "Animated pass"). GLSL twins: seaweed.*,
+bubble.*, ray.*, snow.* and animated.glsl (with fog.glsl) in this folder.
 
-The three programs share one uniform block and one pair of samplers, and test
+The programs share one uniform block and one pair of samplers, and test
 visibility against the static scene the same way: the cube-map G-buffer holds, per
 direction from the viewer, the position of the nearest static surface; a fragment at
 world position X is hidden when that surface is nearer than X (``occluded``). Since the
@@ -21,14 +21,16 @@ from __future__ import annotations
 
 from collections import namedtuple
 
+import numpy as np
+
 from refrender.raster import constants as C
 # The raster modules it uses, not the package: its compiled code is cached under a digest of
 # what it imports (refrender/jitcache.py), and the package imports every stage.
 from refrender.raster.interface import Interface, Var
 from refrender.raster.sampling import texture_2d, texture_cube
 from refrender.scene.shaders.common import fog_factor, fog_mix
-from refrender.scene.shaders.glsl import (F0, F05, F1, any_, dot3, glsl_body, glsl_function, glsl_inline, length3,
-                                         mat4_vec4, normalize4, not_, select)
+from refrender.scene.shaders.glsl import (F0, F05, F1, any_, clamp, dot3, glsl_body, glsl_function, glsl_inline,
+                                         length3, mat4_vec4, normalize4, not_, select)
 
 UNIFORMS = (
     Var("vp", "mat4", comment="projection * view"),
@@ -39,6 +41,7 @@ UNIFORMS = (
     Var("fogDistance", "float", comment="swFogPos for seaweed, srFog for bubbles"),
     Var("sway", "vec2", comment="(dx, dz) of the seaweed's top vertices this frame"),
     Var("light", "vec4", comment="view * vec4(normalize(lightDir) * rayLength, 0): the light in eye space"),
+    Var("pointScale", "float", comment="snowSize * projection[1][1] * size / 2: a flake's point size times w"),
     Var("generators", "vec3", count=None, comment="bubble generators, one per instance"),
 )
 SAMPLERS = (Var("objectTex", "sampler2D"), Var("gPosition", "samplerCube"))
@@ -60,10 +63,16 @@ RAY = Interface(
     geometry_out=[Var("gUV", "vec2", comment="s across the ray, t along it"), Var("gVisibility", "float"),
                   Var("gEye", "vec3", comment="eye-space corner / w, for the occlusion test")],
     geometry_max_vertices=4)
+SNOW = Interface(
+    attributes=[Var("position", "vec3"), Var("size", "float", comment="the flake's size factor")],
+    uniforms=UNIFORMS, samplers=SAMPLERS, outputs=OUTPUTS,
+    vertex_out=[Var("gl_PointSize", "float"), Var("vCentre", "vec3", C.FLAT, comment="world position of the flake")],
+    fragment_in=[Var("gl_PointCoord", "vec2")])
 
 U = {v.name: SEAWEED.uniform(v.name) for v in UNIFORMS}
 U_VP, U_V, U_P, U_MV = U["vp"], U["view"], U["projection"], U["mv"]
 U_SEA, U_FOG, U_SWAY, U_LIGHT, U_GENERATORS = U["seaColor"], U["fogDistance"], U["sway"], U["light"], U["generators"]
+U_POINT_SCALE = U["pointScale"]
 T_OBJECT, T_POSITION = SEAWEED.unit("objectTex"), SEAWEED.unit("gPosition")
 
 
@@ -71,6 +80,7 @@ T_OBJECT, T_POSITION = SEAWEED.unit("objectTex"), SEAWEED.unit("gPosition")
 V_SEAWEED_POSITION, V_SEAWEED_UV = SEAWEED.varying("vPosition"), SEAWEED.varying("vUV")
 V_BUBBLE_UV, V_BUBBLE_CENTRE = BUBBLE.varying("gUV"), BUBBLE.varying("gCentre")
 V_RAY_UV, V_RAY_VISIBILITY, V_RAY_EYE = RAY.varying("gUV"), RAY.varying("gVisibility"), RAY.varying("gEye")
+V_SNOW_CENTRE, V_SNOW_POINT_COORD = SNOW.varying("vCentre"), SNOW.varying("gl_PointCoord")
 
 # The named intermediates of the fragment bodies. A part a fragment skips (the G-buffer read
 # of a transparent fragment, a ray's direction) leaves its values 0 and its masks false.
@@ -265,3 +275,26 @@ def ray_fragment(frag_coord, inputs, front_facing, u, textures, out):
     k = ray_terms(u, textures[T_OBJECT], textures[T_POSITION], inputs)
     out[0, 0], out[0, 1], out[0, 2], out[0, 3] = k.color
     return k.kept
+
+
+# --- marine snow: points whose size the vertex shader writes, textured by gl_PointCoord ---
+
+F16 = np.float32(16.0)   # the largest flake, pixels (below every GL's point size limit: llvmpipe 255)
+
+
+@glsl_function
+def snow_vertex(attribs, vertex_id, instance_id, u, textures, out):
+    """gl_Position = vp * vec4(position, 1); gl_PointSize = clamp(pointScale * size / gl_Position.w,
+    1, 16) (GL 4.3 §14.4, PROGRAM_POINT_SIZE: the flake's diameter seen at its distance); vCentre = position."""
+    a = attribs[vertex_id]
+    out[0], out[1], out[2], out[3] = mat4_vec4(u, U_VP, a[0], a[1], a[2], F1)
+    out[4] = clamp(u[U_POINT_SCALE] * a[3] / out[3], F1, F16)
+    out[5], out[6], out[7] = a[0], a[1], a[2]
+
+
+@glsl_function
+def snow_fragment(frag_coord, inputs, front_facing, u, textures, out):
+    """inputs: gl_PointSize (unused), vCentre (3, flat), gl_PointCoord (2): the flake texture (snow) at
+    gl_PointCoord, fogged by the flake's distance; discard where transparent or behind the static scene."""
+    c, pc = V_SNOW_CENTRE, V_SNOW_POINT_COORD
+    return _textured_fogged(u, textures, inputs[pc], inputs[pc + 1], inputs[c], inputs[c + 1], inputs[c + 2], out)

@@ -1,4 +1,4 @@
-"""The scene's seven programs, each a numba shader set with its GLSL 4.30 twin, and the GL
+"""The scene's eight programs, each a numba shader set with its GLSL 4.30 twin, and the GL
 state of the draws that use them.
 
 A GLSL twin is composed from files in this folder: ``#version 430``, the declarations the
@@ -101,10 +101,20 @@ RAY = SceneProgram("ray", SA.RAY, SA.ray_vertex, SA.ray_fragment,
                     "fragment": ANIMATED_FRAGMENT_LIBS + ("ray.frag",)}, geometry=SA.ray_geometry,
                    compile_s=8.3)
 
-SCENE_PROGRAMS = {p.name: p for p in (SEA, SAND, ROCK, FINAL, SEAWEED, BUBBLE, RAY)}
+# snow's compile_s: 7.28 s, eighth in the in_order run of the same tool (2026-12-25 16:38 UTC,
+# load 2.2-2.5, the seven others 79.5 s in all), scaled by the ratio of the seven others' sums
+# in the two runs (88.2 / 79.5)
+SNOW = SceneProgram("snow", SA.SNOW, SA.snow_vertex, SA.snow_fragment,
+                    {"vertex": ("snow.vert",), "fragment": ANIMATED_FRAGMENT_LIBS + ("snow.frag",)},
+                    compile_s=8.1)
+
+SCENE_PROGRAMS = {p.name: p for p in (SEA, SAND, ROCK, FINAL, SEAWEED, BUBBLE, RAY, SNOW)}
 
 # GL state of the three passes' draws (§17.3.6 depth, §17.3.8 blending); culling is off
 # everywhere (GL's initial state), so winding never removes a triangle.
 GBUFFER_STATE = gl.State(depth_test=True, depth_func=gl.LEQUAL)
 FINAL_STATE = gl.State()
 BLEND_STATE = gl.State(blend=True, blend_src=gl.SRC_ALPHA, blend_dst=gl.ONE_MINUS_SRC_ALPHA)
+# the snow's points take their size from the vertex shader (§14.4 PROGRAM_POINT_SIZE)
+SPRITE_STATE = gl.State(blend=True, blend_src=gl.SRC_ALPHA, blend_dst=gl.ONE_MINUS_SRC_ALPHA,
+                        program_point_size=True)
