@@ -130,7 +130,7 @@ def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, unifo
         edges, bias, bbox, planes, src2, front = setup_points(
             _with_point_coord(prog, verts), rows, point_sizes(state, prog, verts, rows), vp, prog.interpolation,
             prog.n_fs_in - 2 if prog.point_coord else -1, state.point_sprite_coord_origin == C.UPPER_LEFT,
-            bounds)
+            bounds, _point_grow(state.coverage_offset))
         set_up = SetUpTriangles(edges, bias, bbox, planes, front)
     else:
         tris, provoking, prim_id, instance = assemble_instances(mode, local, n_shaded,
@@ -138,6 +138,13 @@ def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, unifo
         set_up, src2 = _set_up_triangles(state, prog, _with_point_coord(prog, verts), tris, provoking, vp,
                                          bounds, last)
     return set_up, src2, prim_id, instance
+
+
+def _point_grow(coverage_offset: float) -> np.int64:
+    """State.coverage_offset for points, in 1/256 pixel: the square's edges move out (> 0) or in
+    (< 0) by ceil(|offset| * 256), as a triangle's edges do (rasterize.setup_triangles)."""
+    move = int(np.ceil(abs(coverage_offset) * 256.0))
+    return np.int64(move if coverage_offset > 0.0 else -move)
 
 
 def _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, wait):

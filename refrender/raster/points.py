@@ -72,11 +72,13 @@ def _ceil_div256(v):
 
 
 @njit(cache=True, error_model="numpy")
-def covered_range(centre, fw):
+def covered_range(centre, fw, grow=0):
     """The pixels [lo, hi] of one axis inside a point's square: X <= 256 p < X + fw with
-    X = iround(256 (centre - 1/2)) - fw // 2 (llvmpipe's bounding box and four planes)."""
-    lo = iround(F256 * (np.float32(centre) - F05)) - fw // 2
-    return _ceil_div256(lo), _ceil_div256(lo + fw) - 1
+    X = iround(256 (centre - 1/2)) - fw // 2 (llvmpipe's bounding box and four planes).
+    grow (1/256 pixel, not GL: State.coverage_offset, for the port judge) moves both edges
+    out (> 0) or in (< 0) by that much."""
+    lo = iround(F256 * (np.float32(centre) - F05)) - fw // 2 - grow
+    return _ceil_div256(lo), _ceil_div256(lo + fw + 2 * grow) - 1
 
 
 @njit(cache=True, error_model="numpy")
@@ -93,14 +95,14 @@ def point_coord_plane(centre, fw, sign, oow, perspective, out):
 
 
 @njit(cache=True, error_model="numpy")
-def setup_points(verts, rows, sizes, vp, interp, point_coord, upper_left, bounds):
+def setup_points(verts, rows, sizes, vp, interp, point_coord, upper_left, bounds, grow=0):
     """Clip, project and set up points for the tile kernel.
 
     verts: float32 (N, 4 + nv) clip-space vertex rows; rows: int64 (P,) the points' rows in
     submission order; sizes: float32 (P,) their sizes (points.point_sizes); vp: clip.py's viewport
     row; interp: the fragment inputs' qualifiers; point_coord: the first of gl_PointCoord's two
     inputs, or -1; upper_left: POINT_SPRITE_COORD_ORIGIN is UPPER_LEFT; bounds: int64[4], the
-    pixels that may be written (x0, y0, x1, y1), half-open.
+    pixels that may be written (x0, y0, x1, y1), half-open; grow: covered_range's (0: GL's rule).
     Returns what rasterize.setup_triangles returns (edges, bias, bbox, planes, src2, front: see
     there), with zero edges, the covered rectangle as bbox, constant planes (module doc) and src2
     the index in `rows`.
@@ -125,8 +127,8 @@ def setup_points(verts, rows, sizes, vp, interp, point_coord, upper_left, bounds
         if not (np.isfinite(wpos[0]) and np.isfinite(wpos[1]) and np.isfinite(wpos[3])):
             continue                     # w_c = 0 at the origin: no window position
         fw = snapped_size(sizes[p])
-        x0, x1 = covered_range(wpos[0], fw)
-        y0, y1 = covered_range(wpos[1], fw)
+        x0, x1 = covered_range(wpos[0], fw, grow)
+        y0, y1 = covered_range(wpos[1], fw, grow)
         x0, y0 = max(x0, bounds[0]), max(y0, bounds[1])
         x1, y1 = min(x1, bounds[2] - 1), min(y1, bounds[3] - 1)
         if x0 > x1 or y0 > y1:

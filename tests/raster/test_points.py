@@ -201,3 +201,16 @@ def test_lanes_shade_points_to_the_same_bits():
     assert images[0][0].any()
     for a, b in zip(*images):
         assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("offset", [0.6, -0.3, 0.25])
+@pytest.mark.parametrize("centre, size", [(16.0, 2.0), (16.5, 3.0), (16.25, 4.5)])
+def test_coverage_offset_grows_and_shrinks_the_square(offset, centre, size):
+    """State.coverage_offset (refrender's, for the port judge; docs/porting.md "The envelope"):
+    every edge of the square moves out (> 0) or in (< 0) by |offset| pixel, as a triangle's
+    edges do: the covered centres are those within size / 2 + offset of the point's centre."""
+    mask = covered(draw([(centre, centre, size)], coverage_offset=offset))
+    xs = expected_span(centre, size + 2 * offset)
+    assert np.array_equal(np.flatnonzero(mask.any(axis=0)), xs)
+    assert np.array_equal(np.flatnonzero(mask.any(axis=1)), xs)
+    assert mask.sum() == len(xs) ** 2
