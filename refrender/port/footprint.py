@@ -136,9 +136,9 @@ def sand_colour_bounds(scene, positions: np.ndarray, is_sand: np.ndarray):
     return lo, hi, admit
 
 
-# The animated objects' textures (passes.DRAWS: seaweed, bubble, ray): refrender has no uv
+# The animated objects' textures (passes.DRAWS: seaweed, bubble, ray, snow): refrender has no uv
 # of their fragments to bound a lookup by, so their bound is a texel radius instead.
-OBJECT_TEXTURES = ("seaweed", "bubble", "ray")
+OBJECT_TEXTURES = ("seaweed", "bubble", "ray", "snow")
 
 
 def _filtered(data: np.ndarray, radius: int, pick) -> np.ndarray:

@@ -195,9 +195,10 @@ class ScenePort:
 
     def animated_pass(self, fb, gbuffer: dict, frame: int, yaw: float, pitch: float,
                       objects=passes.ANIMATED_OBJECTS):
-        """Seaweed, bubbles and rays blended over fb (the final pass's framebuffer)."""
+        """The animated objects blended over fb (the final pass's framebuffer, whose width is the window's size)."""
         device = GLDevice(self, frame, gbuffer["textures"], fb)
-        return run_frame(self, device, Shot(frame, yaw, pitch), objects=objects, passes_run=("animated",)).window
+        return run_frame(self, device, Shot(frame, yaw, pitch, fb.width), objects=objects,
+                         passes_run=("animated",)).window
 
     def frame(self, gbuffer: dict, frame: int = 0, yaw: float = 0.0, pitch: float = 0.0, size=None,
               terms: int = SF.ALL_TERMS, objects=passes.ANIMATED_OBJECTS) -> np.ndarray:

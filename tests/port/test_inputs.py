@@ -45,7 +45,7 @@ def test_inputs_are_the_ports_own(capsys, tmp_path):
             assert {n: as_bytes(e) for n, e in doc["uniforms"]["static"][name].items()} == sent
         for draw in passes.draws("animated"):
             values = passes.animated_uniform_values(scene, state, 30.0, -15.0,
-                                                    float(getattr(cfg, draw.fog)))
+                                                    float(getattr(cfg, draw.fog)), 48)
             sent = uniform_bytes(SCENE_PROGRAMS[draw.program].interface, values)
             assert {n: as_bytes(e) for n, e in doc["uniforms"]["animated"][draw.object].items()} == sent
     mv = doc["uniforms"]["final"]["mv"]

@@ -25,7 +25,9 @@ from tests.port.test_wrong_ports import FOG_10, RENORMALISED
 
 pytestmark = pytest.mark.slow  # Chromium runs of the WebGL2 port on SwiftShader and ANGLE, judged
 
-FOG_STAGES = ["final/fog", "final/all", "animated/seaweed", "animated/bubbles", "animated/rays", "frame"]
+# animated/snow too: with snowCount 0 (the default) it is final/all
+FOG_STAGES = ["final/fog", "final/all", "animated/seaweed", "animated/bubbles", "animated/rays", "animated/snow",
+              "frame"]
 SECOND_VIEW = ["--frame", "40", "--yaw", "60", "--pitch", "-5"]
 
 
@@ -266,7 +268,7 @@ def edited_es_shaders(capsys, tmp_path_factory, file, edit):
 
 def test_wrong_webgl_port_fails_exact_and_gpu(capsys, webgl_runs, tmp_path_factory, tmp_path):
     """The fog 10% too strong, edited in the ES 3.00 fog.glsl (--shaders), fails both profiles
-    on the six stages with fog (and only those) on the control GL."""
+    on the seven stages with fog (and only those) on the control GL."""
     shaders = edited_es_shaders(capsys, tmp_path_factory, "fog.glsl", FOG_10)
     run = webgl_runs("gl-egl", shaders=shaders)
     assert "with the GLSL ES files of" in json.loads((run / "run.json").read_text())["port"]

@@ -93,7 +93,12 @@ def test_final_and_animated_passes_identical(scene, port, port_gbuffers, size, v
 def test_the_compared_views_show_every_object(scene):
     """The comparisons above would pass trivially for an object that is not in view: each
     animated object must change some pixels of the compared views."""
-    for obj in ("seaweed", "bubbles", "rays"):
+    from refrender.scene.frame.draws import draws
+
+    for draw in draws("animated"):
+        obj = draw.object
+        if draw.enabled_by is not None and not getattr(scene.cfg, draw.enabled_by):
+            continue    # off in this config (snow in the default one)
         changed = 0
         for frame, yaw, pitch in VIEWS:
             base = scene.render(frame, yaw, pitch, 48, objects=())

@@ -27,11 +27,12 @@
 export const FACES = ["posx", "negx", "posy", "negy", "posz", "negz"];
 export const ATTACHMENTS = ["color", "normal", "position", "depth"];
 export const FINAL_STAGES = ["albedo", "lit", "caustics", "surface", "fog", "all"];
-export const ANIMATED_OBJECTS = ["seaweed", "bubbles", "rays"];
+export const ANIMATED_OBJECTS = ["seaweed", "bubbles", "rays", "snow"];
 
 // The GLSL ES 3.00 files of each program, libraries first (the files of shaders/). ES 3.00
 // has no geometry shader: bubble.vert and ray.vert do what the GLSL 4.30 port's vertex and
-// geometry shaders do, for an instanced 4-vertex TRIANGLE_STRIP per point.
+// geometry shaders do, for an instanced 4-vertex TRIANGLE_STRIP per point. Snow is drawn as
+// POINTS (no geometry shader: gl_PointSize and gl_PointCoord).
 export const PROGRAM_FILES = {
   sea: { vertex: ["terrain.vert"], fragment: ["gbuffer.glsl", "sea.frag"] },
   sand: { vertex: ["terrain.vert"], fragment: ["gbuffer.glsl", "sand.frag"] },
@@ -40,6 +41,7 @@ export const PROGRAM_FILES = {
   seaweed: { vertex: ["seaweed.vert"], fragment: ["fog.glsl", "animated.glsl", "seaweed.frag"] },
   bubble: { vertex: ["bubble.vert"], fragment: ["fog.glsl", "animated.glsl", "bubble.frag"] },
   ray: { vertex: ["ray.vert"], fragment: ["fog.glsl", "animated.glsl", "border.glsl", "ray.frag"] },
+  snow: { vertex: ["snow.vert"], fragment: ["fog.glsl", "animated.glsl", "snow.frag"] },
 };
 export const DEPTH_FILES = ["depth.frag"];
 
@@ -175,7 +177,9 @@ const HEADER = ["#version 300 es", "precision highp float;", "precision highp in
 
 function declarations(iface, stage, arraySizes) {
   const lines = [];
-  const varyings = iface.geometry_out && iface.geometry_out.length ? iface.geometry_out : iface.vertex_out;
+  // built-ins (gl_PointSize) are never declared
+  const varyings = (iface.geometry_out && iface.geometry_out.length ? iface.geometry_out : iface.vertex_out)
+    .filter((v) => !v.name.startsWith("gl_"));
   if (stage === "vertex") {
     iface.attributes.forEach((a, i) => lines.push(`layout(location = ${i}) in ${a.type} ${a.name};`));
     varyings.forEach((v) => lines.push(`${v.qualifier} out ${v.type} ${v.name};`));
@@ -373,6 +377,9 @@ class Port {
     if (state.provoking_vertex !== "LAST_VERTEX_CONVENTION") {
       throw new PortError(`a draw asks for ${state.provoking_vertex}: OpenGL ES 3.0 always uses the last vertex`);
     }
+    if (state.point_sprite_coord_origin && state.point_sprite_coord_origin !== "UPPER_LEFT") {
+      throw new PortError(`a draw asks for ${state.point_sprite_coord_origin}: OpenGL ES 3.0's gl_PointCoord is always UPPER_LEFT`);
+    }
   }
 
   setUniforms(prog, values, overrides = {}) {
@@ -425,8 +432,11 @@ class Port {
     const nRows = rows.shape[0];
     const instances = d.instances;
     if (nRows === 0 || instances === 0) return;
-    const points = d.mode === "POINTS";
-    if (!points && d.mode !== "TRIANGLES") throw new PortError(`draw ${d.object}: mode ${d.mode} is not TRIANGLES or POINTS`);
+    if (d.mode !== "POINTS" && d.mode !== "TRIANGLES") throw new PortError(`draw ${d.object}: mode ${d.mode} is not TRIANGLES or POINTS`);
+    // POINTS that the GLSL 4.30 port expands in a geometry shader become quads here (points);
+    // the others (snow) are drawn as GL points, the size from gl_PointSize (sprites)
+    const points = d.mode === "POINTS" && iface.geometry_max_vertices > 0;
+    const sprites = d.mode === "POINTS" && !points;
     gl.useProgram(prog);
     this.applyState(d.state);
     this.setUniforms(prog, uniforms, overrides);
@@ -452,6 +462,8 @@ class Port {
     });
     if (points) {
       gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, nRows * instances);
+    } else if (sprites) {
+      gl.drawArraysInstanced(gl.POINTS, 0, nRows, instances);
     } else if (d.indices) {
       const indices = this.array(this.entries[d.indices].npz_key, `buffer ${d.indices}`);
       if (indices.data.length === 0) { gl.bindVertexArray(null); gl.deleteVertexArray(vao); return; }

@@ -49,7 +49,7 @@ def pixel_history(scene, x, y, frame=0, yaw=0.0, pitch=0.0, size=None) -> dict:
     final = final_step(u, handles, direction["frag_coord"], final_records[0][1])
     start = [int(float_to_unorm8(np.float32(c))) for c in final["output"]]
     traced = passes.animated_pass(scene, fb, gbuffer, frame, yaw, pitch, trace=(x, y))
-    animated, color = animated_step(scene, traced, frame, yaw, pitch, gbuffer, start)
+    animated, color = animated_step(scene, traced, frame, yaw, pitch, gbuffer, start, (x, y))
     stored = [int(v) for v in fb.color[0][y, x]]
     static = static_step(scene, records, face, texel, gbuffer)
     return {"pixel": {"x": x, "y": y, "image_row": size - 1 - y, "size": size, "frame": int(frame),

@@ -1,5 +1,6 @@
-"""The animated pass at one pixel: every fragment of seaweed, bubbles and sun rays that
-reached it, why it was discarded or how it was blended (GL 4.3 §17.3.8).
+"""The animated pass at one pixel: every fragment of seaweed, bubbles, sun rays and marine
+snow that reached it, why it was discarded or how it was blended (GL 4.3 §17.3.8); for a
+point sprite (snow), also how its point became the square of fragments (``point_sprite``).
 
 Each fragment's shader inputs are the ones the rasterizer interpolated (raster's trace
 gives them), read by name through the program's Interface; nothing is re-computed: the
@@ -49,6 +50,10 @@ def shade(obj: str, interface: gl.Interface, inputs, u, tex, gpos) -> dict:
         return {**step, "kept": bool(k.kept), "reason": _behind(occ)}
     if obj == "seaweed":
         (x, y, z), (s, t) = v["vPosition"], v["vUV"]
+    elif obj == "snow":                 # the flat centre, then gl_PointCoord after the varyings
+        (x, y, z) = v["vCentre"]
+        pc = interface.varying("gl_PointCoord")
+        s, t = f32(inputs[2 + pc]), f32(inputs[3 + pc])
     else:                               # bubbles: gUV, then the flat centre
         (s, t), (x, y, z) = v["gUV"], v["gCentre"]
     k = SA.textured_fogged_terms(u, tex, gpos, s, t, x, y, z)
@@ -68,9 +73,42 @@ def _behind(occ: dict) -> str | None:
             f"|X|^2 = {occ['object_distance2']:.6g} (discard)")
 
 
+def point_sprite(frame_state, u, p: int, size: int, pixel) -> dict:
+    """How flake p became the square of fragments this pixel is one of (GL 4.3 §14.4, §14.4.1;
+    llvmpipe's rules, docs/semantics.md "Points"): its vertex shader's gl_Position and
+    gl_PointSize (the compiled snow_vertex, run again on its row), its window position, the
+    side snapped to 1/256 pixel, the pixels covered, and gl_PointCoord's rule at this pixel."""
+    from refrender.raster.clip import window_position
+    from refrender.raster.points import covered_range, snapped_size
+
+    out = np.zeros(4 + SA.SNOW.n_vs_out, f32)
+    SA.snow_vertex(np.ascontiguousarray(frame_state.snow, f32), p, 0, u, (), out)
+    half = f32(size) / f32(2)
+    vp = np.array([half, half, half, half, f32(0.5), f32(0.5)], f32)   # the size x size viewport, depth range [0, 1]
+    w = np.zeros(4, f32)
+    window_position(out[:4], vp, True, w)
+    point_size = f32(out[4 + SA.SNOW.vertex_output("gl_PointSize")])
+    fw = int(snapped_size(point_size))
+    (x0, x1), (y0, y1) = covered_range(w[0], fw), covered_range(w[1], fw)
+    px, py = pixel
+    return {"gl_Position": _floats(out[:4]), "gl_PointSize": float(point_size),
+            "size_rule": "gl_PointSize = clamp(pointScale * size / gl_Position.w, 1, 16) (PROGRAM_POINT_SIZE)",
+            "window": _floats(w[:2]), "side_256ths": fw,
+            "covered": {"x": [int(x0), int(x1)], "y": [int(y0), int(y1)]},
+            "square_rule": "side fw = max(256, round(256 min(size, 255))) in 1/256 pixel; pixels p with "
+                           "X <= 256 p < X + fw, X = round(256 (x_w - 1/2)) - fw / 2 (each axis)",
+            "point_coord_rule": "gl_PointCoord = (1/2 + (x + 1/2 - x_w) / size, 1/2 - (y + 1/2 - y_w) / size) "
+                                "(UPPER_LEFT), size = fw / 256",
+            "point_coord_formula": [0.5 + (px + 0.5 - float(w[0])) * 256.0 / fw,
+                                    0.5 - (py + 0.5 - float(w[1])) * 256.0 / fw]}
+
+
 def describe_primitive(scene, obj: str, row: dict, frame_state) -> dict:
     """Which object instance a fragment came from, in words and indices."""
     p, k = row["primitive"], row["instance"]
+    if obj == "snow":
+        return {"flake": p, "position": _floats(frame_state.snow[p, :3]), "size_factor": float(frame_state.snow[p, 3]),
+                "note": "primitive = flake of this frame, in its far-to-near order (POINTS, one fragment square each)"}
     if obj == "seaweed":
         verts = triangle_vertices(scene.assets.buffers["seaweed_indices"], p)
         return {"triangle": p, "vertices": verts, "bundle": verts[0] // 12, "quad": verts[0] % 12 // 4,
@@ -99,15 +137,17 @@ def blend_step(state: gl.State, src, dst: list[int]) -> dict:
             "destination_factor": f_d, "after": after}
 
 
-def animated_step(scene, traced, frame: int, yaw: float, pitch: float, gbuffer, start: list[int]) -> tuple[list, list]:
-    """(draws, colour): per animated draw, its fragments at the pixel; the colour after the last blend."""
+def animated_step(scene, traced, frame: int, yaw: float, pitch: float, gbuffer, start: list[int],
+                  pixel=(0, 0)) -> tuple[list, list]:
+    """(draws, colour): per animated draw, its fragments at the pixel (x, y), GL window
+    coordinates; the colour after the last blend."""
     frame_state = scene.animation.at(frame)
     by_object = {d.object: d for d in passes.draws("animated")}
     gpos = gbuffer.handle("position")
     color, out = list(start), []
     for obj, rows in traced:
         draw = by_object[obj]
-        values = uniform_values(scene, draw, Shot(frame, yaw, pitch), state=frame_state)
+        values = uniform_values(scene, draw, Shot(frame, yaw, pitch, gbuffer.size), state=frame_state)
         interface = passes.SCENE_PROGRAMS[draw.program].interface
         u = interface.pack_uniforms(values)
         tex = scene.textures[draw.textures[0]].handle()
@@ -116,6 +156,8 @@ def animated_step(scene, traced, frame: int, yaw: float, pitch: float, gbuffer, 
             frag = {"primitive": row["primitive"], "instance": row["instance"],
                     "source": describe_primitive(scene, obj, row, frame_state), "result": row["result"],
                     "shader": shade(obj, interface, row["inputs"], u, tex, gpos)}
+            if obj == "snow":   # a point sprite: how its point became a square of fragments
+                frag["point"] = point_sprite(frame_state, u, row["primitive"], gbuffer.size, pixel)
             frag["agrees"] = frag["shader"]["kept"] == (row["result"] == "written") and (
                 not frag["shader"]["kept"] or frag["shader"]["color"] == list(row["color"]))
             if row["result"] == "written":

@@ -124,7 +124,7 @@ def _final(t: Trace, f: dict) -> None:
 
 
 def _animated(t: Trace, draws: list) -> None:
-    t.step("Animated pass: seaweed, bubbles, rays, blended (SRC_ALPHA, ONE_MINUS_SRC_ALPHA)",
+    t.step("Animated pass: seaweed, bubbles, rays, snow, blended (SRC_ALPHA, ONE_MINUS_SRC_ALPHA)",
            "each draw's fragments at this pixel in order; discarded where the texel is transparent or "
            "the point is behind the static scene (docs/scene.md, Animated pass)")
     if not any(d["fragments"] for d in draws):
@@ -133,6 +133,15 @@ def _animated(t: Trace, draws: list) -> None:
         for k, fr in enumerate(d["fragments"], 1):
             src = ", ".join(f"{key} {num(v)}" for key, v in fr["source"].items() if key != "note")
             t.row(f"{d['object']} #{k}", src)
+            if "point" in fr:      # a point sprite (GL 4.3 §14.4): its size, square and gl_PointCoord
+                pt = fr["point"]
+                t.row("  point", f"gl_Position {num(pt['gl_Position'])}, gl_PointSize {num(pt['gl_PointSize'])} "
+                                 f"({pt['size_rule']})")
+                t.row("  square", f"window {num(pt['window'])}, side {pt['side_256ths']}/256 px, covers x "
+                                  f"{pt['covered']['x'][0]}..{pt['covered']['x'][1]}, y {pt['covered']['y'][0]}.."
+                                  f"{pt['covered']['y'][1]} ({pt['square_rule']})")
+                t.row("  gl_PointCoord", f"{num(fr['shader']['uv'])} ({pt['point_coord_rule']}: "
+                                         f"{num(pt['point_coord_formula'])} in float64)")
             sh = fr["shader"]
             t.row("  texel", sh["texel"])
             if "fog" in sh:
