@@ -112,6 +112,10 @@ def build(size: int, out: Path) -> list[tuple[str, str]]:
                                              drift.render(200, 0.0, -5.0, objects=("bubbles", "seaweed"))], axis=1),
         "bubbles and seaweed at frame 200 without a current (left) and with currentSpeed "
         f"{extended.currentSpeed:g} (right)")
+    put("extended-snow", np.concatenate([ext.render(0, 0.0, -10.0, objects=("snow",)),
+                                         ext.render(100, 0.0, -10.0, objects=("snow",))], axis=1),
+        f"marine snow alone over the final pass (snowCount {extended.snowCount}: GL_POINTS with gl_PointSize and "
+        "gl_PointCoord) at frame 0 (left) and frame 100 (right): the flakes have sunk")
     return rows
 
 
@@ -127,7 +131,7 @@ def main(argv=None) -> int:
     rows = build(args.size, out)
     lines = ["# Gallery: the original's figures, rendered by refrender", "",
              f"Made by `python tools/gallery.py --size {args.size}` from the default config "
-             "(docs/original.md section 6 lists the figures); the last three show the parts of the "
+             "(docs/original.md section 6 lists the figures); the last four show the parts of the "
              "original's future work that refrender builds, from examples/extended.cfg (docs/original.md "
              "section 7), all of them off in the default config.", ""]
     for name, caption in rows:

@@ -29,8 +29,10 @@ GBUFFER_VIEWS = ("color", "normal", "position-depth")
 TERM_CAMERA = (0.0, -15.0)
 TERM_CAMERAS = {"surface": (0.0, 40.0)}
 # (object, camera): each animated object over the final pass, from the camera of its draw row
-# (refrender/scene/frame/draws.py), a view in which it shows.
-ANIMATED = tuple((d.object, d.camera) for d in draws("animated"))
+# (refrender/scene/frame/draws.py), a view in which it shows; an object off by default (its row's
+# enabled_by) is drawn with the extended config instead (EXTENDED_ANIMATED).
+ANIMATED = tuple((d.object, d.camera) for d in draws("animated") if d.enabled_by is None)
+EXTENDED_ANIMATED = tuple((d.object, d.camera) for d in draws("animated") if d.enabled_by is not None)
 FRAME_NUMBERS = (0, 30)
 FRAME_CAMERAS = ((0.0, -15.0), (120.0, 30.0))
 TERMS_FRAME = 10  # the frame of the final-term and animated-object cases
@@ -74,10 +76,14 @@ EXTENDED_CONFIG = "examples/extended.cfg"   # the extended cases' config, relati
 
 
 def extended_cases(size: int) -> list[GoldenCase]:
-    """The cases of the extended config (currents, a reef, spire rocks: docs/original.md
-    section 7): its G-buffer's positions and depths, and whole frames at the frame cases'
-    cameras and frames. The default config's cases (suite_cases) stay the original's."""
-    return [GoldenCase("gbuffer", "position-depth", size, config="extended"), *_frame_cases(size, "extended")]
+    """The cases of the extended config (currents, a reef, spire rocks, marine snow:
+    docs/original.md section 7): its G-buffer's positions and depths, each object that is off
+    by default over the final pass, and whole frames at the frame cases' cameras and frames.
+    The default config's cases (suite_cases) stay the original's."""
+    return [GoldenCase("gbuffer", "position-depth", size, config="extended"),
+            *(GoldenCase("animated", obj, size, TERMS_FRAME, yaw, pitch, config="extended")
+              for obj, (yaw, pitch) in EXTENDED_ANIMATED),
+            *_frame_cases(size, "extended")]
 
 
 def _frame_cases(size: int, config: str) -> list[GoldenCase]:
