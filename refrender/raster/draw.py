@@ -24,7 +24,8 @@ from refrender.raster.points import point_sizes, setup_points
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
 from refrender.raster.tiles import (TRACE_RECORD, Bins, RenderTargets, SetUpTriangles, TileVariant, interpolate_batch,
                                    shade_tiles)
-from refrender.raster.vertex import as_attribs, as_uniforms, fetch_indices, shade_vertices
+from refrender.raster.vertex import (as_attribs, as_instance_fetch, as_uniforms, fetch_indices, instance_arrays,
+                                    shade_vertices)
 
 _DUMMY8 = np.zeros((1, 1, 4), np.uint8)
 _DUMMYF = np.zeros((1, 1, 4), np.float32)
@@ -33,23 +34,28 @@ _DUMMY_DEPTHF = np.zeros((1, 1), np.float32)
 
 
 def draw_arrays(fb, state, prog, mode, first, count, attribs=None, uniforms=None,
-                textures=(), instance_count=1, trace=None):
-    """glDrawArraysInstanced(mode, first, count, instance_count) (§10.4, §10.5)."""
+                textures=(), instance_count=1, trace=None, instance_attribs=None, divisor=1,
+                base_instance=0):
+    """glDrawArraysInstancedBaseInstance(mode, first, count, instance_count, base_instance)
+    (§10.4, §10.5), with instance_attribs fetched per instance by glVertexAttribDivisor's
+    `divisor` (§10.3.4; one int, or one per array)."""
     first, count = int(first), int(count)
     if first < 0 or count < 0:
         raise UserError(f"raster draw_arrays: first={first}, count={count}; expected >= 0")
     vertex_ids = np.arange(first, first + count, dtype=np.int64)
     local = np.arange(count, dtype=np.int64)
     return _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
-                 instance_count, trace)
+                 instance_count, trace, (instance_attribs, divisor, base_instance))
 
 
 def draw_elements(fb, state, prog, mode, indices, attribs=None, uniforms=None,
-                  textures=(), instance_count=1, trace=None):
-    """glDrawElementsInstanced(mode, len(indices), ..., instance_count) (§10.4, §10.5)."""
+                  textures=(), instance_count=1, trace=None, instance_attribs=None, divisor=1,
+                  base_instance=0):
+    """glDrawElementsInstancedBaseInstance(mode, len(indices), ..., instance_count, base_instance)
+    (§10.4, §10.5), instance_attribs and divisor as draw_arrays'."""
     vertex_ids, local = fetch_indices(indices)
     return _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
-                 instance_count, trace)
+                 instance_count, trace, (instance_attribs, divisor, base_instance))
 
 
 def _viewport(fb, state):
@@ -87,17 +93,22 @@ def render_targets(fb, state) -> RenderTargets:
 
 
 def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
-          instance_count, trace):
+          instance_count, trace, instancing):
     instance_count = int(instance_count)
     if instance_count < 0:
         raise UserError(f"raster draw: instance_count={instance_count}; expected >= 0")
     textures = tuple(textures)
     last = state.provoking_vertex == C.LAST_VERTEX_CONVENTION
+    instance_attribs, divisor, base_instance = instancing
+    arrays = instance_arrays(instance_attribs)
+    # a pending draw (engine/overlap.py) that renders into an instance array ends before it is copied
+    overlap.finish_if_sharing(arrays or [])
+    fetch = as_instance_fetch(prog, arrays, divisor, base_instance, instance_count, vertex_ids)
     attribs = as_attribs(attribs, int(vertex_ids.max()) if len(vertex_ids) else 0)
     uniforms = as_uniforms(uniforms)
     # a pending draw (engine/overlap.py) that renders into what this one reads ends first
     overlap.finish_if_sharing([attribs, uniforms] + [h.keep for h in textures if hasattr(h, "keep")])
-    verts = shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures)
+    verts = shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures, fetch)
     set_up, src2, prim_id, instance = _set_up(fb, state, prog, mode, verts, local, len(vertex_ids), instance_count,
                                               uniforms, textures, last)
     trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)

@@ -21,7 +21,9 @@ written twice:
 - the offset of each varying in a stage's ``out`` / ``inputs`` rows
   (``IFACE.varying("vNormal")``), the float counts ``n_vs_out`` / ``n_gs_out`` and the
   per-float interpolation tuple that ``Program`` takes;
-- each attribute's first column in the attribute rows;
+- each attribute's first column in the attribute rows, and each per-instance attribute's
+  (``instance_attributes``, GL 4.3 §10.3.4 / §10.5: fetched per instance, the divisor being
+  the draw's) in the vertex shader's per-instance row (``IFACE.instance_attribute("off")``);
 - the texture unit of each sampler (its index in the draw's ``textures`` tuple and
   its ``layout(binding = i)``);
 - the GLSL declarations of every stage (``glsl_declarations("fragment")``), with
@@ -86,8 +88,9 @@ class Interface:
     """The declared interface of one program (module doc)."""
 
     def __init__(self, attributes=(), uniforms=(), samplers=(), vertex_out=(), geometry_out=(),
-                 outputs=(), geometry_max_vertices=0, fragment_in=()):
+                 outputs=(), geometry_max_vertices=0, fragment_in=(), instance_attributes=()):
         self.attributes = tuple(attributes)
+        self.instance_attributes = tuple(instance_attributes)
         self.uniforms = tuple(uniforms)
         self.samplers = tuple(samplers)
         self.vertex_out = tuple(vertex_out)
@@ -95,6 +98,11 @@ class Interface:
         self.outputs = tuple(outputs)
         self.geometry_max_vertices = int(geometry_max_vertices)
         self._attribute, self.n_attribute_floats = _offsets(self.attributes, "attribute")
+        self._instance_attribute, self.n_instance_floats = _offsets(self.instance_attributes,
+                                                                    "instance attribute")
+        both = {a.name for a in self.attributes} & set(self._instance_attribute)
+        if both:
+            raise UserError(f"raster Interface: {sorted(both)} declared as attribute and instance attribute")
         self._uniform, self.n_uniform_floats = _offsets(self.uniforms, "uniform")
         self._vertex_out, self.n_vs_out = _offsets(self.vertex_out, "vertex output")
         self._geometry_out, self.n_gs_out = _offsets(self.geometry_out, "geometry output")
@@ -132,6 +140,10 @@ class Interface:
     def attribute(self, name: str) -> int:
         """First column of attribute ``name`` in an attribute row."""
         return self._attribute[name]
+
+    def instance_attribute(self, name: str) -> int:
+        """First column of per-instance attribute ``name`` in the vertex shader's per-instance row."""
+        return self._instance_attribute[name]
 
     def varying(self, name: str) -> int:
         """Offset of varying ``name`` among the fragment shader's inputs (the geometry
@@ -203,7 +215,9 @@ class Interface:
         array_sizes = array_sizes or {}
         lines = []
         if stage == "vertex":
-            lines += [f"layout(location = {i}) in {a.type} {a.name};" for i, a in enumerate(self.attributes)]
+            # per-instance attributes are ordinary inputs: the divisor is API state (§10.3.4)
+            lines += [f"layout(location = {i}) in {a.type} {a.name};"
+                      for i, a in enumerate(self.attributes + self.instance_attributes)]
             lines += [_varying("out", v) for v in self.vertex_out]
         elif stage == "geometry":
             lines += ["layout(points) in;",

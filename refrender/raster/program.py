@@ -12,6 +12,10 @@ Points (§14.4, GLSL 4.30 §7.1): `point_size` is the index, among the vertex sh
 after gl_Position, of the float it writes as gl_PointSize (-1: it writes none); with
 `point_coord` the fragment shader reads gl_PointCoord as its last two inputs, after the
 varyings (interpolated as POINT_COORD_QUALIFIER; zero for triangles, where GL leaves it undefined).
+
+Instanced attributes (§10.3.4, §10.5): with `n_instance_in` = k > 0 the vertex shader is
+`vs(attribs, instance_in, vertex_id, instance_id, uniforms, textures, out)`, where instance_in
+is float32[k], the draw's instance_attribs rows fetched for this vertex (raster/vertex.py).
 """
 
 import numpy as np
@@ -40,14 +44,16 @@ class Program:
 
     def __init__(self, vertex, fragment, geometry=None, n_vs_out=0, n_gs_out=0,
                  gs_max_vertices=0, interpolation=None, n_outputs=1, lanes=False, interface=None,
-                 point_size=-1, point_coord=False):
+                 point_size=-1, point_coord=False, n_instance_in=0):
         self.interface = interface
         if interface is not None:
             if (n_vs_out or n_gs_out or gs_max_vertices or interpolation is not None or n_outputs != 1
-                    or point_size != -1 or point_coord):
+                    or point_size != -1 or point_coord or n_instance_in):
                 raise UserError("raster Program: give either interface= or the counts (n_vs_out, n_gs_out, "
-                                "gs_max_vertices, interpolation, n_outputs, point_size, point_coord), not both")
+                                "gs_max_vertices, interpolation, n_outputs, point_size, point_coord, "
+                                "n_instance_in), not both")
             n_vs_out, n_gs_out = interface.n_vs_out, interface.n_gs_out
+            n_instance_in = interface.n_instance_floats
             gs_max_vertices, n_outputs = interface.geometry_max_vertices, interface.n_outputs
             interpolation = interface.interpolation
             point_size, point_coord = interface.point_size_output, interface.reads_point_coord
@@ -58,6 +64,9 @@ class Program:
         self.n_gs_out = int(n_gs_out)
         self.gs_max_vertices = int(gs_max_vertices)
         self.n_outputs = int(n_outputs)
+        self.n_instance_in = int(n_instance_in)   # floats of the per-instance row (0: none, 6 arguments)
+        if self.n_instance_in < 0:
+            raise UserError(f"raster Program: n_instance_in={n_instance_in!r}; expected >= 0")
         self.lanes = bool(lanes)     # shade 8 fragments at once (raster/engine/lanes.py)
         if self.n_vs_out < 0 or self.n_gs_out < 0 or self.n_outputs < 1:
             raise UserError("raster Program: n_vs_out and n_gs_out must be >= 0 and "

@@ -6,7 +6,15 @@ elements, §11.1.3.9); gl_InstanceID counts instances 0..n-1 and the draw runs
 instance-major (§10.5: each instance is a complete draw). Each vertex that the
 draw references is shaded once per instance; shaders are pure functions, so
 this matches GL's "as if shaded per element" (§11.1 post-transform reuse).
+
+Instanced attributes (§10.3.4 VertexAttribDivisor, §10.5): a program with
+n_instance_in > 0 takes the draw's instance arrays; for each vertex the kernel fetches,
+from array j of divisor d_j, element instance_element(instance, d_j, base_instance)
+(floor(instance / d) + base_instance; the vertex id when d = 0) and hands the shader
+the rows, concatenated, as its second argument.
 """
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -17,23 +25,67 @@ from refrender.raster.engine.specialize import bind
 from refrender.raster.engine.threads import parallel_chunks
 
 VERTICES_PER_CHUNK = 32768   # the least vertices a thread's chunk gets (below: one call)
+INSTANCED = False            # specialize.bind's constant: the shader takes the per-instance row
+
+
+class InstanceFetch(NamedTuple):
+    """A draw's instance arrays as the vertex kernel reads them (§10.3.4, §10.5): `data` holds
+    every array's rows, one after the other (float32, flat); table row j = (start of array j in
+    data, its floats per element, its divisor, its first column in the shader's row)."""
+    data: np.ndarray
+    table: np.ndarray
+    base_instance: int
+    width: int
+
+
+NO_INSTANCE_FETCH = InstanceFetch(np.zeros(1, np.float32), np.zeros((0, 4), np.int64), 0, 0)
+
+
+@njit(nogil=True, error_model="numpy")
+def instance_element(instance_id, divisor, base_instance):
+    """The element an instanced attribute of `divisor` (> 0) is fetched from for instance
+    `instance_id` (gl_InstanceID, 0..n-1): floor(instance_id / divisor) + base_instance
+    (OpenGL 4.3 core, §10.5)."""
+    return instance_id // divisor + base_instance
+
+
+@njit(nogil=True, error_model="numpy")
+def fetch_instance_row(fetch, vertex_id, instance_id, row):
+    """The shader's per-instance row for one vertex of one instance: each array's element
+    (the vertex's own where the divisor is 0, §10.5), its floats at the array's columns."""
+    data, table = fetch.data, fetch.table
+    for j in range(table.shape[0]):
+        start, width, divisor, column = table[j, 0], table[j, 1], table[j, 2], table[j, 3]
+        element = vertex_id if divisor == 0 else instance_element(instance_id, divisor, fetch.base_instance)
+        at = start + element * width
+        for c in range(width):
+            row[column + c] = data[at + c]
 
 
 # Takes the user's shader: run through specialize.bind (disk-cached) on chunks [lo, hi)
 # of the rows inst * n + i; vertices are independent, so any split gives the same bytes.
+# INSTANCED (a bind constant) picks the shader's signature; the other branch is pruned.
 @njit(nogil=True, error_model="numpy")
-def shade_vertex_rows(vs, lo, hi, attribs, vertex_ids, uniforms, textures, out):
+def shade_vertex_rows(vs, lo, hi, attribs, vertex_ids, uniforms, textures, out, fetch):
     n = vertex_ids.shape[0]
     # borrowed views (borrow.py): the caller's arrays, alive for the whole call; no atomic
     # reference counting per vertex for the rows handed to the shader
     attribs, uniforms, out = borrowed(attribs), borrowed(uniforms), borrowed(out)
-    for row in range(lo, hi):
-        inst, i = row // n, row % n
-        vs(attribs, vertex_ids[i], inst, uniforms, textures, out[row])
+    if INSTANCED:
+        row_in = np.empty(fetch.width, np.float32)
+        for row in range(lo, hi):
+            inst, i = row // n, row % n
+            fetch_instance_row(fetch, vertex_ids[i], inst, row_in)
+            vs(attribs, row_in, vertex_ids[i], inst, uniforms, textures, out[row])
+    else:
+        for row in range(lo, hi):
+            inst, i = row // n, row % n
+            vs(attribs, vertex_ids[i], inst, uniforms, textures, out[row])
 
 
-def shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures):
-    """Run prog.vertex for each id in vertex_ids and each instance.
+def shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures, fetch=NO_INSTANCE_FETCH):
+    """Run prog.vertex for each id in vertex_ids and each instance (with the per-instance
+    rows of `fetch` when the program takes them, prog.n_instance_in > 0).
 
     Returns float32 (instance_count * len(vertex_ids), 4 + n_vs_out): row
     inst * n + i is vertex vertex_ids[i] of instance inst (gl_Position first).
@@ -41,11 +93,11 @@ def shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures
     stride = 4 + prog.n_vs_out
     out = np.zeros((instance_count * len(vertex_ids), stride), np.float32)
     if len(vertex_ids):
-        run = bind(shade_vertex_rows, prog.vertex)
+        run = bind(shade_vertex_rows, prog.vertex, constants={"INSTANCED": True} if prog.n_instance_in else None)
         # A chunk must outweigh what a kernel call and a thread hand-off cost (about 20 us):
         # the scene's vertex shaders take about 7 ns a vertex, and its 16,641-vertex sand draw
         # took 0.11 ms in one call but 0.60 ms in 16 chunks of 1,024 on two threads.
-        parallel_chunks(run, out.shape[0], attribs, vertex_ids, uniforms, textures, out,
+        parallel_chunks(run, out.shape[0], attribs, vertex_ids, uniforms, textures, out, fetch,
                         min_chunk=VERTICES_PER_CHUNK)
     return out
 
@@ -66,6 +118,65 @@ def as_attribs(attribs, max_vertex_id):
         raise UserError(f"raster draw: the draw uses vertex {max_vertex_id} but attribs has "
                         f"only {attribs.shape[0]} rows")
     return attribs
+
+
+def instance_arrays(instance_attribs):
+    """The draw's instance_attribs as a list of arrays (None: none given)."""
+    if instance_attribs is None:
+        return None
+    if isinstance(instance_attribs, np.ndarray):
+        return [instance_attribs]
+    return [np.asarray(a) for a in instance_attribs]
+
+
+def as_instance_fetch(prog, arrays, divisor, base_instance, instance_count, vertex_ids):
+    """The draw's instance arrays (§10.3.4, §10.5) checked and packed for the vertex kernel.
+
+    arrays: instance_arrays' list of float32 (n_elements, k) arrays, or None; divisor: one
+    int for all, or one per array (0: per vertex, fetched by vertex id like attribs). Checked:
+    divisors and base_instance >= 0, the floats per vertex equal to the program's
+    n_instance_in, and every element the draw fetches within its array (numba does not
+    bounds-check)."""
+    base_instance = _whole(base_instance, "base_instance")
+    one_divisor = np.ndim(divisor) == 0
+    divisors = [_whole(d, "divisor") for d in ([divisor] if one_divisor else divisor)]
+    if arrays is None:
+        if prog.n_instance_in:
+            raise UserError(f"raster draw: the vertex shader takes {prog.n_instance_in} per-instance floats "
+                            "(Program n_instance_in); expected instance_attribs=")
+        return NO_INSTANCE_FETCH
+    divisors = divisors * len(arrays) if one_divisor else divisors
+    if len(divisors) != len(arrays):
+        raise UserError(f"raster draw: {len(divisors)} divisors for {len(arrays)} instance_attribs arrays; "
+                        "expected one int or one per array")
+    fetched = instance_count > 0 and len(vertex_ids) > 0
+    max_vertex_id = int(vertex_ids.max()) if len(vertex_ids) else 0
+    table, parts, start, column = [], [], 0, 0
+    for j, (a, d) in enumerate(zip(arrays, divisors)):
+        a = np.ascontiguousarray(a, dtype=np.float32)
+        a = a.reshape(-1, 1) if a.ndim == 1 else a
+        if a.ndim != 2:
+            raise UserError(f"raster draw: instance_attribs[{j}] has shape {a.shape}; expected "
+                            "(n_elements, floats_per_element)")
+        last = max_vertex_id if d == 0 else (instance_count - 1) // d + base_instance
+        if fetched and last >= a.shape[0]:
+            raise UserError(f"raster draw: instance_attribs[{j}] (divisor {d}, base_instance {base_instance}) "
+                            f"is fetched at element {last} but has only {a.shape[0]} rows")
+        table.append((start, a.shape[1], d, column))
+        parts.append(a.reshape(-1))
+        start, column = start + a.size, column + a.shape[1]
+    if column != prog.n_instance_in:
+        raise UserError(f"raster draw: instance_attribs give {column} floats per instance; expected "
+                        f"{prog.n_instance_in}, the program's n_instance_in")
+    data = np.concatenate(parts + [np.zeros(1, np.float32)])   # never empty
+    return InstanceFetch(data, np.array(table, np.int64).reshape(-1, 4), base_instance, column)
+
+
+def _whole(value, name):
+    """A divisor or base_instance as an int, checked to be a whole number >= 0."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise UserError(f"raster draw: {name}={value!r}; expected a whole number >= 0")
+    return int(value)
 
 
 def as_uniforms(uniforms):
