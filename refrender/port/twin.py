@@ -16,6 +16,9 @@ or benchmark can issue one draw to both and compare the read-backs:
 Conventions for the GLSL side (so the twin needs no per-test glue):
 - attribs: float32 (n_vertices, k). Columns are cut into vec4 chunks: columns
   4i..4i+3 feed `layout(location = i) in vecN ...` (the last chunk may be shorter).
+- instance_attribs (GL 4.3 §10.3.4, §10.5): array j (at most 4 columns) feeds the location after
+  the attribs' chunks plus j, with glVertexAttribDivisor(location, divisor[j]); base_instance
+  draws through glMulti*Indirect's baseInstance (moderngl's render has no base instance).
 - uniforms: an ndarray is written, as raw float32 bytes, to the uniform named `u`
   (declare e.g. `uniform float u[8];` or `uniform mat4 u;`); a dict writes
   each named uniform the same way.
@@ -446,7 +449,7 @@ class GLTwin:
         vao, buffers = self._vertex_array(prog, attribs, indices)
         return PreparedVertexArray(vao, buffers)
 
-    def _vertex_array(self, prog, attribs, indices):
+    def _vertex_array(self, prog, attribs, indices, instancing=(None, 1, 0)):
         ctx = self.ctx
         content, buffers = [], []
         locations = {}
@@ -470,7 +473,27 @@ class GLTwin:
             ibo = ctx.buffer(np.ascontiguousarray(indices, dtype=np.uint32).tobytes())
             buffers.append(ibo)
         vao = ctx.vertex_array(prog, content, index_buffer=ibo, index_element_size=4)
+        self._bind_instance_arrays(vao, locations, 0 if attribs is None else (attribs.shape[1] + 3) // 4,
+                                   instancing, buffers)
         return vao, buffers
+
+    def _bind_instance_arrays(self, vao, locations, first_location, instancing, buffers):
+        """instance_attribs array j at location first_location + j, with its divisor (§10.3.4)."""
+        arrays, divisor, _ = instancing
+        if arrays is None:
+            return
+        arrays = [arrays] if isinstance(arrays, np.ndarray) else list(arrays)
+        divisors = [divisor] * len(arrays) if np.ndim(divisor) == 0 else list(divisor)
+        for j, (array, d) in enumerate(zip(arrays, divisors)):
+            array = np.ascontiguousarray(array, dtype=np.float32)
+            array = array.reshape(len(array), -1)
+            if array.shape[1] > 4:
+                raise ValueError("gltwin: an instance_attribs array has at most 4 columns (one location)")
+            if first_location + j not in locations:
+                continue
+            buf = self.ctx.buffer(array.tobytes())
+            buffers.append(buf)
+            vao.bind(first_location + j, "f", buf, f"{array.shape[1]}f", divisor=int(d))
 
     def _bind_inputs(self, prog, uniforms, textures):
         if uniforms is not None:
@@ -483,19 +506,20 @@ class GLTwin:
             tex.tex.use(location=unit)
 
     def draw_arrays(self, fb, state, prog, mode, first, count, attribs=None, uniforms=None,
-                    textures=(), instance_count=1):
-        """glDrawArraysInstanced(mode, first, count, instance_count) (§10.4)."""
+                    textures=(), instance_count=1, instance_attribs=None, divisor=1, base_instance=0):
+        """glDrawArraysInstancedBaseInstance(mode, first, count, instance_count, base_instance)
+        (§10.4, §10.5), instance_attribs with glVertexAttribDivisor's divisor (§10.3.4)."""
         self._draw(fb, state, prog, mode, first, count, None, attribs, uniforms, textures,
-                   instance_count)
+                   instance_count, (instance_attribs, divisor, base_instance))
 
     def draw_elements(self, fb, state, prog, mode, indices, attribs=None, uniforms=None,
-                      textures=(), instance_count=1):
-        """glDrawElementsInstanced(mode, len(indices), UNSIGNED_INT, ...) (§10.4)."""
+                      textures=(), instance_count=1, instance_attribs=None, divisor=1, base_instance=0):
+        """glDrawElementsInstancedBaseInstance(mode, len(indices), UNSIGNED_INT, ...) (§10.4, §10.5)."""
         self._draw(fb, state, prog, mode, 0, len(indices), indices, attribs, uniforms,
-                   textures, instance_count)
+                   textures, instance_count, (instance_attribs, divisor, base_instance))
 
     def _draw(self, fb, state, prog, mode, first, count, indices, attribs, uniforms,
-              textures, instance_count):
+              textures, instance_count, instancing=(None, 1, 0)):
         fb.bind()
         self.apply_state(fb, state)
         self._bind_inputs(prog, uniforms, textures)
@@ -503,8 +527,15 @@ class GLTwin:
             attribs.vao.render(mode, vertices=int(count), first=int(first),
                                instances=int(instance_count))
             return
-        vao, buffers = self._vertex_array(prog, attribs, indices)
-        vao.render(mode, vertices=int(count), first=int(first), instances=int(instance_count))
+        vao, buffers = self._vertex_array(prog, attribs, indices, instancing)
+        base_instance = int(instancing[2])
+        if base_instance:   # DrawArraysIndirectCommand / DrawElementsIndirectCommand (§10.4)
+            command = ((count, instance_count, first, base_instance) if indices is None
+                       else (count, instance_count, 0, 0, base_instance))
+            buffers.append(self.ctx.buffer(np.array(command, np.uint32).tobytes()))
+            vao.render_indirect(buffers[-1], mode, count=1)
+        else:
+            vao.render(mode, vertices=int(count), first=int(first), instances=int(instance_count))
         vao.release()
         for buf in buffers:
             buf.release()

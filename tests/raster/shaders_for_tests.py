@@ -192,3 +192,62 @@ void main() { frag = v_colour; coord = vec4(gl_PointCoord, v_colour.a, gl_FragCo
 
 def point_program():
     return gl.Program(vertex=vs_point, fragment=fs_point, interface=POINT_IFACE)
+
+
+# --- instanced attributes (GL 4.3 §10.3.4, §10.5): the conformance test and the llvmpipe cross-check
+F2 = np.float32(2.0)
+
+
+@njit(cache=True, error_model="numpy")
+def vs_fetch_table(attribs, instance_in, vertex_id, instance_id, uniforms, textures, out):
+    """A one-pixel point at window pixel (vertex_id, instance_id) of a uniforms[0] x uniforms[1]
+    viewport, outputs (instance_in[0], instance_in[last], attribs[vertex_id][0], gl_InstanceID):
+    the image is the table of what each vertex of each instance fetched."""
+    out[0] = (F2 * np.float32(vertex_id) + F1) / uniforms[0] - F1
+    out[1] = (F2 * np.float32(instance_id) + F1) / uniforms[1] - F1
+    out[2], out[3] = F0, F1
+    out[4], out[5] = instance_in[0], instance_in[instance_in.shape[0] - 1]
+    out[6], out[7] = attribs[vertex_id, 0], np.float32(instance_id)
+
+
+def fetch_table_program(n_instance_in):
+    return gl.Program(vertex=vs_fetch_table, fragment=fs_inputs, n_vs_out=4, interpolation=(gl.FLAT,) * 4,
+                      n_instance_in=n_instance_in)
+
+
+# attribs row = clip position (4), colour (4); the instance row = offset (2), colour (4)
+INSTANCE_IFACE = gl.Interface(
+    attributes=[gl.Var("position", "vec4"), gl.Var("colour", "vec4")],
+    instance_attributes=[gl.Var("off", "vec2"), gl.Var("tint", "vec4")],
+    vertex_out=[gl.Var("v_colour", "vec4")],
+    outputs=[gl.Var("frag", "vec4")])
+OFF, TINT = INSTANCE_IFACE.instance_attribute("off"), INSTANCE_IFACE.instance_attribute("tint")
+
+
+@njit(cache=True)
+def place_instance(a, row, out):
+    """gl_Position = vec4(position.xy + off, position.zw); v_colour = tint * colour."""
+    out[0], out[1], out[2], out[3] = a[0] + row[OFF], a[1] + row[OFF + 1], a[2], a[3]
+    for c in range(4):
+        out[4 + c] = row[TINT + c] * a[4 + c]
+
+
+@njit(cache=True)
+def vs_offset_tint(attribs, instance_in, vertex_id, instance_id, uniforms, textures, out):
+    """INSTANCE_IFACE's vertex shader: off and tint are per-instance attributes."""
+    place_instance(attribs[vertex_id], instance_in, out)
+
+
+@njit(cache=True)
+def vs_offset_tint_uniform(attribs, vertex_id, instance_id, uniforms, textures, out):
+    """The same with off and tint from a uniform array indexed by gl_InstanceID (the bubble
+    shader's route): uniforms[6 i: 6 i + 6] is instance i's row."""
+    place_instance(attribs[vertex_id], uniforms[6 * instance_id: 6 * instance_id + 6], out)
+
+
+INSTANCE_GLSL_VS = "#version 430\n" + INSTANCE_IFACE.glsl_declarations("vertex") + """
+void main() { gl_Position = vec4(position.xy + off, position.zw); v_colour = tint * colour; }
+"""
+INSTANCE_GLSL_FS = "#version 430\n" + INSTANCE_IFACE.glsl_declarations("fragment") + """
+void main() { frag = v_colour; }
+"""
