@@ -18,6 +18,8 @@ Instanced attributes (§10.3.4, §10.5): with `n_instance_in` = k > 0 the vertex
 is float32[k], the draw's instance_attribs rows fetched for this vertex (raster/vertex.py).
 """
 
+import inspect
+
 import numpy as np
 from numba.core.registry import CPUDispatcher
 
@@ -67,6 +69,11 @@ class Program:
         self.n_instance_in = int(n_instance_in)   # floats of the per-instance row (0: none, 6 arguments)
         if self.n_instance_in < 0:
             raise UserError(f"raster Program: n_instance_in={n_instance_in!r}; expected >= 0")
+        arguments = len(inspect.signature(self.vertex.py_func).parameters)
+        if arguments != (7 if self.n_instance_in else 6):
+            raise UserError(f"raster Program: vertex shader {self.vertex.__name__!r} takes {arguments} arguments; "
+                            f"expected {'7, (attribs, instance_in, ...)' if self.n_instance_in else '6'} with "
+                            f"n_instance_in={self.n_instance_in} (see docs/architecture.md)")
         self.lanes = bool(lanes)     # shade 8 fragments at once (raster/engine/lanes.py)
         if self.n_vs_out < 0 or self.n_gs_out < 0 or self.n_outputs < 1:
             raise UserError("raster Program: n_vs_out and n_gs_out must be >= 0 and "

@@ -207,3 +207,7 @@ def test_interface_errors():
         gl.Program(vs_offset_tint, program(4).fragment, interface=INSTANCE_IFACE, n_instance_in=6)
     with pytest.raises(UserError, match="n_instance_in=-1"):
         gl.Program(vs_offset_tint, program(4).fragment, n_vs_out=4, n_instance_in=-1)
+    with pytest.raises(UserError, match="takes 6 arguments; expected 7"):
+        gl.Program(program(4).vertex, program(4).fragment, n_vs_out=4, n_instance_in=6)
+    with pytest.raises(UserError, match="takes 7 arguments; expected 6"):
+        gl.Program(vs_offset_tint, program(4).fragment, n_vs_out=4)
