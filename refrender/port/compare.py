@@ -101,6 +101,6 @@ def stage_work(select, profile, port_subpixel_bits=None, port_gbuffer=True) -> i
     steps += renders * (int(faces) + (1 + images if images else 0))
     steps += int(faces)                                    # sand and rocks apart (depth ties)
     if images:
-        steps += 4 * animated if profile.texel_radius else 0
+        steps += 8 * animated if profile.texel_radius else 0   # stand-ins, blended layers (4 each)
         steps += (1 + images) * (4 + int(port_gbuffer))    # texel borders, the port's G-buffer
     return steps

@@ -11,6 +11,8 @@ the only one: refrender renders the stages again under the freedoms GL leaves
 - Depth ties: the sand and the rocks drawn alone, where their depths are within reach.
 - Texture footprints (refrender.port.footprint): the sand's uv box; the animated objects'
   textures replaced by their texels' minima and maxima.
+- Blended layers (refrender.port.intervals): each animated stage's fragments blended as
+  intervals, layer by layer, over those textures' ranges and the grown and shrunk coverage.
 - The port's own G-buffer: the window stages rendered over it (when the run has all 24
   G-buffer stages), so each window stage is judged on its own pass.
 - NEAREST cube-map texel selection: where the final pass's lookup falls within
@@ -28,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from refrender.port import footprint, layout
+from refrender.port import footprint, intervals, layout
 from refrender.port.run import reference_image, reference_stages
 from refrender.raster.sampling import cube_face_st
 from refrender.scene.frame import passes
@@ -230,6 +232,9 @@ def candidates(scene, shot, select, profile, port_subpixel_bits=None, advance=No
                     out[stage.name].append(Candidate(
                         reference_image(stand_in, g, stage, shot), "footprint"))
                     advance(stage.name)
+        for stage in animated:      # the stacked layers, each with its own values (refrender.port.intervals)
+            lo, hi = intervals.blend_bounds(scene, g, stage, shot, profile.texel_radius, snap, advance)
+            out[stage.name].append(Candidate(lo, "blend-interval", widen=False, high=hi))
     borders = texel_borders(scene, shot, 2.0 ** -profile.uvw_bits)
     for k, (axis, step) in enumerate(((2, -1), (2, 1), (1, -1), (1, 1))):
         shifted = shifted_gbuffer(g, axis, step)

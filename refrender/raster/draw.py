@@ -22,8 +22,8 @@ from refrender.raster.fragment_ops import fragment_ops
 from refrender.raster.geometry import run_geometry
 from refrender.raster.points import point_sizes, setup_points
 from refrender.raster.rasterize import bin_triangles, cull_flags, setup_triangles
-from refrender.raster.tiles import (TRACE_RECORD, Bins, RenderTargets, SetUpTriangles, TileVariant, interpolate_batch,
-                                   shade_tiles)
+from refrender.raster.tiles import (TRACE_ALL, TRACE_RECORD, TRACE_ROW, Bins, RenderTargets, SetUpTriangles,
+                                   TileVariant, interpolate_batch, shade_tiles)
 from refrender.raster.vertex import as_attribs, as_uniforms, fetch_indices, shade_vertices
 
 _DUMMY8 = np.zeros((1, 1, 4), np.uint8)
@@ -100,13 +100,40 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     verts = shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures)
     set_up, src2, prim_id, instance = _set_up(fb, state, prog, mode, verts, local, len(vertex_ids), instance_count,
                                               uniforms, textures, last)
-    trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
-    trace_buf[:2] = (-1, -1) if trace is None else trace
+    every = isinstance(trace, str) and trace == TRACE_EVERY
+    if every:       # at most one fragment per pixel of each set-up primitive's bounding box
+        box = set_up.bbox.astype(np.int64)
+        most = int(np.sum(np.maximum(box[:, 2] - box[:, 0] + 1, 0) * np.maximum(box[:, 3] - box[:, 1] + 1, 0)))
+        trace_buf = np.zeros(3 + TRACE_RECORD * most, np.float64)
+        trace_buf[:2] = (TRACE_ALL, TRACE_ALL)
+    else:
+        trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
+        trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(set_up.edges):
-        _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, trace is not None)
+        _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, trace is not None, serial=every)
     if trace is None:
         return None
+    if every:
+        return _every_fragment(trace_buf, src2)
     return _trace_rows(trace_buf, src2, prim_id, instance, set_up.planes, prog.interpolation)
+
+
+TRACE_EVERY = "every"   # draw_*(trace=TRACE_EVERY): every fragment of the draw (_every_fragment)
+
+
+def _every_fragment(buf, src2) -> dict:
+    """The every-fragment trace as arrays, in the order the fragments were written (one thread:
+    a pixel's fragments in primitive order, GL 4.3 section 2.1): x, y (window), triangle (the
+    assembled primitive each came from, the same for any coverage_offset), result (0 depth
+    test failed, 1 discarded, 2 written) and color (n, 4) float32, fragment output 0 as the
+    shader wrote it (zeros unless written)."""
+    n = int(buf[2])
+    rec = buf[3:3 + TRACE_RECORD * n].reshape(n, TRACE_RECORD)
+    where = rec[:, 7].astype(np.int64)
+    tri = rec[:, 0].astype(np.int64)
+    return {"x": where % TRACE_ROW, "y": where // TRACE_ROW,
+            "triangle": np.asarray(src2, np.int64)[tri] if n else tri,
+            "result": rec[:, 2].astype(np.int64), "color": rec[:, 3:7].astype(np.float32)}
 
 
 def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, uniforms, textures, last):
@@ -140,8 +167,9 @@ def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, unifo
     return set_up, src2, prim_id, instance
 
 
-def _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, wait):
-    """Binning and the tile kernel: coverage, the fragment shader, the per-fragment operations."""
+def _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, wait, serial=False):
+    """Binning and the tile kernel: coverage, the fragment shader, the per-fragment operations
+    (serial: every tile on this thread, as the every-fragment trace needs)."""
     offsets, tile_tris, tiles_x = bin_triangles(set_up.bbox, fb.width, fb.height)
     # Non-empty tiles, shaded by several threads (each takes the next tile): each tile
     # is one thread's, so the per-pixel order is the submission order whatever the
@@ -160,6 +188,10 @@ def _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, wait):
             targets, trace_buf)
     if prog.lanes:
         _check_lanes(run, prog, args)
+    if serial:
+        overlap.finish()
+        run(np.zeros(2, np.int64), len(tile_ids), *args)
+        return
     writes = [*fb.color] + ([fb.depth] if fb.depth is not None else [])
     overlap.run_items(run, len(tile_ids), args, writes, wait=wait)
 

@@ -58,6 +58,8 @@ TRACE_RECORD = 8       # floats per traced fragment
 NARROW = 24            # rows narrower than this are walked, wider ones solved
 BATCH = 128            # fragments shaded together (a multiple of the lanes' WIDTH)
 TRACE_DEPTH_FAIL, TRACE_DISCARDED, TRACE_WRITTEN = 0, 1, 2
+TRACE_ALL = -2         # trace[:2] = (TRACE_ALL, TRACE_ALL): every fragment of the draw
+TRACE_ROW = 1 << 16    # an every-fragment record's pixel: x + TRACE_ROW * y
 KEPT, DEPTH_FAILED, DISCARDED = 1, 0, 2          # a fragment's fate in the batch's keep row
 
 # The variant key's defaults (engine/specialize.bind writes the program's values).
@@ -326,33 +328,39 @@ def write_float_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, keep
 
 
 @njit(cache=True, error_model="numpy")
-def trace_record(trace, t, z, result, r, g, b, a):
+def trace_record(trace, t, z, result, r, g, b, a, where):
     """Append one fragment to the trace buffer: [x, y, count, records...], each record
-    (triangle, z_w, result, r, g, b, a, 0)."""
+    (triangle, z_w, result, r, g, b, a, where): where is 0 for the one-pixel trace, the
+    pixel x + TRACE_ROW * y for the every-fragment trace (TRACE_ALL)."""
     n = int(trace[2])
     at = 3 + TRACE_RECORD * n
     if at + TRACE_RECORD <= trace.shape[0]:
         trace[at], trace[at + 1], trace[at + 2] = t, z, result
         trace[at + 3], trace[at + 4], trace[at + 5], trace[at + 6] = r, g, b, a
+        trace[at + 7] = where
         trace[2] = n + 1
 
 
 @njit(cache=True, error_model="numpy", forceinline=True)
 def trace_batch(trace, t, n, frag_x, frag_y, z_row, out_row, keep_row):
-    """The pixel trace (docs/semantics.md): the traced pixel's fragment of this batch, if any."""
+    """The pixel trace (docs/semantics.md): the traced pixel's fragment of this batch, if any;
+    with trace[1] == TRACE_ALL every fragment of the batch (the caller runs the tiles on one
+    thread then, so that the records of a pixel are in the order it was written)."""
     tx, ty = np.int64(trace[0]), np.int64(trace[1])
-    if ty < 0:
+    if ty < 0 and ty != TRACE_ALL:
         return
     for i in range(n):
-        if frag_x[i] != tx or frag_y[i] != ty:
+        if ty != TRACE_ALL and (frag_x[i] != tx or frag_y[i] != ty):
             continue
+        where = np.float64(frag_x[i] + TRACE_ROW * frag_y[i]) if ty == TRACE_ALL else 0.0
         if keep_row[i] == KEPT:
             trace_record(trace, t, z_row[i], TRACE_WRITTEN, out_row[0, 0, i], out_row[0, 1, i], out_row[0, 2, i],
-                         out_row[0, 3, i])
+                         out_row[0, 3, i], where)
         else:
             result = TRACE_DEPTH_FAIL if keep_row[i] == DEPTH_FAILED else TRACE_DISCARDED
-            trace_record(trace, t, z_row[i], result, F0, F0, F0, F0)
-        return
+            trace_record(trace, t, z_row[i], result, F0, F0, F0, F0, where)
+        if ty != TRACE_ALL:
+            return
 
 
 # --- the kernel ------------------------------------------------------------------------------

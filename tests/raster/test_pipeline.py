@@ -82,6 +82,37 @@ def test_pixel_trace_records_fragments_in_order():
     assert trace[2]["inputs"][2:] == (1.0, 0.25, 0.0, 1.0)
 
 
+def test_every_fragment_trace_is_the_pixel_trace_at_every_pixel():
+    """trace=TRACE_EVERY (refrender.port.intervals' input): every fragment of the draw, each
+    pixel's in the order they were written, the same records as the one-pixel trace's there,
+    and the same image as an untraced draw."""
+    from refrender.raster.draw import TRACE_EVERY
+
+    rows = []
+    for z, g in ((0.5, 1.0), (0.8, 0.5), (0.2, 0.25)):
+        for x, y in ((-1, -1), (3, -1), (-1, 3)):
+            rows.append([x, y, z, 1, 1.0, g, 0.0, 1.0])
+    attribs = np.array(rows, np.float32)
+
+    def draw(trace):
+        fb = gl.Framebuffer(8, 8, colors=[gl.RGBA8], depth=gl.DEPTH_COMPONENT24)
+        fb.clear(depth=1.0)
+        out = gl.draw_arrays(fb, gl.State(depth_test=True), program(4, fs_inputs), gl.TRIANGLES, 0, 9,
+                             attribs=attribs, trace=trace)
+        return fb, out
+
+    plain, _ = draw(None)
+    fb, every = draw(TRACE_EVERY)
+    assert np.array_equal(plain.color[0], fb.color[0]) and len(every["x"]) > 8
+    names = ("depth_fail", "discarded", "written")
+    for x, y in ((2, 1), (0, 0), (5, 2), (7, 7)):
+        _, one = draw((x, y))
+        at = (every["x"] == x) & (every["y"] == y)
+        assert [names[r] for r in every["result"][at]] == [t["result"] for t in one]
+        assert list(every["triangle"][at]) == [t["primitive"] for t in one]
+        assert [tuple(float(v) for v in c) for c in every["color"][at]] == [t["color"] for t in one]
+
+
 @pytest.mark.parametrize("call, message", [
     (lambda fb, p: gl.draw_arrays(fb, gl.State(), p, 0x0001, 0, 3, attribs=np.zeros((3, 4))),
      "primitive mode"),
