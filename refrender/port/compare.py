@@ -101,6 +101,8 @@ def stage_work(select, profile, port_subpixel_bits=None, port_gbuffer=True) -> i
     steps += renders * (int(faces) + (1 + images if images else 0))
     steps += int(faces)                                    # sand and rocks apart (depth ties)
     if images:
-        steps += 8 * animated if profile.texel_radius else 0   # stand-ins, blended layers (4 each)
+        points = renders - 2
+        # the stand-ins (4), the blended layers' (intervals.blend_bounds: 5, and one per sample point)
+        steps += (9 + points) * animated if profile.texel_radius else 0
         steps += (1 + images) * (4 + int(port_gbuffer))    # texel borders, the port's G-buffer
     return steps

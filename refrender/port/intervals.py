@@ -28,11 +28,16 @@ pixel's value is an interval instead, carried through the blend fragment by frag
 - blend_bounds: the fragments of an animated stage, every one of them in the order it was
   blended (the raster's every-fragment trace), from the objects drawn with every triangle
   grown by delta (each fragment a port may have, raster.State.coverage_offset) over the
-  stand-in textures: colour low and high (alpha high), alpha low. A fragment that the
-  shrunk triangles also cover is certainly there, with a_s at least its alpha-low value; one
-  only the grown ones cover may be absent, which blends as a_s = 0 (c' = c_d, a' = a_d), so
-  its a_s range starts at 0. A fragment the alpha-high stand-in discards (alpha 0 over the
-  whole footprint, or behind the static scene) blends as nothing.
+  stand-in textures: colour low and high (alpha high), alpha low, with the occlusion test
+  off (a G-buffer whose positions have w = 0), so that every fragment has its source range.
+  The occlusion test (the static scene nearer than the fragment's point) is then taken from
+  the alpha-high stand-in drawn over the real G-buffer at the centre and at each of the
+  sample points (a port's fragment is refrender's surface at a point within delta): a
+  fragment it writes at none of them blends as nothing (alpha 0 over the whole footprint, or
+  behind the static scene wherever the port's point may be). A fragment that the shrunk
+  triangles cover and that is written at the centre and discarded at no sample point is
+  certainly there, with a_s at least its alpha-low value; any other may be absent, which
+  blends as a_s = 0 (c' = c_d, a' = a_d), so its a_s range starts at 0.
 """
 
 from __future__ import annotations
@@ -99,12 +104,12 @@ def fold(start: np.ndarray, pix, cs_lo, cs_hi, as_lo, as_hi):
     return lo, hi
 
 
-def _fragments(scene, g, stage, shot, coverage):
+def _fragments(scene, g, stage, shot, coverage=None, clip_offset=None):
     """Every fragment of the stage's animated draws over its final pass, in blending order:
     (draw index, triangle, pixel row of the (n * n) window, result, colour) arrays."""
     fb, _ = passes.final_pass(scene, g, *shot, stage.terms)
     records = passes.animated_pass(scene, fb, g, *shot[:3], stage.objects, trace=TRACE_EVERY,
-                                   coverage_offset=coverage)
+                                   coverage_offset=coverage, clip_offset=clip_offset)
     n = shot.size
     parts = [(np.full(len(r["x"]), k, np.int64), r["triangle"], r["y"] * n + r["x"], r["result"], r["color"])
              for k, (_, r) in enumerate(records)]
@@ -117,28 +122,59 @@ def _keys(draw, tri, pix):
     return (draw << 56) | (tri << 24) | pix
 
 
-def blend_bounds(scene, g, stage, shot, radius: int, delta: float, advance=None):
+def unoccluding(g):
+    """A copy of G-buffer g whose positions all have w = 0: the animated objects' occlusion test
+    (animated.glsl's occluded: p.w > 0 and ...) then never discards, and nothing else of their
+    shaders reads the G-buffer."""
+    out = passes.GBuffer(g.size)
+    for name, array in g.arrays().items():
+        target = out.depth if name == "depth" else getattr(out, name).storage
+        target[...] = array
+    out.position.storage[..., 3] = 0.0
+    return out
+
+
+def blend_bounds(scene, g, stage, shot, radius: int, delta: float, clip_offsets=(), advance=None):
     """(lo, hi): (n, n, 4) float64 (0-255, the layout's orientation, row 0 = top), the range
     of every value a conformant GPU may blend at each pixel of an animated stage (module doc),
-    from G-buffer g; radius: the profile's texel_radius; delta: the snapping distance."""
+    from G-buffer g; radius: the profile's texel_radius; delta: the snapping distance;
+    clip_offsets: the sample points' geometry shifts (passes.clip_shift), where the occlusion
+    test is taken too."""
     from refrender.port.footprint import FootprintScene
 
     advance = advance or (lambda note="": None)
     n = shot.size
+    open_g = unoccluding(g)
     renders = {}
     for name, colour_high, alpha_high in (("c_lo", False, True), ("c_hi", True, True), ("a_lo", False, False)):
-        renders[name] = _fragments(FootprintScene(scene, radius, colour_high, alpha_high), g, stage, shot, delta)
+        renders[name] = _fragments(FootprintScene(scene, radius, colour_high, alpha_high), open_g, stage, shot, delta)
         advance(stage.name)
     draw, tri, pix, _, _ = renders["c_hi"]
     for other in ("c_lo", "a_lo"):      # the same geometry: the same fragments in the same order
         if not all(np.array_equal(a, b) for a, b in zip(renders[other][:3], (draw, tri, pix))):
             raise RuntimeError("blend_bounds: the stand-in renders' fragments differ")
+    keys = _keys(draw, tri, pix)
     s_draw, s_tri, s_pix, _, _ = _fragments(scene, g, stage, shot, -delta)
+    covered = np.isin(keys, _keys(s_draw, s_tri, s_pix))            # by the shrunk triangles
     advance(stage.name)
-    certain = np.isin(_keys(draw, tri, pix), _keys(s_draw, s_tri, s_pix))
-    lit = renders["c_hi"][3] == WRITTEN                     # may have a_s > 0
+    # The occlusion test, at the centre (grown triangles) and at each sample point: a fragment the
+    # alpha-high stand-in writes at one of them may be there; one it discards at one may not.
+    high = FootprintScene(scene, radius, True, True)
+    seen = np.zeros(len(keys), bool)
+    kept = covered.copy()
+    for offset in (None, *clip_offsets):
+        o_draw, o_tri, o_pix, o_result, _ = _fragments(high, g, stage, shot, delta if offset is None else None,
+                                                       offset)
+        o_keys = _keys(o_draw, o_tri, o_pix)
+        written = o_result == WRITTEN
+        seen |= np.isin(keys, o_keys[written])
+        kept &= ~np.isin(keys, o_keys[~written])
+        if offset is None:
+            kept &= np.isin(keys, o_keys[written])
+        advance(stage.name)
+    lit = (renders["c_hi"][3] == WRITTEN) & seen                    # may have a_s > 0
     c_lo, c_hi, a_lo = renders["c_lo"][4], renders["c_hi"][4], renders["a_lo"][4]
-    as_lo = np.where(certain & (renders["a_lo"][3] == WRITTEN), a_lo[:, 3], 0.0)
+    as_lo = np.where(kept & (renders["a_lo"][3] == WRITTEN), a_lo[:, 3], 0.0)
     keep = np.flatnonzero(lit)
     keep = keep[np.argsort(pix[keep], kind="stable")]       # per pixel, in blending order
     fb, _ = passes.final_pass(scene, g, *shot, stage.terms)

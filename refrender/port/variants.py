@@ -233,7 +233,8 @@ def candidates(scene, shot, select, profile, port_subpixel_bits=None, advance=No
                         reference_image(stand_in, g, stage, shot), "footprint"))
                     advance(stage.name)
         for stage in animated:      # the stacked layers, each with its own values (refrender.port.intervals)
-            lo, hi = intervals.blend_bounds(scene, g, stage, shot, profile.texel_radius, snap, advance)
+            lo, hi = intervals.blend_bounds(scene, g, stage, shot, profile.texel_radius, snap,
+                                            snap_offsets(shift, snap, profile.grid, size), advance)
             out[stage.name].append(Candidate(lo, "blend-interval", widen=False, high=hi))
     borders = texel_borders(scene, shot, 2.0 ** -profile.uvw_bits)
     for k, (axis, step) in enumerate(((2, -1), (2, 1), (1, -1), (1, 1))):
