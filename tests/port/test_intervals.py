@@ -104,3 +104,31 @@ def test_fold_keeps_pixels_without_fragments_and_orders_layers():
                   np.array([1.0, 0.0]))
     assert (lo[0] == start[0]).all() and (hi[0] == start[0]).all()
     assert lo[1, 0] == 0.0 and hi[1, 0] <= 2.0 and lo[1, 3] >= 253.0   # the half-LSB slack, twice
+
+
+def test_blend_bounds_hold_refrenders_own_stages_and_widen_only_on_the_objects():
+    """refrender's own value is one a conformant GL may give: it lies in the interval at every
+    pixel; where no animated object reaches, the interval is the final pass's value alone."""
+    from refrender.port import layout, variants
+    from refrender.port.intervals import blend_bounds
+    from refrender.port.profiles import load_profile
+    from refrender.port.run import reference_image, scene_for
+    from refrender.scene.config import load_config
+    from refrender.scene.frame.driver import Shot
+
+    size = 32
+    scene = scene_for(load_config().replace(winSize=size))
+    shot = Shot(10, 0.0, -15.0, size)
+    profile = load_profile("gpu")
+    snap = variants.snap_distance(profile, 4)
+    offsets = variants.snap_offsets(profile.snap_shift(4), snap, profile.grid, size)
+    g = scene.gbuffer(size)
+    for name in ("animated/seaweed", "frame"):
+        stage = layout.STAGES[name]
+        lo, hi = blend_bounds(scene, g, stage, shot, profile.texel_radius, snap, offsets)
+        ref = reference_image(scene, g, stage, shot).astype(np.float64)
+        assert ((lo <= ref) & (ref <= hi)).all(), name
+        final = reference_image(scene, g, layout.STAGES["final/all"], shot).astype(np.float64)
+        untouched = (ref == final).all(axis=-1) & (hi - lo == 0).all(axis=-1)
+        assert untouched.sum() > size * size // 4
+        assert (hi - lo).max() > 8      # the strands' ranges are not empty

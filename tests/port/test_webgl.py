@@ -13,6 +13,7 @@ REFRENDER_REQUIRE_BROWSER=1). Run folders are made once per session."""
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -170,14 +171,16 @@ def webgl_runs(chromium, tmp_path_factory):
 
     made = {}
 
-    def get(angle, size=48, view=tuple(VIEW), shaders=None):
-        key = (angle, size, view, shaders)
+    def get(angle, size=48, view=tuple(VIEW), shaders=None, config=None):
+        key = (angle, size, view, shaders, config)
         if key not in made:
             folder = tmp_path_factory.mktemp("webgl") / f"{angle}-{size}"
             argv = ["port", "run", "-q", "--backend", "webgl", "--angle", angle, "--browser", chromium,
                     "-o", str(folder), "--size", str(size), *view]
             if shaders:
                 argv += ["--shaders", str(shaders)]
+            if config:
+                argv += ["--config", str(config)]
             assert main(argv) == 0
             made[key] = folder
         return made[key]
@@ -250,6 +253,21 @@ def test_swiftshader_passes_gpu(capsys, webgl_runs, tmp_path, size, view):
     assert (rc, failing) == (0, []), failing
     colour = [s for s in summary["stages"] if s["name"].endswith("/color") and s["name"] != "gbuffer/posy/color"]
     assert max(s["identical_share"] for s in colour) < 0.8
+
+
+def test_swiftshader_passes_gpu_with_stacked_strands_of_the_extended_config(capsys, webgl_runs, tmp_path):
+    """examples/extended.cfg at 48 px in the tests' view: its seaweed strands stack, and the
+    blended alpha a_s^2 + a_d (1 - a_s) is least inside each layer's alpha range, where the
+    stand-in renders do not reach (docs/porting.md, "Blended layers"). It failed gpu at 12
+    values of animated/seaweed and frame before the blended-layers interval; now at none."""
+    from refrender.scene.golden_cases import EXTENDED_CONFIG
+
+    root = Path(__file__).resolve().parents[2]
+    run = webgl_runs("swiftshader", config=root / EXTENDED_CONFIG)
+    rc, failing = compare(capsys, run, "gpu", tmp_path)
+    summary = json.loads((tmp_path / "gpu.json").read_text())
+    assert (rc, failing) == (0, []), failing
+    assert all(s["failed"] == 0 for s in summary["stages"] if s["name"] in ("animated/seaweed", "frame"))
 
 
 def edited_es_shaders(capsys, tmp_path_factory, file, edit):
