@@ -14,7 +14,7 @@ from __future__ import annotations
 import shlex
 from dataclasses import dataclass, field
 
-from refrender.port import layout, variants
+from refrender.port import intervals, layout, variants
 from refrender.port.judge import judge
 from refrender.port.run import reference_stages, scene_for
 from refrender.scene.frame.driver import Shot
@@ -101,8 +101,8 @@ def stage_work(select, profile, port_subpixel_bits=None, port_gbuffer=True) -> i
     steps += renders * (int(faces) + (1 + images if images else 0))
     steps += int(faces)                                    # sand and rocks apart (depth ties)
     if images:
-        points = renders - 2
-        # the stand-ins (4), the blended layers' (intervals.blend_bounds: 5, and one per sample point)
-        steps += (9 + points) * animated if profile.texel_radius else 0
+        objects = len({obj for s in select for obj in s.objects})
+        # the stand-ins (4 per stage); the blended layers' renders (per object, intervals.object_layers)
+        steps += 4 * animated + (intervals.RENDERS + renders - 2) * objects if profile.texel_radius else 0
         steps += (1 + images) * (4 + int(port_gbuffer))    # texel borders, the port's G-buffer
     return steps

@@ -45,6 +45,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from refrender import raster as gl
 from refrender.raster.draw import TRACE_EVERY
 from refrender.scene.frame import passes
 
@@ -104,11 +105,12 @@ def fold(start: np.ndarray, pix, cs_lo, cs_hi, as_lo, as_hi):
     return lo, hi
 
 
-def _fragments(scene, g, stage, shot, coverage=None, clip_offset=None):
-    """Every fragment of the stage's animated draws over its final pass, in blending order:
-    (draw index, triangle, pixel row of the (n * n) window, result, colour) arrays."""
-    fb, _ = passes.final_pass(scene, g, *shot, stage.terms)
-    records = passes.animated_pass(scene, fb, g, *shot[:3], stage.objects, trace=TRACE_EVERY,
+def _fragments(scene, g, obj, shot, coverage=None, clip_offset=None):
+    """Every fragment of one animated object's draws (drawn alone: a fragment's values do not
+    depend on what lies below it), in blending order: (draw index, triangle, pixel row of the
+    (n * n) window, result, colour) arrays."""
+    fb = gl.Framebuffer(shot.size, shot.size, colors=[gl.RGBA8], depth=None)
+    records = passes.animated_pass(scene, fb, g, *shot[:3], (obj,), trace=TRACE_EVERY,
                                    coverage_offset=coverage, clip_offset=clip_offset)
     n = shot.size
     parts = [(np.full(len(r["x"]), k, np.int64), r["triangle"], r["y"] * n + r["x"], r["result"], r["color"])
@@ -134,51 +136,66 @@ def unoccluding(g):
     return out
 
 
-def blend_bounds(scene, g, stage, shot, radius: int, delta: float, clip_offsets=(), advance=None):
-    """(lo, hi): (n, n, 4) float64 (0-255, the layout's orientation, row 0 = top), the range
-    of every value a conformant GPU may blend at each pixel of an animated stage (module doc),
-    from G-buffer g; radius: the profile's texel_radius; delta: the snapping distance;
-    clip_offsets: the sample points' geometry shifts (passes.clip_shift), where the occlusion
-    test is taken too."""
+RENDERS = 5     # object_layers' renders besides one per sample point (refrender.port.compare.stage_work)
+
+
+def object_layers(scene, g, obj, shot, radius: int, delta: float, clip_offsets=(), advance=None):
+    """One animated object's layers (module doc), in blending order: (pixel row of the (n * n)
+    window, source colour low (m, 3), high (m, 3), source alpha low (m,), high (m,)), sources in
+    [0, 1], each fragment that may blend with a_s > 0 once. From G-buffer g; radius: the profile's
+    texel_radius; delta: the snapping distance; clip_offsets: the sample points' geometry shifts
+    (passes.clip_shift), where the occlusion test is taken too."""
     from refrender.port.footprint import FootprintScene
 
     advance = advance or (lambda note="": None)
-    n = shot.size
     open_g = unoccluding(g)
     renders = {}
     for name, colour_high, alpha_high in (("c_lo", False, True), ("c_hi", True, True), ("a_lo", False, False)):
-        renders[name] = _fragments(FootprintScene(scene, radius, colour_high, alpha_high), open_g, stage, shot, delta)
-        advance(stage.name)
+        renders[name] = _fragments(FootprintScene(scene, radius, colour_high, alpha_high), open_g, obj, shot, delta)
+        advance(obj)
     draw, tri, pix, _, _ = renders["c_hi"]
     for other in ("c_lo", "a_lo"):      # the same geometry: the same fragments in the same order
         if not all(np.array_equal(a, b) for a, b in zip(renders[other][:3], (draw, tri, pix))):
-            raise RuntimeError("blend_bounds: the stand-in renders' fragments differ")
+            raise RuntimeError("object_layers: the stand-in renders' fragments differ")
     keys = _keys(draw, tri, pix)
-    s_draw, s_tri, s_pix, _, _ = _fragments(scene, g, stage, shot, -delta)
+    s_draw, s_tri, s_pix, _, _ = _fragments(scene, g, obj, shot, -delta)
     covered = np.isin(keys, _keys(s_draw, s_tri, s_pix))            # by the shrunk triangles
-    advance(stage.name)
+    advance(obj)
     # The occlusion test, at the centre (grown triangles) and at each sample point: a fragment the
     # alpha-high stand-in writes at one of them may be there; one it discards at one may not.
     high = FootprintScene(scene, radius, True, True)
     seen = np.zeros(len(keys), bool)
     kept = covered.copy()
     for offset in (None, *clip_offsets):
-        o_draw, o_tri, o_pix, o_result, _ = _fragments(high, g, stage, shot, delta if offset is None else None,
-                                                       offset)
+        o_draw, o_tri, o_pix, o_result, _ = _fragments(high, g, obj, shot, delta if offset is None else None, offset)
         o_keys = _keys(o_draw, o_tri, o_pix)
         written = o_result == WRITTEN
         seen |= np.isin(keys, o_keys[written])
         kept &= ~np.isin(keys, o_keys[~written])
         if offset is None:
             kept &= np.isin(keys, o_keys[written])
-        advance(stage.name)
-    lit = (renders["c_hi"][3] == WRITTEN) & seen                    # may have a_s > 0
+        advance(obj)
+    lit = np.flatnonzero((renders["c_hi"][3] == WRITTEN) & seen)    # may have a_s > 0
     c_lo, c_hi, a_lo = renders["c_lo"][4], renders["c_hi"][4], renders["a_lo"][4]
     as_lo = np.where(kept & (renders["a_lo"][3] == WRITTEN), a_lo[:, 3], 0.0)
-    keep = np.flatnonzero(lit)
-    keep = keep[np.argsort(pix[keep], kind="stable")]       # per pixel, in blending order
+    return pix[lit], c_lo[lit, :3], c_hi[lit, :3], as_lo[lit], c_hi[lit, 3]
+
+
+def blend_bounds(scene, g, stage, shot, radius: int, delta: float, clip_offsets=(), advance=None, layers=None):
+    """(lo, hi): (n, n, 4) float64 (0-255, the layout's orientation, row 0 = top), the range
+    of every value a conformant GPU may blend at each pixel of an animated stage (module doc),
+    from G-buffer g (object_layers' arguments). layers: {object: object_layers(...)}, filled
+    with the objects it lacks, to share them between stages."""
+    layers = {} if layers is None else layers
+    n = shot.size
+    mine = [obj for obj in passes.ANIMATED_OBJECTS if obj in stage.objects]   # in drawing order
+    for obj in mine:
+        if obj not in layers:
+            layers[obj] = object_layers(scene, g, obj, shot, radius, delta, clip_offsets, advance)
+    pix, c_lo, c_hi, as_lo, as_hi = (np.concatenate([layers[obj][i] for obj in mine]) for i in range(5))
+    order = np.argsort(pix, kind="stable")                  # per pixel, in blending order
     fb, _ = passes.final_pass(scene, g, *shot, stage.terms)
     start = fb.color[0].reshape(-1, 4)                      # row = window y * n + x
-    lo, hi = fold(start, pix[keep], c_lo[keep, :3], c_hi[keep, :3], as_lo[keep], c_hi[keep, 3])
+    lo, hi = fold(start, pix[order], c_lo[order], c_hi[order], as_lo[order], as_hi[order])
     lo, hi = lo.reshape(n, n, 4)[::-1], hi.reshape(n, n, 4)[::-1]
     return np.ascontiguousarray(lo), np.ascontiguousarray(hi)

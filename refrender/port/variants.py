@@ -12,7 +12,8 @@ the only one: refrender renders the stages again under the freedoms GL leaves
 - Texture footprints (refrender.port.footprint): the sand's uv box; the animated objects'
   textures replaced by their texels' minima and maxima.
 - Blended layers (refrender.port.intervals): each animated stage's fragments blended as
-  intervals, layer by layer, over those textures' ranges and the grown and shrunk coverage.
+  intervals, layer by layer, over those textures' ranges, the grown and shrunk coverage and
+  the occlusion test at every sample point.
 - The port's own G-buffer: the window stages rendered over it (when the run has all 24
   G-buffer stages), so each window stage is judged on its own pass.
 - NEAREST cube-map texel selection: where the final pass's lookup falls within
@@ -119,7 +120,8 @@ class Candidate:
     high: the interval's high end (None: values is one render); admit: (n, n) bool, where it
     counts (None: everywhere); widen: the range around it grows by reach times its local
     slope (judge.local_slope), for a render of the same surfaces at other sample points;
-    why: a word for the figures (shift, coverage, port-gbuffer, texel-border, footprint)."""
+    why: a word for the figures (shift, coverage, port-gbuffer, texel-border, footprint,
+    blend-interval)."""
     values: np.ndarray
     why: str
     admit: np.ndarray | None = None
@@ -232,9 +234,10 @@ def candidates(scene, shot, select, profile, port_subpixel_bits=None, advance=No
                     out[stage.name].append(Candidate(
                         reference_image(stand_in, g, stage, shot), "footprint"))
                     advance(stage.name)
+        layers = {}                 # per object, shared by the stages that draw it
         for stage in animated:      # the stacked layers, each with its own values (refrender.port.intervals)
             lo, hi = intervals.blend_bounds(scene, g, stage, shot, profile.texel_radius, snap,
-                                            snap_offsets(shift, snap, profile.grid, size), advance)
+                                            snap_offsets(shift, snap, profile.grid, size), advance, layers)
             out[stage.name].append(Candidate(lo, "blend-interval", widen=False, high=hi))
     borders = texel_borders(scene, shot, 2.0 ** -profile.uvw_bits)
     for k, (axis, step) in enumerate(((2, -1), (2, 1), (1, -1), (1, 1))):
