@@ -101,32 +101,41 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     set_up, src2, prim_id, instance = _set_up(fb, state, prog, mode, verts, local, len(vertex_ids), instance_count,
                                               uniforms, textures, last)
     every = isinstance(trace, str) and trace == TRACE_EVERY
-    if every:       # at most one fragment per pixel of each set-up primitive's bounding box
-        box = set_up.bbox.astype(np.int64)
-        most = int(np.sum(np.maximum(box[:, 2] - box[:, 0] + 1, 0) * np.maximum(box[:, 3] - box[:, 1] + 1, 0)))
-        trace_buf = np.zeros(3 + TRACE_RECORD * most, np.float64)
-        trace_buf[:2] = (TRACE_ALL, TRACE_ALL)
-    else:
-        trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
-        trace_buf[:2] = (-1, -1) if trace is None else trace
+    if every:
+        return _every_fragment(fb, state, prog, set_up, uniforms, textures, src2)
+    trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
+    trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(set_up.edges):
-        _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, trace is not None, serial=every)
+        _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, trace is not None)
     if trace is None:
         return None
-    if every:
-        return _every_fragment(trace_buf, src2)
     return _trace_rows(trace_buf, src2, prim_id, instance, set_up.planes, prog.interpolation)
 
 
 TRACE_EVERY = "every"   # draw_*(trace=TRACE_EVERY): every fragment of the draw (_every_fragment)
 
 
-def _every_fragment(buf, src2) -> dict:
-    """The every-fragment trace as arrays, in the order the fragments were written (one thread:
-    a pixel's fragments in primitive order, GL 4.3 section 2.1): x, y (window), triangle (the
-    assembled primitive each came from, the same for any coverage_offset), result (0 depth
-    test failed, 1 discarded, 2 written) and color (n, 4) float32, fragment output 0 as the
-    shader wrote it (zeros unless written)."""
+def _every_fragment(fb, state, prog, set_up, uniforms, textures, src2) -> dict:
+    """The draw with the every-fragment trace, as arrays in the order the fragments were
+    written (one thread: a pixel's fragments in primitive order, GL 4.3 section 2.1): x, y
+    (window), triangle (the assembled primitive each came from, the same for any
+    coverage_offset), result (0 depth test failed, 1 discarded, 2 written) and color (n, 4)
+    float32, fragment output 0 as the shader wrote it (zeros unless written). Room for
+    four fragments a pixel first; when more came, the attachments are put back as they were
+    and the draw made again with room for all of them (it is deterministic)."""
+    overlap.finish()        # a pending draw's writes land before the attachments are kept
+    room = 4 * fb.width * fb.height + 1024
+    kept = [a.copy() for a in fb.color] + ([fb.depth.copy()] if fb.depth is not None else [])
+    while True:
+        buf = np.zeros(3 + TRACE_RECORD * room, np.float64)
+        buf[:2] = (TRACE_ALL, TRACE_ALL)
+        if len(set_up.edges):
+            _shade(fb, state, prog, set_up, uniforms, textures, buf, True, serial=True)
+        if int(buf[2]) <= room:
+            break
+        room = int(buf[2])
+        for target, saved in zip([*fb.color] + ([fb.depth] if fb.depth is not None else []), kept):
+            target[...] = saved
     n = int(buf[2])
     rec = buf[3:3 + TRACE_RECORD * n].reshape(n, TRACE_RECORD)
     where = rec[:, 7].astype(np.int64)

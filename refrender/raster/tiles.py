@@ -331,13 +331,16 @@ def write_float_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, keep
 def trace_record(trace, t, z, result, r, g, b, a, where):
     """Append one fragment to the trace buffer: [x, y, count, records...], each record
     (triangle, z_w, result, r, g, b, a, where): where is 0 for the one-pixel trace, the
-    pixel x + TRACE_ROW * y for the every-fragment trace (TRACE_ALL)."""
+    pixel x + TRACE_ROW * y for the every-fragment trace (TRACE_ALL), which counts the
+    fragments that did not fit too (the caller draws again with room for them)."""
     n = int(trace[2])
     at = 3 + TRACE_RECORD * n
     if at + TRACE_RECORD <= trace.shape[0]:
         trace[at], trace[at + 1], trace[at + 2] = t, z, result
         trace[at + 3], trace[at + 4], trace[at + 5], trace[at + 6] = r, g, b, a
         trace[at + 7] = where
+        trace[2] = n + 1
+    elif trace[1] == TRACE_ALL:
         trace[2] = n + 1
 
 

@@ -113,6 +113,28 @@ def test_every_fragment_trace_is_the_pixel_trace_at_every_pixel():
         assert [tuple(float(v) for v in c) for c in every["color"][at]] == [t["color"] for t in one]
 
 
+def test_every_fragment_trace_that_overflows_its_first_room_draws_once():
+    """More fragments than the every-fragment trace's first room (4 a pixel and 1024): it
+    draws again from the attachments as they were, so a blended image is blended once."""
+    from refrender.raster.draw import TRACE_EVERY
+
+    layers = 80     # 80 full-window triangles over 4 x 4 pixels: 1280 fragments
+    rows = [[x, y, 0.5, 1, 0.25 + 0.5 * (k % 2), 0.5, 0.0, 0.5] for k in range(layers)
+            for x, y in ((-1, -1), (3, -1), (-1, 3))]
+    state = gl.State(blend=True, blend_src=gl.SRC_ALPHA, blend_dst=gl.ONE_MINUS_SRC_ALPHA)
+    images = []
+    for trace in (None, TRACE_EVERY):
+        fb = gl.Framebuffer(4, 4, colors=[gl.RGBA8], depth=None)
+        fb.clear(color=(0.0, 0.0, 1.0, 1.0))
+        out = gl.draw_arrays(fb, state, program(4, fs_inputs), gl.TRIANGLES, 0, 3 * layers,
+                             attribs=np.array(rows, np.float32), trace=trace)
+        images.append(fb.color[0].copy())
+    assert np.array_equal(images[0], images[1])
+    assert len(out["x"]) == 16 * layers and (out["result"] == 2).all()
+    at = (out["x"] == 1) & (out["y"] == 2)
+    assert list(out["triangle"][at]) == list(range(layers))
+
+
 @pytest.mark.parametrize("call, message", [
     (lambda fb, p: gl.draw_arrays(fb, gl.State(), p, 0x0001, 0, 3, attribs=np.zeros((3, 4))),
      "primitive mode"),
