@@ -45,11 +45,39 @@ def draw_arrays(fb, state, prog, mode, first, count, attribs=None, uniforms=None
 
 
 def draw_elements(fb, state, prog, mode, indices, attribs=None, uniforms=None,
-                  textures=(), instance_count=1, trace=None):
-    """glDrawElementsInstanced(mode, len(indices), ..., instance_count) (§10.4, §10.5)."""
+                  textures=(), instance_count=1, trace=None, primitives=None):
+    """glDrawElementsInstanced(mode, len(indices), ..., instance_count) (§10.4, §10.5).
+
+    primitives (speed only): None, or the increasing numbers (instance * n_triangles + triangle,
+    int64) of the TRIANGLES to draw, the caller certifying that each one left out lies wholly
+    outside one clip plane (engine/cull.py), so that it would produce nothing (§13.5): the
+    result, pixel traces included (primitive and instance ids are the whole draw's), is the
+    whole draw's. With one instance only the vertices they use are shaded."""
+    select = None
+    if primitives is not None:
+        indices, select = _select(mode, indices, instance_count, primitives)
     vertex_ids, local = fetch_indices(indices)
     return _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
-                 instance_count, trace)
+                 instance_count, trace, select)
+
+
+def _select(mode, indices, instance_count, primitives):
+    """(indices, (primitives, subset)) for draw_elements' `primitives`: with one instance the
+    element array of the selected triangles alone (subset True: assembly sees only them),
+    else the whole array (subset False: the assembled triangles are selected)."""
+    if mode != C.TRIANGLES:
+        raise UserError(f"raster draw_elements: primitives= with mode {mode!r}; expected TRIANGLES")
+    primitives = np.asarray(primitives, np.int64)
+    n_tris = len(indices) // 3
+    if primitives.ndim != 1 or (len(primitives) and (
+            primitives[0] < 0 or primitives[-1] >= n_tris * int(instance_count)
+            or (len(primitives) > 1 and not (primitives[1:] > primitives[:-1]).all()))):
+        raise UserError("raster draw_elements: primitives must be increasing triangle numbers "
+                        f"below {n_tris * int(instance_count)} (instance * {n_tris} + triangle)")
+    if int(instance_count) == 1:
+        tris = np.asarray(indices)[:3 * n_tris].reshape(n_tris, 3)
+        return tris[primitives].reshape(-1), (primitives, True)
+    return indices, (primitives, False)
 
 
 def _viewport(fb, state):
@@ -87,7 +115,7 @@ def render_targets(fb, state) -> RenderTargets:
 
 
 def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
-          instance_count, trace):
+          instance_count, trace, select=None):
     instance_count = int(instance_count)
     if instance_count < 0:
         raise UserError(f"raster draw: instance_count={instance_count}; expected >= 0")
@@ -99,7 +127,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     overlap.finish_if_sharing([attribs, uniforms] + [h.keep for h in textures if hasattr(h, "keep")])
     verts = shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures)
     set_up, src2, prim_id, instance = _set_up(fb, state, prog, mode, verts, local, len(vertex_ids), instance_count,
-                                              uniforms, textures, last)
+                                              uniforms, textures, last, select)
     trace_buf = np.zeros(3 + TRACE_RECORD * 256, np.float64)
     trace_buf[:2] = (-1, -1) if trace is None else trace
     if len(set_up.edges):
@@ -109,10 +137,12 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     return _trace_rows(trace_buf, src2, prim_id, instance, set_up.planes, prog.interpolation)
 
 
-def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, uniforms, textures, last):
+def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, uniforms, textures, last,
+            select=None):
     """The primitives after the vertex shader, set up for the tile kernel: geometry shading,
     assembly, clipping and set-up of triangles or points. Returns (SetUpTriangles, src2, prim_id,
-    instance): src2[i] is the primitive (prim_id, instance) that set-up primitive i comes from."""
+    instance): src2[i] is the primitive (prim_id, instance) that set-up primitive i comes from.
+    select: draw_elements' (primitives, subset)."""
     vp, bounds = _viewport(fb, state)
     if prog.geometry is not None:
         if mode != C.POINTS:
@@ -135,9 +165,20 @@ def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, unifo
     else:
         tris, provoking, prim_id, instance = assemble_instances(mode, local, n_shaded,
                                                                 instance_count, last)
+        if select is not None:
+            tris, provoking, prim_id, instance = _selected(select, tris, provoking, prim_id, instance)
         set_up, src2 = _set_up_triangles(state, prog, _with_point_coord(prog, verts), tris, provoking, vp,
                                          bounds, last)
     return set_up, src2, prim_id, instance
+
+
+def _selected(select, tris, provoking, prim_id, instance):
+    """The assembled triangles of draw_elements' `primitives`, under the whole draw's ids."""
+    primitives, subset = select
+    if subset:      # one instance, assembled from the selected triangles' elements alone
+        return tris, provoking, primitives, instance
+    return (np.ascontiguousarray(tris[primitives]), np.ascontiguousarray(provoking[primitives]),
+            prim_id[primitives], instance[primitives])
 
 
 def _shade(fb, state, prog, set_up, uniforms, textures, trace_buf, wait):
