@@ -24,6 +24,7 @@ from refrender import raster as gl
 from refrender.scene.frame.draws import (ANIMATED_OBJECTS, DRAWS, STATIC_TEXTURES, Draw, animated_uniform_values,  # noqa: F401
                                          caustics_time, clip_shift, draws, face_uniforms, final_uniform_values,
                                          final_uniforms, fog_distance, instance_count, light_direction)
+from refrender.scene.frame.cull import face_primitives
 from refrender.scene.frame.driver import Shot, run_frame
 from refrender.scene.shaders import final as SF
 from refrender.scene.shaders.programs import SCENE_PROGRAMS
@@ -32,9 +33,11 @@ from refrender.scene.shaders.programs import SCENE_PROGRAMS
 PROGRAMS = {name: p.program() for name, p in SCENE_PROGRAMS.items()}
 
 
-def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trace, coverage_offset=None):
+def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trace, coverage_offset=None,
+           primitives=None):
     """One draw call (glDrawArrays/ElementsInstanced) of a DRAWS row. coverage_offset: the
-    row's state with raster.State.coverage_offset set (only refrender.port.variants uses it)."""
+    row's state with raster.State.coverage_offset set (only refrender.port.variants uses it);
+    primitives: raster.draw_elements' (frame/cull.py)."""
     prog = PROGRAMS[draw.program]
     state = draw.state
     if coverage_offset:
@@ -44,7 +47,7 @@ def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trac
         return gl.draw_arrays(fb, state, prog, draw.mode, 0, len(attribs), attribs=attribs,
                               uniforms=uniforms, textures=textures, instance_count=instances, trace=trace)
     return gl.draw_elements(fb, state, prog, draw.mode, indices, attribs=attribs, uniforms=uniforms,
-                            textures=textures, instance_count=instances, trace=trace)
+                            textures=textures, instance_count=instances, trace=trace, primitives=primitives)
 
 
 # --- static pass ----------------------------------------------------------------------------
@@ -131,9 +134,18 @@ class RasterDevice:
             t = tuple(t[1:]) if t is not None and t[0] == call.face else None
         else:
             fb, t = self.window, self.window_trace
+        primitives = None
+        if call.face is not None and call.indices is not None:
+            # only the triangles that may reach this face (speed only: frame/cull.py)
+            primitives = face_primitives(self.scene, draw, call.vertices, call.indices, call.instances,
+                                         call.uniforms["vp"])
+            if primitives is not None and len(primitives) == 0:     # none: the draw writes nothing
+                if t is not None:
+                    self.records.append((draw.object, []))
+                return
         u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(call.uniforms)
         rows = _issue(fb, draw, call.vertices, call.indices, u, _textures(self.scene, draw.textures, self.gbuffer),
-                      call.instances, t, self.coverage_offset)
+                      call.instances, t, self.coverage_offset, primitives)
         if t is not None:
             self.records.append((draw.object, rows))
 
