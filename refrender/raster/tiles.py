@@ -22,7 +22,8 @@ steps, one spec rule each:
 
 Depth is tested before the fragment shader runs and written after it keeps the
 fragment. Shaders have no side effects and cannot write gl_FragDepth here, so this
-gives exactly the late-test result of §17.3.6 (the "as if" rule), only faster. Each
+gives exactly the late-test result of §17.3.6 (the "as if" rule), only faster (a fragment
+that failed is not shaded, nor, with lanes, a group of eight that has none left). Each
 pixel occurs once in a batch, so doing a batch step by step keeps GL's per-pixel
 order. Packing whole rows of a small triangle together (instead of shading row by row)
 fills the eight lanes of a group: the seaweed's rows are 17 pixels long on average.
@@ -355,6 +356,15 @@ def trace_batch(trace, t, n, frag_x, frag_y, z_row, out_row, keep_row):
         return
 
 
+@njit(cache=True, error_model="numpy", forceinline=True)
+def any_kept(keep_row, lo, hi):
+    """Whether a fragment of keep_row[lo:hi] is still KEPT (passed the depth test)."""
+    for i in range(lo, hi):
+        if keep_row[i] == KEPT:
+            return True
+    return False
+
+
 # --- the kernel ------------------------------------------------------------------------------
 
 # Takes the user's fragment shader; draw.py runs it through specialize.bind (disk-cached, with
@@ -432,6 +442,8 @@ def shade_tiles(fs, counters, n_tiles, bins, tris, interp, uniforms, textures, n
                         for c in range(n_in):
                             in_row[c, i] = in_row[c, n - 1]
                     for g in range(0, n, WIDTH):
+                        if not any_kept(keep_row, g, min(g + WIDTH, n)):
+                            continue     # all failed the depth test: nothing reads their outputs
                         for o in range(n_outputs):
                             for c in range(4):
                                 for i in range(g, g + WIDTH):
