@@ -33,9 +33,9 @@ from refrender.raster.interpolate import fma32
 
 F0 = np.float32(0.0)
 F1 = np.float32(1.0)
-# Polygon vertex indices for _emit as int64, not int literals: numba compiles a function once
-# per distinct literal argument, and _emit's three call sites would make six copies of it.
-V0, V1, V2 = np.int64(0), np.int64(1), np.int64(2)
+# Polygon vertex index 0 for _emit as int64, not an int literal: numba compiles a function once
+# per distinct literal argument.
+V0 = np.int64(0)
 FLAT = 1
 NOPERSPECTIVE = 2
 MAX_POLY = 12          # a triangle clipped by 6 planes has at most 9 vertices
@@ -166,6 +166,34 @@ def _emit(poly, origin, i0, i1, i2, vp, out_pos, out_var, k, fused_originals):
             out_var[k, j, c] = v[4 + c]
 
 
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _inside_finite(verts, tris, t):
+    """Whether triangle t's three positions are finite (an infinite w_c can have clip code 0)."""
+    for j in range(3):
+        v = verts[tris[t, j]]
+        for c in range(4):
+            if not np.isfinite(v[c]):
+                return False
+    return True
+
+
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _emit_inside(verts, tris, t, pv, interp, vp, fused, wpos, made, out_pos, out_var, k):
+    """A triangle wholly inside the volume into slot k: what the general path's copy, flat
+    copy and _emit(poly, origin, 0, 1, 2) give, without the copies (every corner an original,
+    so fused as the vertex shader's own vertices are; flat outputs the provoking vertex's)."""
+    nv = out_var.shape[2]
+    for j in range(3):
+        i = tris[t, j]
+        if made[i] == 0:
+            window_position(verts[i], vp, fused, wpos[i])
+            made[i] = 1
+        for c in range(4):
+            out_pos[k, j, c] = wpos[i, c]
+        for c in range(nv):
+            out_var[k, j, c] = verts[pv if interp[c] == FLAT else i, 4 + c]
+
+
 @njit(cache=True, error_model="numpy")
 def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_vertex_shader):
     """Clip every triangle and map the survivors to window coordinates.
@@ -184,9 +212,19 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_v
     # Inside the loops every array is a borrowed view (borrow.py): the rows and slices taken
     # per triangle then cost no atomic reference counting. The owners outlive the loops.
     verts = borrowed(verts)
-    codes = np.empty(n_verts, np.int64)
-    for i in range(n_verts):
-        codes[i] = clip_code(verts[i])
+    # clip codes of the vertices the triangles use (a draw's selected primitives may use few)
+    codes = np.full(n_verts, -1, np.int64)
+    for t in range(tris.shape[0]):
+        for j in range(3):
+            i = tris[t, j]
+            if codes[i] < 0:
+                codes[i] = clip_code(verts[i])
+    # Window positions of the vertices inside the volume, each made once when a triangle wholly
+    # inside first uses it (the same function of the same vertex: the same bits whichever
+    # triangle asks), not once per triangle corner: vertices are shared by about six triangles.
+    wpos_mem = np.empty((n_verts, 4), np.float32)
+    made_mem = np.zeros(n_verts, np.uint8)
+    wpos, made = borrowed(wpos_mem), borrowed(made_mem)
     n_tris = tris.shape[0]
     capacity = 0
     for t in range(n_tris):
@@ -210,6 +248,12 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_v
         c0, c1, c2 = codes[tris[t, 0]], codes[tris[t, 1]], codes[tris[t, 2]]
         if (c0 & c1 & c2) != 0:
             continue                      # trivially outside one plane
+        if (c0 | c1 | c2) == 0 and _inside_finite(verts, tris, t):
+            _emit_inside(verts, tris, t, provoking[t], interp, vp, from_vertex_shader, wpos, made, pos_out,
+                         var_out, k)
+            src[k] = t
+            k += 1
+            continue
         for j in range(3):
             _copy(poly[j], verts[tris[t, j]])
             origin[j] = j
@@ -224,11 +268,6 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_v
                 if not np.isfinite(poly[j, c]):
                     finite = False
         if not finite:
-            continue
-        if (c0 | c1 | c2) == 0:
-            _emit(poly, origin, V0, V1, V2, vp, pos_out, var_out, k, from_vertex_shader)
-            src[k] = t
-            k += 1
             continue
         n = 3
         for j in range(3):          # llvmpipe drops a triangle with a NaN/Inf distance
@@ -261,5 +300,5 @@ def clip_and_project(verts, tris, provoking, interp, vp, last_convention, from_v
                 _emit(poly, origin, V0, j - 1, j, vp, pos_out, var_out, k, from_vertex_shader)
             src[k] = t
             k += 1
-    keep_alive(poly_mem, tmp_mem, origin_mem, tmp_origin_mem)
+    keep_alive(poly_mem, tmp_mem, origin_mem, tmp_origin_mem, wpos_mem, made_mem)
     return out_pos[:k], out_var[:k], src[:k]
