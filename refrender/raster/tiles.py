@@ -45,6 +45,7 @@ from refrender.raster.engine.atomic import fetch_add
 from refrender.raster.engine.borrow import borrowed, keep_alive
 from refrender.raster.engine.lanes import WIDTH, lanes_out, lanes_rows
 from refrender.raster.engine.masks import lane_true
+from refrender.raster.engine.swar8 import blend_over8
 from refrender.raster.formats import SRGB8_TO_LINEAR
 from refrender.raster.fragment_ops import (blend, blend_unorm8, clamp01, depth_passes, depth_to_unorm24, float_to_unorm8,
                                            linear_to_srgb8)
@@ -273,6 +274,12 @@ def write_unorm8_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, src
             if keep_row[j] == KEPT:
                 for c in range(nc):
                     target[frag_y[j], frag_x[j], c] = src8[c, j]
+    elif (nc == 4 and ops.blend_equation == C.FUNC_ADD and ops.blend_src == C.SRC_ALPHA
+          and ops.blend_dst == C.ONE_MINUS_SRC_ALPHA):
+        # the scene's blend, four channels at once (engine/swar8.py): the same integers
+        for j in range(n):
+            if keep_row[j] == KEPT:
+                blend_over8(target, frag_y[j], frag_x[j], src8[0, j], src8[1, j], src8[2, j], src8[3, j])
     elif ops.blend_equation == C.FUNC_ADD and ops.blend_src == C.SRC_ALPHA and ops.blend_dst == C.ONE_MINUS_SRC_ALPHA:
         # the scene's blend function (and GL's usual one) passed as constants: LLVM folds table
         # 17.2's choice of factors out of the loop. The same function on the same integers.

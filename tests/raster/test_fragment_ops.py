@@ -133,3 +133,32 @@ def test_float_target_blends_in_float_and_per_buffer_enables():
                    attribs=FULL, uniforms=np.array([1.25, 3.0, 0.5, 0.5], np.float32))
     assert (fb.color[0] == [1.25, 3.0, 0.5, 0.5]).all()                 # buffer 0: no blend
     assert (fb.color[1] == [1.75, 5.0, -0.5, 0.75]).all()               # ONE + ONE, unclamped
+
+
+def test_four_channel_blend_is_blend_unorm8_for_every_byte():
+    """engine/swar8.blend_over8 (the tile kernel's FUNC_ADD, SRC_ALPHA, ONE_MINUS_SRC_ALPHA on an
+    RGBA8 target) against fragment_ops.blend_unorm8 for every (s_c, s_a, d_c), each channel."""
+    from numba import njit
+
+    from refrender.raster import constants as C
+    from refrender.raster.engine.swar8 import blend_over8
+    from refrender.raster.fragment_ops import blend_unorm8
+
+    @njit
+    def both(d_c, out, ref):
+        for s_c in range(256):
+            for s_a in range(256):
+                # channels: s_c over d_c, its complement, a third pair, and alpha s_a over d_c
+                s = (s_c, 255 - s_c, (s_c * 7) % 256, s_a)
+                d = (d_c, 255 - d_c, (d_c * 13) % 256, d_c)
+                for c in range(4):
+                    out[s_c, s_a, c] = d[c]
+                    ref[s_c, s_a, c] = blend_unorm8(C.FUNC_ADD, C.SRC_ALPHA, C.ONE_MINUS_SRC_ALPHA,
+                                                    s[c], s_a, d[c], d_c)
+                blend_over8(out, s_c, s_a, s[0], s[1], s[2], s[3])
+
+    out = np.zeros((256, 256, 4), np.uint8)
+    ref = np.zeros((256, 256, 4), np.uint8)
+    for d_c in range(256):
+        both(d_c, out, ref)
+        assert np.array_equal(out, ref), d_c
