@@ -48,8 +48,8 @@ def test_culled_pass_is_the_whole_pass(small_scene, monkeypatch):
 
 def test_traces_keep_the_whole_draws_ids(small_scene, monkeypatch):
     """A texel's trace names the primitive and instance that GL would, with culling or without."""
-    traces = [passes.gbuffer_pass(small_scene, 48, trace=(face, 20, 10))[1] for face in (0, 3, 4)]
+    traces = [passes.gbuffer_pass(small_scene, 48, trace=(face, 20, 10))[1] for face in (0, 2, 3, 4)]
     monkeypatch.setattr(passes, "face_primitives", lambda *a: None)
-    whole = [passes.gbuffer_pass(small_scene, 48, trace=(face, 20, 10))[1] for face in (0, 3, 4)]
+    whole = [passes.gbuffer_pass(small_scene, 48, trace=(face, 20, 10))[1] for face in (0, 2, 3, 4)]
     assert traces == whole
     assert any(rows for records in whole for _, rows in records)
