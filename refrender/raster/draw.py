@@ -50,12 +50,40 @@ def draw_arrays(fb, state, prog, mode, first, count, attribs=None, uniforms=None
 
 def draw_elements(fb, state, prog, mode, indices, attribs=None, uniforms=None,
                   textures=(), instance_count=1, trace=None, instance_attribs=None, divisor=1,
-                  base_instance=0):
+                  base_instance=0, primitives=None):
     """glDrawElementsInstancedBaseInstance(mode, len(indices), ..., instance_count, base_instance)
-    (§10.4, §10.5), instance_attribs and divisor as draw_arrays'."""
+    (§10.4, §10.5), instance_attribs and divisor as draw_arrays'.
+
+    primitives (speed only): None, or the increasing numbers (instance * n_triangles + triangle,
+    int64) of the TRIANGLES to draw, the caller certifying that each one left out lies wholly
+    outside one clip plane (engine/cull.py), so that it would produce nothing (§13.5): the
+    result, pixel traces included (primitive and instance ids are the whole draw's), is the
+    whole draw's. With one instance only the vertices they use are shaded."""
+    select = None
+    if primitives is not None:
+        indices, select = _select(mode, indices, instance_count, primitives)
     vertex_ids, local = fetch_indices(indices)
     return _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
-                 instance_count, trace, (instance_attribs, divisor, base_instance))
+                 instance_count, trace, (instance_attribs, divisor, base_instance), select)
+
+
+def _select(mode, indices, instance_count, primitives):
+    """(indices, (primitives, subset)) for draw_elements' `primitives`: with one instance the
+    element array of the selected triangles alone (subset True: assembly sees only them),
+    else the whole array (subset False: the assembled triangles are selected)."""
+    if mode != C.TRIANGLES:
+        raise UserError(f"raster draw_elements: primitives= with mode {mode!r}; expected TRIANGLES")
+    primitives = np.asarray(primitives, np.int64)
+    n_tris = len(indices) // 3
+    if primitives.ndim != 1 or (len(primitives) and (
+            primitives[0] < 0 or primitives[-1] >= n_tris * int(instance_count)
+            or (len(primitives) > 1 and not (primitives[1:] > primitives[:-1]).all()))):
+        raise UserError("raster draw_elements: primitives must be increasing triangle numbers "
+                        f"below {n_tris * int(instance_count)} (instance * {n_tris} + triangle)")
+    if int(instance_count) == 1:
+        tris = np.asarray(indices)[:3 * n_tris].reshape(n_tris, 3)
+        return tris[primitives].reshape(-1), (primitives, True)
+    return indices, (primitives, False)
 
 
 def _viewport(fb, state):
@@ -93,7 +121,7 @@ def render_targets(fb, state) -> RenderTargets:
 
 
 def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
-          instance_count, trace, instancing):
+          instance_count, trace, instancing, select=None):
     instance_count = int(instance_count)
     if instance_count < 0:
         raise UserError(f"raster draw: instance_count={instance_count}; expected >= 0")
@@ -110,7 +138,7 @@ def _draw(fb, state, prog, mode, vertex_ids, local, attribs, uniforms, textures,
     overlap.finish_if_sharing([attribs, uniforms] + [h.keep for h in textures if hasattr(h, "keep")])
     verts = shade_vertices(prog, attribs, vertex_ids, instance_count, uniforms, textures, fetch)
     set_up, src2, prim_id, instance = _set_up(fb, state, prog, mode, verts, local, len(vertex_ids), instance_count,
-                                              uniforms, textures, last)
+                                              uniforms, textures, last, select)
     every = isinstance(trace, str) and trace == TRACE_EVERY
     if every:
         return _every_fragment(fb, state, prog, set_up, uniforms, textures, src2)
@@ -156,10 +184,12 @@ def _every_fragment(fb, state, prog, set_up, uniforms, textures, src2) -> dict:
             "result": rec[:, 2].astype(np.int64), "color": rec[:, 3:7].astype(np.float32)}
 
 
-def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, uniforms, textures, last):
+def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, uniforms, textures, last,
+            select=None):
     """The primitives after the vertex shader, set up for the tile kernel: geometry shading,
     assembly, clipping and set-up of triangles or points. Returns (SetUpTriangles, src2, prim_id,
-    instance): src2[i] is the primitive (prim_id, instance) that set-up primitive i comes from."""
+    instance): src2[i] is the primitive (prim_id, instance) that set-up primitive i comes from.
+    select: draw_elements' (primitives, subset)."""
     vp, bounds = _viewport(fb, state)
     if prog.geometry is not None:
         if mode != C.POINTS:
@@ -182,9 +212,20 @@ def _set_up(fb, state, prog, mode, verts, local, n_shaded, instance_count, unifo
     else:
         tris, provoking, prim_id, instance = assemble_instances(mode, local, n_shaded,
                                                                 instance_count, last)
+        if select is not None:
+            tris, provoking, prim_id, instance = _selected(select, tris, provoking, prim_id, instance)
         set_up, src2 = _set_up_triangles(state, prog, _with_point_coord(prog, verts), tris, provoking, vp,
                                          bounds, last)
     return set_up, src2, prim_id, instance
+
+
+def _selected(select, tris, provoking, prim_id, instance):
+    """The assembled triangles of draw_elements' `primitives`, under the whole draw's ids."""
+    primitives, subset = select
+    if subset:      # one instance, assembled from the selected triangles' elements alone
+        return tris, provoking, primitives, instance
+    return (np.ascontiguousarray(tris[primitives]), np.ascontiguousarray(provoking[primitives]),
+            prim_id[primitives], instance[primitives])
 
 
 def _point_grow(coverage_offset: float) -> np.int64:

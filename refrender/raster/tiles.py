@@ -22,7 +22,8 @@ steps, one spec rule each:
 
 Depth is tested before the fragment shader runs and written after it keeps the
 fragment. Shaders have no side effects and cannot write gl_FragDepth here, so this
-gives exactly the late-test result of §17.3.6 (the "as if" rule), only faster. Each
+gives exactly the late-test result of §17.3.6 (the "as if" rule), only faster (a fragment
+that failed is not shaded, nor, with lanes, a group of eight that has none left). Each
 pixel occurs once in a batch, so doing a batch step by step keeps GL's per-pixel
 order. Packing whole rows of a small triangle together (instead of shading row by row)
 fills the eight lanes of a group: the seaweed's rows are 17 pixels long on average.
@@ -44,6 +45,7 @@ from refrender.raster.engine.atomic import fetch_add
 from refrender.raster.engine.borrow import borrowed, keep_alive
 from refrender.raster.engine.lanes import WIDTH, lanes_out, lanes_rows
 from refrender.raster.engine.masks import lane_true
+from refrender.raster.engine.swar8 import blend_over8
 from refrender.raster.formats import SRGB8_TO_LINEAR
 from refrender.raster.fragment_ops import (blend, blend_unorm8, clamp01, depth_passes, depth_to_unorm24, float_to_unorm8,
                                            linear_to_srgb8)
@@ -274,6 +276,12 @@ def write_unorm8_batch(target, o, blending, ops, n, frag_x, frag_y, out_row, src
             if keep_row[j] == KEPT:
                 for c in range(nc):
                     target[frag_y[j], frag_x[j], c] = src8[c, j]
+    elif (nc == 4 and ops.blend_equation == C.FUNC_ADD and ops.blend_src == C.SRC_ALPHA
+          and ops.blend_dst == C.ONE_MINUS_SRC_ALPHA):
+        # the scene's blend, four channels at once (engine/swar8.py): the same integers
+        for j in range(n):
+            if keep_row[j] == KEPT:
+                blend_over8(target, frag_y[j], frag_x[j], src8[0, j], src8[1, j], src8[2, j], src8[3, j])
     elif ops.blend_equation == C.FUNC_ADD and ops.blend_src == C.SRC_ALPHA and ops.blend_dst == C.ONE_MINUS_SRC_ALPHA:
         # the scene's blend function (and GL's usual one) passed as constants: LLVM folds table
         # 17.2's choice of factors out of the loop. The same function on the same integers.
@@ -366,6 +374,15 @@ def trace_batch(trace, t, n, frag_x, frag_y, z_row, out_row, keep_row):
             return
 
 
+@njit(cache=True, error_model="numpy", forceinline=True)
+def any_kept(keep_row, lo, hi):
+    """Whether a fragment of keep_row[lo:hi] is still KEPT (passed the depth test)."""
+    for i in range(lo, hi):
+        if keep_row[i] == KEPT:
+            return True
+    return False
+
+
 # --- the kernel ------------------------------------------------------------------------------
 
 # Takes the user's fragment shader; draw.py runs it through specialize.bind (disk-cached, with
@@ -443,6 +460,8 @@ def shade_tiles(fs, counters, n_tiles, bins, tris, interp, uniforms, textures, n
                         for c in range(n_in):
                             in_row[c, i] = in_row[c, n - 1]
                     for g in range(0, n, WIDTH):
+                        if not any_kept(keep_row, g, min(g + WIDTH, n)):
+                            continue     # all failed the depth test: nothing reads their outputs
                         for o in range(n_outputs):
                             for c in range(4):
                                 for i in range(g, g + WIDTH):
