@@ -8,7 +8,7 @@ compilation that the disk cache could not serve ("numba:compile" events fire onl
 a cache miss), so listening to them tells exactly when to speak: at the first miss,
 one line
 
-    compiling the pipeline (cached for later runs): 0/8 programs, 0 functions, 0 s
+    compiling the pipeline (cached for later runs): 0/9 programs, 0 functions, 0 s
 
 and the line again each time a program's tile kernel (the last and largest of its
 kernels) is compiled, and otherwise every ``UPDATE_S`` seconds while functions go on

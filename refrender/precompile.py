@@ -9,14 +9,14 @@ helpers, each ``python -m refrender.precompile`` with the scene's config, the ca
 its share of the programs on its stdin, beside the command itself. ``refrender warm``
 (refrender/commands/warm.py) starts the same pool with ``--jobs`` processes.
 
-The shares (``partition``): the eight programs of refrender.scene.shaders.programs
+The shares (``partition``): the nine programs of refrender.scene.shaders.programs
 (``PROGRAMS``) go longest first, each to the process where it would finish earliest, by
 what each adds to a process's cold compile (``COMPILE_S``, measured; every process also
 pays ``SHARED_S`` once, the stages all programs call); the command starts with the asset
 generators' time (``GENERATORS_S``: it builds the real assets, and only it compiles the
-generators). On two cores the helper gets final, snow, rock and sea and the command the
-generators, seaweed, bubble, ray and sand (tests/test_precompile.py checks it is no
-worse balanced than the single helper's fixed final, bubble and ray); on nine or more
+generators). On two cores the helper gets final, fish, sand and sea and the command the
+generators, seaweed, bubble, ray, snow and rock (tests/test_precompile.py checks it is no
+worse balanced than the single helper's fixed final, bubble and ray); on ten or more
 every program has a process of its own. The partition depends on the process count
 only, never on timing, so two runs share alike.
 
@@ -272,12 +272,12 @@ def draw_program(scene, name: str, yaw: float = 0.0, pitch: float = 0.0, size: i
             passes.animated_pass(scene, fb, gbuffer, 0, view_yaw, view_pitch, objects=(draw.object,))
 
 
-STAND_IN_OBJECTS = 64   # flakes drawn to compile the program of an object its config turns off
+STAND_IN_OBJECTS = 64   # flakes or fish drawn to compile the program of an object its config turns off
 
 
 def _with_object_on(scene, draw):
     """``scene``, or, where the draw's object is off in its config (its row's ``enabled_by``
-    keyword is 0: marine snow by default), a view of it with STAND_IN_OBJECTS of them, so
+    keyword is 0: marine snow and fish by default), a view of it with STAND_IN_OBJECTS of them, so
     that its program compiles as every other does (a kernel is cached whatever the config,
     and a cache missing one would start the pool at every run)."""
     import copy

@@ -113,8 +113,8 @@ def test_the_notice_counts_the_scenes_programs():
     from refrender.cli import scene_programs
     from refrender.scene.shaders.programs import SCENE_PROGRAMS as programs
 
-    assert scene_programs() == len(programs) == 8
-    assert scene_programs("static") == 3 and scene_programs("animated") == 4
+    assert scene_programs() == len(programs) == 9
+    assert scene_programs("static") == 3 and scene_programs("animated") == 5
 
 
 def test_a_count_given_as_a_function_is_read_at_the_first_compile():

@@ -17,7 +17,7 @@ from refrender.scene.config import load_config
 
 # --- the shares: no process, no timing -----------------------------------------------------------
 
-SCENE_PROGRAMS = 8
+SCENE_PROGRAMS = 9
 
 
 def test_the_programs_are_the_scenes():
@@ -55,7 +55,7 @@ def test_the_partition_is_longest_first_balanced_and_deterministic():
 def test_the_pools_shares_by_core_count():
     """One process: everything in the command. Two: the command's generators and programs
     against the helper's, no worse balanced than the single helper's fixed split (final,
-    bubble, ray). Nine or more: every program a process of its own, the command the
+    bubble, ray). Ten or more: every program a process of its own, the command the
     generators (the pool never grows past programs + 1)."""
     cost = precompile.COMPILE_S
     assert precompile.shares(1) == [tuple(sorted(cost, key=lambda n: (-cost[n], n)))]
@@ -65,9 +65,9 @@ def test_the_pools_shares_by_core_count():
         a = precompile.GENERATORS_S + sum(cost[n] for n in own)
         return max(a, sum(cost[n] for n in helper))
 
-    # the fixed split with marine snow's program (added since) on the command's side, the lighter one
-    assert spread(own, helper) <= spread(("sea", "sand", "rock", "seaweed", "snow"), ("final", "bubble", "ray"))
-    assert precompile.shares(9) == precompile.shares(16) == [()] + [(n,) for n in sorted(
+    # the fixed split with the programs added since (snow, fish) on the command's side, the lighter one
+    assert spread(own, helper) <= spread(("sea", "sand", "rock", "seaweed", "snow", "fish"), ("final", "bubble", "ray"))
+    assert precompile.shares(10) == precompile.shares(16) == [()] + [(n,) for n in sorted(
         cost, key=lambda n: (-cost[n], n))]
 
 

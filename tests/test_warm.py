@@ -30,7 +30,7 @@ def test_the_help_says_what_it_compiles_where_and_when(capsys):
     with pytest.raises(SystemExit):
         main(["warm", "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    for words in ("seven programs", "asset generators", "refrender cache path", "CI job", "--jobs N",
+    for words in ("nine programs", "asset generators", "refrender cache path", "CI job", "--jobs N",
                   "usable cores", "With a warm cache"):
         assert words in text, words
 

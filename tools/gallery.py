@@ -116,6 +116,9 @@ def build(size: int, out: Path) -> list[tuple[str, str]]:
                                          ext.render(100, 0.0, -10.0, objects=("snow",))], axis=1),
         f"marine snow alone over the final pass (snowCount {extended.snowCount}: GL_POINTS with gl_PointSize and "
         "gl_PointCoord) at frame 0 (left) and frame 100 (right): the flakes have sunk")
+    put("extended-fish", np.concatenate([ext.render(k, 0.0, -5.0, objects=("fish",)) for k in (0, 4)], axis=1),
+        f"fish alone over the final pass (fishCount {extended.fishCount}: instanced billboards, per-instance "
+        "attributes with glVertexAttribDivisor 1, the fins a sampler2DArray's layers) at frames 0 and 4")
     return rows
 
 
@@ -131,7 +134,7 @@ def main(argv=None) -> int:
     rows = build(args.size, out)
     lines = ["# Gallery: the original's figures, rendered by refrender", "",
              f"Made by `python tools/gallery.py --size {args.size}` from the default config "
-             "(docs/original.md section 6 lists the figures); the last four show the parts of the "
+             "(docs/original.md section 6 lists the figures); the last five show the parts of the "
              "original's future work that refrender builds, from examples/extended.cfg (docs/original.md "
              "section 7), all of them off in the default config.", ""]
     for name, caption in rows:

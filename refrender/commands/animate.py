@@ -32,7 +32,7 @@ frame until it is written, so frames x size^2 is at most {ANIMATION_PIXELS:,}
 pixels; a folder has no such limit. The last frame is at most {MAX_FRAME:,}
 (less for large particle counts: the error says how far).
 The first run compiles the pipeline, as for 'refrender render' (helper processes, one
-per further core, compile shares of the eight programs; REFRENDER_COMPILE_HELPER=0 keeps
+per further core, compile shares of the nine programs; REFRENDER_COMPILE_HELPER=0 keeps
 it to this one; 'refrender warm' compiles it ahead).
 """
 

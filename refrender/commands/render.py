@@ -25,7 +25,7 @@ config (at most {MAX_FRAME:,}; the error says it). The output folder is checked
 before anything is rendered.
 The first run compiles the pipeline, and says so: under a minute to two on two cores
 (with the machine's load), where helper processes, one per further core, compile
-shares of the eight programs (REFRENDER_COMPILE_HELPER=0 keeps it to this one;
+shares of the nine programs (REFRENDER_COMPILE_HELPER=0 keeps it to this one;
 'refrender warm' compiles it ahead; measured figures: docs/performance.md); later
 runs load it from the cache (~/.cache/refrender, or $REFRENDER_CACHE_DIR).
 """

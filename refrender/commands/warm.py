@@ -10,8 +10,8 @@ HELP = "compile the pipeline into the kernel cache, on every core (a CI job's st
 
 DESCRIPTION = """\
 Compile everything a first 'refrender render' or 'refrender animate' compiles,
-then exit: the scene's eight programs (sea, sand, rock, final, seaweed, bubble,
-ray, snow: compiled over a few stand-in flakes where the config has none) and the
+then exit: the scene's nine programs (sea, sand, rock, final, seaweed, bubble,
+ray, fish, snow: compiled over a few stand-ins where the config has none) and the
 asset generators, into the kernel cache ('refrender cache path':
 ~/.cache/refrender, or $REFRENDER_CACHE_DIR). numba compiles one function at a
 time in a process, so the work is split over --jobs processes, this one and
@@ -46,7 +46,7 @@ def add_parser(subparsers) -> None:
                    "object (one without rocks, say, leaves the rock program out)")
     p.add_argument("--jobs", type=int, default=None, metavar="N",
                    help=f"processes compiling at once, 1 to {MAX_JOBS}, this one included (default: the usable "
-                        f"cores, {usable_cores()} here; more than nine gain nothing: eight programs and the "
+                        f"cores, {usable_cores()} here; more than ten gain nothing: nine programs and the "
                         "generators)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress line (the compile notice)")
     p.set_defaults(run=run)

@@ -138,7 +138,7 @@ def sand_colour_bounds(scene, positions: np.ndarray, is_sand: np.ndarray):
 
 # The animated objects' textures (passes.DRAWS: seaweed, bubble, ray, snow): refrender has no uv
 # of their fragments to bound a lookup by, so their bound is a texel radius instead.
-OBJECT_TEXTURES = ("seaweed", "bubble", "ray", "snow")
+OBJECT_TEXTURES = ("seaweed", "bubble", "ray", "fish", "snow")
 
 
 def _filtered(data: np.ndarray, radius: int, pick) -> np.ndarray:

@@ -138,12 +138,15 @@ class ScenePort:
     def _where(self, name: str) -> str:
         return f"refrender/scene/shaders/{name}" if self.shaders is None else str(self.shaders / name)
 
-    def _vertex_array(self, program_name, key, rows, indices):
+    def _vertex_array(self, program_name, key, rows, indices, instance_rows=None):
         """A VAO with the rows bound by the program's declared attributes (location i = attribute
-        i, in its columns), kept for reuse while the buffer is the same object."""
+        i, in its columns), and the instance rows by its per-instance attributes (the next
+        locations, glVertexAttribDivisor 1: moderngl's '/i'), kept for reuse while the buffers
+        are the same objects."""
         from refrender.port.twin import PreparedVertexArray
 
-        cache_key = (program_name, key, id(rows), None if indices is None else id(indices))
+        cache_key = (program_name, key, id(rows), None if indices is None else id(indices),
+                     None if instance_rows is None else id(instance_rows))
         if cache_key not in self._vertex_arrays:
             prog = self.program(program_name)
             iface = SCENE_PROGRAMS[program_name].interface
@@ -154,9 +157,16 @@ class ScenePort:
                 fmt += f" {4 * pad}x"
             vbo = self.twin.ctx.buffer(rows.tobytes())
             ibo = None if indices is None else self.twin.ctx.buffer(np.asarray(indices, np.uint32).tobytes())
-            vao = self.twin.ctx.vertex_array(prog, [(vbo, fmt, *[a.name for a in iface.attributes])],
-                                             index_buffer=ibo, index_element_size=4, skip_errors=True)
-            self._vertex_arrays[cache_key] = (PreparedVertexArray(vao, [b for b in (vbo, ibo) if b]), rows, indices)
+            content = [(vbo, fmt, *[a.name for a in iface.attributes])]
+            inst = None
+            if instance_rows is not None:
+                instance_rows = np.ascontiguousarray(instance_rows, np.float32)
+                inst = self.twin.ctx.buffer(instance_rows.tobytes())
+                content.append((inst, " ".join(f"{a.floats}f" for a in iface.instance_attributes) + "/i",
+                                *[a.name for a in iface.instance_attributes]))
+            vao = self.twin.ctx.vertex_array(prog, content, index_buffer=ibo, index_element_size=4, skip_errors=True)
+            self._vertex_arrays[cache_key] = (PreparedVertexArray(vao, [b for b in (vbo, ibo, inst) if b]), rows,
+                                              indices, instance_rows)
         return self._vertex_arrays[cache_key][0]
 
     def issue(self, fb, call, textures, key):
@@ -164,7 +174,7 @@ class ScenePort:
         under ``key``), its uniform block, its textures (GLDevice.draw)."""
         draw = call.draw
         prog = self.program(draw.program)
-        vao = self._vertex_array(draw.program, key, call.vertices, call.indices)
+        vao = self._vertex_array(draw.program, key, call.vertices, call.indices, call.instance_rows)
         ubytes = uniform_bytes(SCENE_PROGRAMS[draw.program].interface, call.uniforms)
         self.twin.draw_arrays(fb, draw.state, prog, _MODES[draw.mode], 0, call.count, attribs=vao,
                               uniforms=ubytes, textures=textures, instance_count=call.instances)
@@ -256,7 +266,7 @@ class GLDevice:
     def draw(self, call):
         draw = call.draw
         fb = self.target if call.face is not None else self.window
-        frame_buffer = draw.vertices.startswith(FRAME_BUFFER)
+        frame_buffer = draw.vertices.startswith(FRAME_BUFFER) or bool(draw.instance_vertices)
         key = f"{draw.vertices}@{self.frame}" if frame_buffer else draw.vertices
         self.port.issue(fb, call, self.port.bound_textures(draw.textures, self.cubes), key)
         if frame_buffer:

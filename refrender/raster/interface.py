@@ -47,7 +47,7 @@ from refrender.errors import UserError
 from refrender.raster import constants as C
 
 FLOATS = {"float": 1, "int": 1, "vec2": 2, "vec3": 3, "vec4": 4, "mat4": 16}
-SAMPLERS = ("sampler2D", "sampler3D", "samplerCube")
+SAMPLERS = ("sampler2D", "sampler3D", "samplerCube", "sampler2DArray")
 QUALIFIER_GLSL = {C.SMOOTH: "smooth", C.FLAT: "flat", C.NOPERSPECTIVE: "noperspective"}
 INT_EXACT = 2 ** 24
 FRAGMENT_BUILTINS = {"gl_PointCoord": "vec2"}     # the fragment_in a program may declare

@@ -23,7 +23,8 @@ from refrender.scene.shaders import final as SF
 def upload_texture(asset) -> gl.Texture:
     """glTexImage + glTexParameter of one TextureAsset."""
     layers, height, width, _ = asset.data.shape
-    tex = gl.Texture(asset.target, width, height, depth=layers if asset.target == gl.TEXTURE_3D else 1,
+    tex = gl.Texture(asset.target, width, height,
+                     depth=layers if asset.target in (gl.TEXTURE_3D, gl.TEXTURE_2D_ARRAY) else 1,
                      internal_format=asset.internal_format, data=asset.data)
     tex.set_parameters(min_filter=asset.min_filter, mag_filter=asset.mag_filter, wrap_s=asset.wrap_s,
                        wrap_t=asset.wrap_t, wrap_r=asset.wrap_r, border_color=asset.border_color)

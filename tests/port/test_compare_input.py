@@ -22,14 +22,14 @@ def one_line_error(err):
 def test_refrender_against_itself_passes(capsys, reference_run, profile):
     rc, out, err = cli(capsys, "compare", reference_run, "--profile", profile, "-q")
     assert rc == 0, out + err
-    assert out.strip().endswith("(refrender itself)") and out.startswith("PASS: 35 of 35 stages")
+    assert out.strip().endswith("(refrender itself)") and out.startswith("PASS: 36 of 36 stages")
 
 
 def test_the_table_has_a_row_per_stage(capsys, reference_run):
     rc, out, _ = cli(capsys, "compare", reference_run)
     assert rc == 0
     rows = [line for line in out.splitlines() if line.startswith(("gbuffer/", "final/", "animated/", "frame "))]
-    assert len(rows) == 35 and all("100.000%" in r for r in rows)
+    assert len(rows) == 36 and all("100.000%" in r for r in rows)
 
 
 def test_missing_stages_are_named_one_by_one(capsys, run_copy):
@@ -124,7 +124,7 @@ def test_the_summary_json_beside_the_report(capsys, reference_run, tmp_path):
     out = tmp_path / "r.html"
     rc, _, _ = cli(capsys, "compare", reference_run, "--report", out, "-q")
     summary = json.loads(out.with_suffix(".json").read_text())
-    assert rc == 0 and summary["verdict"] == "pass" and len(summary["stages"]) == 35
+    assert rc == 0 and summary["verdict"] == "pass" and len(summary["stages"]) == 36
     assert summary["commands"]["compare"] == f"refrender compare {reference_run} --profile exact --report {out}"
     assert summary["refrender"]["config"]["winSize"] == 48 and summary["run"]["gl"]["GL_RENDERER"]
     assert all(s["identical_share"] == 1.0 and s["first_difference"] is None for s in summary["stages"])

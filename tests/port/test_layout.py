@@ -18,10 +18,11 @@ def digests(folder):
 
 def test_the_stage_list():
     names = [s.name for s in layout.stages()]
-    assert len(names) == 6 * 4 + 6 + 4 + 1
+    assert len(names) == 6 * 4 + 6 + 5 + 1
     assert names[:4] == ["gbuffer/posx/color", "gbuffer/posx/normal", "gbuffer/posx/position", "gbuffer/posx/depth"]
     assert names[24:] == ["final/albedo", "final/lit", "final/caustics", "final/surface", "final/fog", "final/all",
-                          "animated/seaweed", "animated/bubbles", "animated/rays", "animated/snow", "frame"]
+                          "animated/seaweed", "animated/bubbles", "animated/rays", "animated/fish", "animated/snow",
+                          "frame"]
     assert [layout.stage_file(layout.STAGES[n]) for n in ("gbuffer/negz/position", "gbuffer/negz/depth", "frame")] == \
         ["gbuffer/negz/position.npy", "gbuffer/negz/depth.npy", "frame.png"]
 

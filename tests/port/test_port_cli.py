@@ -25,7 +25,7 @@ def test_port_run_then_compare_exact(capsys, port_runs, tmp_path, size):
     print(out)
     assert rc == 0, out + err
     summary = json.loads(report.with_suffix(".json").read_text())
-    assert len(summary["stages"]) == 35
+    assert len(summary["stages"]) == 36
     assert all(s["identical_share"] == 1.0 and s["passed"] for s in summary["stages"])
 
 
@@ -42,7 +42,7 @@ def test_port_run_writes_the_same_bytes_twice(capsys, port_runs, tmp_path):
     assert rc == 0, err
     first, second = digests(port_runs(48)), digests(again)
     first.pop("run.json"), second.pop("run.json")      # it names the folder
-    assert first == second and len(first) == 35
+    assert first == second and len(first) == 36
 
 
 def one_line(err):

@@ -97,7 +97,7 @@ def test_report_in_headless_chromium(report, browser_page):
     page = open_report(browser_page, path)
     total, decoded = page.evaluate(
         "[document.images.length, Array.from(document.images).filter(i => i.complete && i.naturalWidth > 0).length]")
-    assert total == decoded and total == 35 * 5 + 2 * 4, (total, decoded)     # 5 per stage, 4 crops per failure
+    assert total == decoded and total == 36 * 5 + 2 * 4, (total, decoded)     # 5 per stage, 4 crops per failure
     keep(page, "top", path)
     section = page.locator("section.fail", has_text="final/fog")
     assert page.locator("section.fail").count() == 2
@@ -139,7 +139,7 @@ def test_summary_table_has_failing_counts_and_largest_differences(report, browse
     assert "failing" in head and "max |difference| per channel" in head, head
     col = {name: head.index(name) for name in ("failing", "max |difference| per channel")}
     cells = {row[0]: row for row in (r.locator("td").all_inner_texts() for r in table.locator("tr").all()[1:])}
-    assert len(cells) == 35
+    assert len(cells) == 36
     changed, before, after = edits["final/fog"]
     delta = np.abs(after.astype(int) - before.astype(int)).max(axis=(0, 1))
     assert cells["final/fog"][col["failing"]] == str(int(changed.sum()))
@@ -190,7 +190,7 @@ def test_every_image_is_framed_on_one_grid(report, browser_page):
     frames = page.evaluate("""Array.from(document.images).map(i => { const s = getComputedStyle(i);
         return ['Top', 'Right', 'Bottom', 'Left'].map(k => [s['border' + k + 'Style'], s['border' + k + 'Width'],
                                                              s['border' + k + 'Color']]); })""")
-    assert len(frames) == 35 * 5 + 2 * 4
+    assert len(frames) == 36 * 5 + 2 * 4
     for sides in frames:
         for style, width, colour in sides:
             rgb = [int(v) for v in colour[colour.index("(") + 1:colour.index(")")].split(",")[:3]]
@@ -200,7 +200,7 @@ def test_every_image_is_framed_on_one_grid(report, browser_page):
     boxes = page.evaluate("""Array.from(document.querySelectorAll('section')).map(s =>
         Array.from(s.querySelectorAll('.row img')).map(i => { const b = i.getBoundingClientRect();
                                                              return [b.x, b.y, b.width]; }))""")
-    assert len(boxes) == 35 and all(len(row) == 5 for row in boxes)
+    assert len(boxes) == 36 and all(len(row) == 5 for row in boxes)
     columns = [[x for x, _, _ in row] for row in boxes]
     assert all(xs == columns[0] for xs in columns), columns        # rows 1, 2, ...: the same x per column
     assert all(len({y for _, y, _ in row}) == 1 for row in boxes)  # and the five share a top edge

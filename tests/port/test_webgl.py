@@ -26,8 +26,8 @@ from tests.port.test_wrong_ports import FOG_10, RENORMALISED
 
 pytestmark = pytest.mark.slow  # Chromium runs of the WebGL2 port on SwiftShader and ANGLE, judged
 
-# animated/snow too: with snowCount 0 (the default) it is final/all
-FOG_STAGES = ["final/fog", "final/all", "animated/seaweed", "animated/bubbles", "animated/rays", "animated/snow",
+# animated/fish and animated/snow too: with fishCount and snowCount 0 (the default) they are final/all
+FOG_STAGES = ["final/fog", "final/all", "animated/seaweed", "animated/bubbles", "animated/rays", "animated/fish", "animated/snow",
               "frame"]
 SECOND_VIEW = ["--frame", "40", "--yaw", "60", "--pitch", "-5"]
 
@@ -286,7 +286,7 @@ def edited_es_shaders(capsys, tmp_path_factory, file, edit):
 
 def test_wrong_webgl_port_fails_exact_and_gpu(capsys, webgl_runs, tmp_path_factory, tmp_path):
     """The fog 10% too strong, edited in the ES 3.00 fog.glsl (--shaders), fails both profiles
-    on the seven stages with fog (and only those) on the control GL."""
+    on the eight stages with fog (and only those) on the control GL."""
     shaders = edited_es_shaders(capsys, tmp_path_factory, "fog.glsl", FOG_10)
     run = webgl_runs("gl-egl", shaders=shaders)
     assert "with the GLSL ES files of" in json.loads((run / "run.json").read_text())["port"]

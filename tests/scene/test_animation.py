@@ -199,3 +199,25 @@ def test_snow_sinks_and_wraps_around_the_cube(cfg):
     assert rows[:, 1].min() >= -2.0 and rows[:, 1].max() < 2.0     # the second flake wrapped to the top
     assert snow_at(c, start, 0)[:, 3].tolist() != []               # frame 0: the start positions
     assert np.array_equal(Animation(c, build_assets(c.replace(snowCount=0))).at(5).snow, np.zeros((0, 4), np.float32))
+
+
+def test_fish_swim_their_circles_in_closed_form(cfg):
+    """fish_at (docs/scene.md, Fish), computed here from the formula: angle a = a0 + d * speed * t / r,
+    position c + r (cos a, 0, sin a), velocity d * speed * (-sin a, cos a), pose
+    floor(t * rate + phase * 4) mod 4, length fishSize; far to near."""
+    from refrender.scene.frame.animation import fish_at
+
+    c = cfg.replace(fishCount=3, fishSpeed=2.0, fishFinRate=5.0, fishSize=1.5, timeStep=0.1)
+    start = np.array([[0.0, -3.0, 1.0, 5.0, 0.5, 1.0, 0.1], [1.0, 2.0, -1.0, 10.0, 3.0, -1.0, 0.9],
+                      [-1.0, 0.0, 0.0, 4.0, 0.0, 1.0, 0.5]], np.float32)
+    rows = fish_at(c, start, 7)                               # t = 0.7
+    expect = []
+    for cx, cy, cz, r, a0, d, ph in start.astype(np.float64):
+        a = a0 + d * 2.0 * 0.7 / r
+        pose = math.floor(0.7 * 5.0 + ph * 4.0) % 4
+        expect.append((cx + r * math.cos(a), cy, cz + r * math.sin(a), -d * 2.0 * math.sin(a), d * 2.0 * math.cos(a),
+                       pose, 1.5))
+    expect = np.array(expect, np.float32)
+    expect = expect[np.argsort(-(expect[:, :3].astype(np.float64) ** 2).sum(axis=1), kind="stable")]
+    assert np.array_equal(rows, expect)
+    assert set(rows[:, 5].tolist()) <= {0.0, 1.0, 2.0, 3.0}

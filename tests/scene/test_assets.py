@@ -43,13 +43,13 @@ def digests(assets):
 def test_every_texture_as_the_contract_says(default):
     cfg = default.config
     t = default.textures
-    assert set(t) == {"sand", "green", "rock", "seaweed", "bubble", "ray", "snow", "caustics", "rock_offsets"}
+    assert set(t) == {"sand", "green", "rock", "seaweed", "bubble", "ray", "snow", "fish", "caustics", "rock_offsets"}
     for name, tex in t.items():
         assert tex.name == name and tex.min_filter in FILTERS and tex.mag_filter in FILTERS
         assert tex.data.ndim == 4 and tex.data.flags.c_contiguous
         want = (np.float32, gl.RGBA32F) if name == "rock_offsets" else (np.uint8, gl.RGBA8)
         assert (tex.data.dtype, tex.internal_format) == want and tex.data.shape[3] == 4
-        assert tex.target == (gl.TEXTURE_3D if name == "caustics" else gl.TEXTURE_2D)
+        assert tex.target == {"caustics": gl.TEXTURE_3D, "fish": gl.TEXTURE_2D_ARRAY}.get(name, gl.TEXTURE_2D)
         if tex.target == gl.TEXTURE_2D:
             assert tex.data.shape[0] == 1
     for name in ("sand", "green"):  # the original's REPEAT, LINEAR
@@ -74,7 +74,7 @@ def test_every_buffer_as_the_contract_says(default):
         "seaweed_vertices": (12 * cfg.sClustersNum * cfg.swNum, 6),
         "seaweed_indices": (18 * cfg.sClustersNum * cfg.swNum,),
         "bubble_generators": (cfg.bGenNum, 3), "bubble_start": (cfg.bubblesPerGen, 9), "ray_start": (cfg.raysNum, 8),
-        "snow_start": (cfg.snowCount, 5),
+        "snow_start": (cfg.snowCount, 5), "fish_start": (cfg.fishCount, 7), "fish_quad": (6, 4),
     }
     assert set(b) == set(shapes)
     for name, shape in shapes.items():
@@ -170,7 +170,8 @@ def test_changing_one_setting_leaves_unrelated_assets_alone(small):
     after = digests(build_assets(Config().replace(**{**SMALL, "swObj": 3})))
     assert {k for k in before if before[k] != after[k]} == {"texture:seaweed"}
     after = digests(build_assets(Config().replace(**{**SMALL, "seed": 2})))
-    fixed = {"texture:bubble", "texture:ray", "texture:snow", "buffer:sea_vertices", "buffer:full_screen_quad",
+    fixed = {"texture:bubble", "texture:ray", "texture:snow", "texture:fish", "buffer:sea_vertices",
+             "buffer:full_screen_quad", "buffer:fish_quad", "buffer:fish_start",
              "buffer:sea_indices", "buffer:sand_indices", "buffer:rock_indices",
              "buffer:snow_start"}   # empty: snowCount is 0 (snow is off by default)
     assert {k for k in before if before[k] == after[k]} == fixed  # everything random follows the seed
@@ -224,7 +225,7 @@ def test_cli_writes_the_bundle(tmp_path, capsys):
     cfg = tmp_path / "small.cfg"
     cfg.write_text("".join(f"{k}={v}\n" for k, v in SMALL.items()))
     assert main(["assets", "-o", str(tmp_path / "out"), "--config", str(cfg)]) == 0
-    assert "wrote 11 files" in capsys.readouterr().out     # assets.json, assets.npz, a PNG per 2D texture and more
+    assert "wrote 12 files" in capsys.readouterr().out     # assets.json, assets.npz, a PNG per 2D texture and more
     manifest, _ = load_bundle(tmp_path / "out")
     assert manifest["config"]["textureWHD"] == 16
     bad = tmp_path / "bad.cfg"
@@ -262,3 +263,17 @@ def test_snow_flakes_fill_the_cube_around_the_viewer():
     # its own stream: turning snow on changes no other asset
     other = particle_starts(cfg.replace(snowCount=0))
     assert all(np.array_equal(other[k], particle_starts(cfg)[k]) for k in ("bubble_start", "ray_start"))
+
+
+def test_the_fish_texture_array_has_a_pose_per_layer(default):
+    """docs/assets.md: 4 layers of 64 x 32, opaque inside the body and the tail, alpha 0 outside;
+    the layers differ only where the tail bends (the body is the same in every layer)."""
+    tex = default.textures["fish"]
+    assert tex.target == gl.TEXTURE_2D_ARRAY and tex.data.shape == (4, 32, 64, 4)
+    alpha = tex.data[..., 3]
+    assert set(np.unique(alpha).tolist()) == {0, 255}
+    x = (np.arange(64) + 0.5) / 64 * 2 - 1
+    y = (np.arange(32) + 0.5) / 32 * 2 - 1
+    body = ((x[None, :] - 0.1) / 0.62) ** 2 + (y[:, None] / 0.42) ** 2 < 1.0
+    assert (alpha[:, body] == 255).all()
+    assert not np.array_equal(alpha[0], alpha[1]) and np.array_equal(alpha[0][:, 32:], alpha[1][:, 32:])

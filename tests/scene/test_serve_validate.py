@@ -133,12 +133,12 @@ def test_refrenders_own_values_are_judged_bit_identical(served, app):
     status = wait_done(served, answer["status"])
     assert status["state"] == "done", status
     assert status["verdict"] == "pass" and status["exact_verdict"] == "pass" and not status["failing_stages"]
-    assert len(status["stages"]) == 35
+    assert len(status["stages"]) == 36
     assert all(s["identical_share"] == 1.0 and s["within_share"] == 1.0 and s["failed"] == 0 for s in status["stages"])
     assert status["gl"]["GL_RENDERER"] == "refrender itself" and status["gl"]["GL_SUBPIXEL_BITS"] == 8
     code, kind, page = get(served, status["report"])
     assert code == 200 and kind.startswith("text/html")
-    assert b"PASS: 35 of 35 stages within profile" in page and b"refrender itself" in page
+    assert b"PASS: 36 of 36 stages within profile" in page and b"refrender itself" in page
 
 
 def test_a_foreign_origin_is_refused(served):
@@ -281,9 +281,9 @@ def test_the_page_validates_swiftshader(served, swiftshader, tmp_path, width):
                                "document.getElementById('error').textContent", timeout=TIMEOUT * 1000 * 3)
         assert not page.text_content("#error"), page.text_content("#error")
         verdict = page.text_content("#verdict")
-        assert verdict.startswith(("PASS: 35 of 35", "FAIL: ")), verdict
+        assert verdict.startswith(("PASS: 36 of 36", "FAIL: ")), verdict
         rows = page.query_selector_all("#stages tbody tr")
-        assert len(rows) == 35
+        assert len(rows) == 36
         cells = [r.query_selector_all("td") for r in rows]
         assert {c[1].text_content() for c in cells} <= {"pass", "FAIL"}
         assert all(c[2].text_content().endswith("%") and c[3].text_content().endswith("%")

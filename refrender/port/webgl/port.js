@@ -27,7 +27,7 @@
 export const FACES = ["posx", "negx", "posy", "negy", "posz", "negz"];
 export const ATTACHMENTS = ["color", "normal", "position", "depth"];
 export const FINAL_STAGES = ["albedo", "lit", "caustics", "surface", "fog", "all"];
-export const ANIMATED_OBJECTS = ["seaweed", "bubbles", "rays", "snow"];
+export const ANIMATED_OBJECTS = ["seaweed", "bubbles", "rays", "fish", "snow"];
 
 // The GLSL ES 3.00 files of each program, libraries first (the files of shaders/). ES 3.00
 // has no geometry shader: bubble.vert and ray.vert do what the GLSL 4.30 port's vertex and
@@ -38,10 +38,11 @@ export const PROGRAM_FILES = {
   sand: { vertex: ["terrain.vert"], fragment: ["gbuffer.glsl", "sand.frag"] },
   rock: { vertex: ["rock.vert"], fragment: ["gbuffer.glsl", "rock.frag"] },
   final: { vertex: ["final.vert"], fragment: ["fog.glsl", "final.frag"] },
-  seaweed: { vertex: ["seaweed.vert"], fragment: ["fog.glsl", "animated.glsl", "seaweed.frag"] },
-  bubble: { vertex: ["bubble.vert"], fragment: ["fog.glsl", "animated.glsl", "bubble.frag"] },
-  ray: { vertex: ["ray.vert"], fragment: ["fog.glsl", "animated.glsl", "border.glsl", "ray.frag"] },
-  snow: { vertex: ["snow.vert"], fragment: ["fog.glsl", "animated.glsl", "snow.frag"] },
+  seaweed: { vertex: ["seaweed.vert"], fragment: ["fog.glsl", "occlusion.glsl", "animated.glsl", "seaweed.frag"] },
+  bubble: { vertex: ["bubble.vert"], fragment: ["fog.glsl", "occlusion.glsl", "animated.glsl", "bubble.frag"] },
+  ray: { vertex: ["ray.vert"], fragment: ["fog.glsl", "occlusion.glsl", "animated.glsl", "border.glsl", "ray.frag"] },
+  fish: { vertex: ["fish.vert"], fragment: ["fog.glsl", "occlusion.glsl", "fish.frag"] },
+  snow: { vertex: ["snow.vert"], fragment: ["fog.glsl", "occlusion.glsl", "animated.glsl", "snow.frag"] },
 };
 export const DEPTH_FILES = ["depth.frag"];
 
@@ -173,7 +174,7 @@ export function glInfo(gl) {
 // --------------------------------------------------------------------------- shaders
 
 const HEADER = ["#version 300 es", "precision highp float;", "precision highp int;", "precision highp sampler2D;",
-                "precision highp sampler3D;", "precision highp samplerCube;"];
+                "precision highp sampler3D;", "precision highp samplerCube;", "precision highp sampler2DArray;"];
 
 function declarations(iface, stage, arraySizes) {
   const lines = [];
@@ -181,7 +182,8 @@ function declarations(iface, stage, arraySizes) {
   const varyings = (iface.geometry_out && iface.geometry_out.length ? iface.geometry_out : iface.vertex_out)
     .filter((v) => !v.name.startsWith("gl_"));
   if (stage === "vertex") {
-    iface.attributes.forEach((a, i) => lines.push(`layout(location = ${i}) in ${a.type} ${a.name};`));
+    [...iface.attributes, ...(iface.instance_attributes || [])].forEach(
+      (a, i) => lines.push(`layout(location = ${i}) in ${a.type} ${a.name};`));
     varyings.forEach((v) => lines.push(`${v.qualifier} out ${v.type} ${v.name};`));
   } else {
     varyings.forEach((v) => lines.push(`${v.qualifier} in ${v.type} ${v.name};`));
@@ -313,10 +315,10 @@ class Port {
     const [layers, h, w] = entry.shape;
     const fmt = { RGBA8: [gl.RGBA8, gl.UNSIGNED_BYTE], RGBA32F: [gl.RGBA32F, gl.FLOAT] }[entry.internal_format];
     if (!fmt) throw new PortError(`assets.json: texture ${name}: internal format ${entry.internal_format} is not RGBA8 or RGBA32F`);
-    const target = entry.target === "3D" ? gl.TEXTURE_3D : gl.TEXTURE_2D;
+    const target = { "3D": gl.TEXTURE_3D, "2D_ARRAY": gl.TEXTURE_2D_ARRAY }[entry.target] || gl.TEXTURE_2D;
     const tex = gl.createTexture();
     gl.bindTexture(target, tex);
-    if (target === gl.TEXTURE_3D) gl.texImage3D(target, 0, fmt[0], w, h, layers, 0, gl.RGBA, fmt[1], a.data);
+    if (target !== gl.TEXTURE_2D) gl.texImage3D(target, 0, fmt[0], w, h, layers, 0, gl.RGBA, fmt[1], a.data);
     else gl.texImage2D(target, 0, fmt[0], w, h, 0, gl.RGBA, fmt[1], a.data);
     gl.texParameteri(target, gl.TEXTURE_MIN_FILTER, gl[entry.min_filter]);
     gl.texParameteri(target, gl.TEXTURE_MAG_FILTER, gl[entry.mag_filter]);
@@ -460,6 +462,23 @@ class Port {
       gl.vertexAttribDivisor(i, points ? 1 : 0);
       offset += k;
     });
+    if (d.instance_vertices) {
+      // per-instance attributes (fish): the frame's rows, one per instance, glVertexAttribDivisor 1,
+      // at the locations after the per-vertex ones (as the program's declarations place them)
+      const inst = frame[d.instance_vertices.slice(6)];
+      if (!inst) throw new PortError(`the frame's npz has no ${d.instance_vertices.slice(6)} buffer`);
+      gl.bindBuffer(gl.ARRAY_BUFFER, this.vertexBuffer(`${d.instance_vertices}@${this.inputs.doc.frame}`, inst));
+      const instanceStride = (inst.shape[1] || 1) * 4;
+      let at = 0;
+      iface.instance_attributes.forEach((a, j) => {
+        const loc = iface.attributes.length + j;
+        const k = FLOATS[a.type];
+        gl.enableVertexAttribArray(loc);
+        gl.vertexAttribPointer(loc, k, gl.FLOAT, false, instanceStride, at * 4);
+        gl.vertexAttribDivisor(loc, 1);
+        at += k;
+      });
+    }
     if (points) {
       gl.drawArraysInstanced(gl.TRIANGLE_STRIP, 0, 4, nRows * instances);
     } else if (sprites) {

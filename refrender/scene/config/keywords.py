@@ -173,6 +173,14 @@ KEYWORDS += (
     Keyword("snowSize", "float", 0.08, "diameter of a flake, world units (its point size is this seen at its "
             "distance, 1 to 16 pixels)", 0.0, 10.0, "a flake of 10 units is a snowball: wider than a rock", own=True,
             lo_open=True),
+    Keyword("fishCount", "uint", 0, "fish swimming circles around the viewer, billboards whose fins animate "
+            "through the layers of a texture array (docs/scene.md, Fish); 0: none", 0, 1000, _MEM, own=True),
+    Keyword("fishSize", "float", 1.2, "length of a fish, world units", 0.0, 50.0,
+            "a fish longer than this is wider than the seaweed's clusters", own=True, lo_open=True),
+    Keyword("fishSpeed", "float", 1.5, "how fast the fish swim, units/s", 0.0, 100.0,
+            "faster than this a fish goes round its circle in under a second", own=True),
+    Keyword("fishFinRate", "float", 6.0, "fin poses per second (the texture array's layers, in turn)", 0.0, 1000.0,
+            "beyond this the fins change pose several times a frame at the default timeStep", own=True),
     Keyword("snowSink", "float", 0.15, "how fast the flakes sink, units/s (each flake 0.5 to 1.5 times this)",
             0.0, 100.0, "faster than this a flake crosses the snow cube in under a second", own=True),
 )

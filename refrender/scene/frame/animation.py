@@ -31,6 +31,9 @@ swSwayLimit, then turn back (a triangle wave of the frame number).
 Marine snow (off by default, snowCount = 0): flakes sinking through a cube of water
 around the viewer, in closed form (``snow_at``): no state, so any frame costs the same.
 
+Fish (off by default, fishCount = 0): each swims a horizontal circle at a constant speed,
+its fins cycling through the texture array's poses, in closed form (``fish_at``).
+
 Currents (off by default, currentSpeed = 0): a horizontal flow of depth and time that
 carries the bubbles and bends the seaweed (frame/currents.py).
 
@@ -82,6 +85,7 @@ class FrameState:
     rays: np.ndarray  # (raysNum, 4): position xyz, visibility (back to front)
     sway: np.ndarray  # (2,): dx, dz of the seaweed's top vertices
     snow: np.ndarray  # (snowCount, 4): flake position xyz, size factor (back to front)
+    fish: np.ndarray  # (fishCount, 7): position xyz, velocity x z, fin pose (layer), length (back to front)
 
 
 @dataclass(frozen=True)
@@ -246,6 +250,35 @@ def snow_at(cfg, start: np.ndarray, frame: int) -> np.ndarray:
     return rows[np.argsort(-d, kind="stable")]
 
 
+FISH_POSES = 4   # layers of the fish texture (textures.FISH_TEX)
+
+
+def fish_at(cfg, start: np.ndarray, frame: int) -> np.ndarray:
+    """The fish at a frame: float32 (fishCount, 7), back to front: position xyz, velocity x and z,
+    fin pose, length. At t = frame * timeStep (float64) a fish of circle centre c, radius r, start
+    angle a0 and direction d (particles.fish_start) is at angle a = a0 + d * fishSpeed * t / r:
+    position c + r (cos a, 0, sin a), velocity d * fishSpeed * (-sin a, cos a); its fin pose is
+    floor(t * fishFinRate + pose_phase * 4) mod 4, the texture array's layer; each value rounded
+    to float32 once."""
+    t = frame * float(cfg.timeStep)
+    s = start.astype(np.float64)
+    centre, r, a0, d, pose = s[:, 0:3], s[:, 3], s[:, 4], s[:, 5], s[:, 6]
+    a = a0 + d * float(cfg.fishSpeed) * t / r
+    cos_a = np.array([math.cos(v) for v in a])
+    sin_a = np.array([math.sin(v) for v in a])
+    rows = np.zeros((len(s), 7))
+    rows[:, 0] = centre[:, 0] + r * cos_a
+    rows[:, 1] = centre[:, 1]
+    rows[:, 2] = centre[:, 2] + r * sin_a
+    rows[:, 3] = -d * float(cfg.fishSpeed) * sin_a
+    rows[:, 4] = d * float(cfg.fishSpeed) * cos_a
+    rows[:, 5] = np.mod(np.floor(t * float(cfg.fishFinRate) + pose * FISH_POSES), FISH_POSES)
+    rows[:, 6] = float(cfg.fishSize)
+    rows = rows.astype(np.float32)
+    d2 = (rows[:, 0:3].astype(np.float64) ** 2).sum(axis=1)
+    return rows[np.argsort(-d2, kind="stable")]
+
+
 def frame_at_time(cfg, t: float) -> int:
     """The frame shown at simulated time t: the nearest one (halves round up). UserError
     where no frame is meant (timeStep 0) or the frame is beyond any that can be reached."""
@@ -331,7 +364,7 @@ class Animation:
         self.assets = assets
         self._systems = None
         h = hashlib.sha256(_simulated_config(cfg).digest().encode())
-        for name in ("bubble_start", "ray_start", "snow_start"):  # all the animation reads of the assets
+        for name in ("bubble_start", "ray_start", "snow_start", "fish_start"):  # all the animation reads of the assets
             h.update(np.ascontiguousarray(assets.buffers[name]).tobytes())
         self.key = h.hexdigest()
 
@@ -378,4 +411,5 @@ class Animation:
         d = (rays[:, 0:3].astype(np.float64) ** 2).sum(axis=1)
         rays = rays[np.argsort(-d, kind="stable")]
         return FrameState(int(frame), bubbles, rays, sway(self.cfg, int(frame)),
-                          snow_at(self.cfg, self.assets.buffers["snow_start"], int(frame)))
+                          snow_at(self.cfg, self.assets.buffers["snow_start"], int(frame)),
+                          fish_at(self.cfg, self.assets.buffers["fish_start"], int(frame)))

@@ -29,7 +29,9 @@ class Draw:
     animated programs' uniform fogDistance; `camera` (yaw, pitch), for an animated object, a
     view in which it shows: its golden case animated/<object> (refrender/scene/golden_cases.py);
     `enabled_by`, for an object off by default (the original's future work), the config keyword
-    whose value 0 turns it off: its golden case is drawn with the extended config."""
+    whose value 0 turns it off: its golden case is drawn with the extended config;
+    `instance_vertices`, a buffer of per-instance attribute rows (glVertexAttribDivisor 1,
+    GL 4.3 §10.3.4: row i feeds instance i), or None."""
     pass_name: str
     object: str
     program: str
@@ -42,6 +44,7 @@ class Draw:
     fog: str | None = None
     camera: tuple | None = None
     enabled_by: str | None = None
+    instance_vertices: str | None = None
 
 
 STATIC_TEXTURES = ("sand", "green", "rock", "rock_offsets")
@@ -59,6 +62,9 @@ DRAWS = (
          ("bubble", "gbuffer:position"), fog="srFog", camera=(0.0, -10.0)),
     Draw("animated", "rays", "ray", gl.POINTS, "frame:rays", None, 1, BLEND_STATE, ("ray", "gbuffer:position"),
          fog="srFog", camera=(0.0, 40.0)),
+    Draw("animated", "fish", "fish", gl.TRIANGLES, "fish_quad", None, "fishCount", BLEND_STATE,
+         ("fish", "gbuffer:position"), fog="srFog", camera=(0.0, -5.0), enabled_by="fishCount",
+         instance_vertices="frame:fish"),
     Draw("animated", "snow", "snow", gl.POINTS, "frame:snow", None, 1, SPRITE_STATE, ("snow", "gbuffer:position"),
          fog="srFog", camera=(0.0, -10.0), enabled_by="snowCount"),
 )
@@ -116,7 +122,7 @@ def final_uniforms(scene, frame: int, yaw: float, pitch: float, size: int, terms
     return SF.INTERFACE.pack_uniforms(final_uniform_values(scene, frame, yaw, pitch, size, terms))
 
 
-ANIMATED_OBJECTS = tuple(d.object for d in DRAWS if d.pass_name == "animated")   # seaweed, bubbles, rays, snow
+ANIMATED_OBJECTS = tuple(d.object for d in DRAWS if d.pass_name == "animated")   # seaweed ... fish, snow
 
 
 def animated_uniform_values(scene, frame_state, yaw: float, pitch: float, fog_distance: float, size: int,

@@ -57,6 +57,7 @@ class DrawCall:
     instances: int
     uniforms: dict
     face: int | None = None
+    instance_rows: np.ndarray | None = None    # the row's instance_vertices (divisor 1), if any
 
     @property
     def count(self) -> int:
@@ -70,8 +71,8 @@ FRAME_BUFFER = "frame:"   # a draw row's vertices named frame:<field> are that f
 def frame_buffers(state) -> dict:
     """The vertex buffers a frame's animation state supplies: for each draw row whose
     vertices are ``frame:<field>``, that field of ``state`` (frame/animation.py's FrameState)."""
-    return {d.vertices: getattr(state, d.vertices[len(FRAME_BUFFER):]) for d in table.DRAWS
-            if d.vertices.startswith(FRAME_BUFFER)}
+    names = [n for d in table.DRAWS for n in (d.vertices, d.instance_vertices) if n and n.startswith(FRAME_BUFFER)]
+    return {n: getattr(state, n[len(FRAME_BUFFER):]) for n in names}
 
 
 def uniform_values(scene, draw: table.Draw, shot: Shot, terms: int = SF.ALL_TERMS, state=None, face=None,
@@ -100,7 +101,8 @@ def _call(scene, draw, shot, terms, state, face, clip_offset, extra, uniforms=No
         return None
     if uniforms is None:
         uniforms = uniform_values(scene, draw, shot, terms, state, face, clip_offset)
-    return DrawCall(draw, vertices, indices, n, uniforms, face)
+    rows = extra[draw.instance_vertices] if draw.instance_vertices else None
+    return DrawCall(draw, vertices, indices, n, uniforms, face, rows)
 
 
 def commands(scene, shot: Shot, terms: int = SF.ALL_TERMS, objects=table.ANIMATED_OBJECTS,

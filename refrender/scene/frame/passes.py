@@ -32,19 +32,23 @@ from refrender.scene.shaders.programs import SCENE_PROGRAMS
 PROGRAMS = {name: p.program() for name, p in SCENE_PROGRAMS.items()}
 
 
-def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trace, coverage_offset=None):
+def _issue(fb, draw: Draw, attribs, indices, uniforms, textures, instances, trace, coverage_offset=None,
+           instance_rows=None):
     """One draw call (glDrawArrays/ElementsInstanced) of a DRAWS row. coverage_offset: the
-    row's state with raster.State.coverage_offset set (only refrender.port.variants uses it)."""
+    row's state with raster.State.coverage_offset set (only refrender.port.variants uses it);
+    instance_rows: the row's per-instance attributes, divisor 1 (§10.3.4), or None."""
     prog = PROGRAMS[draw.program]
     state = draw.state
     if coverage_offset:
         state = copy.copy(state)
         state.coverage_offset = float(coverage_offset)
+    per_instance = {} if instance_rows is None else {"instance_attribs": instance_rows, "divisor": 1}
     if indices is None:
         return gl.draw_arrays(fb, state, prog, draw.mode, 0, len(attribs), attribs=attribs,
-                              uniforms=uniforms, textures=textures, instance_count=instances, trace=trace)
+                              uniforms=uniforms, textures=textures, instance_count=instances, trace=trace,
+                              **per_instance)
     return gl.draw_elements(fb, state, prog, draw.mode, indices, attribs=attribs, uniforms=uniforms,
-                            textures=textures, instance_count=instances, trace=trace)
+                            textures=textures, instance_count=instances, trace=trace, **per_instance)
 
 
 # --- static pass ----------------------------------------------------------------------------
@@ -133,7 +137,7 @@ class RasterDevice:
             fb, t = self.window, self.window_trace
         u = SCENE_PROGRAMS[draw.program].interface.pack_uniforms(call.uniforms)
         rows = _issue(fb, draw, call.vertices, call.indices, u, _textures(self.scene, draw.textures, self.gbuffer),
-                      call.instances, t, self.coverage_offset)
+                      call.instances, t, self.coverage_offset, call.instance_rows)
         if t is not None:
             self.records.append((draw.object, rows))
 
@@ -188,6 +192,7 @@ def draw_table(cfg) -> list[dict]:
                      "mode": gl.enum_name(d.mode, "mode"), "vertices": d.vertices, "indices": d.indices,
                      "instances": instance_count(d, cfg),
                      "instances_from": d.instances if isinstance(d.instances, str) else None,
+                     "instance_vertices": d.instance_vertices,
                      "state": state_dict(d.state), "textures": list(d.textures),
                      "per_face": d.pass_name == "static"})
     return rows
@@ -204,7 +209,8 @@ def program_table() -> dict:
     for name, p in SCENE_PROGRAMS.items():
         i = p.interface
         out[name] = {"glsl": {stage: list(files) for stage, files in p.glsl.items()},
-                     "attributes": variables(i.attributes), "uniforms": variables(i.uniforms),
+                     "attributes": variables(i.attributes), "instance_attributes": variables(i.instance_attributes),
+                     "uniforms": variables(i.uniforms),
                      "samplers": variables(i.samplers), "vertex_out": variables(i.vertex_out, True),
                      "geometry_out": variables(i.geometry_out, True), "outputs": variables(i.outputs),
                      "geometry_max_vertices": i.geometry_max_vertices}

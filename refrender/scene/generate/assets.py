@@ -32,12 +32,15 @@ from refrender.scene.generate.noise import make_permutation
 BUNDLE_VERSION = 2
 # The final pass's full-screen quad: two counter-clockwise triangles in clip space.
 FULL_SCREEN_QUAD = np.array([[-1, -1], [1, -1], [1, 1], [-1, -1], [1, 1], [-1, 1]], np.float32)
+# A fish billboard: two counter-clockwise triangles, corner (x, y) in [-1, 1]^2 and uv.
+FISH_QUAD = np.array([[-1, -1, 0, 0], [1, -1, 1, 0], [1, 1, 1, 1], [-1, -1, 0, 0], [1, 1, 1, 1], [-1, 1, 0, 1]],
+                     np.float32)
 
 STREAMS = (
     "sand_height", "rock_mesh", "rock_offsets", "sand_tex_tone", "sand_tex_grain",
     "green_tex_patch", "green_tex_shade", "rock_tex_brown", "rock_tex_grey", "rock_tex_green",
     "seaweed_tex", "caustics", "seaweed_layout", "bubble_generators", "bubble_start", "ray_start", "reef",
-    "snow",
+    "snow", "fish",
 )
 
 
@@ -117,7 +120,7 @@ def _array_info(array: np.ndarray) -> dict:
             "sha256": hashlib.sha256(data.tobytes()).hexdigest()}
 
 
-TARGET_NAMES = {gl.TEXTURE_2D: "2D", gl.TEXTURE_3D: "3D"}   # assets.json's names (docs/assets.md)
+TARGET_NAMES = {gl.TEXTURE_2D: "2D", gl.TEXTURE_3D: "3D", gl.TEXTURE_2D_ARRAY: "2D_ARRAY"}   # assets.json's names (docs/assets.md)
 GL_TYPE = {"|u1": "UNSIGNED_BYTE", "<u4": "UNSIGNED_INT", "<f4": "FLOAT"}  # glTexImage / attribute types
 VERTEX8 = ("position_x", "position_y", "position_z", "normal_x", "normal_y", "normal_z", "u", "v")
 BUFFER_COLUMNS = {
@@ -130,6 +133,8 @@ BUFFER_COLUMNS = {
     "bubble_start": particles.BUBBLE_COLUMNS,
     "ray_start": particles.RAY_COLUMNS,
     "snow_start": particles.SNOW_COLUMNS,
+    "fish_start": particles.FISH_COLUMNS,
+    "fish_quad": ("corner_x", "corner_y", "u", "v"),
 }
 BUFFER_MEANING = {
     "sea_vertices": "the sea cube's 8 corners, world space (normal and uv are 0)",
@@ -147,6 +152,9 @@ BUFFER_MEANING = {
     "bubble_start": "bubble particle set at frame 0, offsets relative to the generator",
     "ray_start": "sun-ray particles at frame 0",
     "snow_start": "marine snow flakes at time 0 (none unless snowCount > 0): position, sink and size factors",
+    "fish_start": "the fish's swimming circles (none unless fishCount > 0): centre, radius, start angle, "
+                  "direction, fin-pose phase",
+    "fish_quad": "a fish billboard's two triangles (GL_TRIANGLES, no indices): corner in [-1, 1]^2, uv",
 }
 
 
@@ -181,6 +189,8 @@ def _texture_recipes(cfg) -> list:
          textures.RAY_COLOR + (0.0,), lambda: textures.ray_texture(cfg.rayTexSize, cfg.rayTexSize)),
         ("snow", gl.TEXTURE_2D, gl.LINEAR, clamp, "marine-snow flake: a soft disc, across a point sprite "
          "(gl_PointCoord)", none, lambda: textures.snow_texture()),
+        ("fish", gl.TEXTURE_2D_ARRAY, gl.LINEAR, clamp, "a fish from the side, head toward +s; layer k = fin pose k",
+         none, lambda: textures.fish_texture()),
         ("caustics", gl.TEXTURE_3D, gl.LINEAR, rep,
          "Voronoi caustic intensity in alpha (RGB white); sample at P * stretch", none,
          lambda: voronoi.caustics_texture(stream(seed, "caustics"), cfg.textureWHD, cfg.pointsNum)),
@@ -224,7 +234,7 @@ def stand_in_assets(cfg) -> Assets:
     buffers = {f"{name}_{part}": array for name in ("sea", "sand", "rock")
                for part, array in (("vertices", cube), ("indices", cube_indices))}
     buffers.update(seaweed_vertices=bundle.astype(np.float32), seaweed_indices=bundle_indices.astype(np.uint32),
-                   full_screen_quad=FULL_SCREEN_QUAD, **particle_buffers(cfg))
+                   full_screen_quad=FULL_SCREEN_QUAD, fish_quad=FISH_QUAD, **particle_buffers(cfg))
     return Assets(config=cfg, textures=textures, buffers=buffers)
 
 
@@ -250,6 +260,7 @@ def build_assets(cfg) -> Assets:
         cfg, stream(seed, "seaweed_layout"), sand, offsets, geometry.rock_footprint(b["rock_vertices"]))
     b["seaweed_indices"] = geometry.back_to_front(layout_order, b["seaweed_vertices"])
     b["full_screen_quad"] = FULL_SCREEN_QUAD
+    b["fish_quad"] = FISH_QUAD
     b.update(particle_buffers(cfg))
     return assets
 
@@ -267,7 +278,8 @@ def particle_starts(cfg) -> dict:
     that simulates without rendering (a distributed render's client), in milliseconds."""
     return {"bubble_start": particles.bubble_start(cfg, stream(cfg.seed, "bubble_start")),
             "ray_start": particles.ray_start(cfg, stream(cfg.seed, "ray_start")),
-            "snow_start": particles.snow_start(cfg, stream(cfg.seed, "snow"))}
+            "snow_start": particles.snow_start(cfg, stream(cfg.seed, "snow")),
+            "fish_start": particles.fish_start(cfg, stream(cfg.seed, "fish"))}
 
 
 # ----------------------------------------------------------------- export

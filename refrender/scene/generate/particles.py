@@ -17,6 +17,10 @@ frames, the visibility at frame 0, its maximum, the step of eq. 21
 Marine snow (off by default, snowCount = 0): flakes uniform in the cube [-snowRadius,
 snowRadius]^3 around the viewer, each with a sink-speed factor in [0.5, 1.5) and a size
 factor in [0.5, 1.5); the animation moves them in closed form (frame/animation.py, snow_at).
+
+Fish (off by default, fishCount = 0): each swims a horizontal circle around the viewer's
+vertical axis; the circle's centre, radius, start angle, direction and fin-pose phase are
+drawn here, and the animation moves them in closed form (frame/animation.py, fish_at).
 """
 
 from __future__ import annotations
@@ -35,6 +39,9 @@ BUBBLE_COLUMNS = ("offset_x", "offset_y", "offset_z", "velocity_x", "velocity_y"
 RAY_COLUMNS = ("x", "y", "z", "lifetime", "visibility", "max_visibility", "step", "direction")
 SNOW_COLUMNS = ("x", "y", "z", "sink", "size")
 SNOW_FACTOR = (0.5, 1.5)  # range of a flake's sink-speed and size factors
+FISH_COLUMNS = ("centre_x", "centre_y", "centre_z", "radius", "phase", "direction", "pose_phase")
+FISH_RADIUS = (4.0, 12.0)  # radius range of a fish's swimming circle, world units
+FISH_DEPTH = (-12.0, 4.0)  # height range of the circles' centres (the viewer is at y = 0)
 
 
 def bubble_start(cfg, rng: np.random.Generator) -> np.ndarray:
@@ -81,3 +88,18 @@ def snow_start(cfg, rng: np.random.Generator) -> np.ndarray:
     position = rng.uniform(-cfg.snowRadius, cfg.snowRadius, size=(n, 3))
     factors = rng.uniform(*SNOW_FACTOR, size=(n, 2))
     return np.concatenate([position, factors], axis=1).astype(np.float32).reshape(n, len(SNOW_COLUMNS))
+
+
+def fish_start(cfg, rng: np.random.Generator) -> np.ndarray:
+    """float32 (fishCount, 7) in FISH_COLUMNS order: a circle centred on the vertical axis through
+    the viewer's (x, z) offset by up to 2 units, at a height in FISH_DEPTH, of a radius in
+    FISH_RADIUS; the start angle in [0, 2 pi), the direction +1 or -1, the fin-pose phase in [0, 1)."""
+    n = cfg.fishCount
+    centre = np.stack([rng.uniform(-2.0, 2.0, size=n), rng.uniform(*FISH_DEPTH, size=n),
+                       rng.uniform(-2.0, 2.0, size=n)], axis=1)
+    radius = rng.uniform(*FISH_RADIUS, size=n)
+    phase = rng.uniform(0.0, 2.0 * math.pi, size=n)
+    direction = np.where(rng.uniform(size=n) < 0.5, 1.0, -1.0)
+    pose = rng.uniform(size=n)
+    cols = [centre, radius[:, None], phase[:, None], direction[:, None], pose[:, None]]
+    return np.concatenate(cols, axis=1).astype(np.float32).reshape(n, len(FISH_COLUMNS))

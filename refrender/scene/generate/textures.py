@@ -122,6 +122,36 @@ def snow_texture(size: int = SNOW_TEX_SIZE) -> np.ndarray:
     return _rgba(np.broadcast_to(np.asarray(SNOW_COLOR), (size, size, 3)), alpha)
 
 
+FISH_TEX = (64, 32, 4)   # width, height, layers (fin poses) of the fish texture array
+FISH_BODY = (0.95, 0.55, 0.15)
+FISH_FIN = (1.0, 0.85, 0.35)
+
+
+def fish_texture(width: int = FISH_TEX[0], height: int = FISH_TEX[1], poses: int = FISH_TEX[2]) -> np.ndarray:
+    """(poses, height, width, 4) RGBA8: a fish seen from the side, head toward +s, one layer per
+    pose of its tail fin (docs/assets.md). With (x, y) the texel centre in [-1, 1]^2 (x along s):
+    the body is the ellipse ((x - 0.1) / 0.62)^2 + (y / 0.42)^2 < 1 (FISH_BODY, darker toward its
+    back, y < 0 the belly); the tail the triangle behind x < -0.45 with |y - b x'| < 0.9 x',
+    x' = (-0.45 - x) / 0.5 < 1, its bend b = 0.6 sin(2 pi k / poses) for pose k (FISH_FIN);
+    opaque inside, alpha 0 outside; an eye (dark) at (0.5, 0.1), radius 0.08."""
+    x = (np.arange(width, dtype=np.float64) + 0.5) / width * 2.0 - 1.0
+    y = (np.arange(height, dtype=np.float64) + 0.5) / height * 2.0 - 1.0
+    xx, yy = np.meshgrid(x, y)
+    out = []
+    for k in range(poses):
+        body = ((xx - 0.1) / 0.62) ** 2 + (yy / 0.42) ** 2 < 1.0
+        xt = (-0.45 - xx) / 0.5
+        bend = 0.6 * np.sin(2.0 * np.pi * k / poses)
+        tail = (xt > 0.0) & (xt < 1.0) & (np.abs(yy - bend * xt) < 0.9 * xt)
+        shade = 0.75 + 0.25 * yy
+        rgb = np.where(body[..., None], np.asarray(FISH_BODY) * shade[..., None], np.asarray(FISH_FIN))
+        eye = (xx - 0.5) ** 2 + (yy - 0.1) ** 2 < 0.08 ** 2
+        rgb = np.where(eye[..., None], 0.1, rgb)
+        alpha = np.where(body | tail, 1.0, 0.0)
+        out.append(_rgba(rgb, alpha))
+    return np.stack(out)
+
+
 def ray_texture(width: int, height: int) -> np.ndarray:
     """Sun-ray strip: light turquoise; s runs across the ray, t along it. Alpha falls toward
     the two long edges (s = 0, 1) as (4 s (1 - s))^2 and is constant along t."""

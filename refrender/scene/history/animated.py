@@ -50,6 +50,12 @@ def shade(obj: str, interface: gl.Interface, inputs, u, tex, gpos) -> dict:
         return {**step, "kept": bool(k.kept), "reason": _behind(occ)}
     if obj == "seaweed":
         (x, y, z), (s, t) = v["vPosition"], v["vUV"]
+    elif obj == "fish":                 # uv, the layer (the fin pose) and the centre, flat
+        (s, t), (layer,), (x, y, z) = v["vUV"], v["vPose"], v["vCentre"]
+        k = SA.fish_terms(u, tex, gpos, s, t, layer, x, y, z)
+        step = {"uv": _floats((s, t)), "layer": float(layer), "position": _floats((x, y, z)),
+                "texel": _floats(k.texel)}
+        return _textured_step(step, k, u)
     elif obj == "snow":                 # the flat centre, then gl_PointCoord after the varyings
         (x, y, z) = v["vCentre"]
         pc = interface.varying("gl_PointCoord")
@@ -58,6 +64,11 @@ def shade(obj: str, interface: gl.Interface, inputs, u, tex, gpos) -> dict:
         (s, t), (x, y, z) = v["gUV"], v["gCentre"]
     k = SA.textured_fogged_terms(u, tex, gpos, s, t, x, y, z)
     step = {"uv": _floats((s, t)), "position": _floats((x, y, z)), "texel": _floats(k.texel)}
+    return _textured_step(step, k, u)
+
+
+def _textured_step(step: dict, k, u) -> dict:
+    """A TexturedTerms fragment's steps after its texel: discard, occlusion, fog, colour."""
     if k.texel[3] == F0:
         return {**step, "kept": False, "reason": "the texel is transparent (alpha 0): discard"}
     occ = occlusion(k.occlusion)
@@ -106,6 +117,12 @@ def point_sprite(frame_state, u, p: int, size: int, pixel) -> dict:
 def describe_primitive(scene, obj: str, row: dict, frame_state) -> dict:
     """Which object instance a fragment came from, in words and indices."""
     p, k = row["primitive"], row["instance"]
+    if obj == "fish":
+        f = frame_state.fish[k]
+        return {"fish": k, "corner_triangle": p, "position": _floats(f[:3]), "velocity": _floats(f[3:5]),
+                "fin_pose": float(f[5]), "note": "instance = fish of this frame, in its far-to-near order (its "
+                                                 "per-instance attributes, divisor 1); primitive = triangle of "
+                                                 "the billboard; the fin pose is the texture array's layer"}
     if obj == "snow":
         return {"flake": p, "position": _floats(frame_state.snow[p, :3]), "size_factor": float(frame_state.snow[p, 3]),
                 "note": "primitive = flake of this frame, in its far-to-near order (POINTS, one fragment square each)"}

@@ -124,7 +124,7 @@ def _final(t: Trace, f: dict) -> None:
 
 
 def _animated(t: Trace, draws: list) -> None:
-    t.step("Animated pass: seaweed, bubbles, rays, snow, blended (SRC_ALPHA, ONE_MINUS_SRC_ALPHA)",
+    t.step("Animated pass: seaweed, bubbles, rays, fish, snow, blended (SRC_ALPHA, ONE_MINUS_SRC_ALPHA)",
            "each draw's fragments at this pixel in order; discarded where the texel is transparent or "
            "the point is behind the static scene (docs/scene.md, Animated pass)")
     if not any(d["fragments"] for d in draws):

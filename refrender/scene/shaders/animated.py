@@ -1,6 +1,6 @@
 """The animated pass's shaders: seaweed, bubbles, sun rays and (off by default) marine snow,
 blended over the final image (docs/scene.md, "Animated pass"). GLSL twins: seaweed.*,
-bubble.*, ray.*, snow.* and animated.glsl (with fog.glsl) in this folder.
+bubble.*, ray.*, fish.*, snow.*, occlusion.glsl and animated.glsl (with fog.glsl) in this folder.
 
 The programs share one uniform block and one pair of samplers, and test
 visibility against the static scene the same way: the cube-map G-buffer holds, per
@@ -27,7 +27,7 @@ from refrender.raster import constants as C
 # The raster modules it uses, not the package: its compiled code is cached under a digest of
 # what it imports (refrender/jitcache.py), and the package imports every stage.
 from refrender.raster.interface import Interface, Var
-from refrender.raster.sampling import texture_2d, texture_cube
+from refrender.raster.sampling import texture_2d, texture_2d_array, texture_cube
 from refrender.scene.shaders.common import fog_factor, fog_mix
 from refrender.scene.shaders.glsl import (F0, F05, F1, any_, clamp, dot3, glsl_body, glsl_function, glsl_inline,
                                          length3, mat4_vec4, normalize4, not_, select)
@@ -63,6 +63,15 @@ RAY = Interface(
     geometry_out=[Var("gUV", "vec2", comment="s across the ray, t along it"), Var("gVisibility", "float"),
                   Var("gEye", "vec3", comment="eye-space corner / w, for the occlusion test")],
     geometry_max_vertices=4)
+FISH = Interface(
+    attributes=[Var("corner", "vec2", comment="of the billboard, in [-1, 1]^2"), Var("uv", "vec2")],
+    instance_attributes=[Var("centre", "vec3", comment="the fish's position (per instance)"),
+                         Var("velocity", "vec2", comment="its velocity x, z"), Var("pose", "float",
+                                                                                  comment="its fin pose: the layer"),
+                         Var("size", "float", comment="its length")],
+    uniforms=UNIFORMS, samplers=(Var("objectTex", "sampler2DArray"), Var("gPosition", "samplerCube")),
+    outputs=OUTPUTS,
+    vertex_out=[Var("vUV", "vec2"), Var("vPose", "float", C.FLAT), Var("vCentre", "vec3", C.FLAT)])
 SNOW = Interface(
     attributes=[Var("position", "vec3"), Var("size", "float", comment="the flake's size factor")],
     uniforms=UNIFORMS, samplers=SAMPLERS, outputs=OUTPUTS,
@@ -81,6 +90,9 @@ V_SEAWEED_POSITION, V_SEAWEED_UV = SEAWEED.varying("vPosition"), SEAWEED.varying
 V_BUBBLE_UV, V_BUBBLE_CENTRE = BUBBLE.varying("gUV"), BUBBLE.varying("gCentre")
 V_RAY_UV, V_RAY_VISIBILITY, V_RAY_EYE = RAY.varying("gUV"), RAY.varying("gVisibility"), RAY.varying("gEye")
 V_SNOW_CENTRE, V_SNOW_POINT_COORD = SNOW.varying("vCentre"), SNOW.varying("gl_PointCoord")
+V_FISH_UV, V_FISH_POSE, V_FISH_CENTRE = FISH.varying("vUV"), FISH.varying("vPose"), FISH.varying("vCentre")
+I_FISH_CENTRE, I_FISH_VELOCITY = FISH.instance_attribute("centre"), FISH.instance_attribute("velocity")
+I_FISH_POSE, I_FISH_SIZE = FISH.instance_attribute("pose"), FISH.instance_attribute("size")
 
 # The named intermediates of the fragment bodies. A part a fragment skips (the G-buffer read
 # of a transparent fragment, a ray's direction) leaves its values 0 and its masks false.
@@ -133,7 +145,21 @@ def _no_occlusion(zero, no):
 def textured_fogged_terms(u, tex, gpos, s, t, x, y, z):
     """fragColor = texture(objectTex, st) fogged by the distance of X = (x, y, z); kept unless
     the texel's alpha is 0 or X is behind the static scene (animated.glsl): a TexturedTerms."""
-    r, g, b, a = texture_2d(tex, s, t)
+    return fogged_terms(u, gpos, texture_2d(tex, s, t), x, y, z)
+
+
+@glsl_body
+def fish_terms(u, tex, gpos, s, t, layer, x, y, z):
+    """textured_fogged_terms with the layer `layer` of a texture array: texture(objectTex,
+    vec3(s, t, layer)) (fish.frag)."""
+    return fogged_terms(u, gpos, texture_2d_array(tex, s, t, layer), x, y, z)
+
+
+@glsl_body
+def fogged_terms(u, gpos, texel, x, y, z):
+    """The texel's rgb fogged by the distance of X = (x, y, z), its alpha; kept unless the alpha
+    is 0 or X is behind the static scene (animated.glsl, texturedFogged after its lookup)."""
+    r, g, b, a = texel
     kept = a != F0
     occ = _no_occlusion(select(kept, F0, F0), kept & not_(kept))
     if any_(kept):            # the G-buffer is read only where some fragment is not transparent
@@ -298,3 +324,38 @@ def snow_fragment(frag_coord, inputs, front_facing, u, textures, out):
     gl_PointCoord, fogged by the flake's distance; discard where transparent or behind the static scene."""
     c, pc = V_SNOW_CENTRE, V_SNOW_POINT_COORD
     return _textured_fogged(u, textures, inputs[pc], inputs[pc + 1], inputs[c], inputs[c + 1], inputs[c + 2], out)
+
+
+# --- fish: instanced billboards (glVertexAttribDivisor 1), fins from a texture array's layer --
+
+F025 = np.float32(0.25)
+
+
+@glsl_function
+def fish_vertex(attribs, instance_in, vertex_id, instance_id, u, textures, out):
+    """p = view * vec4(centre, 1); gl_Position = projection * vec4(p.x + corner.x * 0.5 * size,
+    p.y + corner.y * 0.25 * size, p.z, p.w) (a billboard facing the camera, twice as long as
+    high); the texture's s mirrored (1 - s) where the fish swims to the camera's left
+    (velocity.x * mv[0][0] + velocity.y * mv[0][2] < 0, mv[0] the camera's right); vPose = pose
+    and vCentre = centre, flat."""
+    a = attribs[vertex_id]
+    c, v = I_FISH_CENTRE, I_FISH_VELOCITY
+    size = instance_in[I_FISH_SIZE]
+    px, py, pz, pw = mat4_vec4(u, U_V, instance_in[c], instance_in[c + 1], instance_in[c + 2], F1)
+    out[0], out[1], out[2], out[3] = mat4_vec4(u, U_P, px + a[0] * F05 * size, py + a[1] * F025 * size, pz, pw)
+    left = instance_in[v] * u[U_MV] + instance_in[v + 1] * u[U_MV + 2] < F0
+    out[4] = select(left, F1 - a[2], a[2])
+    out[5] = a[3]
+    out[6] = instance_in[I_FISH_POSE]
+    out[7], out[8], out[9] = instance_in[c], instance_in[c + 1], instance_in[c + 2]
+
+
+@glsl_function
+def fish_fragment(frag_coord, inputs, front_facing, u, textures, out):
+    """inputs: vUV (2), vPose (flat), vCentre (3, flat): texture(objectTex, vec3(vUV, vPose)) fogged
+    by the fish's distance; discard where transparent or behind the static scene."""
+    uv, c = V_FISH_UV, V_FISH_CENTRE
+    k = fish_terms(u, textures[T_OBJECT], textures[T_POSITION], inputs[uv], inputs[uv + 1], inputs[V_FISH_POSE],
+                   inputs[c], inputs[c + 1], inputs[c + 2])
+    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = k.color
+    return k.kept

@@ -1,4 +1,4 @@
-"""The scene's eight programs, each a numba shader set with its GLSL 4.30 twin, and the GL
+"""The scene's nine programs, each a numba shader set with its GLSL 4.30 twin, and the GL
 state of the draws that use them.
 
 A GLSL twin is composed from files in this folder: ``#version 430``, the declarations the
@@ -64,7 +64,8 @@ def glsl_files() -> list[str]:
 
 
 STATIC_FRAGMENT_LIBS = ("gbuffer.glsl",)
-ANIMATED_FRAGMENT_LIBS = ("fog.glsl", "animated.glsl")
+OCCLUSION_LIBS = ("fog.glsl", "occlusion.glsl")              # every animated program's
+ANIMATED_FRAGMENT_LIBS = OCCLUSION_LIBS + ("animated.glsl",)   # those with a 2D objectTex
 
 # compile_s: what each program adds to a process's cold compile, in seconds. Measured
 # 2026-12-25 11:35 UTC on the 2-core development machine (AMD EPYC, other work on it: load
@@ -108,7 +109,12 @@ SNOW = SceneProgram("snow", SA.SNOW, SA.snow_vertex, SA.snow_fragment,
                     {"vertex": ("snow.vert",), "fragment": ANIMATED_FRAGMENT_LIBS + ("snow.frag",)},
                     compile_s=8.1)
 
-SCENE_PROGRAMS = {p.name: p for p in (SEA, SAND, ROCK, FINAL, SEAWEED, BUBBLE, RAY, SNOW)}
+# fish's compile_s: not measured apart; taken as snow's (one more simple program of the pass)
+FISH = SceneProgram("fish", SA.FISH, SA.fish_vertex, SA.fish_fragment,
+                    {"vertex": ("fish.vert",), "fragment": OCCLUSION_LIBS + ("fish.frag",)},
+                    compile_s=8.1)
+
+SCENE_PROGRAMS = {p.name: p for p in (SEA, SAND, ROCK, FINAL, SEAWEED, BUBBLE, RAY, FISH, SNOW)}
 
 # GL state of the three passes' draws (§17.3.6 depth, §17.3.8 blending); culling is off
 # everywhere (GL's initial state), so winding never removes a triangle.

@@ -1,10 +1,4 @@
-// Helpers of the animated objects.
-
-// True where the static scene in direction x is nearer than the point x itself.
-bool occluded(vec3 x) {
-    vec4 p = texture(gPosition, x);
-    return p.w > 0.0 && dot(p.xyz, p.xyz) < dot(x, x);
-}
+// A helper of the animated objects textured by a 2D texture; occlusion.glsl comes first.
 
 // The object's texel at uv, fogged by the distance of x; false = discard (transparent
 // texel, or x behind the static scene).
