@@ -174,9 +174,12 @@ KEYWORDS += (
             "distance, 1 to 16 pixels)", 0.0, 10.0, "a flake of 10 units is a snowball: wider than a rock", own=True,
             lo_open=True),
     Keyword("fishCount", "uint", 0, "fish swimming circles around the viewer, billboards whose fins animate "
-            "through the layers of a texture array (docs/scene.md, Fish); 0: none", 0, 1000, _MEM, own=True),
-    Keyword("fishSize", "float", 1.2, "length of a fish, world units", 0.0, 50.0,
-            "a fish longer than this is wider than the seaweed's clusters", own=True, lo_open=True),
+            "through the layers of a texture array (docs/scene.md, Fish); 0: none", 0, 200,
+            "each fish may pass within about a unit of the viewer and cover the window: 200 full-window "
+            "layers at winSize 4096 are 3.4 billion fragments, minutes of shading", own=True),
+    Keyword("fishSize", "float", 1.2, "length of a fish, world units", 0.0, 5.0,
+            "a fish longer than this is as wide as a rock, and one passing the viewer covers the window",
+            own=True, lo_open=True),
     Keyword("fishSpeed", "float", 1.5, "how fast the fish swim, units/s", 0.0, 100.0,
             "faster than this a fish goes round its circle in under a second", own=True),
     Keyword("fishFinRate", "float", 6.0, "fin poses per second (the texture array's layers, in turn)", 0.0, 1000.0,
