@@ -14,8 +14,8 @@ The shares (``partition``): the nine programs of refrender.scene.shaders.program
 what each adds to a process's cold compile (``COMPILE_S``, measured; every process also
 pays ``SHARED_S`` once, the stages all programs call); the command starts with the asset
 generators' time (``GENERATORS_S``: it builds the real assets, and only it compiles the
-generators). On two cores the helper gets final, fish, sand and sea and the command the
-generators, seaweed, bubble, ray, snow and rock (tests/test_precompile.py checks it is no
+generators). On two cores the helper gets final, ray, sand and sea and the command the
+generators, seaweed, bubble, fish, snow and rock (tests/test_precompile.py checks it is no
 worse balanced than the single helper's fixed final, bubble and ray); on ten or more
 every program has a process of its own. The partition depends on the process count
 only, never on timing, so two runs share alike.

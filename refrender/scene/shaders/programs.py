@@ -109,10 +109,12 @@ SNOW = SceneProgram("snow", SA.SNOW, SA.snow_vertex, SA.snow_fragment,
                     {"vertex": ("snow.vert",), "fragment": ANIMATED_FRAGMENT_LIBS + ("snow.frag",)},
                     compile_s=8.1)
 
-# fish's compile_s: not measured apart; taken as snow's (one more simple program of the pass)
+# fish's compile_s: 5.66 s in the in_order run of 2026-12-25 17:23 UTC (load 1.0-1.1; the seven
+# first programs 59.1 s in all, snow 5.41), scaled by the ratio of those seven's sums (88.2 / 59.1);
+# that run's snow, scaled the same way, is 8.1, its figure above
 FISH = SceneProgram("fish", SA.FISH, SA.fish_vertex, SA.fish_fragment,
                     {"vertex": ("fish.vert",), "fragment": OCCLUSION_LIBS + ("fish.frag",)},
-                    compile_s=8.1)
+                    compile_s=8.4)
 
 SCENE_PROGRAMS = {p.name: p for p in (SEA, SAND, ROCK, FINAL, SEAWEED, BUBBLE, RAY, FISH, SNOW)}
 
