@@ -178,3 +178,43 @@ def test_explain_refuses_a_non_integer_pixel():
     r = subprocess.run([sys.executable, "-m", "refrender", "explain", "a", "0"], capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 2 and "expected an integer pixel coordinate" in r.stderr and r.stdout == ""
+
+
+@pytest.fixture(scope="module")
+def extended_scene():
+    from pathlib import Path
+
+    from refrender.scene.config import load_config
+    from refrender.scene.golden_cases import EXTENDED_CONFIG
+    from refrender.scene.render import Scene
+
+    return Scene(load_config(Path(__file__).resolve().parents[2] / EXTENDED_CONFIG).replace(winSize=64))
+
+
+@pytest.mark.parametrize("obj, view", [("snow", (10, 0.0, -10.0)), ("fish", (10, 0.0, -5.0))])
+def test_a_point_sprite_and_an_instanced_fish_are_explained(extended_scene, obj, view):
+    """The extended config's new objects (docs/explain.md): at a pixel each one changed, the
+    history's re-run steps agree with the rasterizer; a snow fragment explains its point (the
+    square it covers holds the pixel, gl_PointCoord agrees with GL's formula), a fish fragment
+    names its instance and the texture array's layer (an integer 0-3, the frame's fin pose)."""
+    frame, yaw, pitch = view
+    base = extended_scene.render_framebuffer(frame, yaw, pitch, 64, objects=()).color[0]
+    drawn = extended_scene.render_framebuffer(frame, yaw, pitch, 64, objects=(obj,)).color[0]
+    ys, xs = np.nonzero((base != drawn).any(-1))
+    assert len(xs), f"{obj} is not in view"
+    x, y = int(xs[len(xs) // 2]), int(ys[len(ys) // 2])
+    h = extended_scene.pixel_history(x, y, frame, yaw, pitch, 64)
+    assert h["output"]["agrees"] and h["output"]["recomputed_steps_agree"]
+    (draw,) = [d for d in h["animated"] if d["object"] == obj]
+    written = [f for f in draw["fragments"] if f["result"] == "written"]
+    assert written and all(f["agrees"] for f in draw["fragments"])
+    for f in written:
+        if obj == "snow":
+            p = f["point"]
+            assert p["covered"]["x"][0] <= x <= p["covered"]["x"][1] and p["covered"]["y"][0] <= y <= p["covered"]["y"][1]
+            assert 1.0 <= p["gl_PointSize"] <= 16.0 and p["side_256ths"] >= 256
+            assert np.allclose(f["shader"]["uv"], p["point_coord_formula"], atol=1e-5)
+        else:
+            state = extended_scene.animation.at(frame)
+            assert f["shader"]["layer"] in (0.0, 1.0, 2.0, 3.0)
+            assert f["shader"]["layer"] == float(state.fish[f["instance"], 5])

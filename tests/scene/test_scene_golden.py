@@ -103,6 +103,24 @@ def test_same_bytes_with_one_thread(small_scene):
     assert np.array_equal(many, one)
 
 
+def test_the_extended_scene_gives_the_same_bytes_with_one_thread(small_scene, extended_scene):
+    """Marine snow (points), fish (per-instance attributes, a texture array) and the currents
+    are drawn the same whatever the thread count (examples/extended.cfg, every object on)."""
+    import numba
+
+    from refrender.scene.render import Scene
+
+    many = extended_scene.render(frame=12, yaw=20.0, pitch=-8.0)
+    old = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        one = Scene(extended_scene.cfg, assets=extended_scene.assets).render(frame=12, yaw=20.0, pitch=-8.0)
+    finally:
+        numba.set_num_threads(old)
+    assert np.array_equal(many, one)
+    assert not np.array_equal(many, small_scene.render(frame=12, yaw=20.0, pitch=-8.0))
+
+
 def test_pixel_history_explains_the_pixel(small_scene):
     """The teaching view's pixel history agrees with the render it explains
     (tests/scene/test_history.py checks each step)."""
