@@ -88,35 +88,31 @@ def test_frame_alone_equals_frame_in_sequence(small_scene):
     assert np.array_equal(seq, alone)
 
 
-def test_same_bytes_with_one_thread(small_scene):
+def _many_and_one_thread(scene, *shot):
+    """scene.render(*shot) with numba's threads, then by a fresh Scene of the same assets on one."""
     import numba
 
-    many = small_scene.render(frame=7, yaw=60.0, pitch=-5.0)
+    from refrender.scene.render import Scene
+
+    many = scene.render(*shot)
     old = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        from refrender.scene.render import Scene
-
-        one = Scene(small_scene.cfg, assets=small_scene.assets).render(frame=7, yaw=60.0, pitch=-5.0)
+        one = Scene(scene.cfg, assets=scene.assets).render(*shot)
     finally:
         numba.set_num_threads(old)
+    return many, one
+
+
+def test_same_bytes_with_one_thread(small_scene):
+    many, one = _many_and_one_thread(small_scene, 7, 60.0, -5.0)
     assert np.array_equal(many, one)
 
 
 def test_the_extended_scene_gives_the_same_bytes_with_one_thread(small_scene, extended_scene):
     """Marine snow (points), fish (per-instance attributes, a texture array) and the currents
     are drawn the same whatever the thread count (examples/extended.cfg, every object on)."""
-    import numba
-
-    from refrender.scene.render import Scene
-
-    many = extended_scene.render(frame=12, yaw=20.0, pitch=-8.0)
-    old = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        one = Scene(extended_scene.cfg, assets=extended_scene.assets).render(frame=12, yaw=20.0, pitch=-8.0)
-    finally:
-        numba.set_num_threads(old)
+    many, one = _many_and_one_thread(extended_scene, 12, 20.0, -8.0)
     assert np.array_equal(many, one)
     assert not np.array_equal(many, small_scene.render(frame=12, yaw=20.0, pitch=-8.0))
 
