@@ -87,7 +87,14 @@ def _select(mode, indices, instance_count, primitives):
 
 
 def _viewport(fb, state):
-    x, y, w, h = state.viewport if state.viewport is not None else (0, 0, fb.width, fb.height)
+    return viewport_transform(state, fb.width, fb.height)
+
+
+def viewport_transform(state, width: int, height: int):
+    """(vp, bounds) of a draw with `state` into a width x height framebuffer: vp the float32
+    row (p_x/2, o_x, p_y/2, o_y, (f-n)/2, (n+f)/2) that clip.window_position reads, bounds the
+    pixels that may be written (x0, y0, x1, y1), half-open."""
+    x, y, w, h = state.viewport if state.viewport is not None else (0, 0, width, height)
     n, f = state.depth_range
     f32 = np.float32
     # §13.6.1: x_w = (p_x/2) x_d + o_x with o_x = x + p_x/2, z_w = ((f-n)/2) z_d + (n+f)/2
@@ -95,7 +102,7 @@ def _viewport(fb, state):
                    f32(h) / f32(2), f32(y) + f32(h) / f32(2),
                    (f32(f) - f32(n)) / f32(2), (f32(n) + f32(f)) / f32(2)], np.float32)
     # pixels that may be written: viewport intersected with the framebuffer
-    bounds = np.array([max(x, 0), max(y, 0), min(x + w, fb.width), min(y + h, fb.height)],
+    bounds = np.array([max(x, 0), max(y, 0), min(x + w, width), min(y + h, height)],
                       np.int64)
     return vp, bounds
 

@@ -93,15 +93,17 @@ def _call(scene, draw, shot, terms, state, face, clip_offset, extra, uniforms=No
     """The DrawCall of a row, or None where GL would draw nothing (no instance, no vertex or
     no index): every device skips the same draws. ``uniforms``: the values, where the
     caller has them (the static draws of a face share theirs)."""
-    buffers = scene.assets.buffers
-    vertices = extra.get(draw.vertices, buffers.get(draw.vertices))
-    indices = buffers[draw.indices] if draw.indices else None
+    def buffer(name):      # the frame's (frame:...) or the bundle's
+        return extra.get(name, scene.assets.buffers.get(name))
+
+    vertices = buffer(draw.vertices)
+    indices = scene.assets.buffers[draw.indices] if draw.indices else None
     n = table.instance_count(draw, scene.cfg)
     if n == 0 or len(vertices) == 0 or (indices is not None and len(indices) == 0):
         return None
     if uniforms is None:
         uniforms = uniform_values(scene, draw, shot, terms, state, face, clip_offset)
-    rows = extra[draw.instance_vertices] if draw.instance_vertices else None
+    rows = buffer(draw.instance_vertices) if draw.instance_vertices else None
     return DrawCall(draw, vertices, indices, n, uniforms, face, rows)
 
 

@@ -1,5 +1,5 @@
-"""The animated pass at one pixel: every fragment of seaweed, bubbles, sun rays and marine
-snow that reached it, why it was discarded or how it was blended (GL 4.3 §17.3.8); for a
+"""The animated pass at one pixel: every fragment of seaweed, bubbles, sun rays, fish and
+marine snow that reached it, why it was discarded or how it was blended (GL 4.3 §17.3.8); for a
 point sprite (snow), also how its point became the square of fragments (``point_sprite``).
 
 Each fragment's shader inputs are the ones the rasterizer interpolated (raster's trace
@@ -84,18 +84,18 @@ def _behind(occ: dict) -> str | None:
             f"|X|^2 = {occ['object_distance2']:.6g} (discard)")
 
 
-def point_sprite(frame_state, u, p: int, size: int, pixel) -> dict:
+def point_sprite(frame_state, state: gl.State, u, p: int, size: int, pixel) -> dict:
     """How flake p became the square of fragments this pixel is one of (GL 4.3 §14.4, §14.4.1;
     llvmpipe's rules, docs/semantics.md "Points"): its vertex shader's gl_Position and
     gl_PointSize (the compiled snow_vertex, run again on its row), its window position, the
     side snapped to 1/256 pixel, the pixels covered, and gl_PointCoord's rule at this pixel."""
     from refrender.raster.clip import window_position
+    from refrender.raster.draw import viewport_transform
     from refrender.raster.points import covered_range, snapped_size
 
     out = np.zeros(4 + SA.SNOW.n_vs_out, f32)
     SA.snow_vertex(np.ascontiguousarray(frame_state.snow, f32), p, 0, u, (), out)
-    half = f32(size) / f32(2)
-    vp = np.array([half, half, half, half, f32(0.5), f32(0.5)], f32)   # the size x size viewport, depth range [0, 1]
+    vp, _ = viewport_transform(state, size, size)      # the draw's, in the size x size window
     w = np.zeros(4, f32)
     window_position(out[:4], vp, True, w)
     point_size = f32(out[4 + SA.SNOW.vertex_output("gl_PointSize")])
@@ -174,7 +174,7 @@ def animated_step(scene, traced, frame: int, yaw: float, pitch: float, gbuffer, 
                     "source": describe_primitive(scene, obj, row, frame_state), "result": row["result"],
                     "shader": shade(obj, interface, row["inputs"], u, tex, gpos)}
             if obj == "snow":   # a point sprite: how its point became a square of fragments
-                frag["point"] = point_sprite(frame_state, u, row["primitive"], gbuffer.size, pixel)
+                frag["point"] = point_sprite(frame_state, draw.state, u, row["primitive"], gbuffer.size, pixel)
             frag["agrees"] = frag["shader"]["kept"] == (row["result"] == "written") and (
                 not frag["shader"]["kept"] or frag["shader"]["color"] == list(row["color"]))
             if row["result"] == "written":

@@ -1,5 +1,5 @@
-"""The animated pass's shaders: seaweed, bubbles, sun rays and (off by default) marine snow,
-blended over the final image (docs/scene.md, "Animated pass"). GLSL twins: seaweed.*,
+"""The animated pass's shaders: seaweed, bubbles, sun rays and (off by default) fish and
+marine snow, blended over the final image (docs/scene.md, "Animated pass"). GLSL twins: seaweed.*,
 bubble.*, ray.*, fish.*, snow.*, occlusion.glsl and animated.glsl (with fog.glsl) in this folder.
 
 The programs share one uniform block and one pair of samplers, and test
